@@ -1,0 +1,3 @@
+from auvtrack.cli import main
+
+raise SystemExit(main())

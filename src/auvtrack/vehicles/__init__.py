@@ -1,0 +1,23 @@
+"""Plant models: the REMUS 100 horizontal-plane vehicle, its actuators and hull geometry."""
+
+from auvtrack.vehicles.remus100 import (
+    INPUT_LABELS,
+    INPUT_UNITS,
+    STATE_LABELS,
+    STATE_UNITS,
+    VEHICLES,
+    HullStrips,
+    Remus100Params,
+    dynamics,
+    get_vehicle,
+    hull_strips,
+    hydrodynamic_forces,
+    kinetic_energy,
+    thrust,
+)
+
+__all__ = [
+    "INPUT_LABELS", "INPUT_UNITS", "STATE_LABELS", "STATE_UNITS", "VEHICLES", "HullStrips",
+    "Remus100Params", "dynamics", "get_vehicle", "hull_strips", "hydrodynamic_forces",
+    "kinetic_energy", "thrust",
+]
