@@ -1,0 +1,79 @@
+"""Tracking metrics of one run, computed from the plant's true state and the trajectory."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from auvtrack.guidance.trajectory import Trajectory
+from auvtrack.simulation.result import SimulationResult
+
+
+def desired_positions(traj: Trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    pts = np.array([traj.position(float(tk)) for tk in t])
+    return pts[:, 0], pts[:, 1]
+
+
+def compute_metrics(res: SimulationResult, traj: Trajectory, scenario=None,
+                    speed_tolerance: float = 0.02) -> dict[str, Any]:
+    """Metrics of the paper's claims and more.
+
+    ``max_abs_error_x_m``/``_y_m`` over the lap (t <= trajectory end), the cruise-phase RMS of the
+    position error, the distance travelled until the ground speed first comes within
+    ``speed_tolerance`` of the cruise speed, the unwrapped heading change over the lap, and
+    actuator statistics.
+    """
+    t = res.time
+    xd, yd = desired_positions(traj, t)
+    ex, ey = res["x_n"] - xd, res["y_e"] - yd
+    e = np.hypot(ex, ey)
+    lap = t <= traj.duration + 1e-9
+    phases = np.array([traj.profile.phase(float(tk)) for tk in t])
+    cruise = phases == "cruise"
+    dt = t[1] - t[0] if t.shape[0] > 1 else 1.0
+    vn = np.gradient(res["x_n"], dt) if t.shape[0] > 2 else np.zeros_like(t)
+    ve = np.gradient(res["y_e"], dt) if t.shape[0] > 2 else np.zeros_like(t)
+    ground_speed = np.hypot(vn, ve)
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(res["x_n"]),
+                                                          np.diff(res["y_e"])))])
+    target = traj.profile.peak_speed
+    hit = np.flatnonzero(np.abs(ground_speed - target) <= speed_tolerance)
+    rudder = res["rudder_angle"]
+    lim = None
+    if scenario is not None:
+        lim = math.radians(scenario.vehicle.rudder_limit_deg)
+    m: dict[str, Any] = {
+        "status": res.status,
+        "message": res.message,
+        "duration_s": float(t[-1]),
+        "completed": bool(res.status == "ok"),
+        "max_abs_error_x_m": float(np.max(np.abs(ex[lap]))),
+        "max_abs_error_y_m": float(np.max(np.abs(ey[lap]))),
+        "max_position_error_m": float(np.max(e[lap])),
+        "rms_position_error_lap_m": float(np.sqrt(np.mean(e[lap] ** 2))),
+        "rms_position_error_cruise_m": float(np.sqrt(np.mean(e[cruise] ** 2)))
+        if np.any(cruise) else float("nan"),
+        "max_position_error_cruise_m": float(np.max(e[cruise])) if np.any(cruise) else float("nan"),
+        "final_position_error_m": float(e[lap][-1]),
+        "distance_to_reach_speed_m": float(travelled[hit[0]]) if hit.size else float("nan"),
+        "time_to_reach_speed_s": float(t[hit[0]]) if hit.size else float("nan"),
+        "heading_change_deg": float(math.degrees(res["psi"][lap][-1] - res["psi"][0])),
+        "max_abs_rudder_deg": float(np.degrees(np.max(np.abs(rudder)))),
+        "rudder_saturated_fraction": float(np.mean(np.abs(rudder) >= lim - math.radians(0.05)))
+        if lim else float("nan"),
+        "rms_rudder_rate_deg_s": float(np.degrees(np.sqrt(np.mean(np.diff(rudder) ** 2))) / dt)
+        if t.shape[0] > 1 else 0.0,
+        "max_shaft_speed_rpm": float(np.max(np.abs(res["shaft_speed"])) * 60 / (2 * math.pi)),
+    }
+    for ch, key in (("speed", "w_norm_s"), ("heading", "w_norm_psi")):
+        if key in res:
+            w = res[key]
+            m[f"w_norm_initial_{ch}"] = float(w[0])
+            m[f"w_norm_final_{ch}"] = float(w[-1])
+            m[f"w_norm_max_{ch}"] = float(np.max(w))
+    for ch, key in (("speed", "adapt_s"), ("heading", "adapt_psi")):
+        if key in res:
+            m[f"adaptation_active_fraction_{ch}"] = float(np.mean(res[key] > 0))
+    return m

@@ -1,0 +1,130 @@
+"""Where campaign runs execute: in this process, in local worker processes, or on Dask.
+
+Each executor maps a picklable function over tasks and yields ``(task, result, error)`` in the
+order the runs *finish*; ``error`` is the exception text when the call could not be made or its
+result not fetched (a worker that died, say), else ``None``. Results never depend on the executor:
+every task carries its own seed.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any
+
+
+class SerialExecutor:
+    """Run tasks one after the other in this process (tests, debugging)."""
+
+    name = "serial"
+
+    def map_unordered(self, fn: Callable, tasks: Iterable) -> Iterator[tuple[Any, Any, str | None]]:
+        for t in tasks:
+            try:
+                yield t, fn(t), None
+            except Exception as exc:  # noqa: BLE001 - recorded as a failed run
+                yield t, None, f"{type(exc).__name__}: {exc}"
+
+    def close(self) -> None:
+        pass
+
+
+class LocalExecutor:
+    """A :class:`concurrent.futures.ProcessPoolExecutor` with ``workers`` processes (default: all
+    cores)."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None):
+        if workers is not None and workers < 1:
+            raise ValueError(f"--workers must be >= 1, got {workers}")
+        self.workers = workers or os.cpu_count() or 1
+
+    def map_unordered(self, fn, tasks):
+        tasks = list(tasks)
+        if not tasks:
+            return
+        with ProcessPoolExecutor(max_workers=min(self.workers, len(tasks))) as pool:
+            futures = {pool.submit(fn, t): t for t in tasks}
+            try:
+                for fut in as_completed(futures):
+                    try:
+                        yield futures[fut], fut.result(), None
+                    except Exception as exc:  # noqa: BLE001 - e.g. BrokenProcessPool
+                        yield futures[fut], None, f"{type(exc).__name__}: {exc}"
+            finally:
+                for fut in futures:
+                    fut.cancel()
+
+    def close(self) -> None:
+        pass
+
+
+class DaskExecutor:
+    """Dask distributed: an existing scheduler (``address``) or a loopback ``LocalCluster``.
+
+    ``local_workers=N`` starts ``LocalCluster(n_workers=N, threads_per_worker=1, processes=True,
+    host="127.0.0.1", dashboard_address=None)``, so nothing listens beyond loopback.
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, local_workers: int | None = None):
+        from distributed import Client, LocalCluster
+
+        if (address is None) == (local_workers is None):
+            raise ValueError("--executor dask needs exactly one of --scheduler ADDRESS or "
+                             "--local-workers N")
+        self.cluster = None
+        if local_workers is not None:
+            if local_workers < 1:
+                raise ValueError(f"--local-workers must be >= 1, got {local_workers}")
+            self.cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1,
+                                        processes=True, host="127.0.0.1",
+                                        dashboard_address=None)
+            self.client = Client(self.cluster)
+        else:
+            try:
+                self.client = Client(address, timeout=20)
+            except (OSError, TimeoutError) as exc:
+                self.close()
+                raise ValueError(f"cannot reach the Dask scheduler {address!r}: {exc}") from None
+
+    def map_unordered(self, fn, tasks):
+        from distributed import as_completed as dask_completed
+
+        tasks = list(tasks)
+        if not tasks:
+            return
+        futures = [self.client.submit(fn, t, pure=False) for t in tasks]
+        owner = {f.key: t for f, t in zip(futures, tasks)}
+        try:
+            for fut in dask_completed(futures):
+                try:
+                    yield owner[fut.key], fut.result(), None
+                except Exception as exc:  # noqa: BLE001 - recorded as a failed run
+                    yield owner[fut.key], None, f"{type(exc).__name__}: {exc}"
+                fut.release()
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+    def close(self) -> None:
+        client = getattr(self, "client", None)
+        if client is not None:
+            client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def make_executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None,
+                  local_workers: int | None = None):
+    """An executor by name: ``"local"`` (default), ``"dask"`` or ``"serial"``."""
+    if kind == "local":
+        return LocalExecutor(workers)
+    if kind == "serial":
+        return SerialExecutor()
+    if kind == "dask":
+        return DaskExecutor(scheduler, local_workers)
+    raise ValueError(f"--executor must be local, dask or serial, got {kind!r}")

@@ -1,0 +1,329 @@
+"""Run a campaign: plan the runs, execute them anywhere, stream rows to ``DIR/results.csv``.
+
+The folder ``DIR`` holds
+
+- ``campaign.json``: the validated campaign and its base scenario table (what ``replay`` and a
+  resumed campaign use; a resumed campaign must match it exactly);
+- ``results.csv``: one row per run and controller, appended (whole lines, flushed, fsynced) as
+  runs finish, sorted by (run, controller) once the campaign is complete;
+- ``summary.csv``/``summary.json`` and the figures (see :mod:`auvtrack.campaigns.summary`).
+
+Floats are written with ``repr`` so that they read back bit for bit (pandas needs
+``float_precision="round_trip"``, which :func:`read_results` passes).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from auvtrack.campaigns.spec import (
+    CampaignError,
+    CampaignSpec,
+    RunPlan,
+    base_scenario_dict,
+    plan_run,
+    scenario_for_run,
+)
+from auvtrack.scenarios.config import ScenarioError
+
+#: Metric columns of ``results.csv``, in order; any other metric goes to ``extra_metrics`` (JSON).
+METRIC_COLUMNS = (
+    "max_abs_error_x_m", "max_abs_error_y_m", "max_position_error_m", "rms_position_error_lap_m",
+    "rms_position_error_cruise_m", "max_position_error_cruise_m", "final_position_error_m",
+    "distance_to_reach_speed_m", "time_to_reach_speed_s", "heading_change_deg", "duration_s",
+    "completed", "max_abs_rudder_deg", "rudder_saturated_fraction", "rms_rudder_rate_deg_s",
+    "max_shaft_speed_rpm", "w_norm_initial_speed", "w_norm_final_speed", "w_norm_max_speed",
+    "w_norm_initial_heading", "w_norm_final_heading", "w_norm_max_heading",
+    "adaptation_active_fraction_speed", "adaptation_active_fraction_heading",
+    "lssvm_train_rmse_speed", "lssvm_test_rmse_speed", "lssvm_train_rmse_heading",
+    "lssvm_test_rmse_heading", "envelope_feasible", "envelope_required_rudder_deg",
+)
+#: The error metrics that the summary and the figures report.
+ERROR_METRICS = ("max_abs_error_x_m", "max_abs_error_y_m", "rms_position_error_cruise_m",
+                 "max_position_error_m")
+_DROPPED = ("status", "message", "seed", "controller", "envelope")
+
+
+def columns(spec: CampaignSpec) -> list[str]:
+    """Column names of ``results.csv`` for a campaign."""
+    return (["run", "run_seed", "controller", *spec.parameters, *METRIC_COLUMNS, "extra_metrics",
+             "status", "error"])
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """Everything a worker needs for one run (picklable, self-contained)."""
+
+    plan: RunPlan
+    base: dict[str, Any]
+    label: str
+    controllers: tuple[str, ...]
+    failure_bound_m: float | None = None
+
+
+def _run_scenario(sc, seed: int, controllers: tuple[str, ...]):
+    # one BLAS thread per run: the same floating-point result in every executor, and no
+    # oversubscription when one process per core runs
+    from auvtrack.simulation.scenario import run_scenario
+
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl ships with the scientific stack
+        return run_scenario(sc, seed, controllers)
+    with threadpool_limits(1):
+        return run_scenario(sc, seed, controllers)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def metric_row(metrics: dict[str, Any], failure_bound_m: float | None) -> dict[str, Any]:
+    """Flatten one controller's metrics into result columns, with status and error text."""
+    row: dict[str, Any] = {}
+    extra = {}
+    for key, value in metrics.items():
+        if key in _DROPPED:
+            continue
+        if key in METRIC_COLUMNS:
+            row[key] = value
+        else:
+            extra[key] = value
+    env = metrics.get("envelope") or {}
+    row["envelope_feasible"] = env.get("feasible")
+    row["envelope_required_rudder_deg"] = env.get("required_rudder_deg")
+    row["extra_metrics"] = json.dumps(extra, sort_keys=True) if extra else ""
+    status = str(metrics.get("status", "ok"))
+    error = _one_line(metrics.get("message", ""))
+    if status == "ok":
+        bad = [k for k in METRIC_COLUMNS if isinstance(row.get(k), float)
+               and not math.isfinite(row[k])]
+        if bad:
+            status, error = "nonfinite", f"metric {bad[0]} is not finite ({row[bad[0]]!r})"
+    worst = row.get("max_position_error_m")
+    if (status == "ok" and failure_bound_m is not None and isinstance(worst, float)
+            and worst > failure_bound_m):
+        status = "diverged"
+        error = f"max position error {worst:.3f} m exceeds failure_bound_m={failure_bound_m:g}"
+    row["status"], row["error"] = status, error
+    return row
+
+
+def execute_run(task: RunTask) -> list[dict[str, Any]]:
+    """Run one campaign run for all its controllers; never raises for a bad sample or a crash.
+
+    Returns one row per controller. A sample that is not a valid scenario gives status
+    ``"invalid"``; an exception inside the simulation gives ``"failed"``; both with the reason.
+    """
+    plan = task.plan
+    head = {"run": plan.index, "run_seed": plan.run_seed, **plan.parameters}
+    try:
+        sc = scenario_for_run(task.base, plan, task.label)
+    except (ScenarioError, CampaignError) as exc:
+        return [{**head, "controller": c, "status": "invalid", "error": _one_line(exc)}
+                for c in task.controllers]
+    try:
+        outcome = _run_scenario(sc, plan.run_seed, task.controllers)
+    except Exception as exc:  # noqa: BLE001 - a crashed run is recorded, the campaign goes on
+        return [{**head, "controller": c, "status": "failed",
+                 "error": _one_line(f"{type(exc).__name__}: {exc}")} for c in task.controllers]
+    return [{**head, "controller": c, **metric_row(outcome.metrics[c], task.failure_bound_m)}
+            for c in task.controllers]
+
+
+# ----- files -----------------------------------------------------------------------------------
+def format_cell(value: Any) -> str:
+    """CSV text of a value; floats by ``repr`` (exact round trip), ``None`` as empty."""
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _csv_lines(rows: list[list[str]]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows(rows)
+    return buf.getvalue()
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def saved_campaign(spec: CampaignSpec) -> dict[str, Any]:
+    """What ``campaign.json`` holds: the campaign and its base scenario (overrides applied)."""
+    base, label = base_scenario_dict(spec)
+    doc = {"format": 1, "campaign": spec.model_dump(mode="json"), "base_scenario": base,
+           "scenario_label": label}
+    return json.loads(json.dumps(doc))  # normalised, as it reads back
+
+
+def load_saved_campaign(out: Path) -> tuple[CampaignSpec, dict[str, Any], str]:
+    """The campaign, base scenario and scenario label saved in a campaign folder."""
+    path = Path(out) / "campaign.json"
+    if not path.is_file():
+        raise CampaignError(f"{str(out)!r} is not a campaign folder (no campaign.json)")
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        return (CampaignSpec.model_validate(doc["campaign"]), doc["base_scenario"],
+                doc["scenario_label"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise CampaignError(f"{str(path)!r} is damaged: {_one_line(exc)}") from None
+
+
+def _read_raw(path: Path, cols: list[str]) -> list[list[str]]:
+    text = path.read_text(encoding="utf-8")
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]  # a line cut by a kill: that run is redone
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        return []
+    if rows[0] != cols:
+        raise CampaignError(f"{str(path)!r} has other columns than this campaign writes; use "
+                            f"another --out folder")
+    return [r for r in rows[1:] if len(r) == len(cols)]
+
+
+def read_results(out: Path):
+    """``DIR/results.csv`` as a :class:`pandas.DataFrame`, floats read back exactly."""
+    import pandas as pd
+
+    return pd.read_csv(Path(out) / "results.csv", float_precision="round_trip",
+                       keep_default_na=False, na_values=[""])
+
+
+def _complete_runs(rows: list[list[str]], controllers: list[str]) -> dict[int, list[list[str]]]:
+    by_run: dict[int, dict[str, list[str]]] = {}
+    for r in rows:
+        by_run.setdefault(int(r[0]), {}).setdefault(r[2], r)  # first copy wins
+    return {k: [v[c] for c in sorted(v)] for k, v in by_run.items()
+            if all(c in v for c in controllers)}
+
+
+@dataclass
+class CampaignOutcome:
+    """What :func:`run_campaign` did."""
+
+    out: Path
+    n_runs: int
+    n_complete: int
+    n_skipped: int
+    files: list[Path] = field(default_factory=list)
+    summary: Any = None
+
+    @property
+    def complete(self) -> bool:
+        return self.n_complete == self.n_runs
+
+
+def _progress_bar(total: int, initial: int, quiet: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="run", file=sys.stderr, dynamic_ncols=True,
+                disable=quiet or not sys.stderr.isatty(), desc="campaign")
+
+
+def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int | None = None,
+                 quiet: bool = True, figures: bool = True) -> CampaignOutcome:
+    """Run (or resume) a campaign into folder ``out``.
+
+    Runs already complete in ``out/results.csv`` are skipped; ``max_runs`` caps how many new
+    runs this call executes (the rest are left for a later call). The summary and figures are
+    written once every run is complete.
+
+    Examples
+    --------
+    >>> from auvtrack.campaigns.spec import load_campaign
+    >>> res = run_campaign(load_campaign("paper-mc"), Path("mc"))  # doctest: +SKIP
+    """
+    from auvtrack.campaigns.executors import LocalExecutor
+
+    if max_runs is not None and max_runs < 0:
+        raise ValueError(f"max_runs must be >= 0, got {max_runs}")
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise CampaignError(f"--out {str(out)!r} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    doc = saved_campaign(spec)
+    saved_path = out / "campaign.json"
+    if saved_path.is_file():
+        try:
+            old = json.loads(saved_path.read_text(encoding="utf-8"))
+        except ValueError:
+            old = None
+        if old != doc:
+            diff = sorted(k for k in ("campaign", "base_scenario")
+                          if not old or old.get(k) != doc[k])
+            what = ", ".join(sorted(k for k in doc["campaign"]
+                                    if not old or old.get("campaign", {}).get(k)
+                                    != doc["campaign"][k])) if "campaign" in diff else ""
+            raise CampaignError(f"{str(out)!r} holds a different campaign (differs in "
+                                f"{what or 'the base scenario'}); resume it with the same file "
+                                f"or use another --out folder")
+    else:
+        atomic_write_text(saved_path, json.dumps(doc, indent=2) + "\n")
+
+    cols = columns(spec)
+    results = out / "results.csv"
+    raw = _read_raw(results, cols) if results.is_file() else []
+    done = _complete_runs(raw, spec.controllers)
+    kept = [r for k in sorted(done) for r in done[k]]
+    if not results.is_file() or len(kept) != len(raw):
+        atomic_write_text(results, _csv_lines([cols, *kept]))  # drop partial runs
+    pending = [k for k in range(spec.runs) if k not in done]
+    if max_runs is not None:
+        pending = pending[:max_runs]
+    base, label = doc["base_scenario"], doc["scenario_label"]
+    tasks = [RunTask(plan_run(spec, k), base, label, tuple(spec.controllers), spec.failure_bound_m)
+             for k in pending]
+
+    executor = executor or LocalExecutor()
+    n_skipped = len(done)
+    bar = _progress_bar(spec.runs, len(done), quiet)
+    try:
+        with open(results, "a", encoding="utf-8", newline="") as f:
+            for task, rows, err in executor.map_unordered(execute_run, tasks):
+                if err is not None:  # the worker itself was lost: record, carry on
+                    rows = [{"run": task.plan.index, "run_seed": task.plan.run_seed,
+                             **task.plan.parameters, "controller": c, "status": "failed",
+                             "error": _one_line(err)} for c in task.controllers]
+                lines = [[format_cell(r.get(c)) for c in cols]
+                         for r in sorted(rows, key=lambda r: r["controller"])]
+                f.write(_csv_lines(lines))  # one write per run: whole lines only
+                f.flush()
+                os.fsync(f.fileno())
+                done[task.plan.index] = lines
+                bar.update(1)
+    finally:
+        bar.close()
+        executor.close()
+
+    outcome = CampaignOutcome(out, spec.runs, len(done), n_skipped)
+    if outcome.complete:
+        atomic_write_text(results, _csv_lines([cols, *[r for k in sorted(done) for r in done[k]]]))
+        from auvtrack.campaigns.summary import write_summary
+
+        outcome.summary, outcome.files = write_summary(spec, out, figures=figures)
+    return outcome

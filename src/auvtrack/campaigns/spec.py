@@ -1,0 +1,353 @@
+"""Campaign files: a base scenario, controllers, a run count, a seed and parameter distributions.
+
+A campaign file is TOML::
+
+    scenario = "paper"                  # shipped name, or a path relative to this file
+    controllers = ["di-pd", "adaptive-lssvm"]
+    runs = 24
+    seed = 2024
+    failure_bound_m = 10.0              # optional: a run beyond this position error diverged
+
+    [parameters]                        # dotted scenario path -> distribution
+    "current.speed_m_s" = {dist = "uniform", low = 0.0, high = 0.3}
+    "waves.significant_height_m" = {dist = "normal", mean = 0.3, std = 0.1, low = 0.0}
+    "current.model" = {dist = "choice", values = ["constant", "gauss-markov"]}
+    "environment.depth_m" = {dist = "list", values = [2.0, 5.0]}   # run k takes values[k % n]
+    "waves.peak_period_s" = {dist = "fixed", value = 2.5}
+
+    [scenario_overrides]                # fixed values applied before sampling
+    "trajectory.laps" = 1
+
+Run ``k`` draws its parameters and its run seed from
+``numpy.random.SeedSequence(seed).spawn(runs)[k]``, so a run's inputs depend on nothing but the
+campaign file and ``k`` (not on the executor or the order in which runs finish).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from auvtrack.scenarios.config import (
+    CONTROLLER_NAMES,
+    Scenario,
+    ScenarioError,
+    read_scenario_dict,
+    scenario_from_dict,
+    shipped_scenarios,
+)
+
+Scalar = Union[bool, int, float, str]
+
+
+class CampaignError(ValueError):
+    """A campaign file or campaign folder that cannot be used; the message is one line."""
+
+
+class _Dist(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    def sample(self, rng: np.random.Generator, k: int) -> Any:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def varied(self) -> bool:
+        return True
+
+
+class Uniform(_Dist):
+    """Uniform on ``[low, high)``."""
+
+    dist: Literal["uniform"]
+    low: float = Field(allow_inf_nan=False)
+    high: float = Field(allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _order(self):
+        if not self.low <= self.high:
+            raise ValueError(f"low={self.low!r} must not exceed high={self.high!r}")
+        return self
+
+    def sample(self, rng, k):
+        return float(rng.uniform(self.low, self.high))
+
+
+class Normal(_Dist):
+    """Normal ``N(mean, std^2)``, optionally clipped to ``[low, high]``."""
+
+    dist: Literal["normal"]
+    mean: float = Field(allow_inf_nan=False)
+    std: float = Field(ge=0, allow_inf_nan=False)
+    low: float | None = Field(None, allow_inf_nan=False)
+    high: float | None = Field(None, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.low is not None and self.high is not None and not self.low <= self.high:
+            raise ValueError(f"low={self.low!r} must not exceed high={self.high!r}")
+        return self
+
+    def sample(self, rng, k):
+        x = float(rng.normal(self.mean, self.std))
+        if self.low is not None:
+            x = max(x, self.low)
+        if self.high is not None:
+            x = min(x, self.high)
+        return x
+
+
+class Choice(_Dist):
+    """One of ``values``, drawn uniformly at random."""
+
+    dist: Literal["choice"]
+    values: list[Scalar] = Field(min_length=1)
+
+    def sample(self, rng, k):
+        return self.values[int(rng.integers(len(self.values)))]
+
+
+class ListDist(_Dist):
+    """Run ``k`` takes ``values[k % len(values)]`` (a sweep, not a draw)."""
+
+    dist: Literal["list"]
+    values: list[Scalar] = Field(min_length=1)
+
+    def sample(self, rng, k):
+        return self.values[k % len(self.values)]
+
+
+class Fixed(_Dist):
+    """The same ``value`` in every run."""
+
+    dist: Literal["fixed"]
+    value: Scalar
+
+    def sample(self, rng, k):
+        return self.value
+
+    @property
+    def varied(self) -> bool:
+        return False
+
+
+Distribution = Annotated[Uniform | Normal | Choice | ListDist | Fixed, Field(discriminator="dist")]
+
+
+def _check_dotted(key: str) -> list[str]:
+    parts = key.split(".")
+    if not key or any(not p or not all(c.isalnum() or c in "_-" for c in p) for p in parts):
+        raise ValueError(f"expected a dotted scenario path like current.speed_m_s, got {key!r}")
+    model: Any = Scenario
+    for i, p in enumerate(parts):
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            break  # below a free-form table (e.g. sensors.noise_std): anything goes
+        if p not in model.model_fields:
+            where = ".".join(parts[:i]) or "the scenario"
+            raise ValueError(f"{key!r} is not a scenario field ({where} has "
+                             f"{', '.join(model.model_fields)})")
+        model = model.model_fields[p].annotation
+    return parts
+
+
+class CampaignSpec(BaseModel):
+    """A validated campaign file. Build it with :func:`load_campaign` or :func:`campaign_from_dict`."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str = Field("campaign", min_length=1, max_length=200)
+    description: str = ""
+    scenario: str = Field(min_length=1)
+    controllers: list[str] = Field(min_length=1)
+    runs: int = Field(ge=1, le=10_000_000)
+    seed: int = Field(ge=0, le=2**63 - 1)
+    failure_bound_m: float | None = Field(None, gt=0, allow_inf_nan=False)
+    parameters: dict[str, Distribution] = {}
+    scenario_overrides: dict[str, Any] = {}
+
+    @field_validator("controllers")
+    @classmethod
+    def _controllers_ok(cls, v: list[str]) -> list[str]:
+        for name in v:
+            if name not in CONTROLLER_NAMES:
+                raise ValueError(f"{name!r} is not a controller; expected a subset of "
+                                 f"{', '.join(CONTROLLER_NAMES)}")
+        if len(set(v)) != len(v):
+            raise ValueError(f"controllers must not repeat, got {v!r}")
+        return v
+
+    @field_validator("parameters", "scenario_overrides")
+    @classmethod
+    def _keys_ok(cls, v: dict[str, Any]) -> dict[str, Any]:
+        for key in v:
+            _check_dotted(key)
+        return v
+
+    @model_validator(mode="after")
+    def _disjoint(self):
+        both = sorted(set(self.parameters) & set(self.scenario_overrides))
+        if both:
+            raise ValueError(f"{both[0]!r} is both in [parameters] and in [scenario_overrides]")
+        return self
+
+    @property
+    def varied_parameters(self) -> list[str]:
+        """Dotted names of the parameters that change from run to run."""
+        return [k for k, d in self.parameters.items() if d.varied]
+
+
+# ----- reading ---------------------------------------------------------------------------------
+def _flatten(table: dict[str, Any], prefix: str = "", stop_at_dist: bool = False) -> dict[str, Any]:
+    # TOML turns bare dotted keys (current.speed_m_s = ...) into nested tables; undo that
+    out: dict[str, Any] = {}
+    for k, v in table.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and not (stop_at_dist and "dist" in v):
+            out.update(_flatten(v, key + ".", stop_at_dist))
+        else:
+            out[key] = v
+    return out
+
+
+def _format_error(exc: ValidationError, source: str) -> str:
+    parts = []
+    for err in exc.errors()[:3]:
+        loc = ".".join(str(p) for p in err["loc"] if not (isinstance(p, str) and p in
+                                                            ("uniform", "normal", "choice", "list",
+                                                             "fixed")))
+        loc = loc or "(top level)"
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "extra_forbidden":
+            parts.append(f"unknown key {loc!r}")
+        elif err["type"] == "missing":
+            parts.append(f"missing key {loc!r}")
+        elif "input" in err and not isinstance(err["input"], dict):
+            parts.append(f"{loc}={err['input']!r}: {msg}")
+        else:
+            parts.append(f"{loc}: {msg}")
+    more = len(exc.errors()) - 3
+    return f"invalid campaign {source}: " + "; ".join(parts) + (f" (and {more} more)" if more > 0
+                                                                 else "")
+
+
+def shipped_campaigns() -> list[str]:
+    """Names of the example campaigns shipped in the package."""
+    root = resources.files("auvtrack.campaigns").joinpath("examples")
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def campaign_from_dict(data: dict[str, Any], source: str = "", base_dir: Path | None = None
+                       ) -> CampaignSpec:
+    """Validate a campaign table; a relative scenario path is resolved against ``base_dir``."""
+    if not isinstance(data, dict):
+        raise CampaignError(f"invalid campaign {source}: expected a table")
+    data = dict(data)
+    for key, stop in (("parameters", True), ("scenario_overrides", False)):
+        if isinstance(data.get(key), dict):
+            data[key] = _flatten(data[key], stop_at_dist=stop)
+    try:
+        spec = CampaignSpec.model_validate(data)
+    except ValidationError as exc:
+        raise CampaignError(_format_error(exc, repr(source) if source else "")) from None
+    if spec.scenario not in shipped_scenarios():
+        path = Path(spec.scenario)
+        if not path.is_absolute() and base_dir is not None:
+            path = base_dir / path
+        if not path.is_file():
+            raise CampaignError(f"invalid campaign {source!r}: scenario={spec.scenario!r} is "
+                                f"neither a shipped scenario ({', '.join(shipped_scenarios())}) "
+                                f"nor a file (looked for {str(path)!r})")
+        spec = spec.model_copy(update={"scenario": str(path.resolve())})
+    return spec
+
+
+def load_campaign(name_or_path: str | Path) -> CampaignSpec:
+    """Load a shipped campaign by name (e.g. ``"paper-mc"``) or a campaign TOML file.
+
+    Examples
+    --------
+    >>> spec = load_campaign("paper-mc")
+    >>> spec.controllers
+    ['di-pd', 'adaptive-lssvm']
+    """
+    name = str(name_or_path)
+    if name in shipped_campaigns():
+        root = resources.files("auvtrack.campaigns").joinpath("examples")
+        text, label, base = root.joinpath(name + ".toml").read_text(), name, None
+    else:
+        path = Path(name)
+        if not path.is_file():
+            raise CampaignError(f"campaign {name!r} is neither a shipped campaign "
+                                f"({', '.join(shipped_campaigns())}) nor a file")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise CampaignError(f"cannot read campaign file {name!r}: {exc}") from None
+        label, base = str(path), path.resolve().parent
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CampaignError(f"campaign {label!r} is not valid TOML: {exc}") from None
+    return campaign_from_dict(data, label, base)
+
+
+# ----- sampling --------------------------------------------------------------------------------
+def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``data[a][b][c] = value`` for ``key = "a.b.c"``, creating tables as needed."""
+    parts = key.split(".")
+    node = data
+    for p in parts[:-1]:
+        nxt = node.get(p)
+        if nxt is None:
+            nxt = node[p] = {}
+        if not isinstance(nxt, dict):
+            raise CampaignError(f"{key}: {p!r} is a value, not a section")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def base_scenario_dict(spec: CampaignSpec) -> tuple[dict[str, Any], str]:
+    """The base scenario table with the fixed overrides applied, checked to be a valid scenario."""
+    data, label = read_scenario_dict(spec.scenario)
+    data = copy.deepcopy(data)
+    for key, value in spec.scenario_overrides.items():
+        set_dotted(data, key, value)
+    return data, label
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """The inputs of one campaign run: its index, its run seed and its sampled parameters."""
+
+    index: int
+    run_seed: int
+    parameters: dict[str, Any]
+
+
+def plan_run(spec: CampaignSpec, k: int) -> RunPlan:
+    """Parameters and run seed of run ``k``, from ``SeedSequence(spec.seed).spawn(runs)[k]``."""
+    if not 0 <= k < spec.runs:
+        raise CampaignError(f"run index must be in 0..{spec.runs - 1}, got {k}")
+    child = np.random.SeedSequence(spec.seed).spawn(spec.runs)[k]
+    params_seq, seed_seq = child.spawn(2)  # independent streams for the draws and the run seed
+    rng = np.random.default_rng(params_seq)
+    params = {key: dist.sample(rng, k) for key, dist in spec.parameters.items()}
+    run_seed = int(seed_seq.generate_state(1, np.uint64)[0] >> np.uint64(1))  # < 2**63
+    return RunPlan(k, run_seed, params)
+
+
+def scenario_for_run(base: dict[str, Any], plan: RunPlan, label: str = "") -> Scenario:
+    """The validated scenario of a run; raises :class:`ScenarioError` if the sample is invalid."""
+    data = copy.deepcopy(base)
+    for key, value in plan.parameters.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ScenarioError(f"{key}={value!r}: sampled value is not finite")
+        set_dotted(data, key, value)
+    return scenario_from_dict(data, f"{label} run {plan.index}".strip())

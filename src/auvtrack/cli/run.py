@@ -1,0 +1,62 @@
+"""``auvtrack run SCENARIO``: offline training and the closed loop of one scenario."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def add_scenario_args(p) -> None:
+    p.add_argument("scenario", help="a shipped scenario name (paper, remus100-stock) or a TOML "
+                   "file")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default "
+                   "auvtrack-out/SCENARIO)")
+    p.add_argument("--seed", type=int, default=None, help="run seed (default: the scenario's)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario field by its dotted path, e.g. "
+                   "--set current.speed_m_s=0.3 (repeatable)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="print only the summary")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run a scenario (offline LSSVM training + closed loop)")
+    add_scenario_args(p)
+    p.set_defaults(func=main)
+
+
+def _out_dir(args, sc) -> Path:
+    return args.out if args.out is not None else Path("auvtrack-out") / sc.name
+
+
+def _progress(args):
+    if args.quiet:
+        return None
+    return lambda msg: print(msg, file=sys.stderr, flush=True)
+
+
+def main(args) -> int:
+    from auvtrack.analysis.report import summary_table, write_run
+    from auvtrack.scenarios.config import load_scenario
+    from auvtrack.simulation.scenario import run_scenario
+
+    if args.seed is not None and args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    sc = load_scenario(args.scenario, args.overrides)
+    out = _out_dir(args, sc)
+    outcome = run_scenario(sc, args.seed, progress=_progress(args))
+    write_run(outcome, out, figures=not args.no_figures)
+    name = sc.controller.name
+    print(f"auvtrack run {sc.name}: controller {name}, seed {outcome.seed}")
+    if sc.vehicle.note:
+        print(f"vehicle: {sc.vehicle.name} ({sc.vehicle.note})")
+    env = outcome.envelope
+    print(f"envelope: feasible={env.get('feasible')} required rudder "
+          f"{env.get('required_rudder_deg', float('nan')):.1f} deg of "
+          f"±{sc.vehicle.rudder_limit_deg:g}")
+    for ch, rep in outcome.training.items():
+        print(f"offline LSSVM {ch}: train RMSE {rep.train_rmse:.4g}, test RMSE {rep.test_rmse:.4g} "
+              f"(target std {rep.target_std:.3g}), C={rep.C:.3g}, sigma={rep.sigma:.3g}")
+    print(summary_table(outcome.metrics))
+    print(f"outputs in {out}/")
+    return 0 if all(m["status"] == "ok" for m in outcome.metrics.values()) else 1

@@ -1,0 +1,98 @@
+"""Offline training of the LSSVM element from a data-collection run (paper Sec. 4).
+
+The inversion error is estimated from measurements only: for each channel,
+Delta_k = (measured acceleration over [t_k, t_k+1]) - v_ach,k, where the acceleration is the
+forward difference of the measured rate (along-track ground speed, or gyro yaw rate) smoothed
+with a Savitzky-Golay filter, and v_ach is the pseudo-control the (modified) inversion delivered
+in the nominal model.  The target that cancels it is y = -Delta (adaptive-law.md).  500 samples
+are drawn evenly from the run, split at random (the run's generator) into 300 for training and
+200 for testing; (C, sigma) come from ``auvtrack.learning.tune`` (exact leave-one-out) on the
+standardised training inputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from auvtrack.control.adaptive import LSSVMElement
+from auvtrack.learning import tune
+from auvtrack.simulation.result import SimulationResult
+
+FEATURES = {
+    "speed": ("s_vehicle", "s_rate_vehicle", "e_s", "ed_s", "vbar_s"),
+    "heading": ("psi_unwrapped", "meas_r", "e_psi", "ed_psi", "vbar_psi"),
+}
+RATE = {"speed": "s_rate_vehicle", "heading": "meas_r"}
+ACHIEVED = {"speed": "vach_s", "heading": "vach_psi"}
+
+
+def channel_dataset(result: SimulationResult, channel: str, smoothing_window_s: float = 0.6
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs x_bar (n, 5) and targets -Delta (n,) of one channel from a logged run."""
+    if channel not in FEATURES:
+        raise ValueError(f"channel must be one of {tuple(FEATURES)}, got {channel!r}")
+    dt = float(result.time[1] - result.time[0])
+    x = np.column_stack([result[k] for k in FEATURES[channel]])[:-1]
+    rate = result[RATE[channel]]
+    acc = np.diff(rate) / dt
+    win = max(5, int(round(smoothing_window_s / dt)) | 1)
+    if acc.shape[0] > win:
+        acc = savgol_filter(acc, win, 2)
+    delta = acc - result[ACHIEVED[channel]][:-1]
+    return x, -delta
+
+
+@dataclass(frozen=True)
+class TrainingReport:
+    channel: str
+    n_train: int
+    n_test: int
+    C: float
+    sigma: float
+    train_rmse: float
+    test_rmse: float
+    target_std: float
+    X_train: np.ndarray
+    y_train: np.ndarray
+    X_test: np.ndarray
+    y_test: np.ndarray
+    pred_train: np.ndarray
+    pred_test: np.ndarray
+
+    def summary(self) -> dict:
+        return {"channel": self.channel, "n_train": self.n_train, "n_test": self.n_test,
+                "C": self.C, "sigma": self.sigma, "train_rmse": self.train_rmse,
+                "test_rmse": self.test_rmse, "target_std": self.target_std}
+
+
+def train_element(X: np.ndarray, y: np.ndarray, rng: np.random.Generator, channel: str,
+                  v_saturation: float, n_train: int = 300, n_test: int = 200,
+                  mask: np.ndarray | None = None) -> tuple[LSSVMElement, TrainingReport, object]:
+    """Fit the channel's LSSVM on ``n_train`` samples, test on ``n_test`` held-out ones."""
+    n_total = n_train + n_test
+    idx_all = np.flatnonzero(np.all(np.isfinite(X), axis=1) & np.isfinite(y)
+                             & (mask if mask is not None else True))
+    if idx_all.shape[0] < n_total:
+        raise ValueError(f"the data-collection run gave {idx_all.shape[0]} usable samples for the "
+                         f"{channel} channel; {n_total} are needed (n_train + n_test)")
+    pick = idx_all[np.round(np.linspace(0, idx_all.shape[0] - 1, n_total)).astype(int)]
+    perm = rng.permutation(n_total)
+    tr, te = pick[np.sort(perm[:n_train])], pick[np.sort(perm[n_train:])]
+    mean = X[tr].mean(axis=0)
+    scale = X[tr].std(axis=0)
+    scale = np.where(scale > 1e-9, scale, 1.0)
+    zs_tr = (X[tr] - mean) / scale
+    zs_te = (X[te] - mean) / scale
+    model, _table = tune(zs_tr, y[tr])
+    p_tr, p_te = model.predict(zs_tr), model.predict(zs_te)
+    element = LSSVMElement.from_lssvr(model, mean, scale, v_saturation)
+    rep = TrainingReport(channel=channel, n_train=n_train, n_test=n_test, C=float(model.C),
+                         sigma=float(model.sigma),
+                         train_rmse=float(np.sqrt(np.mean((p_tr - y[tr]) ** 2))),
+                         test_rmse=float(np.sqrt(np.mean((p_te - y[te]) ** 2))),
+                         target_std=float(np.std(y[te])), X_train=X[tr], y_train=y[tr],
+                         X_test=X[te], y_test=y[te], pred_train=p_tr, pred_test=p_te)
+    return element, rep, model

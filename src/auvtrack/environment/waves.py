@@ -1,0 +1,735 @@
+"""Irregular long-crested (or cos²-spread) waves and their first-order loads on a submerged hull.
+
+Conventions
+-----------
+NED frame, ``x_n`` north and ``y_e`` east [m], depth ``z`` positive down [m]. A component travels
+**toward** ``beta`` (clockwise from north). Its surface elevation and, from linear (Airy)
+deep-water theory, its horizontal orbital velocity and local acceleration at depth ``z`` are
+
+    theta = omega t - k (x_n cos beta + y_e sin beta) + phi,
+    zeta  = A cos(theta),
+    u     = omega A e^{-k z} cos(theta)      (along beta; forward under a crest),
+    a     = du/dt = -omega^2 A e^{-k z} sin(theta),
+
+with the deep-water dispersion relation ``k = omega^2 / g``. An irregular sea is the sum of N
+such components, ``A_i = sqrt(2 S(omega_i) d_omega)`` (Faltinsen 1990; Fossen 2021, wave models).
+
+Wave loads
+----------
+On a slender submerged body, strip theory gives per strip of cross-section ``A(x)`` the
+Froude-Krylov plus added-mass (Morison inertia) force ``dF = rho (1 + C_a) A(x) a_w(x, t) dx``
+from the water's acceleration ``a_w`` at the strip (Faltinsen, Sea Loads on Ships and Offshore
+Structures, 1990; Fossen's MSS ``spheroidRAO`` does the same for a prolate spheroid). The
+Froude-Krylov part ``rho A a_w dx`` is the linear pressure-gradient force; ``C_a`` is the 2-D
+added-mass coefficient (1 for a circle). Sway uses the lateral component of ``a_w`` and ``C_a``;
+surge the axial component and its own, small, coefficient; the yaw moment is
+``N = sum x dF_y``. Loads are first order: no drift, no viscous drag on the orbital velocity
+(which the plant may add to the current if wanted). A moving hull samples the field at its own
+position, so the Doppler shift to the encounter frequency is built in.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from numbers import Integral, Real
+
+import numpy as np
+
+__all__ = [
+    "GRAVITY",
+    "REMUS_AXIAL_ADDED_MASS_COEFFICIENT",
+    "WATER_DENSITY",
+    "JonswapValidityWarning",
+    "WaveField",
+    "WaveParams",
+    "cylinder_strips",
+    "encounter_frequency",
+    "jonswap",
+    "jonswap_validity_ratio",
+    "pierson_moskowitz",
+    "realise_waves",
+]
+
+GRAVITY = 9.81
+"""Acceleration of gravity [m/s^2] (the value Prestero's REMUS 100 model uses)."""
+
+WATER_DENSITY = 1025.0
+"""Density of sea water [kg/m^3]."""
+
+#: Axial added-mass coefficient of the REMUS 100 hull: -X_udot / (rho V) = 0.93 / (306 / 9.81)
+#: (Prestero 2001: X_udot = -0.93 kg, B = 306 N); a slender body has little axial added mass.
+REMUS_AXIAL_ADDED_MASS_COEFFICIENT = 0.03
+
+_SPECTRA = ("jonswap", "pierson-moskowitz", "none")
+_SPREADINGS = ("none", "cos2")
+_JONSWAP_BAND = (1.25, 1.75)  # omega_p sqrt(Hs); DNV-RP-C205: 3.6 <= Tp/sqrt(Hs) <= 5
+
+
+class JonswapValidityWarning(UserWarning):
+    """JONSWAP requested outside its validity band 1.25 <= omega_p sqrt(Hs) <= 1.75."""
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, Real) and not isinstance(value, bool)
+
+
+def _check_finite(name: str, value) -> None:
+    if not _is_real(value) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+
+
+# --------------------------------------------------------------------------------------------
+# Spectra
+# --------------------------------------------------------------------------------------------
+def pierson_moskowitz(omega, hs: float, t0: float):
+    """Modified Pierson-Moskowitz (ITTC) wave spectrum ``S(omega)`` [m^2 s/rad].
+
+    ``S = A omega^-5 exp(-B omega^-4)``, ``A = 487 Hs^2 / T0^4``, ``B = 1949 / T0^4``, zero for
+    ``omega <= 0``. ``T0`` is the modal (peak) period: the maximum sits at
+    ``(4B/5)^(1/4) = 6.2838 / T0``, i.e. ``2 pi / T0`` within 0.01 %, and
+    ``m0 = A / (4B) = 0.062468 Hs^2`` (Hs^2/16 within 0.05 %, from the rounded constants).
+
+    Parameters
+    ----------
+    omega : float or array_like
+        Wave frequency [rad/s].
+    hs : float
+        Significant wave height [m].
+    t0 : float
+        Modal (peak) period [s], ``> 0``.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Spectral density [m^2 s/rad], the shape of ``omega``.
+
+    Examples
+    --------
+    >>> s = pierson_moskowitz([0.0, 2.0 * np.pi / 2.5], hs=0.3, t0=2.5)
+    >>> s[0], round(float(s[1]), 5)
+    (np.float64(0.0), 0.0032)
+    """
+    if t0 <= 0:
+        raise ValueError(f"t0 must be > 0, got {t0!r}")
+    w = np.asarray(omega, dtype=np.float64)
+    a = 487.0 * hs**2 / t0**4
+    b = 1949.0 / t0**4
+    pos = w > 0
+    wp = np.where(pos, w, 1.0)
+    s = np.where(pos, a * wp**-5 * np.exp(-b * wp**-4), 0.0)
+    return s[()] if s.ndim == 0 else s
+
+
+def jonswap(omega, hs: float, tp: float, gamma: float = 3.3):
+    """JONSWAP wave spectrum in the DNV-RP-C205 form [m^2 s/rad].
+
+    ``S_J = (1 - 0.287 ln gamma) S_PM(omega; Hs, T0=Tp) gamma^exp(-(omega - omega_p)^2 /
+    (2 sigma^2 omega_p^2))``, ``omega_p = 2 pi / Tp``, ``sigma = 0.07`` for ``omega <= omega_p``
+    and 0.09 above, with :func:`pierson_moskowitz` as ``S_PM`` (so ``gamma = 1`` gives exactly the
+    ITTC spectrum). The normalisation ``1 - 0.287 ln gamma`` is approximate: numerically
+    ``m0 / (Hs^2/16)`` is 0.9995 (gamma=1), 0.9973 (2), 1.0019 (3.3), 0.9994 (5), 0.982 (7).
+    Valid for roughly ``3.6 <= Tp / sqrt(Hs) <= 5`` (see :func:`jonswap_validity_ratio`).
+
+    Parameters
+    ----------
+    omega : float or array_like
+        Wave frequency [rad/s].
+    hs : float
+        Significant wave height [m].
+    tp : float
+        Peak period [s], ``> 0``.
+    gamma : float
+        Peak-enhancement factor, ``1 <= gamma <= 7`` (3.3: mean JONSWAP value).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Spectral density [m^2 s/rad], zero for ``omega <= 0``.
+
+    Examples
+    --------
+    >>> round(float(jonswap(2.0 * np.pi / 2.5, hs=0.3, tp=2.5)), 5)
+    0.00695
+    """
+    if tp <= 0:
+        raise ValueError(f"tp must be > 0, got {tp!r}")
+    if not 1.0 <= gamma <= 7.0:
+        raise ValueError(f"gamma must lie in [1, 7], got {gamma!r}")
+    w = np.asarray(omega, dtype=np.float64)
+    wp = 2.0 * math.pi / tp
+    sigma = np.where(w <= wp, 0.07, 0.09)
+    peak = gamma ** np.exp(-((w - wp) ** 2) / (2.0 * sigma**2 * wp**2))
+    s = (1.0 - 0.287 * math.log(gamma)) * pierson_moskowitz(w, hs, tp) * peak
+    s = np.asarray(s)
+    return s[()] if s.ndim == 0 else s
+
+
+def jonswap_validity_ratio(hs: float, tp: float) -> float:
+    """``omega_p sqrt(Hs)`` (rad/s, Hs in m); JONSWAP is meant for 1.25 ... 1.75.
+
+    Examples
+    --------
+    >>> round(jonswap_validity_ratio(0.3, 2.5), 3)
+    1.377
+    """
+    return 2.0 * math.pi / tp * math.sqrt(hs)
+
+
+# --------------------------------------------------------------------------------------------
+# Parameters
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WaveParams:
+    """Parameters of an irregular sea.
+
+    Parameters
+    ----------
+    spectrum : {"jonswap", "pierson-moskowitz", "none"}
+        Wave spectrum; ``"none"`` is still water (then ``significant_height_m`` must be 0).
+    significant_height_m : float
+        Significant wave height ``Hs`` [m], ``>= 0``.
+    peak_period_s : float
+        Peak (modal) period ``Tp`` [s], ``> 0`` unless ``spectrum="none"``.
+    gamma : float
+        JONSWAP peak-enhancement factor, ``1 <= gamma <= 7``.
+    direction_to_deg : float
+        Mean direction the waves travel toward, clockwise from north [deg].
+    n_components : int
+        Number of harmonic components ``N >= 1`` (one frequency bin each).
+    omega_min, omega_max : float or None
+        Frequency band [rad/s] split into N equal bins; default ``0.5 omega_p`` and
+        ``4 omega_p``, which hold 99.5 % of the Pierson-Moskowitz variance (the loss is all in
+        the short waves, which die out within a metre of depth anyway).
+    spreading : {"none", "cos2"}
+        ``"none"``: long-crested. ``"cos2"``: each component gets its own direction drawn from
+        ``D(theta) = (2/pi) cos^2(theta - mean)`` on ``|theta - mean| <= 90 deg`` (single
+        summation: one direction per frequency keeps the sea ergodic).
+
+    Notes
+    -----
+    A JONSWAP sea with ``omega_p sqrt(Hs)`` outside ``[1.25, 1.75]`` (``3.6 <= Tp/sqrt(Hs) <= 5``,
+    DNV-RP-C205) is built anyway, since the formula is still defined and one may want to study
+    it, but a :class:`JonswapValidityWarning` is issued. Physically impossible values raise.
+
+    Examples
+    --------
+    >>> p = WaveParams("jonswap", significant_height_m=0.3, peak_period_s=2.5)
+    >>> p.omega_band()
+    (1.2566370614359172, 10.053096491487338)
+    >>> WaveParams("jonswap", significant_height_m=-0.3, peak_period_s=2.5)
+    Traceback (most recent call last):
+    ...
+    ValueError: significant_height_m must be >= 0, got -0.3
+    """
+
+    spectrum: str = "none"
+    significant_height_m: float = 0.0
+    peak_period_s: float = 0.0
+    gamma: float = 3.3
+    direction_to_deg: float = 0.0
+    n_components: int = 100
+    omega_min: float | None = None
+    omega_max: float | None = None
+    spreading: str = "none"
+
+    def __post_init__(self) -> None:
+        if self.spectrum not in _SPECTRA:
+            raise ValueError(f"spectrum must be one of {_SPECTRA}, got {self.spectrum!r}")
+        if self.spreading not in _SPREADINGS:
+            raise ValueError(f"spreading must be one of {_SPREADINGS}, got {self.spreading!r}")
+        for name in ("significant_height_m", "peak_period_s", "gamma", "direction_to_deg"):
+            _check_finite(name, getattr(self, name))
+        if self.significant_height_m < 0:
+            raise ValueError(
+                f"significant_height_m must be >= 0, got {self.significant_height_m!r}"
+            )
+        if self.peak_period_s < 0:
+            raise ValueError(f"peak_period_s must be >= 0, got {self.peak_period_s!r}")
+        if not 1.0 <= self.gamma <= 7.0:
+            raise ValueError(f"gamma must lie in [1, 7], got {self.gamma!r}")
+        if not isinstance(self.n_components, Integral) or isinstance(self.n_components, bool):
+            raise ValueError(f"n_components must be an integer, got {self.n_components!r}")
+        if self.n_components < 1:
+            raise ValueError(f"n_components must be >= 1, got {self.n_components!r}")
+        for name in ("omega_min", "omega_max"):
+            value = getattr(self, name)
+            if value is not None:
+                _check_finite(name, value)
+                if value <= 0:
+                    raise ValueError(f"{name} must be > 0, got {value!r}")
+        if self.spectrum == "none":
+            if self.significant_height_m != 0:
+                raise ValueError(
+                    "significant_height_m must be 0 with spectrum='none', got "
+                    f"{self.significant_height_m!r}"
+                )
+            return
+        if self.peak_period_s <= 0:
+            raise ValueError(f"peak_period_s must be > 0, got {self.peak_period_s!r}")
+        lo, hi = self.omega_band()
+        if not lo < hi:
+            raise ValueError(f"omega_max must be > omega_min={lo!r}, got {hi!r}")
+        if self.spectrum == "jonswap" and self.significant_height_m > 0:
+            ratio = jonswap_validity_ratio(self.significant_height_m, self.peak_period_s)
+            if not _JONSWAP_BAND[0] <= ratio <= _JONSWAP_BAND[1]:
+                warnings.warn(
+                    f"JONSWAP with significant_height_m={self.significant_height_m!r}, "
+                    f"peak_period_s={self.peak_period_s!r} has omega_p*sqrt(Hs)={ratio:.3f}, "
+                    f"outside its validity band {_JONSWAP_BAND}",
+                    JonswapValidityWarning,
+                    stacklevel=3,
+                )
+
+    @property
+    def peak_frequency(self) -> float:
+        """``omega_p = 2 pi / Tp`` [rad/s] (nan for still water)."""
+        return 2.0 * math.pi / self.peak_period_s if self.peak_period_s > 0 else math.nan
+
+    def omega_band(self) -> tuple[float, float]:
+        """Frequency band ``(omega_min, omega_max)`` [rad/s] after applying the defaults."""
+        wp = self.peak_frequency
+        lo = 0.5 * wp if self.omega_min is None else float(self.omega_min)
+        hi = 4.0 * wp if self.omega_max is None else float(self.omega_max)
+        return lo, hi
+
+    def spectral_density(self, omega):
+        """The spectrum ``S(omega)`` [m^2 s/rad] these parameters describe (0 for still water)."""
+        if self.spectrum == "none":
+            return np.zeros_like(np.asarray(omega, dtype=np.float64))
+        if self.spectrum == "pierson-moskowitz":
+            return pierson_moskowitz(omega, self.significant_height_m, self.peak_period_s)
+        return jonswap(omega, self.significant_height_m, self.peak_period_s, self.gamma)
+
+
+# --------------------------------------------------------------------------------------------
+# Realised field
+# --------------------------------------------------------------------------------------------
+def _readonly(a) -> np.ndarray:
+    a = np.array(a, dtype=np.float64, copy=True).reshape(-1)
+    a.flags.writeable = False
+    return a
+
+
+_CHUNK = 8192  # sample points per block when evaluating a field over many points
+
+
+@dataclass(frozen=True, eq=False)
+class WaveField:
+    """A realised sea: N harmonic components, precomputed once per run.
+
+    Build it with :func:`realise_waves`, :meth:`regular`, or directly from arrays.
+
+    Parameters
+    ----------
+    omega : array_like
+        Component frequencies [rad/s], shape (N,), ``> 0``.
+    amplitude : array_like
+        Component amplitudes ``A_i`` [m], shape (N,).
+    phase : array_like
+        Phases ``phi_i`` [rad], shape (N,).
+    direction_rad : array_like
+        Directions the components travel toward, clockwise from north [rad], shape (N,).
+    gravity : float
+        Acceleration of gravity [m/s^2] used for ``k = omega^2 / g``.
+    params : WaveParams or None
+        The parameters the field was realised from (provenance only).
+
+    Attributes
+    ----------
+    wavenumber : numpy.ndarray
+        Deep-water wavenumbers ``k_i = omega_i^2 / g`` [rad/m].
+    cos_direction, sin_direction : numpy.ndarray
+        ``cos(beta_i)``, ``sin(beta_i)``.
+
+    Examples
+    --------
+    >>> f = WaveField.regular(amplitude_m=0.1, period_s=2.5)
+    >>> round(float(f.elevation(0.0, 0.0, 0.0)), 12)
+    0.1
+    """
+
+    omega: np.ndarray
+    amplitude: np.ndarray
+    phase: np.ndarray
+    direction_rad: np.ndarray
+    gravity: float = GRAVITY
+    params: WaveParams | None = None
+    wavenumber: np.ndarray = field(init=False, repr=False)
+    cos_direction: np.ndarray = field(init=False, repr=False)
+    sin_direction: np.ndarray = field(init=False, repr=False)
+    _kx: np.ndarray = field(init=False, repr=False)
+    _ky: np.ndarray = field(init=False, repr=False)
+    _acc_amplitude: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        arrays = {}
+        for name in ("omega", "amplitude", "phase", "direction_rad"):
+            a = _readonly(getattr(self, name))
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} must be finite")
+            arrays[name] = a
+        n = arrays["omega"].size
+        for name, a in arrays.items():
+            if a.size != n:
+                raise ValueError(f"{name} must have {n} elements like omega, got {a.size}")
+        if np.any(arrays["omega"] <= 0):
+            raise ValueError("omega must be > 0 for every component")
+        _check_finite("gravity", self.gravity)
+        if self.gravity <= 0:
+            raise ValueError(f"gravity must be > 0, got {self.gravity!r}")
+        for name, a in arrays.items():
+            object.__setattr__(self, name, a)
+        w, beta = arrays["omega"], arrays["direction_rad"]
+        k = _readonly(w**2 / self.gravity)
+        cos_d, sin_d = _readonly(np.cos(beta)), _readonly(np.sin(beta))
+        object.__setattr__(self, "wavenumber", k)
+        object.__setattr__(self, "cos_direction", cos_d)
+        object.__setattr__(self, "sin_direction", sin_d)
+        object.__setattr__(self, "_kx", _readonly(k * cos_d))
+        object.__setattr__(self, "_ky", _readonly(k * sin_d))
+        object.__setattr__(self, "_acc_amplitude", _readonly(w**2 * arrays["amplitude"]))
+
+    @classmethod
+    def regular(
+        cls,
+        amplitude_m: float,
+        period_s: float,
+        direction_to_deg: float = 0.0,
+        phase_rad: float = 0.0,
+        gravity: float = GRAVITY,
+    ) -> WaveField:
+        """A single regular (Airy) wave of amplitude ``A`` [m] (height 2A) and period [s].
+
+        Examples
+        --------
+        >>> f = WaveField.regular(0.15, 2.5, direction_to_deg=90.0)
+        >>> f.n_components, round(float(f.wavenumber[0]), 4)
+        (1, 0.6439)
+        """
+        _check_finite("amplitude_m", amplitude_m)
+        _check_finite("period_s", period_s)
+        if period_s <= 0:
+            raise ValueError(f"period_s must be > 0, got {period_s!r}")
+        return cls(
+            omega=[2.0 * math.pi / period_s],
+            amplitude=[amplitude_m],
+            phase=[phase_rad],
+            direction_rad=[math.radians(direction_to_deg)],
+            gravity=gravity,
+        )
+
+    @property
+    def n_components(self) -> int:
+        """Number of harmonic components."""
+        return int(self.omega.size)
+
+    @property
+    def significant_height_m(self) -> float:
+        """``4 sqrt(m0)`` of the realised components, ``m0 = sum A_i^2 / 2`` [m]."""
+        return 4.0 * math.sqrt(0.5 * float(np.sum(self.amplitude**2)))
+
+    def _field_sum(self, t, x_n, y_e, depth, use_sin: bool, weights: np.ndarray):
+        """sum_i trig(theta_i) e^{-k_i z} weights[i, :] at broadcast points, chunked."""
+        t, x, y, z = np.broadcast_arrays(
+            *(np.asarray(v, dtype=np.float64) for v in (t, x_n, y_e, depth))
+        )
+        if np.any(z < 0):
+            raise ValueError("depth must be >= 0 (positive down)")
+        shape = t.shape
+        t, x, y, z = (v.reshape(-1) for v in (t, x, y, z))
+        out = np.empty((t.size, weights.shape[1]))
+        for start in range(0, t.size, _CHUNK):
+            sl = slice(start, start + _CHUNK)
+            theta = (
+                np.multiply.outer(t[sl], self.omega)
+                - np.multiply.outer(x[sl], self._kx)
+                - np.multiply.outer(y[sl], self._ky)
+                + self.phase
+            )
+            m = np.sin(theta) if use_sin else np.cos(theta)
+            if np.any(z[sl] != 0):
+                m *= np.exp(-np.multiply.outer(z[sl], self.wavenumber))
+            out[sl] = m @ weights
+        out = out.reshape(shape + (weights.shape[1],))
+        return tuple(out[..., j][()] for j in range(weights.shape[1]))
+
+    def elevation(self, t, x_n=0.0, y_e=0.0):
+        """Surface elevation ``zeta`` [m] (positive up) at time ``t`` [s] and NED ``(x_n, y_e)``.
+
+        Inputs broadcast against each other; the result has their broadcast shape.
+
+        Examples
+        --------
+        >>> f = WaveField.regular(0.1, 2.0)   # travelling north
+        >>> round(float(f.elevation(0.5, 0.0, 0.0)), 12)   # a quarter period: zero crossing
+        0.0
+        """
+        (zeta,) = self._field_sum(t, x_n, y_e, 0.0, False, self.amplitude[:, None])
+        return zeta
+
+    def orbital_velocity(self, t, x_n, y_e, depth):
+        """Horizontal orbital velocity ``(u_north, u_east)`` [m/s] at depth ``depth`` [m].
+
+        ``u = omega A e^{-k z} cos(theta)`` along each component's direction.
+
+        Examples
+        --------
+        >>> f = WaveField.regular(0.1, 2.0)
+        >>> un, ue = f.orbital_velocity(0.0, 0.0, 0.0, 0.0)   # under the crest: forward
+        >>> round(float(un), 6), round(float(ue), 6)
+        (0.314159, 0.0)
+        """
+        w = (self.omega * self.amplitude)[:, None] * np.stack(
+            [self.cos_direction, self.sin_direction], axis=1
+        )
+        return self._field_sum(t, x_n, y_e, depth, False, w)
+
+    def orbital_acceleration(self, t, x_n, y_e, depth):
+        """Horizontal water acceleration ``(a_north, a_east)`` [m/s^2] at depth ``depth`` [m].
+
+        ``a = du/dt = -omega^2 A e^{-k z} sin(theta)`` along each component's direction (linear
+        theory: the local derivative, convective terms are second order).
+
+        Examples
+        --------
+        >>> f = WaveField.regular(0.1, 2.0)
+        >>> an, ae = f.orbital_acceleration(0.5, 0.0, 0.0, 0.0)   # theta = pi/2
+        >>> round(float(an), 6)
+        -0.98696
+        """
+        w = -self._acc_amplitude[:, None] * np.stack(
+            [self.cos_direction, self.sin_direction], axis=1
+        )
+        return self._field_sum(t, x_n, y_e, depth, True, w)
+
+    def loads(
+        self,
+        t: float,
+        x_n: float,
+        y_e: float,
+        psi: float,
+        depth: float,
+        strip_x,
+        strip_volume,
+        added_mass_coefficient: float = 1.0,
+        axial_added_mass_coefficient: float = REMUS_AXIAL_ADDED_MASS_COEFFICIENT,
+        rho: float = WATER_DENSITY,
+    ) -> np.ndarray:
+        """First-order wave force and moment on a submerged slender hull, body frame.
+
+        Strip ``j`` sits at body ``(strip_x[j], 0)``, i.e. at NED
+        ``(x_n + x_j cos psi, y_e + x_j sin psi)``, and feels
+        ``dF_j = rho (1 + C) V_j a_w(x_j, t)`` with ``C = added_mass_coefficient`` on the lateral
+        and ``axial_added_mass_coefficient`` on the axial component of the water acceleration.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x_n, y_e : float
+            NED position of the body-frame origin (centre of buoyancy) [m].
+        psi : float
+            Heading [rad].
+        depth : float
+            Depth of the hull axis [m], ``>= 0``.
+        strip_x : array_like
+            Body-frame x of the strip centres from the centre of buoyancy [m], positive forward.
+        strip_volume : array_like
+            Volume of each strip ``A(x_j) dx_j`` [m^3], the shape of ``strip_x``.
+        added_mass_coefficient : float
+            2-D lateral added-mass coefficient ``C_a`` (1 for a circular section).
+        axial_added_mass_coefficient : float
+            Axial added-mass coefficient (REMUS 100: ``-X_udot/(rho V) ~ 0.03``).
+        rho : float
+            Water density [kg/m^3].
+
+        Returns
+        -------
+        numpy.ndarray
+            ``[X, Y, N]``: surge force [N], sway force [N] (positive to starboard), yaw moment
+            [N m] (positive bow to starboard).
+
+        Examples
+        --------
+        >>> f = WaveField.regular(0.25, 3.2, direction_to_deg=90.0, phase_rad=np.pi / 2)
+        >>> sx, sv = cylinder_strips(1.33, 0.191, 40)
+        >>> X, Y, N = f.loads(0.0, 0.0, 0.0, 0.0, 2.0, sx, sv)   # beam sea, peak phase
+        >>> round(float(Y), 1), bool(abs(X) < 1e-9 and abs(N) < 1e-9)
+        (-34.3, True)
+        """
+        if depth < 0:
+            raise ValueError(f"depth must be >= 0 (positive down), got {depth!r}")
+        strip_x = np.asarray(strip_x, dtype=np.float64)
+        strip_volume = np.asarray(strip_volume, dtype=np.float64)
+        if strip_x.ndim != 1 or strip_x.shape != strip_volume.shape:
+            raise ValueError(
+                "strip_x and strip_volume must be 1-D of the same length, got shapes "
+                f"{strip_x.shape} and {strip_volume.shape}"
+            )
+        return _wave_loads(
+            float(t), float(x_n), float(y_e), float(psi), float(depth),
+            self.omega, self._acc_amplitude, self.wavenumber, self._kx, self._ky, self.phase,
+            self.cos_direction, self.sin_direction, strip_x, strip_volume,
+            rho * (1.0 + axial_added_mass_coefficient), rho * (1.0 + added_mass_coefficient),
+        )  # fmt: skip
+
+
+def _wave_loads(
+    t, x_n, y_e, psi, depth,
+    omega, acc_amplitude, k, kx, ky, phase, cos_dir, sin_dir,
+    strip_x, strip_volume, coef_axial, coef_lateral,
+):  # fmt: skip
+    """Kernel of :meth:`WaveField.loads` over plain arrays (N components x M strips).
+
+    ``coef_axial = rho (1 + C_ax)``, ``coef_lateral = rho (1 + C_a)``; ``acc_amplitude`` is
+    ``omega^2 A``. Kept free of Python objects so that it can be compiled with Numba as is.
+    """
+    c = math.cos(psi)
+    s = math.sin(psi)
+    # -omega^2 A e^{-kz}: the acceleration amplitude at the hull's depth, sign of a = -..sin()
+    g = -acc_amplitude * np.exp(-k * depth)
+    theta0 = omega * t - kx * x_n - ky * y_e + phase
+    # along the hull the phase advances by k cos(beta - psi) per metre of body x
+    k_axial = kx * c + ky * s
+    sin_theta = np.sin(theta0[:, None] - k_axial[:, None] * strip_x[None, :])  # (N, M)
+    sv = sin_theta @ strip_volume  # sum_j V_j sin(theta_ij)
+    svx = sin_theta @ (strip_volume * strip_x)  # sum_j x_j V_j sin(theta_ij)
+    cos_rel = cos_dir * c + sin_dir * s  # cos(beta - psi): axial share
+    sin_rel = sin_dir * c - cos_dir * s  # sin(beta - psi): lateral share (starboard +)
+    g_lat = g * sin_rel
+    out = np.empty(3)
+    out[0] = coef_axial * np.dot(g * cos_rel, sv)
+    out[1] = coef_lateral * np.dot(g_lat, sv)
+    out[2] = coef_lateral * np.dot(g_lat, svx)
+    return out
+
+
+def _cos2_offsets(u: np.ndarray) -> np.ndarray:
+    """Inverse CDF of D(theta) = (2/pi) cos^2(theta) on [-pi/2, pi/2] (bisection, vectorised).
+
+    CDF: F(theta) = 1/2 + (theta + sin(theta) cos(theta)) / pi, monotone on the interval.
+    """
+    target = math.pi * (u - 0.5)
+    lo = np.full_like(u, -0.5 * math.pi)
+    hi = np.full_like(u, 0.5 * math.pi)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        below = mid + 0.5 * np.sin(2.0 * mid) < target
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def realise_waves(params: WaveParams, rng: np.random.Generator | None = None) -> WaveField:
+    """Draw one irregular sea from ``params`` (once per run).
+
+    The band ``[omega_min, omega_max]`` is split into N equal bins of width ``d_omega``; in each
+    bin one frequency is drawn uniformly (so the record has no period ``2 pi / d_omega``), with
+    amplitude ``sqrt(2 S(omega_i) d_omega)``, a uniform phase in ``[0, 2 pi)`` and, with cos²
+    spreading, its own direction. Draw order from ``rng``: N bin offsets, N phases, N direction
+    quantiles (spreading only).
+
+    Parameters
+    ----------
+    params : WaveParams
+        Sea description.
+    rng : numpy.random.Generator, optional
+        The run's generator; not needed (and not touched) for still water.
+
+    Returns
+    -------
+    WaveField
+
+    Examples
+    --------
+    >>> p = WaveParams("jonswap", 0.3, 2.5, n_components=200)
+    >>> f = realise_waves(p, np.random.default_rng(0))
+    >>> f.n_components, bool(abs(f.significant_height_m - 0.3) < 0.015)
+    (200, True)
+    """
+    if not isinstance(params, WaveParams):
+        raise TypeError(f"params must be a WaveParams, got {type(params).__name__}")
+    if params.spectrum == "none" or params.significant_height_m == 0:
+        empty = np.empty(0)
+        return WaveField(empty, empty, empty, empty, params=params)
+    if rng is None:
+        raise ValueError("rng must be a numpy.random.Generator for a random sea, got None")
+    n = params.n_components
+    lo, hi = params.omega_band()
+    d_omega = (hi - lo) / n
+    omega = lo + d_omega * (np.arange(n) + rng.random(n))
+    amplitude = np.sqrt(2.0 * params.spectral_density(omega) * d_omega)
+    phase = rng.uniform(0.0, 2.0 * math.pi, n)
+    direction = np.full(n, math.radians(params.direction_to_deg))
+    if params.spreading == "cos2":
+        direction = direction + _cos2_offsets(rng.random(n))
+    return WaveField(omega, amplitude, phase, direction, params=params)
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers
+# --------------------------------------------------------------------------------------------
+def encounter_frequency(omega, speed, chi, gravity: float = GRAVITY):
+    """Frequency at which a moving vehicle meets deep-water waves [rad/s].
+
+    ``omega_e = omega - (omega^2 / g) U cos(chi)``, where ``chi`` is the direction the waves
+    travel toward minus the vehicle's course: 0 following seas (``omega_e < omega``), pi head
+    seas (``omega_e > omega``), pi/2 beam seas (``omega_e = omega``).
+
+    Parameters
+    ----------
+    omega : float or array_like
+        Wave frequency [rad/s].
+    speed : float or array_like
+        Vehicle speed over ground ``U`` [m/s].
+    chi : float or array_like
+        Wave-to-course angle [rad].
+
+    Examples
+    --------
+    >>> round(float(encounter_frequency(2.0, 1.5, np.pi)), 4)   # head seas
+    2.6116
+    """
+    w = np.asarray(omega, dtype=np.float64)
+    we = w - w**2 / gravity * np.asarray(speed, dtype=np.float64) * np.cos(chi)
+    return we[()] if np.ndim(we) == 0 else we
+
+
+def cylinder_strips(
+    length_m: float, diameter_m: float, n_strips: int = 40, x_center_m: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Strips of a uniform circular cylinder for :meth:`WaveField.loads`.
+
+    Parameters
+    ----------
+    length_m, diameter_m : float
+        Hull length and diameter [m].
+    n_strips : int
+        Number of equal strips.
+    x_center_m : float
+        Body x of the cylinder's mid-length relative to the centre of buoyancy [m].
+
+    Returns
+    -------
+    (strip_x, strip_volume) : tuple of numpy.ndarray
+        Strip centres [m] and volumes ``pi D^2/4 * L/n`` [m^3].
+
+    Examples
+    --------
+    >>> x, v = cylinder_strips(1.33, 0.191, 4)
+    >>> x.tolist(), round(float(v.sum()), 5)
+    ([-0.49875, -0.16625, 0.16625, 0.49875], 0.03811)
+    """
+    for name, value in (("length_m", length_m), ("diameter_m", diameter_m)):
+        _check_finite(name, value)
+        if value <= 0:
+            raise ValueError(f"{name} must be > 0, got {value!r}")
+    _check_finite("x_center_m", x_center_m)
+    if not isinstance(n_strips, Integral) or isinstance(n_strips, bool) or n_strips < 1:
+        raise ValueError(f"n_strips must be an integer >= 1, got {n_strips!r}")
+    dx = length_m / n_strips
+    strip_x = x_center_m + (np.arange(n_strips) + 0.5) * dx - 0.5 * length_m
+    strip_volume = np.full(n_strips, 0.25 * math.pi * diameter_m**2 * dx)
+    return strip_x, strip_volume

@@ -1,0 +1,344 @@
+"""Scenario configuration: the schema of a scenario TOML file, validated at the edge.
+
+Every section is a frozen pydantic model that forbids unknown keys; a bad file or ``--set``
+value raises :class:`ScenarioError` (a ``ValueError``) with one line naming the key, the value
+and what was expected.  Angles are degrees here (the user-facing edge), radians inside.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override that does not validate."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+PositiveFloat = Field(gt=0, allow_inf_nan=False)
+
+
+class VehicleConfig(_Section):
+    name: Literal["remus100", "remus100-stock", "remus100-paper-fins"] = "remus100"
+    fin_lift_scale: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
+    rudder_limit_deg: float = Field(13.6, gt=0, lt=60, allow_inf_nan=False)
+    rudder_rate_limit_deg_s: float = Field(40.0, gt=0, le=1000, allow_inf_nan=False)
+    note: str = ""
+
+
+class TrajectoryConfig(_Section):
+    kind: Literal["circle"] = "circle"
+    radius_m: float = Field(4.8, gt=0, le=1e4, allow_inf_nan=False)
+    centre_north_m: float = Field(0.0, allow_inf_nan=False)
+    centre_east_m: float = Field(4.8, allow_inf_nan=False)
+    start_angle_deg: float = Field(-90.0, allow_inf_nan=False)
+    clockwise: bool = True
+    cruise_speed_m_s: float = Field(1.4, gt=0, le=2.6, allow_inf_nan=False)
+    accel_m_s2: float = Field(0.2, gt=0, le=5, allow_inf_nan=False)
+    laps: int = Field(1, ge=1, le=1000)
+
+
+class CurrentConfig(_Section):
+    speed_m_s: float = Field(0.0, ge=0, le=3, allow_inf_nan=False)
+    direction_from_deg: float | None = Field(None, allow_inf_nan=False)
+    direction_to_deg: float | None = Field(None, allow_inf_nan=False)
+    model: Literal["constant", "gauss-markov"] = "constant"
+    speed_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
+    speed_noise_std: float = Field(0.0, ge=0, allow_inf_nan=False)
+    speed_min_m_s: float = Field(0.0, ge=0, allow_inf_nan=False)
+    speed_max_m_s: float = Field(1.0, gt=0, allow_inf_nan=False)
+    direction_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
+    direction_noise_std_deg: float = Field(0.0, ge=0, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _one_direction(self):
+        if self.direction_from_deg is not None and self.direction_to_deg is not None:
+            raise ValueError("give current.direction_from_deg or current.direction_to_deg, "
+                             "not both")
+        if not self.speed_min_m_s <= self.speed_m_s <= self.speed_max_m_s:
+            raise ValueError(f"current.speed_m_s={self.speed_m_s} must lie in [speed_min_m_s, "
+                             f"speed_max_m_s] = [{self.speed_min_m_s}, {self.speed_max_m_s}]")
+        return self
+
+    @property
+    def toward_deg(self) -> float:
+        """Direction the water flows toward, clockwise from north [deg]."""
+        if self.direction_to_deg is not None:
+            return self.direction_to_deg
+        if self.direction_from_deg is not None:
+            return (self.direction_from_deg + 180.0) % 360.0
+        return 0.0
+
+
+class WavesConfig(_Section):
+    spectrum: Literal["jonswap", "pierson-moskowitz", "none"] = "none"
+    sea_state: int | None = Field(None, ge=0, le=6)
+    significant_height_m: float = Field(0.0, ge=0, le=20, allow_inf_nan=False)
+    peak_period_s: float = Field(0.0, ge=0, le=30, allow_inf_nan=False)
+    gamma: float = Field(3.3, ge=1, le=7, allow_inf_nan=False)
+    direction_from_deg: float | None = Field(None, allow_inf_nan=False)
+    direction_to_deg: float | None = Field(None, allow_inf_nan=False)
+    n_components: int = Field(60, ge=1, le=2000)
+    spreading: Literal["none", "cos2"] = "none"
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.direction_from_deg is not None and self.direction_to_deg is not None:
+            raise ValueError("give waves.direction_from_deg or waves.direction_to_deg, not both")
+        if self.spectrum != "none" and self.significant_height_m > 0 and self.peak_period_s <= 0:
+            raise ValueError(f"waves.peak_period_s must be > 0 with spectrum={self.spectrum!r}, "
+                             f"got {self.peak_period_s}")
+        return self
+
+    @property
+    def toward_deg(self) -> float:
+        if self.direction_to_deg is not None:
+            return self.direction_to_deg
+        if self.direction_from_deg is not None:
+            return (self.direction_from_deg + 180.0) % 360.0
+        return 0.0
+
+
+class EnvironmentConfig(_Section):
+    depth_m: float = Field(2.0, ge=0, le=6000, allow_inf_nan=False)
+
+
+class SensorsConfig(_Section):
+    noise_std: dict[str, float] = Field(default_factory=dict)
+    bias: dict[str, float] = Field(default_factory=dict)
+
+
+class SimulationConfig(_Section):
+    controller_period_s: float = Field(0.05, gt=0, le=1, allow_inf_nan=False)
+    substeps: int = Field(2, ge=1, le=100)
+    settle_s: float = Field(1.0, ge=0, le=600, allow_inf_nan=False)
+    divergence_bound_m: float = Field(20.0, gt=0, allow_inf_nan=False)
+
+
+class ModelErrorsConfig(_Section):
+    damping: float = Field(-0.3, gt=-1, le=10, allow_inf_nan=False)
+    added_mass: float = Field(-0.3, gt=-1, le=10, allow_inf_nan=False)
+    rudder: float = Field(0.3, gt=-1, le=10, allow_inf_nan=False)
+    sway_yaw_coupling: bool = False
+
+
+class GuidanceConfig(_Section):
+    lookahead_m: float = Field(4.0, gt=0, le=1000, allow_inf_nan=False)
+    max_crab_deg: float = Field(30.0, gt=0, lt=90, allow_inf_nan=False)
+    fade_start_m_s: float = Field(0.3, gt=0, allow_inf_nan=False)
+    fade_speed_m_s: float = Field(1.0, gt=0, allow_inf_nan=False)
+    current_filter_s: float = Field(3.0, gt=0, allow_inf_nan=False)
+    drift_filter_s: float = Field(1.0, gt=0, allow_inf_nan=False)
+    current_compensation: bool = True
+    drift_compensation: bool = True
+
+
+class LSSVMConfig(_Section):
+    n_train: int = Field(300, ge=2, le=20000)
+    n_test: int = Field(200, ge=1, le=20000)
+    speed_v_saturation: float = Field(1.0, gt=0, allow_inf_nan=False)
+    heading_v_saturation: float = Field(3.0, gt=0, allow_inf_nan=False)
+
+
+class AdaptationConfig(_Section):
+    law: Literal["paper"] = "paper"
+    speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
+    heading_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
+    speed_dead_zone: float = Field(0.02, ge=0, allow_inf_nan=False)
+    heading_dead_zone: float = Field(0.02, ge=0, allow_inf_nan=False)
+
+
+class PIDConfig(_Section):
+    kp: float = Field(1.2, ge=0, allow_inf_nan=False)
+    ki: float = Field(0.15, ge=0, allow_inf_nan=False)
+    kd: float = Field(0.8, ge=0, allow_inf_nan=False)
+    kp_u: float = Field(120.0, ge=0, allow_inf_nan=False)
+    ki_u: float = Field(40.0, ge=0, allow_inf_nan=False)
+    k_along: float = Field(0.6, ge=0, allow_inf_nan=False)
+
+
+CONTROLLER_NAMES = ("di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm", "pid")
+
+
+class ControllerConfig(_Section):
+    name: Literal["di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm", "pid"] = "adaptive-lssvm"
+    speed_natural_frequency: float = Field(3.0, gt=0, le=100, allow_inf_nan=False)
+    heading_natural_frequency: float = Field(3.5, gt=0, le=100, allow_inf_nan=False)
+    damping_ratio: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
+    hedging: bool = True
+    min_inversion_speed_m_s: float = Field(0.3, gt=0, le=3, allow_inf_nan=False)
+    model_errors: ModelErrorsConfig = ModelErrorsConfig()
+    guidance: GuidanceConfig = GuidanceConfig()
+    lssvm: LSSVMConfig = LSSVMConfig()
+    adaptation: AdaptationConfig = AdaptationConfig()
+    pid: PIDConfig = PIDConfig()
+
+
+class Scenario(_Section):
+    """A whole scenario. ``Scenario.model_validate(dict)`` or :func:`load_scenario`."""
+
+    name: str = Field("scenario", min_length=1, max_length=200)
+    description: str = ""
+    seed: int = Field(1, ge=0, le=2**63 - 1)
+    vehicle: VehicleConfig = VehicleConfig()
+    trajectory: TrajectoryConfig = TrajectoryConfig()
+    current: CurrentConfig = CurrentConfig()
+    waves: WavesConfig = WavesConfig()
+    environment: EnvironmentConfig = EnvironmentConfig()
+    sensors: SensorsConfig = SensorsConfig()
+    simulation: SimulationConfig = SimulationConfig()
+    controller: ControllerConfig = ControllerConfig()
+
+    @field_validator("name")
+    @classmethod
+    def _name_ok(cls, v: str) -> str:
+        if any(c in v for c in "/\\\0"):
+            raise ValueError(f"name must not contain path separators, got {v!r}")
+        return v
+
+
+# ----- loading ---------------------------------------------------------------------------------
+def _format_error(exc: ValidationError, source: str) -> str:
+    parts = []
+    for err in exc.errors()[:3]:
+        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "extra_forbidden":
+            parts.append(f"unknown key {loc!r}")
+        elif "input" in err and err["type"] not in ("missing",) and not isinstance(
+                err["input"], dict):
+            parts.append(f"{loc}={err['input']!r}: {msg}")
+        else:
+            parts.append(f"{loc}: {msg}")
+    more = len(exc.errors()) - 3
+    tail = f" (and {more} more)" if more > 0 else ""
+    return f"invalid scenario {source}: " + "; ".join(parts) + tail
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenario files shipped in the package."""
+    return sorted(p.name[:-5] for p in resources.files("auvtrack.scenarios").iterdir()
+                  if p.name.endswith(".toml"))
+
+
+def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:
+    """The raw TOML table of a shipped scenario name or a path, and a label for messages."""
+    text = None
+    if name_or_path in shipped_scenarios():
+        text = resources.files("auvtrack.scenarios").joinpath(name_or_path + ".toml").read_text()
+        label = name_or_path
+    else:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ScenarioError(f"scenario {name_or_path!r} is neither a shipped scenario "
+                                f"({', '.join(shipped_scenarios())}) nor a file")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError(f"cannot read scenario file {str(path)!r}: {exc}") from None
+        label = str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"scenario {label!r} is not valid TOML: {exc}") from None
+    return data, label
+
+
+def parse_override(item: str) -> tuple[list[str], Any]:
+    """``KEY=VALUE`` with a dotted KEY; VALUE is read as a TOML value, else as a string."""
+    if not isinstance(item, str) or "=" not in item:
+        raise ScenarioError(f"--set expects KEY=VALUE, got {item!r}")
+    key, raw = item.split("=", 1)
+    key = key.strip()
+    parts = key.split(".")
+    if not key or any(not p.strip() or not all(c.isalnum() or c in "_-" for c in p)
+                      for p in parts):
+        raise ScenarioError(f"--set key must be a dotted path like current.speed_m_s, got {key!r}")
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return parts, value
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str] | None) -> dict[str, Any]:
+    import copy
+
+    out = copy.deepcopy(data)
+    for item in overrides or []:
+        parts, value = parse_override(item)
+        node = out
+        for p in parts[:-1]:
+            nxt = node.get(p)
+            if nxt is None:
+                nxt = node[p] = {}
+            if not isinstance(nxt, dict):
+                raise ScenarioError(f"--set {'.'.join(parts)}: {p!r} is a value, not a section")
+            node = nxt
+        node[parts[-1]] = value
+    return out
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "") -> Scenario:
+    try:
+        sc = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(_format_error(exc, repr(source) if source else "")) from None
+    _cross_checks(sc)
+    return sc
+
+
+def _cross_checks(sc: Scenario) -> None:
+    sim = sc.simulation
+    g = sc.controller.guidance
+    if g.fade_start_m_s >= g.fade_speed_m_s:
+        raise ScenarioError(f"controller.guidance.fade_start_m_s={g.fade_start_m_s} must be below "
+                            f"controller.guidance.fade_speed_m_s={g.fade_speed_m_s}")
+    for key in ("noise_std", "bias"):
+        from auvtrack.simulation.sensors import MEASUREMENT_LABELS
+
+        for sig, v in getattr(sc.sensors, key).items():
+            if sig not in MEASUREMENT_LABELS:
+                raise ScenarioError(f"unknown key 'sensors.{key}.{sig}': expected one of "
+                                    f"{', '.join(MEASUREMENT_LABELS)}")
+            if not math.isfinite(v) or (key == "noise_std" and v < 0):
+                raise ScenarioError(f"sensors.{key}.{sig}={v!r}: expected a finite number"
+                                    + (" >= 0" if key == "noise_std" else ""))
+    if sim.controller_period_s / sim.substeps < 1e-4:
+        raise ScenarioError(f"simulation.controller_period_s / substeps = "
+                            f"{sim.controller_period_s / sim.substeps:g} s is below 0.1 ms")
+    ls = sc.controller.lssvm
+    if sc.controller.name in ("adaptive-lssvm", "di-pd-lssvm-frozen"):
+        from auvtrack.guidance.trajectory import Trajectory
+
+        t = sc.trajectory
+        traj = Trajectory.circle(t.radius_m, (t.centre_north_m, t.centre_east_m),
+                                 t.cruise_speed_m_s, t.accel_m_s2, t.start_angle_deg, t.clockwise,
+                                 t.laps)
+        n_samples = int((traj.duration + sim.settle_s) / sim.controller_period_s)
+        if ls.n_train + ls.n_test > n_samples:
+            raise ScenarioError(f"controller.lssvm.n_train + n_test = {ls.n_train + ls.n_test} "
+                                f"exceeds the {n_samples} samples of the data-collection run")
+
+
+def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scenario:
+    """Load a shipped scenario by name, or a TOML file, with ``--set`` style overrides.
+
+    Examples
+    --------
+    >>> sc = load_scenario("paper", ["current.speed_m_s=0.3"])
+    >>> sc.current.speed_m_s
+    0.3
+    """
+    data, label = read_scenario_dict(name_or_path)
+    return scenario_from_dict(apply_overrides(data, overrides), label)

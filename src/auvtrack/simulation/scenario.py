@@ -1,0 +1,267 @@
+"""Build and run a scenario: environment realisation, offline training, closed loop, metrics.
+
+Random streams: the scenario seed feeds one ``numpy.random.SeedSequence``, whose children are,
+in order, the evaluation run's current, waves and sensors, the data-collection run's current,
+waves and sensors, and the train/test split.  Every controller in a comparison sees the same
+evaluation realisation and the same sensor noise.  The data-collection run (DI + PD without
+compensation, on the same scenario) uses its own wave realisation, so the LSSVM is never tested
+on the waves it was trained on.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from auvtrack.control.adaptive import PaperLaw
+from auvtrack.control.controllers import ChannelDesign, DIController, PIDController, PIDGains
+from auvtrack.control.nominal import ModelErrors, NominalModel
+from auvtrack.control.reference_model import ChannelGains
+from auvtrack.control.training import TrainingReport, channel_dataset, train_element
+from auvtrack.environment import CurrentParams, WaveParams, realise_current, realise_waves
+from auvtrack.guidance.outer_loop import GuidanceParams
+from auvtrack.guidance.trajectory import Trajectory
+from auvtrack.scenarios.config import CONTROLLER_NAMES, Scenario
+from auvtrack.simulation.loop import simulate
+from auvtrack.simulation.plant import Plant
+from auvtrack.simulation.result import SimulationResult
+from auvtrack.simulation.sensors import SensorParams
+from auvtrack.vehicles.remus100 import Remus100Params, get_vehicle
+
+STREAMS = ("current", "waves", "sensors", "collect_current", "collect_waves", "collect_sensors",
+           "split")
+
+
+def rngs(seed: int) -> dict[str, np.random.Generator]:
+    children = np.random.SeedSequence(seed).spawn(len(STREAMS))
+    return {name: np.random.default_rng(c) for name, c in zip(STREAMS, children, strict=True)}
+
+
+def vehicle_of(sc: Scenario) -> Remus100Params:
+    from dataclasses import replace
+
+    v = sc.vehicle
+    p = get_vehicle(v.name, v.fin_lift_scale, v.rudder_limit_deg)
+    return replace(p, rudder_rate_limit_deg_s=v.rudder_rate_limit_deg_s)
+
+
+def trajectory_of(sc: Scenario) -> Trajectory:
+    t = sc.trajectory
+    return Trajectory.circle(t.radius_m, (t.centre_north_m, t.centre_east_m), t.cruise_speed_m_s,
+                             t.accel_m_s2, t.start_angle_deg, t.clockwise, t.laps)
+
+
+def duration_of(sc: Scenario) -> float:
+    return trajectory_of(sc).duration + sc.simulation.settle_s
+
+
+def make_plant(sc: Scenario, rng_current, rng_waves, duration: float) -> Plant:
+    c = sc.current
+    cp = CurrentParams(speed_m_s=c.speed_m_s, direction_to_deg=c.toward_deg, model=c.model,
+                       speed_time_constant_s=c.speed_time_constant_s,
+                       speed_noise_std=c.speed_noise_std, speed_min_m_s=c.speed_min_m_s,
+                       speed_max_m_s=c.speed_max_m_s,
+                       direction_time_constant_s=c.direction_time_constant_s,
+                       direction_noise_std_deg=c.direction_noise_std_deg)
+    current = realise_current(cp, duration + 1.0, 0.5, rng_current) if c.speed_m_s > 0 or \
+        c.model != "constant" else None
+    w = sc.waves
+    waves = None
+    if w.spectrum != "none" and w.significant_height_m > 0:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            wp = WaveParams(w.spectrum, w.significant_height_m, w.peak_period_s, w.gamma,
+                            w.toward_deg, w.n_components, spreading=w.spreading)
+        waves = realise_waves(wp, rng_waves)
+    return Plant(vehicle_of(sc), current=current, waves=waves, depth_m=sc.environment.depth_m)
+
+
+def initial_state(sc: Scenario) -> np.ndarray:
+    """At rest in the water at the start of the path, heading along it."""
+    traj = trajectory_of(sc)
+    d = traj.at(0.0)
+    x0 = np.zeros(8)
+    x0[0], x0[1], x0[2] = d.north, d.east, d.heading
+    return x0
+
+
+def sensors_of(sc: Scenario) -> SensorParams:
+    return SensorParams(noise_std=dict(sc.sensors.noise_std), bias=dict(sc.sensors.bias))
+
+
+def _base_parts(sc: Scenario):
+    c = sc.controller
+    p = vehicle_of(sc)
+    e = c.model_errors
+    nominal = NominalModel.from_vehicle(p, ModelErrors(e.damping, e.added_mass, e.rudder,
+                                                       e.sway_yaw_coupling),
+                                        c.min_inversion_speed_m_s)
+    g = c.guidance
+    guidance = GuidanceParams(g.lookahead_m, g.max_crab_deg, g.fade_start_m_s, g.fade_speed_m_s,
+                              g.current_filter_s, g.drift_filter_s, g.current_compensation,
+                              g.drift_compensation)
+    gs = ChannelGains.from_frequency(c.speed_natural_frequency, c.damping_ratio)
+    gp = ChannelGains.from_frequency(c.heading_natural_frequency, c.damping_ratio)
+    return nominal, guidance, gs, gp
+
+
+def make_law(sc: Scenario, channel: str, gains: ChannelGains):
+    a = sc.controller.adaptation
+    gamma = a.speed_gamma if channel == "speed" else a.heading_gamma
+    dz = a.speed_dead_zone if channel == "speed" else a.heading_dead_zone
+    if a.law == "paper":
+        return PaperLaw(gamma, dz, gains)
+    raise ValueError(f"controller.adaptation.law must be 'paper', got {a.law!r}")
+
+
+def make_controller(sc: Scenario, name: str, elements: dict | None = None):
+    """One of ``CONTROLLER_NAMES`` for this scenario (LSSVM ones need ``elements``)."""
+    if name not in CONTROLLER_NAMES:
+        raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
+    nominal, guidance, gs, gp = _base_parts(sc)
+    traj = trajectory_of(sc)
+    period = sc.simulation.controller_period_s
+    ls = sc.controller.lssvm
+    if name == "pid":
+        k = sc.controller.pid
+        return PIDController(traj, guidance, nominal, PIDGains(k.kp, k.ki, k.kd, k.kp_u, k.ki_u,
+                                                               k.k_along), period)
+    if name == "di-pd":
+        return DIController(traj, guidance, nominal, ChannelDesign(gs, v_saturation=ls.speed_v_saturation),
+                            ChannelDesign(gp, v_saturation=ls.heading_v_saturation), period,
+                            sc.controller.hedging, name)
+    if not elements:
+        raise ValueError(f"controller {name!r} needs the offline-trained LSSVM elements")
+    adaptive = name == "adaptive-lssvm"
+    return DIController(
+        traj, guidance, nominal,
+        ChannelDesign(gs, elements["speed"], make_law(sc, "speed", gs) if adaptive else None,
+                      ls.speed_v_saturation),
+        ChannelDesign(gp, elements["heading"], make_law(sc, "heading", gp) if adaptive else None,
+                      ls.heading_v_saturation),
+        period, sc.controller.hedging, name)
+
+
+@dataclass
+class ScenarioOutcome:
+    """Everything one scenario run produced."""
+
+    scenario: Scenario
+    seed: int
+    results: dict[str, SimulationResult]
+    metrics: dict[str, dict[str, Any]]
+    training: dict[str, TrainingReport] = field(default_factory=dict)
+    collection: SimulationResult | None = None
+    envelope: dict[str, Any] = field(default_factory=dict)
+    models: dict[str, Any] = field(default_factory=dict)
+
+
+def envelope_check(sc: Scenario) -> dict[str, Any]:
+    """Steady-turn envelope of the scenario's circle, from the steady-state equations."""
+    from auvtrack.vehicles.envelope import envelope
+
+    t = sc.trajectory
+    radius = t.radius_m if t.clockwise else -t.radius_m
+    try:
+        res = envelope(vehicle_of(sc), radius, t.cruise_speed_m_s).to_dict()
+    except ValueError as exc:
+        res = {"feasible": False, "reasons": [str(exc)]}
+    if sc.current.speed_m_s > 0:
+        # water-relative speed varies around the lap; the slowest part of the lap is hardest
+        slow = t.cruise_speed_m_s - sc.current.speed_m_s
+        if slow > 0.25:
+            r_w = radius * slow / t.cruise_speed_m_s  # same yaw rate at the lower speed
+            try:
+                res_w = envelope(vehicle_of(sc), r_w, slow).to_dict()
+                res["with_current_worst_case"] = {
+                    "water_speed_m_s": slow, "water_relative_radius_m": abs(r_w),
+                    "required_rudder_deg": res_w.get("required_rudder_deg"),
+                    "feasible": res_w.get("feasible")}
+            except ValueError as exc:
+                res["with_current_worst_case"] = {"feasible": False, "reasons": [str(exc)]}
+    return res
+
+
+def collect_and_train(sc: Scenario, streams: dict, progress=None):
+    """The data-collection run (DI + PD) and the offline fit of both channels."""
+    duration = duration_of(sc)
+    plant = make_plant(sc, streams["collect_current"], streams["collect_waves"], duration)
+    ctrl = make_controller(sc, "di-pd")
+    res = simulate(plant, ctrl, initial_state(sc), duration, sc.simulation.controller_period_s,
+                   sc.simulation.substeps, sensors_of(sc), streams["collect_sensors"],
+                   config={"purpose": "data collection"})
+    if res.status != "ok":
+        raise ValueError(f"the data-collection run failed: {res.message}")
+    ls = sc.controller.lssvm
+    elements, reports, models = {}, {}, {}
+    for ch, vsat in (("speed", ls.speed_v_saturation), ("heading", ls.heading_v_saturation)):
+        X, y = channel_dataset(res, ch)
+        el, rep, model = train_element(X, y, streams["split"], ch, vsat, ls.n_train, ls.n_test)
+        elements[ch], reports[ch], models[ch] = el, rep, model
+        if progress:
+            progress(f"offline LSSVM {ch}: C={rep.C:.3g} sigma={rep.sigma:.3g} "
+                     f"train RMSE={rep.train_rmse:.4g} test RMSE={rep.test_rmse:.4g}")
+    return res, elements, reports, models
+
+
+def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, ...] | None = None,
+                 progress=None) -> ScenarioOutcome:
+    """Run a scenario for one or several controllers on the same seed.
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> out = run_scenario(load_scenario("paper"), controllers=("di-pd",))  # doctest: +SKIP
+    """
+    from auvtrack.analysis.metrics import compute_metrics
+
+    seed = sc.seed if seed is None else int(seed)
+    if seed < 0:
+        raise ValueError(f"seed must be >= 0, got {seed}")
+    controllers = controllers or (sc.controller.name,)
+    for name in controllers:
+        if name not in CONTROLLER_NAMES:
+            raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
+    streams = rngs(seed)
+    env = envelope_check(sc)
+    if progress and not env.get("feasible", False):
+        progress("warning: the path is beyond the vehicle's steady-turn envelope: "
+                 + "; ".join(env.get("reasons", [])))
+    duration = duration_of(sc)
+    plant = make_plant(sc, streams["current"], streams["waves"], duration)
+    sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
+    collection, elements, reports, models = None, None, {}, {}
+    if any(n in ("adaptive-lssvm", "di-pd-lssvm-frozen") for n in controllers):
+        collection, elements, reports, models = collect_and_train(sc, streams, progress)
+    traj = trajectory_of(sc)
+    results, metrics = {}, {}
+    for name in controllers:
+        ctrl = make_controller(sc, name, elements)
+        res = simulate(plant, ctrl, initial_state(sc), duration, sc.simulation.controller_period_s,
+                       sc.simulation.substeps, sensors_of(sc),
+                       np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
+                       traj.position, config={"scenario": sc.model_dump(mode="json"),
+                                              "controller": name, "seed": seed},
+                       seed=seed)
+        results[name] = res
+        m = compute_metrics(res, traj, sc)
+        m["seed"] = seed
+        m["envelope"] = env
+        m["controller"] = name
+        for ch, rep in reports.items():
+            m[f"lssvm_train_rmse_{ch}"] = rep.train_rmse
+            m[f"lssvm_test_rmse_{ch}"] = rep.test_rmse
+        metrics[name] = m
+        if progress:
+            progress(f"{name}: max|e_x|={m['max_abs_error_x_m']:.3f} m "
+                     f"max|e_y|={m['max_abs_error_y_m']:.3f} m "
+                     f"cruise RMS={m['rms_position_error_cruise_m']:.3f} m ({res.status})")
+    return ScenarioOutcome(sc, seed, results, metrics, reports, collection, env, models)
+
+
+def _isfinite(x) -> bool:
+    return isinstance(x, float) and math.isfinite(x)
