@@ -55,6 +55,7 @@ class DIState:
     psi: float  # unwrapped heading
     w_s: np.ndarray | None
     w_psi: np.ndarray | None
+    y_filtered: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,10 @@ class DIController:
     speed, heading : ChannelDesign
     period : float
         Controller period [s] (the reference model is discretised for it).
+    wave_filter_s : float
+        Time constant [s] of a first-order low-pass on the measurements the controller uses
+        (0: off). Wave-frequency motion (about 2.5 rad/s at sea state 2) is what the vehicle
+        should ride, not fight with rudder and propeller.
     hedging : bool
         Pseudo-control hedging: the reference model is moved by v - v_ach, the part of the
         pseudo-control the modified inversion could not deliver, so neither the PD nor the
@@ -125,6 +130,7 @@ class DIController:
     period: float
     hedging: bool = True
     name: str = "adaptive-lssvm"
+    wave_filter_s: float = 0.0
     output_labels: tuple[str, ...] = DI_OUTPUT_LABELS
     output_units: tuple[str, ...] = DI_OUTPUT_UNITS
     _ref_s: ReferenceModel = field(init=False, repr=False, default=None)  # type: ignore
@@ -141,12 +147,21 @@ class DIController:
         ref = guidance_references(t0, y0, self.trajectory, self.guidance, gs, self.period)
         w_s = None if self.speed.element is None else self.speed.element.weights0.copy()
         w_psi = None if self.heading.element is None else self.heading.element.weights0.copy()
+        yf = np.array(y0, dtype=float)
+        yf[2] = psi0
         return DIState(guidance=gs, xm_s=(ref.s_vehicle, ref.s_rate_vehicle), xm_psi=(psi0, y0[5]),
-                       psi=psi0, w_s=w_s, w_psi=w_psi)
+                       psi=psi0, w_s=w_s, w_psi=w_psi, y_filtered=yf)
 
     def update(self, t: float, y: np.ndarray, st: DIState):
-        ref = guidance_references(t, y, self.trajectory, self.guidance, st.guidance, self.period)
         psi = st.psi + wrap_pi(y[2] - st.psi)
+        yf = st.y_filtered
+        if self.wave_filter_s > 0 and yf is not None:
+            yu = np.array(y, dtype=float)
+            yu[2] = psi
+            yf = yf + min(1.0, self.period / self.wave_filter_s) * (yu - yf)
+            y = yf
+            psi = float(yf[2])
+        ref = guidance_references(t, y, self.trajectory, self.guidance, st.guidance, self.period)
         u, v, r = y[3], y[4], y[5]
         # speed channel
         rs = self._ref_s.shaped_input(ref.s_ref, ref.s_rate_ref, ref.s_accel_ref)
@@ -166,7 +181,9 @@ class DIController:
         hs = (vs - vach_s) if self.hedging else 0.0
         hp = (vp - vach_p) if self.hedging else 0.0
         new = DIState(guidance=st.guidance, xm_s=self._ref_s.step(st.xm_s, rs, hs),
-                      xm_psi=self._ref_psi.step(st.xm_psi, rp, hp), psi=psi, w_s=w_s, w_psi=w_psi)
+                      xm_psi=self._ref_psi.step(st.xm_psi, rp, hp), psi=st.psi + wrap_pi(
+                           float(y[2]) - st.psi) if self.wave_filter_s <= 0 else psi,
+                       w_s=w_s, w_psi=w_psi, y_filtered=yf)
         d = self.trajectory.at(t)
         out = np.array([
             ref.s_vehicle, ref.s_rate_vehicle, ref.s_ref, st.xm_s[0], st.xm_s[1], es, eds, vs,

@@ -175,6 +175,7 @@ class ControllerConfig(_Section):
     heading_natural_frequency: float = Field(3.5, gt=0, le=100, allow_inf_nan=False)
     damping_ratio: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
     hedging: bool = True
+    wave_filter_s: float = Field(0.0, ge=0, le=10, allow_inf_nan=False)
     min_inversion_speed_m_s: float = Field(0.3, gt=0, le=3, allow_inf_nan=False)
     model_errors: ModelErrorsConfig = ModelErrorsConfig()
     guidance: GuidanceConfig = GuidanceConfig()

@@ -133,7 +133,7 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
     if name == "di-pd":
         return DIController(traj, guidance, nominal, ChannelDesign(gs, v_saturation=ls.speed_v_saturation),
                             ChannelDesign(gp, v_saturation=ls.heading_v_saturation), period,
-                            sc.controller.hedging, name)
+                            sc.controller.hedging, name, sc.controller.wave_filter_s)
     if not elements:
         raise ValueError(f"controller {name!r} needs the offline-trained LSSVM elements")
     adaptive = name == "adaptive-lssvm"
@@ -143,7 +143,7 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
                       ls.speed_v_saturation),
         ChannelDesign(gp, elements["heading"], make_law(sc, "heading", gp) if adaptive else None,
                       ls.heading_v_saturation),
-        period, sc.controller.hedging, name)
+        period, sc.controller.hedging, name, sc.controller.wave_filter_s)
 
 
 @dataclass
@@ -255,6 +255,9 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         for ch, rep in reports.items():
             m[f"lssvm_train_rmse_{ch}"] = rep.train_rmse
             m[f"lssvm_test_rmse_{ch}"] = rep.test_rmse
+            m[f"lssvm_target_std_{ch}"] = rep.target_std
+            m[f"lssvm_C_{ch}"] = rep.C
+            m[f"lssvm_sigma_{ch}"] = rep.sigma
         metrics[name] = m
         if progress:
             progress(f"{name}: max|e_x|={m['max_abs_error_x_m']:.3f} m "

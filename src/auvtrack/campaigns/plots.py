@@ -1,0 +1,114 @@
+"""Campaign figures: error ECDFs per controller, error against each varied parameter, worst runs."""
+
+from __future__ import annotations
+
+import io
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from auvtrack.campaigns.runner import ERROR_METRICS
+from auvtrack.campaigns.spec import CampaignSpec
+
+METRIC_LABELS = {
+    "max_abs_error_x_m": "max |e_x| (north) [m]",
+    "max_abs_error_y_m": "max |e_y| (east) [m]",
+    "rms_position_error_cruise_m": "RMS position error at cruise [m]",
+    "max_position_error_m": "max position error [m]",
+}
+_UNITS = (("_m_s2", "m/s²"), ("_m_s", "m/s"), ("_deg_s", "deg/s"), ("_deg", "deg"),
+          ("_rpm", "rpm"), ("_m", "m"), ("_s", "s"), ("_hz", "Hz"))
+
+
+def parameter_label(key: str) -> str:
+    """Axis label of a dotted scenario parameter, with its unit read from the name."""
+    for suffix, unit in _UNITS:
+        if key.endswith(suffix):
+            return f"{key} [{unit}]"
+    if ".model_errors." in f".{key}":
+        return f"{key} (relative error) [-]"
+    return f"{key} [-]"
+
+
+def _save(fig, path: Path) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "wb") as f:
+        f.write(buf.getvalue())
+    os.replace(tmp, path)
+    return path
+
+
+def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
+    """Write ``ecdf.png``, ``error_vs_<parameter>.png`` and ``worst_runs.png`` into ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    files = []
+    ok = df[df["status"] == "ok"]
+    ctrls = spec.controllers
+    colors = {c: f"C{i}" for i, c in enumerate(ctrls)}
+
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    for ax, m in zip(axes.flat, ERROR_METRICS):
+        for c in ctrls:
+            v = np.sort(ok[ok["controller"] == c][m].to_numpy(dtype=float))
+            n_all = int((df["controller"] == c).sum())
+            if len(v):
+                y = np.arange(1, len(v) + 1) / n_all  # failed runs keep the curve below 1
+                ax.step(np.r_[v[0], v], np.r_[0.0, y], where="post", color=colors[c],
+                        label=f"{c} ({len(v)}/{n_all} ok)")
+        ax.set_xlabel(METRIC_LABELS[m])
+        ax.set_ylabel("fraction of runs [-]")
+        ax.set_ylim(0, 1.02)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right")
+    fig.suptitle(f"{spec.name}: ECDF of the tracking errors over {spec.runs} runs")
+    fig.tight_layout()
+    files.append(_save(fig, out / "ecdf.png"))
+    plt.close(fig)
+
+    for key in spec.varied_parameters:
+        fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+        for ax, m in zip(axes.flat, ERROR_METRICS):
+            for c in ctrls:
+                sub = ok[ok["controller"] == c]
+                ax.scatter(sub[key], sub[m], s=18, alpha=0.8, color=colors[c], label=c)
+            ax.set_xlabel(parameter_label(key))
+            ax.set_ylabel(METRIC_LABELS[m])
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8)
+        fig.suptitle(f"{spec.name}: tracking error against {key} (successful runs)")
+        fig.tight_layout()
+        safe = key.replace(".", "_")
+        files.append(_save(fig, out / f"error_vs_{safe}.png"))
+        plt.close(fig)
+
+    n_show = 10
+    fig, axes = plt.subplots(1, len(ctrls), figsize=(5 * len(ctrls), 0.45 * n_show + 2.2),
+                             squeeze=False)
+    m = "max_position_error_m"
+    for ax, c in zip(axes.flat, ctrls):
+        sub = df[df["controller"] == c].copy()
+        good = sub[sub["status"] == "ok"].sort_values(m, ascending=False).head(n_show)
+        bad = sub[sub["status"] != "ok"]
+        ax.barh([f"run {int(r)}" for r in good["run"]][::-1], good[m].to_numpy()[::-1],
+                color=colors[c])
+        ax.set_xlabel(METRIC_LABELS[m])
+        ax.set_ylabel("campaign run")
+        note = ("not ok: " + ", ".join(f"run {int(r)} ({s})" for r, s in
+                                       zip(bad["run"], bad["status"]))[:90]) if len(bad) else ""
+        ax.set_title(f"{c}: worst {len(good)} successful runs" + (f"\n{note}" if note else ""),
+                     fontsize=9)
+        ax.grid(True, axis="x", alpha=0.3)
+    fig.suptitle(f"{spec.name}: worst runs (replay one with `auvtrack replay DIR --run K`)")
+    fig.tight_layout()
+    files.append(_save(fig, out / "worst_runs.png"))
+    plt.close(fig)
+    return files

@@ -1,0 +1,51 @@
+"""``auvtrack campaign CAMPAIGN --out DIR``: a Monte Carlo campaign, resumable, on any executor."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("campaign", help="run (or resume) a Monte Carlo campaign",
+                       description="Run a campaign file's runs on local processes or Dask, "
+                       "streaming rows to DIR/results.csv; the same command on the same DIR "
+                       "resumes and skips the runs already complete.")
+    p.add_argument("campaign", help="a shipped campaign name (e.g. paper-mc) or a TOML file")
+    p.add_argument("--out", type=Path, default=None,
+                   help="campaign folder (default auvtrack-out/campaign-NAME)")
+    p.add_argument("--executor", choices=("local", "dask", "serial"), default="local",
+                   help="local processes (default), a Dask cluster, or this process")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--local-workers", type=int, default=None, metavar="N",
+                   help="start a loopback Dask LocalCluster with N single-thread workers")
+    p.add_argument("--max-runs", type=int, default=None, metavar="N",
+                   help="execute at most N new runs now (resume later with the same command)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from auvtrack.campaigns.executors import make_executor
+    from auvtrack.campaigns.runner import run_campaign
+    from auvtrack.campaigns.spec import load_campaign
+
+    spec = load_campaign(args.campaign)
+    if args.executor != "dask" and (args.scheduler or args.local_workers is not None):
+        raise ValueError("--scheduler and --local-workers need --executor dask")
+    if args.executor != "local" and args.workers is not None:
+        raise ValueError("--workers applies to --executor local only")
+    out = args.out if args.out is not None else Path("auvtrack-out") / f"campaign-{spec.name}"
+    executor = make_executor(args.executor, args.workers, args.scheduler, args.local_workers)
+    res = run_campaign(spec, out, executor, max_runs=args.max_runs, quiet=args.quiet,
+                       figures=not args.no_figures)
+    print(f"auvtrack campaign {spec.name}: {res.n_complete}/{res.n_runs} runs complete "
+          f"({res.n_skipped} already done) in {out}")
+    if res.complete:
+        print(res.summary)
+    else:
+        print("incomplete: run the same command again to resume")
+    return 0
