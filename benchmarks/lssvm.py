@@ -229,7 +229,7 @@ def main(argv=None):
         print(f"noise variance {tuned['test_noise_variance']}):")
         print(f"{'method':<34} {'time [s]':>9} {'test MSE':>10} {'C':>10} {'sigma':>8}")
         print(
-            f"{'tune, LOO (min of %d)' % args.repeats:<34} {tuned['tune_loo_s']:>9.2f} "
+            f"{f'tune, LOO (min of {args.repeats})':<34} {tuned['tune_loo_s']:>9.2f} "
             f"{tuned['tune_loo_test_mse']:>10.5f} {tuned['tune_loo_C']:>10.4g} "
             f"{tuned['tune_loo_sigma']:>8.4g}"
         )

@@ -98,7 +98,7 @@ class DaskExecutor:
         if not tasks:
             return
         futures = [self.client.submit(fn, t, pure=False) for t in tasks]
-        owner = {f.key: t for f, t in zip(futures, tasks)}
+        owner = {f.key: t for f, t in zip(futures, tasks, strict=True)}
         try:
             for fut in dask_completed(futures):
                 try:

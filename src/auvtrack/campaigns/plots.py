@@ -56,7 +56,7 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
     colors = {c: f"C{i}" for i, c in enumerate(ctrls)}
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
-    for ax, m in zip(axes.flat, ERROR_METRICS):
+    for ax, m in zip(axes.flat, ERROR_METRICS, strict=True):
         for c in ctrls:
             v = np.sort(ok[ok["controller"] == c][m].to_numpy(dtype=float))
             n_all = int((df["controller"] == c).sum())
@@ -76,7 +76,7 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
 
     for key in spec.varied_parameters:
         fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
-        for ax, m in zip(axes.flat, ERROR_METRICS):
+        for ax, m in zip(axes.flat, ERROR_METRICS, strict=True):
             for c in ctrls:
                 sub = ok[ok["controller"] == c]
                 ax.scatter(sub[key], sub[m], s=18, alpha=0.8, color=colors[c], label=c)
@@ -94,7 +94,7 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
     fig, axes = plt.subplots(1, len(ctrls), figsize=(5 * len(ctrls), 0.45 * n_show + 2.2),
                              squeeze=False)
     m = "max_position_error_m"
-    for ax, c in zip(axes.flat, ctrls):
+    for ax, c in zip(axes.flat, ctrls, strict=True):
         sub = df[df["controller"] == c].copy()
         good = sub[sub["status"] == "ok"].sort_values(m, ascending=False).head(n_show)
         bad = sub[sub["status"] != "ok"]
@@ -103,7 +103,7 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
         ax.set_xlabel(METRIC_LABELS[m])
         ax.set_ylabel("campaign run")
         note = ("not ok: " + ", ".join(f"run {int(r)} ({s})" for r, s in
-                                       zip(bad["run"], bad["status"]))[:90]) if len(bad) else ""
+                                       zip(bad["run"], bad["status"], strict=True))[:90]) if len(bad) else ""
         ax.set_title(f"{c}: worst {len(good)} successful runs" + (f"\n{note}" if note else ""),
                      fontsize=9)
         ax.grid(True, axis="x", alpha=0.3)

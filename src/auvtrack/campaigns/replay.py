@@ -65,7 +65,7 @@ def replay_run(folder: Path, k: int, out: Path, figures: bool = True) -> Replay:
         if old is None:
             rep.mismatches.append(f"{c}: no campaign row")
             continue
-        for col, a, b in zip(cols, row, old):
+        for col, a, b in zip(cols, row, old, strict=True):
             rep.n_compared += 1
             if a != b:
                 rep.mismatches.append(f"{c}.{col}: replay {a} vs campaign {b}")

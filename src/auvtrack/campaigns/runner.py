@@ -210,8 +210,9 @@ def read_results(out: Path):
     """``DIR/results.csv`` as a :class:`pandas.DataFrame`, floats read back exactly."""
     import pandas as pd
 
-    return pd.read_csv(Path(out) / "results.csv", float_precision="round_trip",
-                       keep_default_na=False, na_values=[""])
+    # pandas >= 3 parses floats exactly by default and deprecates the option
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    return pd.read_csv(Path(out) / "results.csv", keep_default_na=False, na_values=[""], **exact)
 
 
 def _complete_runs(rows: list[list[str]], controllers: list[str]) -> dict[int, list[list[str]]]:

@@ -31,7 +31,7 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -45,7 +45,7 @@ from auvtrack.scenarios.config import (
     shipped_scenarios,
 )
 
-Scalar = Union[bool, int, float, str]
+Scalar = bool | int | float | str
 
 
 class CampaignError(ValueError):
@@ -335,7 +335,8 @@ def plan_run(spec: CampaignSpec, k: int) -> RunPlan:
     """Parameters and run seed of run ``k``, from ``SeedSequence(spec.seed).spawn(runs)[k]``."""
     if not 0 <= k < spec.runs:
         raise CampaignError(f"run index must be in 0..{spec.runs - 1}, got {k}")
-    child = np.random.SeedSequence(spec.seed).spawn(spec.runs)[k]
+    # the k-th child of SeedSequence(seed).spawn(runs), built directly (spawn is O(runs))
+    child = np.random.SeedSequence(spec.seed, spawn_key=(k,))
     params_seq, seed_seq = child.spawn(2)  # independent streams for the draws and the run seed
     rng = np.random.default_rng(params_seq)
     params = {key: dist.sample(rng, k) for key, dist in spec.parameters.items()}

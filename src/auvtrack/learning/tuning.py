@@ -80,7 +80,7 @@ def default_Cs(n=10):
     Examples
     --------
     >>> default_Cs(3).tolist()
-    [0.01, 1.0, 100.0]
+    [0.01, 10.0, 10000.0]
     """
     return np.geomspace(1e-2, 1e4, n)
 
