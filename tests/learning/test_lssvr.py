@@ -190,3 +190,13 @@ def test_init_only_stores():
 )
 def test_sklearn_estimator_checks(estimator, check):
     check(estimator)
+
+
+def test_fitted_model_does_not_alias_the_training_array(smooth_data):
+    X, y = smooth_data
+    X, X0 = X.copy(), X.copy()
+    model = LSSVR(C=10.0, sigma=0.5).fit(X, y)
+    before = model.predict(X0)
+    X += 1.0  # the caller reuses its buffer
+    np.testing.assert_array_equal(model.support_vectors_, X0)
+    np.testing.assert_array_equal(model.predict(X0), before)

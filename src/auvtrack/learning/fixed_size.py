@@ -138,7 +138,7 @@ class FixedSizeLSSVR(RegressorMixin, BaseEstimator):
             rng = check_random_state(self.random_state)
             landmarks = X[np.sort(rng.choice(n, size=m, replace=False))]
         else:
-            landmarks = X
+            landmarks = X.copy()  # never alias the caller's array (see LSSVR.fit)
         kp = (kernel, sigma, degree, coef0)
 
         lam, U = eigh(kernel_matrix(landmarks, None, *kp), check_finite=False)

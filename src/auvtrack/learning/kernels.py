@@ -22,7 +22,7 @@ KERNELS = ("rbf", "linear", "poly")
 
 # Rows per block when a Gram matrix is built block by block: the scratch block (rows x N doubles)
 # then stays around a few MiB, so the clip/exp passes run from cache instead of main memory.
-_BLOCK_ELEMENTS = 1 << 20
+_BLOCK_ELEMENTS = 1 << 19
 
 
 def check_kernel_params(kernel, sigma, degree, coef0):
@@ -227,6 +227,9 @@ def gram_lower(X, kernel="rbf", sigma=1.0, degree=3, coef0=1.0, ridge=0.0):
         P, Q = X, X
     rows = max(1, min(n, _BLOCK_ELEMENTS // max(n, 1)))
     scratch = np.empty(rows * n)
+    # Lower-triangular ones: multiplying the block's diagonal square by it zeroes that square's
+    # upper half (exact: x * 1 = x), much cheaper than fancy indexing with triu_indices.
+    tri = np.tri(rows)
     for i0 in range(0, n, rows):
         i1 = min(n, i0 + rows)
         block = scratch[: (i1 - i0) * i1].reshape(i1 - i0, i1)
@@ -235,7 +238,7 @@ def gram_lower(X, kernel="rbf", sigma=1.0, degree=3, coef0=1.0, ridge=0.0):
         # The square at the block's diagonal also got its upper half; keep that half zero so the
         # array is exactly "lower triangle, zeros above" (the factor inherits that layout).
         square = G[i0:i1, i0:i1]
-        square[np.triu_indices(i1 - i0, k=1)] = 0.0
+        np.multiply(square, tri[: i1 - i0, : i1 - i0], out=square)
     diag = np.einsum("ii->i", G)
     if kernel == "rbf":
         # Exact: K(x, x) = 1; rounding in the expanded distance would otherwise leave 1 - 1e-16.

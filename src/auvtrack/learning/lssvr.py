@@ -250,7 +250,9 @@ class LSSVR(RegressorMixin, BaseEstimator):
         G = gram_lower(X, kernel, sigma, degree, coef0, ridge=1.0 / C)
         b, alpha, factor, nu, s = solve_kkt(G, Y)
 
-        self.support_vectors_ = X
+        # validate_data hands back the caller's own array when it is already float64; copy it so
+        # that later changes to that array cannot move the fitted model's centres.
+        self.support_vectors_ = X.copy()
         if y.ndim == 1:
             self.alpha_ = alpha[:, 0]
             self.intercept_ = float(b[0])

@@ -20,7 +20,7 @@ import numbers
 
 import numpy as np
 import pandas as pd
-from scipy.linalg import eigh, solve
+from scipy.linalg import cho_factor, cho_solve, eigh
 from scipy.spatial.distance import pdist
 from sklearn.model_selection import KFold
 
@@ -114,17 +114,13 @@ def _check_cv(cv, n_samples):
 def _eigen_errors(X, Y, sigma, Cs, folds):
     """CV mean squared errors for one sigma and every C, from one eigendecomposition."""
     n, k = Y.shape
-    # Decompose Omega + mu I with mu = 1/max(C) rather than Omega itself: same eigenvectors, but
-    # an RBF Gram matrix has hundreds of eigenvalues far below 1e-300, and the Householder
-    # reduction of such a matrix runs into subnormal numbers that slow it down by 5-20x.
-    mu = 1.0 / Cs.max()
-    G = gram_lower(X, "rbf", sigma, ridge=mu)
-    # G.T is Fortran-ordered with the matrix in its upper triangle: eigh works on it in place.
+    G = gram_lower(X, "rbf", sigma)
+    # G.T is Fortran-ordered with Omega in its upper triangle: eigh works on it in place.
+    # Divide and conquer ("evd") is the fastest LAPACK driver for all eigenvectors.
     lam, V = eigh(G.T, lower=False, overwrite_a=True, check_finite=False, driver="evd")
     del G
     # Omega is positive semi-definite; eigenvalues a few ulps below zero are rounding, and left
     # negative they could make lambda + 1/C vanish for large C.
-    lam -= mu
     np.maximum(lam, 0.0, out=lam)
     D = 1.0 / (lam[:, None] + 1.0 / Cs[None, :])  # (n, nC): eigenvalues of A(C)^{-1}
     u1 = V.sum(axis=0)  # V^T 1
@@ -145,7 +141,10 @@ def _eigen_errors(X, Y, sigma, Cs, folds):
                 W = Vf * np.sqrt(D[:, j])
                 # W @ W.T on the same buffer runs as a symmetric rank-k update (syrk).
                 B = W @ W.T - np.outer(nu[fold, j], nu[fold, j]) / s[j]
-                r[fold, :, j] = solve(B, alpha[fold, :, j], assume_a="pos", check_finite=False)
+                # B is a principal block of the (PSD, null vector 1) alpha-block of H^{-1},
+                # hence positive definite for any proper subset of the samples.
+                factor = cho_factor(B, lower=False, overwrite_a=True, check_finite=False)
+                r[fold, :, j] = cho_solve(factor, alpha[fold, :, j], check_finite=False)
     return np.mean(r**2, axis=(0, 1))
 
 
