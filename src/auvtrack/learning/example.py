@@ -7,8 +7,8 @@ Munk's canonical deep-ocean profile,
 
 with c0 = 1500 m/s, eps = 0.00737, z_axis = B = 1300 m (W. H. Munk, "Sound channel in an
 exponentially stratified ocean, with application to SOFAR", J. Acoust. Soc. Am. 55(2), 220-226,
-1974; in this form in Jensen, Kuperman, Porter & Schmidt, "Computational Ocean Acoustics",
-2nd ed., 2011, sec. 1.6). The speed of sound sets the range of an AUV's acoustic positioning
+1974), the canonical test profile of ocean acoustics (e.g. Jensen, Kuperman, Porter &
+Schmidt, "Computational Ocean Acoustics"). The speed of sound sets the range of an AUV's acoustic positioning
 and communication; the profile's minimum at 1300 m depth is the SOFAR channel. Depths are drawn
 uniformly on [0, 5000] m and Gaussian noise of 0.5 m/s is added to the profile as a synthetic
 stand-in for measurement error, so that the fit is a genuine regression problem. The file's
@@ -47,8 +47,8 @@ MUNK_SCALE = 1300.0  # [m] scale depth B
 _HEADER = """\
 # Munk (1974) canonical ocean sound-speed profile with synthetic measurement noise.
 # Relation: c(z) = 1500 * (1 + 0.00737 * (zt - 1 + exp(-zt))), zt = 2 * (z - 1300) / 1300,
-#   z depth [m], c sound speed [m/s]. Source: W. H. Munk, J. Acoust. Soc. Am. 55(2), 220-226
-#   (1974); form as in Jensen et al., Computational Ocean Acoustics, 2nd ed. (2011), sec. 1.6.
+#   z depth [m], c sound speed [m/s]. Source: W. H. Munk, "Sound channel in an exponentially
+#   stratified ocean, with application to SOFAR", J. Acoust. Soc. Am. 55(2), 220-226 (1974).
 # Sampling: depth ~ Uniform[0, 5000] m, n = {n}, sorted by depth.
 # Noise: sound_speed_m_s = munk_sound_speed_m_s + N(0, {noise_std} m/s), a synthetic stand-in
 #   for measurement error (not a sensor specification).

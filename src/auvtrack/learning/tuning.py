@@ -3,7 +3,7 @@
 For one sigma the RBF Gram matrix Omega does not depend on C. One symmetric eigendecomposition
 Omega = V diag(lambda) V^T then gives A(C)^{-1} = V diag(1 / (lambda + 1/C)) V^T for every C, and
 with it everything the closed-form cross-validation of the LS-SVM needs (Cawley & Talbot 2004;
-An, Wang & Ma 2007 for k folds):
+An, Liu & Venkatesh 2007 for k folds):
 
 * b(C) = 1^T A^{-1} Y / 1^T A^{-1} 1 and alpha(C) = A^{-1} (Y - b 1), from V^T Y and V^T 1;
 * the alpha-block of the inverse KKT matrix, H^{-1} = A^{-1} - nu nu^T / s with nu = A^{-1} 1;
