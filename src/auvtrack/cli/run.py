@@ -54,6 +54,14 @@ def main(args) -> int:
     print(f"envelope: feasible={env.get('feasible')} required rudder "
           f"{env.get('required_rudder_deg', float('nan')):.1f} deg of "
           f"±{sc.vehicle.rudder_limit_deg:g}")
+    acc = env.get("acceleration", {})
+    if acc:
+        print(f"propulsion: the planned ramp against the current needs {acc['required_thrust_n']:.1f} N "
+              f"of {acc['max_thrust_n']:.1f} N (margin {100 * acc['margin_fraction']:.0f} %)")
+    worst = env.get("with_current_worst_case")
+    if worst and worst.get("required_rudder_deg") is not None:
+        print(f"with the current: slowest water speed {worst['water_speed_m_s']:.2f} m/s needs about "
+              f"{worst['required_rudder_deg']:.1f} deg of rudder in a steady turn")
     for ch, rep in outcome.training.items():
         print(f"offline LSSVM {ch}: train RMSE {rep.train_rmse:.4g}, test RMSE {rep.test_rmse:.4g} "
               f"(target std {rep.target_std:.3g}), C={rep.C:.3g}, sigma={rep.sigma:.3g}")

@@ -33,7 +33,7 @@ from auvtrack.simulation.sensors import SensorParams
 from auvtrack.vehicles.remus100 import Remus100Params, get_vehicle
 
 STREAMS = ("current", "waves", "sensors", "collect_current", "collect_waves", "collect_sensors",
-           "split")
+           "split", "faults")  # "faults" appended last (issue 7): the earlier children are unchanged
 
 
 def rngs(seed: int) -> dict[str, np.random.Generator]:
@@ -59,7 +59,8 @@ def duration_of(sc: Scenario) -> float:
     return trajectory_of(sc).duration + sc.simulation.settle_s
 
 
-def make_plant(sc: Scenario, rng_current, rng_waves, duration: float) -> Plant:
+def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
+               faults: tuple = ()) -> Plant:
     c = sc.current
     cp = CurrentParams(speed_m_s=c.speed_m_s, direction_to_deg=c.toward_deg, model=c.model,
                        speed_time_constant_s=c.speed_time_constant_s,
@@ -77,7 +78,35 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float) -> Plant:
             wp = WaveParams(w.spectrum, w.significant_height_m, w.peak_period_s, w.gamma,
                             w.toward_deg, w.n_components, spreading=w.spreading)
         waves = realise_waves(wp, rng_waves)
+    steps = tuple(f for f in faults if f.kind == "current-step")
+    if steps:  # issue 7: a step change of current wraps the realisation
+        from auvtrack.simulation.faults import SteppedCurrent
+
+        current = SteppedCurrent(current, steps, c.toward_deg)
     return Plant(vehicle_of(sc), current=current, waves=waves, depth_m=sc.environment.depth_m)
+
+
+def faults_of(sc: Scenario) -> tuple:
+    """The scenario's ``[[faults]]`` as :class:`auvtrack.simulation.faults.Fault` objects."""
+    from auvtrack.simulation.faults import Fault
+
+    return tuple(Fault(**{k: v for k, v in f.model_dump().items() if v is not None})
+                 for f in sc.faults)
+
+
+def fault_hooks(sc: Scenario, streams: dict):
+    """A fresh hooks object for one evaluation run, or None without measurement/command faults.
+
+    Its generator is re-created from the "faults" stream's seed for every controller, so all
+    controllers of a comparison meet the same noise bursts.
+    """
+    from auvtrack.simulation.faults import FaultHooks
+
+    faults = tuple(f for f in faults_of(sc) if f.kind != "current-step")
+    if not faults:
+        return None
+    seed_seq = streams["faults"].bit_generator.seed_seq  # type: ignore[attr-defined]
+    return FaultHooks(faults, np.random.default_rng(seed_seq))
 
 
 def initial_state(sc: Scenario) -> np.ndarray:
@@ -115,7 +144,16 @@ def make_law(sc: Scenario, channel: str, gains: ChannelGains):
     dz = a.speed_dead_zone if channel == "speed" else a.heading_dead_zone
     if a.law == "paper":
         return PaperLaw(gamma, dz, gains)
-    raise ValueError(f"controller.adaptation.law must be 'paper', got {a.law!r}")
+    # robust laws (issue 7): auvtrack.control.robust_laws
+    from auvtrack.control.robust_laws import LAW_NAMES, build_law
+
+    if a.law not in LAW_NAMES:
+        raise ValueError(f"controller.adaptation.law must be one of {LAW_NAMES}, got {a.law!r}")
+    return build_law(a.law, gamma, dz, gains, base=a.robust_base, sigma=a.sigma, kappa=a.kappa,
+                     projection_radius=a.projection_radius,
+                     projection_epsilon=a.projection_epsilon,
+                     smooth_dead_zone_delta=a.smooth_dead_zone_delta,
+                     freeze_when_saturated=a.freeze_when_saturated)
 
 
 def make_controller(sc: Scenario, name: str, elements: dict | None = None):
@@ -183,7 +221,30 @@ def envelope_check(sc: Scenario) -> dict[str, Any]:
                     "feasible": res_w.get("feasible")}
             except ValueError as exc:
                 res["with_current_worst_case"] = {"feasible": False, "reasons": [str(exc)]}
+    res["acceleration"] = acceleration_margin(sc)
+    if not res["acceleration"]["feasible"]:
+        res.setdefault("reasons", []).append(res["acceleration"]["reason"])
     return res
+
+
+def acceleration_margin(sc: Scenario) -> dict[str, Any]:
+    """Thrust the planned acceleration needs at the end of the ramp against a head current.
+
+    Surge balance m11 a + |X_u|u|| (U + V_c)^2 <= T_max (drag on the water-relative speed);
+    a small margin means any disturbance saturates the propeller while the plan accelerates.
+    """
+    p = vehicle_of(sc)
+    t = sc.trajectory
+    u_w = t.cruise_speed_m_s + sc.current.speed_m_s
+    need = (p.mass - p.x_udot) * t.accel_m_s2 - p.x_uu * u_w * u_w
+    t_max = p.thrust_coefficient * p.max_shaft_speed**2
+    out = {"required_thrust_n": float(need), "max_thrust_n": float(t_max),
+           "margin_fraction": float(1.0 - need / t_max), "feasible": bool(need <= t_max)}
+    if need > t_max:
+        out["reason"] = (f"accelerating at {t.accel_m_s2} m/s^2 to {t.cruise_speed_m_s} m/s against "
+                         f"a {sc.current.speed_m_s} m/s current needs {need:.1f} N of thrust; the "
+                         f"propeller gives {t_max:.1f} N")
+    return out
 
 
 def collect_and_train(sc: Scenario, streams: dict, progress=None):
@@ -232,7 +293,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         progress("warning: the path is beyond the vehicle's steady-turn envelope: "
                  + "; ".join(env.get("reasons", [])))
     duration = duration_of(sc)
-    plant = make_plant(sc, streams["current"], streams["waves"], duration)
+    plant = make_plant(sc, streams["current"], streams["waves"], duration, faults_of(sc))
     sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
     collection, elements, reports, models = None, None, {}, {}
     if any(n in ("adaptive-lssvm", "di-pd-lssvm-frozen") for n in controllers):
@@ -246,9 +307,13 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
                        np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
                        traj.position, config={"scenario": sc.model_dump(mode="json"),
                                               "controller": name, "seed": seed},
-                       seed=seed)
+                       seed=seed, hooks=fault_hooks(sc, streams))
         results[name] = res
         m = compute_metrics(res, traj, sc)
+        if sc.faults:  # issue 7: errors during and after the faults
+            from auvtrack.simulation.faults import fault_metrics
+
+            m.update(fault_metrics(res, traj, faults_of(sc)))
         m["seed"] = seed
         m["envelope"] = env
         m["controller"] = name
