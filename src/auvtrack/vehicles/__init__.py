@@ -21,3 +21,17 @@ __all__ = [
     "Remus100Params", "dynamics", "get_vehicle", "hull_strips", "hydrodynamic_forces",
     "kinetic_energy", "thrust",
 ]
+
+from auvtrack.vehicles.envelope import EnvelopeResult, envelope, steady_turn  # noqa: E402
+
+
+def __getattr__(name):
+    # manoeuvres run the simulation loop, which imports this package: load them lazily
+    if name in ("turning_circle", "zigzag"):
+        from auvtrack.vehicles import maneuvers
+
+        return getattr(maneuvers, name)
+    raise AttributeError(f"module 'auvtrack.vehicles' has no attribute {name!r}")
+
+
+__all__ += ["EnvelopeResult", "envelope", "steady_turn", "turning_circle", "zigzag"]
