@@ -210,12 +210,12 @@ class PIDGains:
     with e = psi_ref - psi (a negative rudder turns to starboard on REMUS 100). Speed: shaft =
     n_trim(U_ref) + kp_u e_u + ki_u int e_u [rad/s per m/s]; U_ref adds k_along * (-e_along)."""
 
-    kp: float = 1.2
-    ki: float = 0.15
-    kd: float = 0.8
-    kp_u: float = 120.0
-    ki_u: float = 40.0
-    k_along: float = 0.6
+    kp: float = 4.0
+    ki: float = 0.5
+    kd: float = 1.0
+    kp_u: float = 800.0
+    ki_u: float = 50.0
+    k_along: float = 1.5
     integral_limit: float = 0.3  # anti-windup: |ki * int e| <= this [rad]
 
 

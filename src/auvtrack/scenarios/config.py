@@ -150,20 +150,30 @@ class LSSVMConfig(_Section):
 
 
 class AdaptationConfig(_Section):
-    law: Literal["paper"] = "paper"
+    law: Literal["paper", "sigma", "emod", "projection", "robust"] = "paper"
     speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     heading_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     speed_dead_zone: float = Field(0.02, ge=0, allow_inf_nan=False)
     heading_dead_zone: float = Field(0.02, ge=0, allow_inf_nan=False)
+    # --- robust laws (auvtrack.control.robust_laws); ignored by law = "paper" ---
+    robust_base: Literal["none", "sigma", "emod"] = "sigma"  # leakage used by law = "robust"
+    sigma: float = Field(0.01, ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]
+    kappa: float = Field(0.1, ge=0, le=1e3, allow_inf_nan=False)
+    projection_radius: float = Field(10.0, gt=0, le=1e9, allow_inf_nan=False)  # ||W - W0|| <= R
+    projection_epsilon: float = Field(0.1, gt=0, le=10, allow_inf_nan=False)
+    smooth_dead_zone_delta: float | None = Field(None, ge=0, lt=1, allow_inf_nan=False)
+    freeze_when_saturated: bool = False
 
 
 class PIDConfig(_Section):
-    kp: float = Field(1.2, ge=0, allow_inf_nan=False)
-    ki: float = Field(0.15, ge=0, allow_inf_nan=False)
-    kd: float = Field(0.8, ge=0, allow_inf_nan=False)
-    kp_u: float = Field(120.0, ge=0, allow_inf_nan=False)
-    ki_u: float = Field(40.0, ge=0, allow_inf_nan=False)
-    k_along: float = Field(0.6, ge=0, allow_inf_nan=False)
+    """PID baseline gains; defaults from a grid search on `paper`, seed 1 (a fair baseline)."""
+
+    kp: float = Field(4.0, ge=0, allow_inf_nan=False)
+    ki: float = Field(0.5, ge=0, allow_inf_nan=False)
+    kd: float = Field(1.0, ge=0, allow_inf_nan=False)
+    kp_u: float = Field(800.0, ge=0, allow_inf_nan=False)
+    ki_u: float = Field(50.0, ge=0, allow_inf_nan=False)
+    k_along: float = Field(1.5, ge=0, allow_inf_nan=False)
 
 
 CONTROLLER_NAMES = ("di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm", "pid")
@@ -184,6 +194,44 @@ class ControllerConfig(_Section):
     pid: PIDConfig = PIDConfig()
 
 
+class FaultConfig(_Section):
+    """One ``[[faults]]`` entry (issue 7; see ``auvtrack.simulation.faults``)."""
+
+    kind: Literal["rudder-jam", "thrust-loss", "sensor-dropout", "noise-burst", "current-step"]
+    start_s: float = Field(ge=0, le=1e6, allow_inf_nan=False)
+    duration_s: float = Field(gt=0, le=1e6, allow_inf_nan=False)
+    angle_deg: float | None = Field(None, ge=-90, le=90, allow_inf_nan=False)
+    fraction: float | None = Field(None, ge=0, le=1, allow_inf_nan=False)
+    signal: str | None = None
+    std: float | None = Field(None, ge=0, le=1e3, allow_inf_nan=False)
+    delta_speed_m_s: float | None = Field(None, ge=-3, le=3, allow_inf_nan=False)
+    delta_direction_deg: float | None = Field(None, ge=-360, le=360, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _params_of_kind(self):
+        from auvtrack.simulation.sensors import MEASUREMENT_LABELS
+
+        needs = {"rudder-jam": ("angle_deg",), "thrust-loss": ("fraction",),
+                 "sensor-dropout": ("signal",), "noise-burst": ("signal", "std"),
+                 "current-step": ()}[self.kind]
+        optional = ("delta_speed_m_s", "delta_direction_deg") if self.kind == "current-step" \
+            else ()
+        for key in ("angle_deg", "fraction", "signal", "std", "delta_speed_m_s",
+                    "delta_direction_deg"):
+            v = getattr(self, key)
+            if key in needs and v is None:
+                raise ValueError(f"a {self.kind!r} fault needs {key}")
+            if key not in needs and key not in optional and v is not None:
+                raise ValueError(f"{key} does not apply to a {self.kind!r} fault")
+        if self.kind == "current-step" and not (self.delta_speed_m_s or self.delta_direction_deg):
+            raise ValueError("a 'current-step' fault needs delta_speed_m_s or "
+                             "delta_direction_deg")
+        if self.signal is not None and self.signal not in MEASUREMENT_LABELS:
+            raise ValueError(f"signal={self.signal!r}: expected one of "
+                             f"{', '.join(MEASUREMENT_LABELS)}")
+        return self
+
+
 class Scenario(_Section):
     """A whole scenario. ``Scenario.model_validate(dict)`` or :func:`load_scenario`."""
 
@@ -198,6 +246,7 @@ class Scenario(_Section):
     sensors: SensorsConfig = SensorsConfig()
     simulation: SimulationConfig = SimulationConfig()
     controller: ControllerConfig = ControllerConfig()
+    faults: list[FaultConfig] = Field(default_factory=list, max_length=100)  # issue 7
 
     @field_validator("name")
     @classmethod
@@ -318,6 +367,10 @@ def _cross_checks(sc: Scenario) -> None:
     if sim.controller_period_s / sim.substeps < 1e-4:
         raise ScenarioError(f"simulation.controller_period_s / substeps = "
                             f"{sim.controller_period_s / sim.substeps:g} s is below 0.1 ms")
+    for i, f in enumerate(sc.faults):  # issue 7: a fin cannot jam beyond its stops
+        if f.kind == "rudder-jam" and abs(f.angle_deg) > sc.vehicle.rudder_limit_deg:
+            raise ScenarioError(f"faults.{i}.angle_deg={f.angle_deg}: expected within the rudder "
+                                f"limit +/-{sc.vehicle.rudder_limit_deg:g} deg")
     ls = sc.controller.lssvm
     if sc.controller.name in ("adaptive-lssvm", "di-pd-lssvm-frozen"):
         from auvtrack.guidance.trajectory import Trajectory
