@@ -1,0 +1,661 @@
+"""Compiled kernels of the fast closed loop (see :mod:`auvtrack.simulation.fast`).
+
+Every function here works on plain float64 arrays and scalars, so that Numba compiles it in
+nopython mode; each mirrors one function of the reference path operation for operation (same
+order of floating-point operations wherever it matters), and says which. Parameter vectors are
+packed by :mod:`auvtrack.simulation.fast`; the index constants below name their slots.
+
+Without Numba (not installed, or ``NUMBA_DISABLE_JIT=1``) the same functions run as plain
+Python, slowly; without a writable cache directory they are compiled on every process start.
+A one-line notice on stderr says which.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+
+import numpy as np
+
+JIT_MODE = "numba"  # "numba" (cached), "numba-nocache" or "python"
+
+
+def _notice(msg: str) -> None:
+    print(f"auvtrack: {msg}", file=sys.stderr)
+
+
+try:  # pragma: no cover - depends on the environment
+    import numba as _numba
+except ImportError:  # pragma: no cover
+    _numba = None
+    JIT_MODE = "python"
+    _notice("numba is not installed; the fast path runs uncompiled (slow)")
+
+if _numba is not None and os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+    JIT_MODE = "python"
+    _notice("NUMBA_DISABLE_JIT is set; the fast path runs uncompiled (slow)")
+
+
+def _jit(fn):
+    """``numba.njit(cache=True)``, or without cache if no cache dir is writable, or plain."""
+    global JIT_MODE
+    if _numba is None or JIT_MODE == "python":
+        return fn
+    if JIT_MODE == "numba":
+        try:
+            return _numba.njit(cache=True)(fn)
+        except RuntimeError as exc:  # no writable cache locator
+            JIT_MODE = "numba-nocache"
+            _notice(f"numba cannot cache ({exc}); compiling on every start")
+    return _numba.njit(cache=False)(fn)
+
+
+# ----- vehicle parameter slots (vehicles/remus100.py) -------------------------------------------
+(V_M, V_XUU, V_XVR, V_XRR, V_YVV, V_YRR, V_YUV, V_YUR, V_YUUDR, V_NVV, V_NRR, V_NUV, V_NUR,
+ V_NUUDR, V_S, V_KT, V_M11, V_M22, V_M23, V_M32, V_M33, V_DET, V_NMAX, V_TSHAFT, V_RLIM,
+ V_TRUDDER, V_RATE, N_VEHICLE) = range(28)
+
+# ----- trajectory slots (guidance/trajectory.py) --------------------------------------------------
+(T_A, T_D, T_VP, T_TA, T_TC, T_DUR, T_ACCD, T_LEN, T_PHI0, T_SIGN, T_R, T_CN, T_CE, T_K,
+ N_TRAJ) = range(15)
+
+# ----- guidance slots (guidance/outer_loop.py) ----------------------------------------------------
+(G_LOOK, G_SMAX, G_FSTART, G_FSPEED, G_ACUR, G_ADRIFT, G_CURCOMP, G_DRIFTCOMP, N_GUID) = range(9)
+
+# ----- controller slots (control/*.py) ------------------------------------------------------------
+# per channel (offset 0 speed, C_CH heading): reference model, saturation, element, law
+(CH_KP, CH_KD, CH_P00, CH_P01, CH_P10, CH_P11, CH_G0, CH_G1, CH_VSAT, CH_HAS_EL, CH_INV2S2,
+ CH_HAS_LAW, CH_GAMMA_DT, CH_DEADZONE, CH_P12, CH_P22, C_CH) = range(17)
+C_HEAD = C_CH
+_C0 = 2 * C_CH
+(C_M11, C_XUU, C_KT, C_NMAX, C_IZZ, C_NRR, C_NUR, C_NUV, C_RGAIN, C_RLIM, C_MINU, C_HEDGE,
+ C_WFILT, C_WFA, C_PERIOD, C_PID_KP, C_PID_KI, C_PID_KD, C_PID_KPU, C_PID_KIU, C_PID_KALONG,
+ C_PID_LIM, C_PID_ULIM, N_CTRL) = range(_C0, _C0 + 24)
+
+# controller state slots: guidance estimator, reference models, unwrapped heading, PID integrals
+(S_CN, S_CE, S_DRIFT, S_INIT, S_XMS0, S_XMS1, S_XMP0, S_XMP1, S_PSI, S_INTPSI, S_INTU,
+ N_CSTATE) = range(12)
+
+N_DI_OUT = 31
+N_PID_OUT = 9
+
+
+@_jit
+def wrap_pi(a):
+    """controllers.wrap_pi: wrap to [-pi, pi) (Numba's float % has Python's semantics)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@_jit
+def current_ned(t, cur_speed, cur_dir, cur_dt, has_current, out):
+    """CurrentRealisation.velocity_ned (scalar branch of _interp), or (0, 0) without current."""
+    if not has_current:
+        out[0] = 0.0
+        out[1] = 0.0
+        return
+    n = cur_speed.shape[0]
+    s = t / cur_dt
+    if s <= 0.0 or s >= n - 1:
+        k = 0 if s <= 0.0 else n - 1
+        sp = cur_speed[k]
+        di = cur_dir[k]
+    else:
+        k = min(int(s), n - 2)
+        f = s - k
+        v0, v1 = cur_speed[k], cur_speed[k + 1]
+        b0, b1 = cur_dir[k], cur_dir[k + 1]
+        sp = v0 + f * (v1 - v0)
+        di = b0 + f * (b1 - b0)
+    out[0] = sp * math.cos(di)
+    out[1] = sp * math.sin(di)
+
+
+# 1/((2m)(2m+1)) and 1/((2m-1)(2m)) for the Horner form of the sine and cosine series
+_SIN_C = tuple(1.0 / ((2 * m) * (2 * m + 1)) for m in range(11, 0, -1))
+_COS_C = tuple(1.0 / ((2 * m - 1) * (2 * m)) for m in range(11, 0, -1))
+
+
+# 1/((2m)(2m+1)) and 1/((2m-1)(2m)), m = 11..1: Horner form of the sine and cosine series
+_SIN_C = tuple(1.0 / ((2 * m) * (2 * m + 1)) for m in range(11, 0, -1))
+_COS_C = tuple(1.0 / ((2 * m - 1) * (2 * m)) for m in range(11, 0, -1))
+SMALL_ANGLE = 1.5  # [rad] the series to degree 22/23 is exact to < 1e-19 below this
+
+
+@_jit
+def wave_loads(t, x_n, y_e, psi, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+               coef_axial, coef_lateral, wbuf, out):
+    """waves._wave_loads with the depth factor precomputed.
+
+    ``wv`` rows: omega, g = -omega^2 A e^{-k z}, kx, ky, phase, cos(beta), sin(beta); ``wbuf``
+    is scratch (6, N). With uniformly spaced strips (``hull_strips`` makes them so)
+    sin(theta_i - k_ax,i x_j) is advanced strip to strip by a rotation (angle addition), the
+    rotation's sin/cos of the small step angle by its Taylor series, and the strip loop runs
+    over all components at once (SIMD): two libm calls per component instead of one per
+    component and strip. The rounding differs from the reference by ~1e-13 relative.
+    """
+    c = math.cos(psi)
+    s = math.sin(psi)
+    n_comp = wv.shape[1]
+    m = strip_x.shape[0]
+    fx = 0.0
+    fy = 0.0
+    fn = 0.0
+    sa, ca, sb, cb, sv, svx = wbuf[0], wbuf[1], wbuf[2], wbuf[3], wbuf[4], wbuf[5]
+    if uniform:
+        bmax = 0.0
+        for i in range(n_comp):
+            theta0 = wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i]
+            k_axial = wv[2, i] * c + wv[3, i] * s
+            sa[i] = theta0 - k_axial * strip_x[0]  # theta of strip 0
+            sb[i] = k_axial * strip_dx  # theta_{j+1} = theta_j - b
+            bmax = max(bmax, abs(sb[i]))
+        if bmax <= SMALL_ANGLE:
+            for i in range(n_comp):  # vectorisable: no calls
+                b = sb[i]
+                b2 = b * b
+                sn = 1.0
+                cs = 1.0
+                for q in range(11):
+                    sn = 1.0 - b2 * _SIN_C[q] * sn
+                    cs = 1.0 - b2 * _COS_C[q] * cs
+                sb[i] = b * sn
+                cb[i] = cs
+        else:
+            for i in range(n_comp):
+                b = sb[i]
+                sb[i] = math.sin(b)
+                cb[i] = math.cos(b)
+        for i in range(n_comp):
+            a = sa[i]
+            sa[i] = math.sin(a)
+            ca[i] = math.cos(a)
+            sv[i] = 0.0
+            svx[i] = 0.0
+        for j in range(m):
+            vol = strip_vol[j]
+            volx = strip_volx[j]
+            for i in range(n_comp):  # vectorisable over components
+                si, ci = sa[i], ca[i]
+                sv[i] += si * vol
+                svx[i] += si * volx
+                sa[i] = si * cb[i] - ci * sb[i]
+                ca[i] = ci * cb[i] + si * sb[i]
+    else:
+        for i in range(n_comp):
+            theta0 = wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i]
+            k_axial = wv[2, i] * c + wv[3, i] * s
+            acc = 0.0
+            accx = 0.0
+            for j in range(m):
+                st = math.sin(theta0 - k_axial * strip_x[j])
+                acc += st * strip_vol[j]
+                accx += st * strip_volx[j]
+            sv[i] = acc
+            svx[i] = accx
+    for i in range(n_comp):
+        g = wv[1, i]
+        cos_rel = wv[5, i] * c + wv[6, i] * s
+        sin_rel = wv[6, i] * c - wv[5, i] * s
+        g_lat = g * sin_rel
+        fx += g * cos_rel * sv[i]
+        fy += g_lat * sv[i]
+        fn += g_lat * svx[i]
+    out[0] = coef_axial * fx
+    out[1] = coef_lateral * fy
+    out[2] = coef_lateral * fn
+
+
+@_jit
+def derivative(t, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves, wv,
+               strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial, coef_lateral,
+               wbuf, cbuf, tau, out):
+    """Plant.derivative -> remus100.dynamics (+ hydrodynamic_forces, thrust, actuator_rates)."""
+    if has_waves:
+        wave_loads(t, x[0], x[1], x[2], wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                   coef_axial, coef_lateral, wbuf, tau)
+    else:
+        tau[0] = 0.0
+        tau[1] = 0.0
+        tau[2] = 0.0
+    current_ned(t, cur_speed, cur_dir, cur_dt, has_current, cbuf)
+    psi, u, v, r, delta = x[2], x[3], x[4], x[5], x[7]
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    m = vp[V_M]
+    sc = vp[V_S]
+    fx = m * v * r + vp[V_XUU] * u * abs(u) + vp[V_XVR] * v * r + vp[V_XRR] * r * r
+    fy = (-m * u * r + vp[V_YVV] * v * abs(v) + vp[V_YRR] * r * abs(r) + vp[V_YUV] * u * v
+          + vp[V_YUR] * u * r + sc * vp[V_YUUDR] * u * u * delta)
+    fn = (vp[V_NVV] * v * abs(v) + vp[V_NRR] * r * abs(r) + vp[V_NUV] * u * v
+          + vp[V_NUR] * u * r + sc * vp[V_NUUDR] * u * u * delta)
+    fx += vp[V_KT] * x[6] * abs(x[6]) + tau[0]
+    fy += tau[1]
+    fn += tau[2]
+    m23, m32 = vp[V_M23], vp[V_M32]
+    m22, m33 = vp[V_M22], vp[V_M33]
+    det = vp[V_DET]
+    out[0] = cpsi * u - spsi * v + cbuf[0]
+    out[1] = spsi * u + cpsi * v + cbuf[1]
+    out[2] = r
+    out[3] = fx / vp[V_M11]
+    out[4] = (m33 * fy - m23 * fn) / det
+    out[5] = (m22 * fn - m32 * fy) / det
+    n_max = vp[V_NMAX]
+    n_cmd = min(max(cmd[0], -n_max), n_max)
+    out[6] = (n_cmd - x[6]) / vp[V_TSHAFT]
+    lim = vp[V_RLIM]
+    d_cmd = min(max(cmd[1], -lim), lim)
+    rate = vp[V_RATE]
+    out[7] = min(max((d_cmd - x[7]) / vp[V_TRUDDER], -rate), rate)
+
+
+@_jit
+def trajectory_at(t, tp, out):
+    """Trajectory.at: north, east, heading, s, speed, accel, yaw_rate, yaw_accel."""
+    a, d, vp = tp[T_A], tp[T_D], tp[T_VP]
+    ta, tc = tp[T_TA], tp[T_TC]
+    if t <= 0:
+        s, ds, dds = 0.0, 0.0, 0.0
+    elif t < ta:
+        s, ds, dds = 0.5 * a * t * t, a * t, a
+    elif t < ta + tc:
+        s, ds, dds = tp[T_ACCD] + vp * (t - ta), vp, 0.0
+    elif t < tp[T_DUR]:
+        tau = t - ta - tc
+        s = tp[T_ACCD] + vp * tc + vp * tau - 0.5 * d * tau * tau
+        ds = vp - d * tau
+        dds = -d
+    else:
+        s, ds, dds = tp[T_LEN], 0.0, 0.0
+    sign = tp[T_SIGN]
+    phi = tp[T_PHI0] + sign * s / tp[T_R]
+    out[0] = tp[T_CN] + tp[T_R] * math.cos(phi)
+    out[1] = tp[T_CE] + tp[T_R] * math.sin(phi)
+    out[2] = phi + sign * 0.5 * math.pi
+    out[3] = s
+    out[4] = ds
+    out[5] = dds
+    out[6] = tp[T_K] * ds
+    out[7] = tp[T_K] * dds
+
+
+@_jit
+def guidance(t, y, tp, gp, period, cs, d, ref):
+    """outer_loop.guidance_references; updates the estimator slots of ``cs`` in place.
+
+    ``ref``: s_vehicle, s_rate_vehicle, s_ref, s_rate_ref, s_accel_ref, heading_ref,
+    heading_rate_ff, heading_accel_ff, e_along, e_cross, water_speed_ref, current_n, current_e.
+    """
+    xn, ye, psi, u, v = y[0], y[1], y[2], y[3], y[4]
+    vgn, vge = y[6], y[7]
+    trajectory_at(t, tp, d)
+    ch, sh = math.cos(d[2]), math.sin(d[2])
+    dn, de = xn - d[0], ye - d[1]
+    e_along = dn * ch + de * sh
+    e_cross = -dn * sh + de * ch
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    cn = vgn - (cpsi * u - spsi * v)
+    ce = vge - (spsi * u + cpsi * v)
+    beta = math.atan2(v, u) if u > 0.2 else 0.0
+    if cs[S_INIT] == 0.0:
+        cs[S_CN], cs[S_CE], cs[S_DRIFT] = cn, ce, beta
+        cs[S_INIT] = 1.0
+    else:
+        a = gp[G_ACUR]
+        cs[S_CN] += a * (cn - cs[S_CN])
+        cs[S_CE] += a * (ce - cs[S_CE])
+        b = gp[G_ADRIFT]
+        cs[S_DRIFT] += b * (beta - cs[S_DRIFT])
+    c_par = cs[S_CN] * ch + cs[S_CE] * sh
+    c_perp = -cs[S_CN] * sh + cs[S_CE] * ch
+    speed = d[4]
+    water_speed = speed - c_par
+    fade = min(1.0, max(0.0, (speed - gp[G_FSTART]) / (gp[G_FSPEED] - gp[G_FSTART])))
+    heading = d[2] - fade * math.atan(e_cross / gp[G_LOOK])
+    if gp[G_CURCOMP] != 0.0:
+        smax = gp[G_SMAX]
+        ratio = -c_perp / max(water_speed, gp[G_FSPEED])
+        heading += fade * math.asin(min(max(ratio, -smax), smax))
+    if gp[G_DRIFTCOMP] != 0.0:
+        heading -= fade * cs[S_DRIFT]
+    ref[0] = d[3] + e_along
+    ref[1] = vgn * ch + vge * sh
+    ref[2] = d[3]
+    ref[3] = speed
+    ref[4] = d[5]
+    ref[5] = heading
+    ref[6] = d[6]
+    ref[7] = d[7]
+    ref[8] = e_along
+    ref[9] = e_cross
+    ref[10] = water_speed
+    ref[11] = cs[S_CN]
+    ref[12] = cs[S_CE]
+
+
+@_jit
+def element_beta(xb, centres, fmean, fscale, inv2s2, beta, z):
+    """LSSVMElement.beta: [1, exp(-|c_i - z|^2 / (2 sigma^2))], z the scaled input (scratch)."""
+    n, dim = centres.shape
+    for q in range(dim):
+        z[q] = (xb[q] - fmean[q]) / fscale[q]
+    beta[0] = 1.0
+    for i in range(n):
+        d2 = 0.0
+        for q in range(dim):
+            diff = centres[i, q] - z[q]
+            d2 += diff * diff
+        beta[i + 1] = math.exp(-d2 * inv2s2)
+
+
+@_jit
+def channel(cp, o, xm0, xm1, x, xd, r_in, w, centres, fmean, fscale, beta, xb, z, res):
+    """controllers.channel_pseudo_control for the channel at offset ``o`` of ``cp``.
+
+    res: v, v_bar, v_ad, e, e'.
+    """
+    e, ed = x - xm0, xd - xm1
+    kp, kd = cp[o + CH_KP], cp[o + CH_KD]
+    v_m = -kp * xm0 - kd * xm1 + kp * r_in - 0.0
+    v_base = v_m - kp * e - kd * ed
+    vsat = cp[o + CH_VSAT]
+    vbar = min(max(v_base, -vsat), vsat)
+    v_ad = 0.0
+    if cp[o + CH_HAS_EL] != 0.0:
+        xb[0], xb[1], xb[2], xb[3], xb[4] = x, xd, e, ed, vbar
+        element_beta(xb, centres, fmean, fscale, cp[o + CH_INV2S2], beta, z)
+        acc = 0.0
+        for i in range(w.shape[0]):
+            acc += w[i] * beta[i]
+        v_ad = acc
+    res[0] = v_base + v_ad
+    res[1] = vbar
+    res[2] = v_ad
+    res[3] = e
+    res[4] = ed
+
+
+@_jit
+def adapt(cp, o, w, beta, e, ed):
+    """PaperLaw.step in place (eq. 23 with a hard dead zone); returns the activity."""
+    if cp[o + CH_HAS_EL] == 0.0 or cp[o + CH_HAS_LAW] == 0.0:
+        return 0.0
+    if math.hypot(e, ed) <= cp[o + CH_DEADZONE]:
+        return 0.0
+    s = e * cp[o + CH_P12] + ed * cp[o + CH_P22]
+    step = cp[o + CH_GAMMA_DT] * s
+    for i in range(w.shape[0]):
+        w[i] = w[i] - step * beta[i]
+    return 1.0
+
+
+@_jit
+def norm(w, has):
+    if not has:
+        return 0.0
+    acc = 0.0
+    for i in range(w.shape[0]):
+        acc += w[i] * w[i]
+    return math.sqrt(acc)
+
+
+@_jit
+def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p, mean_p,
+              scale_p, beta_s, beta_p, work, cmd, out):
+    """DIController.update: guidance, reference models, pseudo-controls, inversion, adaptation.
+
+    ``cs`` (controller state) and ``yf`` (filtered measurement), ``w_s``/``w_p`` are updated
+    in place; ``work`` is scratch (>= 40); ``cmd`` (2,) and ``out`` (31,) are written.
+    """
+    d = work[0:8]
+    ref = work[8:21]
+    res = work[21:26]
+    xb = work[26:31]
+    ym = work[31:41]
+    z = work[41:46]
+    period = cp[C_PERIOD]
+    st_psi = cs[S_PSI]
+    psi = st_psi + wrap_pi(y[2] - st_psi)
+    for q in range(10):
+        ym[q] = y[q]
+    if cp[C_WFILT] > 0.0:
+        a = cp[C_WFA]
+        for q in range(10):
+            yu = psi if q == 2 else y[q]
+            yf[q] = yf[q] + a * (yu - yf[q])
+            ym[q] = yf[q]
+        psi = yf[2]
+    guidance(t, ym, tp, gp, period, cs, d, ref)
+    u, v, r = ym[3], ym[4], ym[5]
+    h = C_HEAD
+    # speed channel
+    rs = ref[2] + (cp[CH_KD] * ref[3] + ref[4]) / cp[CH_KP]
+    xms0, xms1 = cs[S_XMS0], cs[S_XMS1]
+    channel(cp, 0, xms0, xms1, ref[0], ref[1], rs, w_s, cen_s, mean_s, scale_s, beta_s, xb, z, res)
+    vs, vbar_s, vad_s, es, eds = res[0], res[1], res[2], res[3], res[4]
+    m11, xuu, kt, nmax = cp[C_M11], cp[C_XUU], cp[C_KT], cp[C_NMAX]
+    thrust = m11 * vs - xuu * u * abs(u)
+    n = math.copysign(math.sqrt(abs(thrust) / kt), thrust)
+    n = min(max(n, -nmax), nmax)
+    shaft_cmd = n
+    vach_s = (xuu * u * abs(u) + kt * n * abs(n)) / m11
+    # heading channel
+    rp = ref[5] + (cp[h + CH_KD] * ref[6] + ref[7]) / cp[h + CH_KP]
+    xmp0, xmp1 = cs[S_XMP0], cs[S_XMP1]
+    channel(cp, h, xmp0, xmp1, psi, r, rp, w_p, cen_p, mean_p, scale_p, beta_p, xb, z, res)
+    vp, vbar_p, vad_p, ep, edp = res[0], res[1], res[2], res[3], res[4]
+    izz, nrr, nur, nuv = cp[C_IZZ], cp[C_NRR], cp[C_NUR], cp[C_NUV]
+    rgain, rlim = cp[C_RGAIN], cp[C_RLIM]
+    u_eff = max(abs(u), cp[C_MINU])
+    need = izz * vp - nrr * r * abs(r) - nur * u * r - nuv * u * v
+    delta = need / (rgain * u_eff * u_eff)
+    delta = min(max(delta, -rlim), rlim)
+    rudder_cmd = delta
+    vach_p = (nrr * r * abs(r) + nur * u * r + nuv * u * v + rgain * u * u * delta) / izz
+    act_s = adapt(cp, 0, w_s, beta_s, es, eds)
+    act_p = adapt(cp, h, w_p, beta_p, ep, edp)
+    hedging = cp[C_HEDGE] != 0.0
+    hs = (vs - vach_s) if hedging else 0.0
+    hp = (vp - vach_p) if hedging else 0.0
+    acc_in = cp[CH_KP] * rs - hs
+    cs[S_XMS0] = cp[CH_P00] * xms0 + cp[CH_P01] * xms1 + cp[CH_G0] * acc_in
+    cs[S_XMS1] = cp[CH_P10] * xms0 + cp[CH_P11] * xms1 + cp[CH_G1] * acc_in
+    acc_in = cp[h + CH_KP] * rp - hp
+    cs[S_XMP0] = cp[h + CH_P00] * xmp0 + cp[h + CH_P01] * xmp1 + cp[h + CH_G0] * acc_in
+    cs[S_XMP1] = cp[h + CH_P10] * xmp0 + cp[h + CH_P11] * xmp1 + cp[h + CH_G1] * acc_in
+    if cp[C_WFILT] <= 0.0:
+        cs[S_PSI] = st_psi + wrap_pi(y[2] - st_psi)
+    else:
+        cs[S_PSI] = psi
+    trajectory_at(t, tp, d)
+    cmd[0] = shaft_cmd
+    cmd[1] = rudder_cmd
+    vals = (ref[0], ref[1], ref[2], xms0, xms1, es, eds, vs, vbar_s, vad_s, vach_s,
+            psi, ref[5], xmp0, xmp1, ep, edp, vp, vbar_p, vad_p, vach_p)
+    for q in range(21):
+        out[q] = vals[q]
+    out[21] = norm(w_s, cp[CH_HAS_EL] != 0.0)
+    out[22] = norm(w_p, cp[h + CH_HAS_EL] != 0.0)
+    out[23] = act_s
+    out[24] = act_p
+    out[25] = ref[8]
+    out[26] = ref[9]
+    out[27] = d[0]
+    out[28] = d[1]
+    out[29] = ref[11]
+    out[30] = ref[12]
+
+
+@_jit
+def pid_update(t, y, cs, cp, tp, gp, work, cmd, out):
+    """PIDController.update."""
+    d = work[0:8]
+    ref = work[8:21]
+    period = cp[C_PERIOD]
+    guidance(t, y, tp, gp, period, cs, d, ref)
+    psi = cs[S_PSI] + wrap_pi(y[2] - cs[S_PSI])
+    e = ref[5] - psi
+    ed = ref[6] - y[5]
+    lim = cp[C_PID_LIM]
+    int_psi = min(max(cs[S_INTPSI] + e * period, -lim), lim)
+    rudder = -(cp[C_PID_KP] * e + cp[C_PID_KI] * int_psi + cp[C_PID_KD] * ed)
+    rlim = cp[C_RLIM]
+    rudder = min(max(rudder, -rlim), rlim)
+    u_ref = max(0.0, ref[10] - cp[C_PID_KALONG] * ref[8])
+    eu = u_ref - y[3]
+    n_trim = math.sqrt(max(0.0, -cp[C_XUU] * u_ref * u_ref) / cp[C_KT])
+    ulim = cp[C_PID_ULIM]
+    int_u = min(max(cs[S_INTU] + eu * period, -ulim), ulim)
+    shaft = n_trim + cp[C_PID_KPU] * eu + cp[C_PID_KIU] * int_u
+    nmax = cp[C_NMAX]
+    shaft = min(max(shaft, -nmax), nmax)
+    trajectory_at(t, tp, d)
+    cmd[0] = shaft
+    cmd[1] = rudder
+    out[0] = psi
+    out[1] = ref[5]
+    out[2] = e
+    out[3] = u_ref
+    out[4] = eu
+    out[5] = ref[8]
+    out[6] = ref[9]
+    out[7] = d[0]
+    out[8] = d[1]
+    cs[S_PSI] = psi
+    cs[S_INTPSI] = int_psi
+    cs[S_INTU] = int_u
+
+
+@_jit
+def measure(x, cn, ce, bias, std, noisy, noise_row, y):
+    """sensors.measure with the sample's noise row drawn beforehand."""
+    psi, u, v = x[2], x[3], x[4]
+    c, s = math.cos(psi), math.sin(psi)
+    y[0] = x[0]
+    y[1] = x[1]
+    y[2] = psi
+    y[3] = u
+    y[4] = v
+    y[5] = x[5]
+    y[6] = c * u - s * v + cn
+    y[7] = s * u + c * v + ce
+    y[8] = x[6]
+    y[9] = x[7]
+    for q in range(10):
+        y[q] += bias[q]
+    if noisy:
+        for q in range(10):
+            y[q] += std[q] * noise_row[q]
+
+
+@_jit
+def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_current,
+                has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
+                coef_lateral, bias, std, noisy, noise, kind, cs, yf, cp, tp, gp, w_s, w_p,
+                cen_s, mean_s, scale_s, cen_p, mean_p, scale_p, div_mode, div_bound, div_tp,
+                div_ref, log):
+    """loop.simulate: ZOH controller, RK4 substeps, one log row per sample.
+
+    kind: 1 DI controller, 2 PID. div_mode: 0 none, 1 trajectory ``div_tp``, 2 positions
+    ``div_ref`` (n+1, 2). Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, err).
+    ``cs``, ``yf``, ``w_s``, ``w_p`` are the controller state after ``initial_state`` and are
+    updated in place.
+    """
+    x = x0.copy()
+    xs = np.empty(8)
+    k1 = np.empty(8)
+    k2 = np.empty(8)
+    k3 = np.empty(8)
+    k4 = np.empty(8)
+    y = np.empty(10)
+    cmd = np.empty(2)
+    cbuf = np.empty(2)
+    tau = np.empty(3)
+    work = np.empty(48)
+    dpos = np.empty(8)
+    wbuf = np.empty((6, max(wv.shape[1], 1)))
+    n_out = N_DI_OUT if kind == 1 else N_PID_OUT
+    out = np.empty(n_out)
+    beta_s = np.empty(w_s.shape[0])
+    beta_p = np.empty(w_p.shape[0])
+    h = period / substeps
+    width = 20 + n_out
+    # sample 0 was measured by the caller for initial_state: redo it identically (same noise row)
+    for k in range(n + 1):
+        t = k * period
+        current_ned(t, cur_speed, cur_dir, cur_dt, has_current, cbuf)
+        measure(x, cbuf[0], cbuf[1], bias, std, noisy, noise[k if noisy else 0], y)
+        if kind == 1:
+            di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
+                      mean_p, scale_p, beta_s, beta_p, work, cmd, out)
+        else:
+            pid_update(t, y, cs, cp, tp, gp, work, cmd, out)
+        row = log[k]
+        finite = True
+        for q in range(8):
+            row[q] = x[q]
+        row[8] = cmd[0]
+        row[9] = cmd[1]
+        for q in range(10):
+            row[10 + q] = y[q]
+        for q in range(n_out):
+            row[20 + q] = out[q]
+        for q in range(width):
+            if not math.isfinite(row[q]):
+                finite = False
+                break
+        if not finite:
+            return k, 1, 0.0
+        if div_mode != 0:
+            if div_mode == 1:
+                trajectory_at(t, div_tp, dpos)
+                xr, yr = dpos[0], dpos[1]
+            else:
+                xr, yr = div_ref[k, 0], div_ref[k, 1]
+            err = math.hypot(x[0] - xr, x[1] - yr)
+            if err > div_bound:
+                return k, 2, err
+        if k == n:
+            break
+        for i in range(substeps):
+            ti = t + i * h
+            hh = 0.5 * h
+            derivative(ti, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves, wv,
+                       strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
+                       coef_lateral, wbuf, cbuf, tau, k1)
+            for q in range(8):
+                xs[q] = x[q] + hh * k1[q]
+            derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
+                       wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
+                       coef_lateral, wbuf, cbuf, tau, k2)
+            for q in range(8):
+                xs[q] = x[q] + hh * k2[q]
+            derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
+                       wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
+                       coef_lateral, wbuf, cbuf, tau, k3)
+            for q in range(8):
+                xs[q] = x[q] + h * k3[q]
+            derivative(ti + h, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
+                       wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
+                       coef_lateral, wbuf, cbuf, tau, k4)
+            h6 = h / 6.0
+            for q in range(8):
+                x[q] = x[q] + h6 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
+    return n, 0, 0.0
+
+
+@_jit
+def di_update_batch(times, ys, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
+                    mean_p, scale_p):
+    """Run ``di_update`` over a sequence of measurements (benchmark of one update)."""
+    beta_s = np.empty(w_s.shape[0])
+    beta_p = np.empty(w_p.shape[0])
+    work = np.empty(48)
+    cmd = np.empty(2)
+    out = np.empty(N_DI_OUT)
+    acc = 0.0
+    for k in range(times.shape[0]):
+        di_update(times[k], ys[k], cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
+                  mean_p, scale_p, beta_s, beta_p, work, cmd, out)
+        acc += cmd[1]
+    return acc

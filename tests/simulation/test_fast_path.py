@@ -1,0 +1,233 @@
+"""The compiled fast loop against the reference NumPy loop (issue 5).
+
+Tolerance: every logged signal agrees to 1e-9 times max(1, the signal's largest magnitude),
+i.e. to 1e-9 absolute for signals of order one and 1e-9 relative for larger ones. Only the
+shaft-speed command (~200 rad/s) and the shaft speed it drives need the relative part: the speed
+inversion n = sign(T) sqrt(|T| / k_T) has an unbounded slope at T = 0, so rounding-level
+differences (the reference sums its wave strips with BLAS, the fast path in its own order) grow
+there to a few 1e-9 rad/s. ``test_reference_is_itself_that_sensitive`` shows that moving x0 by
+1e-15 m changes the reference's own shaft command by as much, so no reordering of the
+arithmetic could do better; everything else agrees to 1e-9 absolute (checked separately).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from auvtrack.scenarios.config import load_scenario
+from auvtrack.simulation import scenario as S
+from auvtrack.simulation.fast import jit_mode, simulate_fast, unsupported_reason
+from auvtrack.simulation.loop import OpenLoop, simulate
+from auvtrack.simulation.sensors import SensorParams
+
+SHAFT = ("shaft_speed_cmd", "shaft_speed", "meas_shaft_speed")
+
+
+def assert_same(ref, fast):
+    assert fast.labels == ref.labels and fast.units == ref.units
+    assert fast.status == ref.status and fast.message == ref.message
+    assert fast.config == ref.config and fast.seed == ref.seed
+    np.testing.assert_array_equal(fast.time, ref.time)
+    assert fast.data.shape == ref.data.shape
+    diff = np.abs(fast.data - ref.data).max(axis=0)
+    scale = np.maximum(1.0, np.abs(ref.data).max(axis=0))
+    bad = {lab: float(d) for lab, d, s in zip(ref.labels, diff, scale, strict=True) if d > 1e-9 * s}
+    assert not bad, f"signals beyond 1e-9 x max(1, |signal|): {bad}"
+    absolute = {lab: float(d) for lab, d in zip(ref.labels, diff, strict=True)
+                if d > 1e-9 and lab not in SHAFT}
+    assert not absolute, f"signals beyond 1e-9 absolute: {absolute}"
+
+
+@pytest.fixture(scope="module")
+def paper():
+    sc = load_scenario("paper")
+    st = S.rngs(sc.seed)
+    duration = S.duration_of(sc)
+    plant = S.make_plant(sc, st["current"], st["waves"], duration)
+    _, elements, _, _ = S.collect_and_train(sc, S.rngs(sc.seed))
+    return sc, plant, elements, duration
+
+
+def _args(sc, plant, duration):
+    return (plant, None, S.initial_state(sc), duration, sc.simulation.controller_period_s,
+            sc.simulation.substeps)
+
+
+def _run_both(sc, plant, ctrl, duration, sensors=None, seed=3, bound=None):
+    args = list(_args(sc, plant, duration))
+    args[1] = ctrl
+    kw = dict(sensors=sensors or S.sensors_of(sc), divergence_bound_m=bound
+              or sc.simulation.divergence_bound_m, reference=S.trajectory_of(sc).position,
+              config={"controller": getattr(ctrl, "name", "")}, seed=seed)
+    ref = simulate(*args, rng=np.random.default_rng(seed), **kw)
+    fast = simulate_fast(*args, rng=np.random.default_rng(seed), **kw)
+    return ref, fast
+
+
+@pytest.mark.parametrize("name", ["adaptive-lssvm", "di-pd", "di-pd-lssvm-frozen", "pid"])
+def test_paper_controllers_match_reference(paper, name):
+    sc, plant, elements, duration = paper
+    ctrl = S.make_controller(sc, name, elements)
+    assert unsupported_reason(plant, ctrl) == ""
+    ref, fast = _run_both(sc, plant, ctrl, duration)
+    assert ref.status == "ok"
+    assert_same(ref, fast)
+    if name == "adaptive-lssvm":  # the adaptation did act, so the test covers it
+        assert fast["adapt_psi"].sum() > 10 and fast["w_norm_psi"][-1] != fast["w_norm_psi"][0]
+
+
+def test_sensor_noise_and_bias_same_draws(paper):
+    sc, plant, elements, duration = paper
+    sensors = SensorParams(noise_std={"psi": 0.01, "u": 0.02, "x_n": 0.05, "vel_east": 0.01},
+                           bias={"r": 0.001})
+    ctrl = S.make_controller(sc, "adaptive-lssvm", elements)
+    ref, fast = _run_both(sc, plant, ctrl, duration, sensors=sensors, seed=11)
+    assert_same(ref, fast)
+    assert np.std(fast["meas_psi"] - fast["psi"]) > 0.005
+
+
+def test_divergence_stops_at_the_same_sample(paper):
+    sc, plant, elements, duration = paper
+    ctrl = S.make_controller(sc, "di-pd", elements)
+    ref, fast = _run_both(sc, plant, ctrl, duration, bound=0.05)
+    assert ref.status == "diverged"
+    assert_same(ref, fast)
+
+
+def test_nonfinite_current_stops_at_the_same_sample(paper):
+    from dataclasses import replace
+
+    from auvtrack.environment.current import CurrentRealisation
+
+    sc, plant, elements, duration = paper
+    c = plant.current
+    speed = np.array(c.speed)
+    speed[20:] = np.nan  # from t = 10 s
+    bad = replace(plant, current=CurrentRealisation(c.times, speed, c.direction_to_rad))
+    ctrl = S.make_controller(sc, "pid")
+    ref, fast = _run_both(sc, bad, ctrl, duration)
+    assert ref.status == "nonfinite"
+    assert_same(ref, fast)
+
+
+def test_remus100_stock_di_pd_matches_reference():
+    sc = load_scenario("remus100-stock")
+    out_ref = S.run_scenario(sc, controllers=("di-pd", "pid"), engine="reference")
+    out_fast = S.run_scenario(sc, controllers=("di-pd", "pid"), engine="fast")
+    for name in ("di-pd", "pid"):
+        assert_same(out_ref.results[name], out_fast.results[name])
+
+
+@pytest.mark.slow
+def test_remus100_stock_matches_reference():
+    sc = load_scenario("remus100-stock")
+    out_ref = S.run_scenario(sc, controllers=("adaptive-lssvm",), engine="reference")
+    out_fast = S.run_scenario(sc, controllers=("adaptive-lssvm",), engine="fast")
+    assert_same(out_ref.collection, out_fast.collection)
+    assert_same(out_ref.results["adaptive-lssvm"], out_fast.results["adaptive-lssvm"])
+
+
+def test_fast_path_is_deterministic(paper):
+    sc, plant, elements, duration = paper
+    ctrl = S.make_controller(sc, "adaptive-lssvm", elements)
+    _, a = _run_both(sc, plant, ctrl, duration)
+    _, b = _run_both(sc, plant, ctrl, duration)
+    np.testing.assert_array_equal(a.data, b.data)
+
+
+def test_reference_is_itself_that_sensitive(paper):
+    """Why the shaft channel gets a relative tolerance: 1e-15 m on x0 moves it by ~1e-9."""
+    sc, plant, elements, duration = paper
+    ctrl = S.make_controller(sc, "adaptive-lssvm", elements)
+    x0 = S.initial_state(sc)
+    x1 = x0.copy()
+    x1[0] += 1e-15
+    a = simulate(plant, ctrl, x0, duration, 0.05, 2)
+    b = simulate(plant, ctrl, x1, duration, 0.05, 2)
+    j = a.labels.index("shaft_speed_cmd")
+    assert np.abs(a.data[:, j] - b.data[:, j]).max() > 1e-10
+
+
+# ----- fallback ----------------------------------------------------------------------------
+class _PassHooks:
+    def measurement(self, t, y):
+        return y
+
+    def command(self, t, cmd, x):
+        return np.array([cmd[0], 0.5 * cmd[1]])
+
+
+def test_unsupported_hooks_fall_back_with_a_notice(paper):
+    sc, plant, elements, duration = paper
+    ctrl = S.make_controller(sc, "di-pd", elements)
+    notes = []
+    args = (plant, ctrl, S.initial_state(sc), 5.0)
+    ref = simulate(*args, hooks=_PassHooks())
+    fast = simulate_fast(*args, hooks=_PassHooks(), notice=notes.append)
+    assert len(notes) == 1 and "hooks" in notes[0] and "reference loop" in notes[0]
+    np.testing.assert_array_equal(ref.data, fast.data)
+
+
+def test_unsupported_controllers_fall_back(paper):
+    from dataclasses import replace
+
+    sc, plant, elements, duration = paper
+    open_loop = OpenLoop(lambda t: (150.0, 0.02))
+    assert "OpenLoop" in unsupported_reason(plant, open_loop)
+    notes = []
+    res = simulate_fast(plant, open_loop, S.initial_state(sc), 2.0, notice=notes.append)
+    np.testing.assert_array_equal(
+        res.data, simulate(plant, open_loop, S.initial_state(sc), 2.0).data)
+    assert notes
+
+    class OtherLaw:  # e.g. one of the robust laws of issue 7
+        def step(self, w, beta, e, ed, w0, ctx):
+            return 0.99 * w, 1.0
+
+    ctrl = S.make_controller(sc, "adaptive-lssvm", elements)
+    ctrl = replace(ctrl, heading=replace(ctrl.heading, law=OtherLaw()))
+    assert "OtherLaw" in unsupported_reason(plant, ctrl)
+    notes = []
+    a = simulate_fast(plant, ctrl, S.initial_state(sc), 3.0, notice=notes.append)
+    b = simulate(plant, ctrl, S.initial_state(sc), 3.0)
+    np.testing.assert_array_equal(a.data, b.data)
+    assert notes and "OtherLaw" in notes[0]
+
+
+def test_run_scenario_engine_validates():
+    with pytest.raises(ValueError, match="engine"):
+        S.run_scenario(load_scenario("paper"), controllers=("pid",), engine="numba")
+
+
+def test_runs_without_the_jit_with_a_notice(tmp_path):
+    """NUMBA_DISABLE_JIT=1: the kernels run as Python, same result, one notice on stderr."""
+    code = (
+        "import numpy as np\n"
+        "from auvtrack.scenarios.config import load_scenario\n"
+        "from auvtrack.simulation import scenario as S\n"
+        "from auvtrack.simulation.fast import simulate_fast, jit_mode\n"
+        "from auvtrack.simulation.loop import simulate\n"
+        "sc = load_scenario('paper'); st = S.rngs(1)\n"
+        "p = S.make_plant(sc, st['current'], st['waves'], 2.0)\n"
+        "c = S.make_controller(sc, 'di-pd')\n"
+        "a = simulate_fast(p, c, S.initial_state(sc), 1.0)\n"
+        "b = simulate(p, c, S.initial_state(sc), 1.0)\n"
+        "print(jit_mode(), float(np.abs(a.data - b.data).max()))\n"
+    )
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=120, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    mode, diff = out.stdout.split()
+    assert mode == "python" and float(diff) <= 1e-9
+    notices = [ln for ln in out.stderr.splitlines() if "uncompiled" in ln]
+    assert len(notices) == 1
+
+
+def test_jit_mode_is_reported():
+    assert jit_mode() in ("numba", "numba-nocache", "python")
