@@ -55,6 +55,11 @@ def main(argv: list[str] | None = None) -> int:
         msg = " ".join(str(exc).split()) or type(exc).__name__
         print(f"error: {msg}", file=sys.stderr)
         return 2
+    except (OSError, KeyError, OverflowError, RecursionError, MemoryError) as exc:
+        # issue 7: the remaining ways bad input can surface (file system, absurd sizes, nesting)
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"error: {type(exc).__name__}: {msg}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         return 130

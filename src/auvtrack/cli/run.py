@@ -67,4 +67,8 @@ def main(args) -> int:
               f"(target std {rep.target_std:.3g}), C={rep.C:.3g}, sigma={rep.sigma:.3g}")
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
-    return 0 if all(m["status"] == "ok" for m in outcome.metrics.values()) else 1
+    failed = [(n, r) for n, r in outcome.results.items() if r.status != "ok"]
+    for n, r in failed:  # issue 7: the outputs above hold every sample up to the stop
+        msg = " ".join(f"{n}: run {r.status}: {r.message}".split())
+        print(f"error: {msg} (samples up to then saved in {out}/)", file=sys.stderr)
+    return 1 if failed else 0

@@ -300,6 +300,8 @@ def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"scenario {label!r} is not valid TOML: {exc}") from None
+    except RecursionError:  # issue 7: tomllib recurses on deeply nested arrays/tables
+        raise ScenarioError(f"scenario {label!r} is nested too deeply to be a scenario") from None
     return data, label
 
 
@@ -318,6 +320,8 @@ def parse_override(item: str) -> tuple[list[str], Any]:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
+    except RecursionError:  # issue 7
+        raise ScenarioError(f"--set {key}: the value is nested too deeply") from None
     return parts, value
 
 
@@ -344,8 +348,13 @@ def scenario_from_dict(data: dict[str, Any], source: str = "") -> Scenario:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(_format_error(exc, repr(source) if source else "")) from None
+    except RecursionError:  # issue 7
+        raise ScenarioError(f"invalid scenario {source!r}: nested too deeply") from None
     _cross_checks(sc)
     return sc
+
+
+MAX_CONTROLLER_SAMPLES = 2e6  # issue 7: about 28 h at 20 Hz; the log is preallocated
 
 
 def _cross_checks(sc: Scenario) -> None:
@@ -371,6 +380,16 @@ def _cross_checks(sc: Scenario) -> None:
         if f.kind == "rudder-jam" and abs(f.angle_deg) > sc.vehicle.rudder_limit_deg:
             raise ScenarioError(f"faults.{i}.angle_deg={f.angle_deg}: expected within the rudder "
                                 f"limit +/-{sc.vehicle.rudder_limit_deg:g} deg")
+    from auvtrack.guidance.trajectory import Trajectory  # issue 7: bound the run length
+
+    t = sc.trajectory
+    run_s = Trajectory.circle(t.radius_m, (t.centre_north_m, t.centre_east_m), t.cruise_speed_m_s,
+                              t.accel_m_s2, t.start_angle_deg, t.clockwise, t.laps).duration \
+        + sim.settle_s
+    if not run_s / sim.controller_period_s <= MAX_CONTROLLER_SAMPLES:
+        raise ScenarioError(f"the run would last {run_s:.4g} s = {run_s / sim.controller_period_s:.4g}"
+                            f" controller samples (trajectory length / cruise_speed_m_s, laps, "
+                            f"settle_s); expected at most {MAX_CONTROLLER_SAMPLES:g}")
     ls = sc.controller.lssvm
     if sc.controller.name in ("adaptive-lssvm", "di-pd-lssvm-frozen"):
         from auvtrack.guidance.trajectory import Trajectory

@@ -175,8 +175,10 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
 def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:
     if np.all(np.isfinite(row)):
         return ""
-    for name, arr, labels in (("state", x, STATE_LABELS), ("command", cmd, INPUT_LABELS),
-                              ("measurement", y, MEASUREMENT_LABELS),
+    # measurement before command: a NaN measured spreads to the command in the same sample, and
+    # the message should name where it entered (issue 7)
+    for name, arr, labels in (("state", x, STATE_LABELS), ("measurement", y, MEASUREMENT_LABELS),
+                              ("command", cmd, INPUT_LABELS),
                               ("controller output", out, out_labels)):
         bad = ~np.isfinite(np.asarray(arr, dtype=float))
         if np.any(bad):

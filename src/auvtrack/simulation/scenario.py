@@ -247,13 +247,32 @@ def acceleration_margin(sc: Scenario) -> dict[str, Any]:
     return out
 
 
-def collect_and_train(sc: Scenario, streams: dict, progress=None):
-    """The data-collection run (DI + PD) and the offline fit of both channels."""
+def _engine(engine: str, progress=None):
+    """The loop for ``engine``: "reference" (loop.simulate) or "fast"/"auto" (simulation.fast,
+    which itself runs the reference loop for what it does not support; "fast" says so)."""
+    if engine == "reference":
+        return simulate
+    if engine not in ("fast", "auto"):
+        raise ValueError(f"engine must be 'reference', 'fast' or 'auto', got {engine!r}")
+    from functools import partial
+
+    from auvtrack.simulation.fast import simulate_fast
+
+    return partial(simulate_fast, notice=progress if engine == "fast" else None)
+
+
+def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = "reference"):
+    """The data-collection run (DI + PD) and the offline fit of both channels.
+
+    The scenario's faults are not injected here: they stand for unforeseen events, and the
+    offline fit should describe the healthy vehicle (issue 7).
+    """
     duration = duration_of(sc)
     plant = make_plant(sc, streams["collect_current"], streams["collect_waves"], duration)
     ctrl = make_controller(sc, "di-pd")
-    res = simulate(plant, ctrl, initial_state(sc), duration, sc.simulation.controller_period_s,
-                   sc.simulation.substeps, sensors_of(sc), streams["collect_sensors"],
+    res = _engine(engine, progress)(
+        plant, ctrl, initial_state(sc), duration, sc.simulation.controller_period_s,
+        sc.simulation.substeps, sensors_of(sc), streams["collect_sensors"],
                    config={"purpose": "data collection"})
     if res.status != "ok":
         raise ValueError(f"the data-collection run failed: {res.message}")
@@ -270,8 +289,12 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, ...] | None = None,
-                 progress=None) -> ScenarioOutcome:
+                 progress=None, engine: str = "reference") -> ScenarioOutcome:
     """Run a scenario for one or several controllers on the same seed.
+
+    ``engine``: "reference" (the NumPy loop), "fast" (the compiled loop of
+    ``auvtrack.simulation.fast``; unsupported configurations fall back to the reference loop
+    with a ``progress`` notice) or "auto" (the same, silently).
 
     Examples
     --------
@@ -287,6 +310,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     for name in controllers:
         if name not in CONTROLLER_NAMES:
             raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
+    sim = _engine(engine, progress)
     streams = rngs(seed)
     env = envelope_check(sc)
     if progress and not env.get("feasible", False):
@@ -297,13 +321,13 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
     collection, elements, reports, models = None, None, {}, {}
     if any(n in ("adaptive-lssvm", "di-pd-lssvm-frozen") for n in controllers):
-        collection, elements, reports, models = collect_and_train(sc, streams, progress)
+        collection, elements, reports, models = collect_and_train(sc, streams, progress, engine)
     traj = trajectory_of(sc)
     results, metrics = {}, {}
     for name in controllers:
         ctrl = make_controller(sc, name, elements)
-        res = simulate(plant, ctrl, initial_state(sc), duration, sc.simulation.controller_period_s,
-                       sc.simulation.substeps, sensors_of(sc),
+        res = sim(plant, ctrl, initial_state(sc), duration, sc.simulation.controller_period_s,
+                  sc.simulation.substeps, sensors_of(sc),
                        np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
                        traj.position, config={"scenario": sc.model_dump(mode="json"),
                                               "controller": name, "seed": seed},
