@@ -234,9 +234,11 @@ def test_make_law_dispatches_with_the_scenario_parameters(law, cls):
         assert obj.projection_radius == 3.0
 
 
-def test_default_scenario_keeps_the_paper_law():
+def test_paper_file_keeps_the_paper_law_new_scenarios_get_the_robust_one():
     assert load_scenario("paper").controller.adaptation.law == "paper"
-    assert scenario_from_dict({}).controller.adaptation.law == "paper"
+    a = scenario_from_dict({}).controller.adaptation
+    assert a.law == "robust" and a.robust_base == "sigma"
+    assert a.freeze_when_saturated and a.smooth_dead_zone_delta == 0.5
 
 
 @pytest.mark.parametrize("text", ["a = " + "[" * 3000 + "]" * 3000,

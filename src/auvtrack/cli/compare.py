@@ -22,7 +22,8 @@ def main(args) -> int:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     sc = load_scenario(args.scenario, args.overrides)
     out = args.out if args.out is not None else Path(str(_out_dir(args, sc)) + "-compare")
-    outcome = run_scenario(sc, args.seed, controllers=CONTROLLER_NAMES, progress=_progress(args))
+    outcome = run_scenario(sc, args.seed, controllers=CONTROLLER_NAMES, progress=_progress(args),
+                           engine=args.engine)
     write_run(outcome, out, figures=not args.no_figures)
     print(f"auvtrack compare {sc.name}: seed {outcome.seed}")
     print(summary_table(outcome.metrics))

@@ -16,6 +16,10 @@ def add_scenario_args(p) -> None:
                    help="override a scenario field by its dotted path, e.g. "
                    "--set current.speed_m_s=0.3 (repeatable)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--engine", choices=("reference", "fast", "auto"), default="reference",
+                   help="closed-loop engine: the NumPy reference loop (default; a single run is "
+                   "dominated by imports and training), or the compiled fast path (fast: with a "
+                   "notice when it falls back; auto: silently where supported)")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
 
 
@@ -44,7 +48,7 @@ def main(args) -> int:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     sc = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, sc)
-    outcome = run_scenario(sc, args.seed, progress=_progress(args))
+    outcome = run_scenario(sc, args.seed, progress=_progress(args), engine=args.engine)
     write_run(outcome, out, figures=not args.no_figures)
     name = sc.controller.name
     print(f"auvtrack run {sc.name}: controller {name}, seed {outcome.seed}")

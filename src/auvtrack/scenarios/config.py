@@ -150,7 +150,12 @@ class LSSVMConfig(_Section):
 
 
 class AdaptationConfig(_Section):
-    law: Literal["paper", "sigma", "emod", "projection", "robust"] = "paper"
+    """Online adaptation. The default for a scenario that does not choose is the robust
+    combination measured in the one-hour soak (benchmarks/soak.py): sigma-modification toward the
+    offline weights, projection onto ||W - W0|| <= 10, a smooth dead zone (delta 0.5) and no
+    adaptation while the actuator saturates. ``law = "paper"`` is eq. 23 exactly as published."""
+
+    law: Literal["paper", "sigma", "emod", "projection", "robust"] = "robust"
     speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     heading_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     speed_dead_zone: float = Field(0.02, ge=0, allow_inf_nan=False)
@@ -161,8 +166,8 @@ class AdaptationConfig(_Section):
     kappa: float = Field(0.1, ge=0, le=1e3, allow_inf_nan=False)
     projection_radius: float = Field(10.0, gt=0, le=1e9, allow_inf_nan=False)  # ||W - W0|| <= R
     projection_epsilon: float = Field(0.1, gt=0, le=10, allow_inf_nan=False)
-    smooth_dead_zone_delta: float | None = Field(None, ge=0, lt=1, allow_inf_nan=False)
-    freeze_when_saturated: bool = False
+    smooth_dead_zone_delta: float | None = Field(0.5, ge=0, lt=1, allow_inf_nan=False)
+    freeze_when_saturated: bool = True
 
 
 class PIDConfig(_Section):
