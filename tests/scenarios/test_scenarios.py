@@ -86,3 +86,9 @@ def test_run_writes_metrics_timeseries_lssvm(tmp_path, capsys):
     # the offline LSSVM's error on the 200 held-out samples is well below its target's spread
     for ch in ("speed", "heading"):
         assert m[f"lssvm_test_rmse_{ch}"] < 0.3 * m[f"lssvm_target_std_{ch}"]
+
+
+def test_shipped_fault_example_loads():
+    sc = load_scenario("paper-faults")
+    assert [f.kind for f in sc.faults] == ["rudder-jam", "thrust-loss"]
+    assert sc.controller.adaptation.law == "robust"
