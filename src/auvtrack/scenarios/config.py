@@ -47,10 +47,29 @@ class TrajectoryConfig(_Section):
     laps: int = Field(1, ge=1, le=1000)
 
 
-class CurrentConfig(_Section):
-    speed_m_s: float = Field(0.0, ge=0, le=3, allow_inf_nan=False)
+class _Directional(_Section):
+    """A direction given either as where it comes from or where it goes to (not both)."""
+
     direction_from_deg: float | None = Field(None, allow_inf_nan=False)
     direction_to_deg: float | None = Field(None, allow_inf_nan=False)
+
+    def _check_one_direction(self, section: str) -> None:
+        if self.direction_from_deg is not None and self.direction_to_deg is not None:
+            raise ValueError(f"give {section}.direction_from_deg or {section}.direction_to_deg, "
+                             "not both")
+
+    @property
+    def toward_deg(self) -> float:
+        """Direction of travel (the water's, or the waves'), clockwise from north [deg]."""
+        if self.direction_to_deg is not None:
+            return self.direction_to_deg
+        if self.direction_from_deg is not None:
+            return (self.direction_from_deg + 180.0) % 360.0
+        return 0.0
+
+
+class CurrentConfig(_Directional):
+    speed_m_s: float = Field(0.0, ge=0, le=3, allow_inf_nan=False)
     model: Literal["constant", "gauss-markov"] = "constant"
     speed_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
     speed_noise_std: float = Field(0.0, ge=0, allow_inf_nan=False)
@@ -61,51 +80,29 @@ class CurrentConfig(_Section):
 
     @model_validator(mode="after")
     def _one_direction(self):
-        if self.direction_from_deg is not None and self.direction_to_deg is not None:
-            raise ValueError("give current.direction_from_deg or current.direction_to_deg, "
-                             "not both")
+        self._check_one_direction("current")
         if not self.speed_min_m_s <= self.speed_m_s <= self.speed_max_m_s:
             raise ValueError(f"current.speed_m_s={self.speed_m_s} must lie in [speed_min_m_s, "
                              f"speed_max_m_s] = [{self.speed_min_m_s}, {self.speed_max_m_s}]")
         return self
 
-    @property
-    def toward_deg(self) -> float:
-        """Direction the water flows toward, clockwise from north [deg]."""
-        if self.direction_to_deg is not None:
-            return self.direction_to_deg
-        if self.direction_from_deg is not None:
-            return (self.direction_from_deg + 180.0) % 360.0
-        return 0.0
 
-
-class WavesConfig(_Section):
+class WavesConfig(_Directional):
     spectrum: Literal["jonswap", "pierson-moskowitz", "none"] = "none"
     sea_state: int | None = Field(None, ge=0, le=6)
     significant_height_m: float = Field(0.0, ge=0, le=20, allow_inf_nan=False)
     peak_period_s: float = Field(0.0, ge=0, le=30, allow_inf_nan=False)
     gamma: float = Field(3.3, ge=1, le=7, allow_inf_nan=False)
-    direction_from_deg: float | None = Field(None, allow_inf_nan=False)
-    direction_to_deg: float | None = Field(None, allow_inf_nan=False)
     n_components: int = Field(60, ge=1, le=2000)
     spreading: Literal["none", "cos2"] = "none"
 
     @model_validator(mode="after")
     def _consistent(self):
-        if self.direction_from_deg is not None and self.direction_to_deg is not None:
-            raise ValueError("give waves.direction_from_deg or waves.direction_to_deg, not both")
+        self._check_one_direction("waves")
         if self.spectrum != "none" and self.significant_height_m > 0 and self.peak_period_s <= 0:
             raise ValueError(f"waves.peak_period_s must be > 0 with spectrum={self.spectrum!r}, "
                              f"got {self.peak_period_s}")
         return self
-
-    @property
-    def toward_deg(self) -> float:
-        if self.direction_to_deg is not None:
-            return self.direction_to_deg
-        if self.direction_from_deg is not None:
-            return (self.direction_from_deg + 180.0) % 360.0
-        return 0.0
 
 
 class EnvironmentConfig(_Section):

@@ -39,11 +39,17 @@ from auvtrack.environment.current import CurrentRealisation
 from auvtrack.environment.waves import REMUS_AXIAL_ADDED_MASS_COEFFICIENT, WATER_DENSITY, WaveField
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation import fast_kernels as K
-from auvtrack.simulation.loop import _first_nonfinite, check_timing, simulate
+from auvtrack.simulation.loop import (
+    _first_nonfinite,
+    check_timing,
+    divergence_message,
+    make_result,
+    simulate,
+)
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
-from auvtrack.simulation.sensors import MEASUREMENT_LABELS, MEASUREMENT_UNITS, SensorParams
-from auvtrack.vehicles.remus100 import INPUT_LABELS, INPUT_UNITS, STATE_LABELS, STATE_UNITS
+from auvtrack.simulation.sensors import SensorParams
+from auvtrack.vehicles.remus100 import STATE_LABELS
 
 __all__ = ["simulate_fast", "unsupported_reason", "jit_mode"]
 
@@ -364,15 +370,6 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
         status, message = "nonfinite", f"non-finite {bad} at t = {time[last]:.3f} s"
     elif status_code == 2:
         status = "diverged"
-        message = (f"position error {err:.2f} m exceeds the divergence bound "
-                   f"{divergence_bound_m} m at t = {time[last]:.3f} s")
-    log = log[:last + 1]
-    labels = (STATE_LABELS + INPUT_LABELS + tuple("meas_" + s for s in MEASUREMENT_LABELS)
-              + tuple(controller.output_labels))
-    units = (STATE_UNITS + INPUT_UNITS + MEASUREMENT_UNITS + tuple(controller.output_units))
-    cfg = dict(config or {})
-    cfg.setdefault("controller_period_s", controller_period_s)
-    cfg.setdefault("substeps", substeps)
-    cfg.setdefault("duration_s", duration_s)
-    return SimulationResult(time=time[:last + 1], data=log, labels=labels, units=units,
-                            config=cfg, seed=seed, status=status, message=message)
+        message = divergence_message(err, divergence_bound_m, time[last])
+    return make_result(time, log, last, controller, config, controller_period_s, substeps,
+                       duration_s, seed, status, message)

@@ -152,15 +152,25 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
             err = math.hypot(x[0] - xr, x[1] - yr)
             if err > divergence_bound_m:
                 status = "diverged"
-                message = (f"position error {err:.2f} m exceeds the divergence bound "
-                           f"{divergence_bound_m} m at t = {t:.3f} s")
+                message = divergence_message(err, divergence_bound_m, t)
                 last = k
                 break
         if k == n:
             break
         for i in range(substeps):
             x = rk4_step(f, t + i * h, x, cmd, h)
-    log = log[:last + 1]
+    return make_result(time, log, last, controller, config, controller_period_s, substeps,
+                       duration_s, seed, status, message)
+
+
+def divergence_message(err: float, bound: float, t: float) -> str:
+    return f"position error {err:.2f} m exceeds the divergence bound {bound} m at t = {t:.3f} s"
+
+
+def make_result(time, log, last: int, controller, config, controller_period_s: float,
+                substeps: int, duration_s: float, seed, status: str, message: str
+                ) -> SimulationResult:
+    """The labelled result of a loop's log up to sample ``last`` (shared by both engines)."""
     labels = (STATE_LABELS + INPUT_LABELS + tuple("meas_" + s for s in MEASUREMENT_LABELS)
               + tuple(controller.output_labels))
     units = (STATE_UNITS + INPUT_UNITS + MEASUREMENT_UNITS + tuple(controller.output_units))
@@ -168,8 +178,8 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     cfg.setdefault("controller_period_s", controller_period_s)
     cfg.setdefault("substeps", substeps)
     cfg.setdefault("duration_s", duration_s)
-    return SimulationResult(time=time[:last + 1], data=log, labels=labels, units=units,
-                            config=cfg, seed=seed, status=status, message=message)
+    return SimulationResult(time=time[:last + 1], data=log[:last + 1], labels=labels,
+                            units=units, config=cfg, seed=seed, status=status, message=message)
 
 
 def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:
