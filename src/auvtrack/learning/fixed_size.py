@@ -27,7 +27,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .kernels import check_kernel_params, check_positive, kernel_matrix
-from .lssvr import validate_xy
+from .lssvr import bias_kernel_vector, validate_xy
 
 __all__ = ["FixedSizeLSSVR"]
 
@@ -200,15 +200,7 @@ class FixedSizeLSSVR(RegressorMixin, BaseEstimator):
         >>> m.kernel_vector([0.5]).shape
         (3,)
         """
-        check_is_fitted(self)
-        single = np.ndim(x) == 1
-        if single:
-            x = np.asarray(x)[None, :]
-        X = validate_data(self, x, reset=False, dtype=np.float64)
-        out = np.empty((X.shape[0], self.support_vectors_.shape[0] + 1))
-        out[:, 0] = 1.0
-        kernel_matrix(X, self.support_vectors_, *self._kernel_params(), out=out[:, 1:])
-        return out[0] if single else out
+        return bias_kernel_vector(self, x)
 
     def predict(self, X):
         """Predict y(x) = sum_j alpha_j K(z_j, x) + b, in chunks of rows.

@@ -62,6 +62,20 @@ def check_same_length(X, y):
         )
 
 
+def bias_kernel_vector(est, x):
+    """[1, K(c_1, x), ..., K(c_N, x)] over a fitted estimator's ``support_vectors_``, for one
+    sample (1-D) or a batch (2-D); shared by :class:`LSSVR` and ``FixedSizeLSSVR``."""
+    check_is_fitted(est)
+    single = np.ndim(x) == 1
+    if single:
+        x = np.asarray(x)[None, :]
+    X = validate_data(est, x, reset=False, dtype=np.float64)
+    out = np.empty((X.shape[0], est.support_vectors_.shape[0] + 1))
+    out[:, 0] = 1.0
+    kernel_matrix(X, est.support_vectors_, *est._kernel_params(), out=out[:, 1:])
+    return out[0] if single else out
+
+
 def validate_xy(X, y, estimator=None):
     """Validate training data: finite float64, at least 2 samples, y 1-D or 2-D.
 
@@ -286,16 +300,7 @@ class LSSVR(RegressorMixin, BaseEstimator):
         >>> m.kernel_vector([0.0]).shape, m.kernel_vector([[0.0], [1.0], [2.0]]).shape
         ((3,), (3, 3))
         """
-        check_is_fitted(self)
-        single = np.ndim(x) == 1
-        if single:
-            x = np.asarray(x)[None, :]
-        X = validate_data(self, x, reset=False, dtype=np.float64)
-        kernel, sigma, degree, coef0 = self._kernel_params()
-        out = np.empty((X.shape[0], self.support_vectors_.shape[0] + 1))
-        out[:, 0] = 1.0
-        kernel_matrix(X, self.support_vectors_, kernel, sigma, degree, coef0, out=out[:, 1:])
-        return out[0] if single else out
+        return bias_kernel_vector(self, x)
 
     def predict(self, X):
         """Predict with eq. (18): y(x) = sum_i alpha_i K(x_i, x) + b.
