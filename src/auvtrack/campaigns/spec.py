@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -40,6 +39,7 @@ from auvtrack.scenarios.config import (
     CONTROLLER_NAMES,
     Scenario,
     ScenarioError,
+    read_named_toml,
     read_scenario_dict,
     scenario_from_dict,
     shipped_scenarios,
@@ -277,24 +277,10 @@ def load_campaign(name_or_path: str | Path) -> CampaignSpec:
     >>> spec.controllers
     ['di-pd', 'adaptive-lssvm']
     """
-    name = str(name_or_path)
-    if name in shipped_campaigns():
-        root = resources.files("auvtrack.campaigns").joinpath("examples")
-        text, label, base = root.joinpath(name + ".toml").read_text(), name, None
-    else:
-        path = Path(name)
-        if not path.is_file():
-            raise CampaignError(f"campaign {name!r} is neither a shipped campaign "
-                                f"({', '.join(shipped_campaigns())}) nor a file")
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise CampaignError(f"cannot read campaign file {name!r}: {exc}") from None
-        label, base = str(path), path.resolve().parent
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CampaignError(f"campaign {label!r} is not valid TOML: {exc}") from None
+    root = resources.files("auvtrack.campaigns").joinpath("examples")
+    data, label, path = read_named_toml(str(name_or_path), root, shipped_campaigns(), "campaign",
+                                        CampaignError)
+    base = path.resolve().parent if path is not None else None
     return campaign_from_dict(data, label, base)
 
 

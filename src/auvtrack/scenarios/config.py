@@ -282,28 +282,37 @@ def shipped_scenarios() -> list[str]:
                   if p.name.endswith(".toml"))
 
 
-def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:
-    """The raw TOML table of a shipped scenario name or a path, and a label for messages."""
-    text = None
-    if name_or_path in shipped_scenarios():
-        text = resources.files("auvtrack.scenarios").joinpath(name_or_path + ".toml").read_text()
+def read_named_toml(name_or_path: str, root, names: list[str], kind: str,
+                    error: type[ValueError]) -> tuple[dict[str, Any], str, Path | None]:
+    """A TOML table by shipped name (a file ``NAME.toml`` under the resource folder ``root``) or
+    by path, with one-line errors of type ``error``; returns (table, label, path or None)."""
+    path = None
+    if name_or_path in names:
+        text = root.joinpath(name_or_path + ".toml").read_text()
         label = name_or_path
     else:
         path = Path(name_or_path)
         if not path.is_file():
-            raise ScenarioError(f"scenario {name_or_path!r} is neither a shipped scenario "
-                                f"({', '.join(shipped_scenarios())}) nor a file")
+            raise error(f"{kind} {name_or_path!r} is neither a shipped {kind} "
+                        f"({', '.join(names)}) nor a file")
         try:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
-            raise ScenarioError(f"cannot read scenario file {str(path)!r}: {exc}") from None
+            raise error(f"cannot read {kind} file {str(path)!r}: {exc}") from None
         label = str(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario {label!r} is not valid TOML: {exc}") from None
+        raise error(f"{kind} {label!r} is not valid TOML: {exc}") from None
     except RecursionError:  # issue 7: tomllib recurses on deeply nested arrays/tables
-        raise ScenarioError(f"scenario {label!r} is nested too deeply to be a scenario") from None
+        raise error(f"{kind} {label!r} is nested too deeply to be a {kind}") from None
+    return data, label, path
+
+
+def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:
+    """The raw TOML table of a shipped scenario name or a path, and a label for messages."""
+    data, label, _ = read_named_toml(name_or_path, resources.files("auvtrack.scenarios"),
+                                     shipped_scenarios(), "scenario", ScenarioError)
     return data, label
 
 
