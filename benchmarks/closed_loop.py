@@ -143,18 +143,21 @@ def long_run(duration_s):
 
 
 def flops_per_step(n_comp, n_strips, n_centres_s, n_centres_p, substeps):
-    """Operation count of one controller step of the fast formulation (trig/exp as 20 flops).
+    """Operation count of one controller step of the fast formulation (a libm call as 20 flops).
 
-    Waves per evaluation and component: phase 6, axial wavenumber 3, strip-0 phase and step 3,
-    step sin/cos series 2 x 11 x 3 + 1, two libm calls (40), 12 strips x (4 accumulate + 6
-    rotate), loads 10. Dynamics ~70 per evaluation; 4 evaluations per RK4 step. Element per
-    centre: 5 x 3 (distance) + 2 + exp (20), then W.beta (2) and the adaptation (2).
+    Waves per evaluation and component: phase or phase change 8, axial wavenumber 3, strip step
+    sin/cos series 2 x 11 x 3 + 1; on an RK4 step's first stage two libm calls (40), on the
+    other three the rotation of the anchored phase (series 67 + 6); 12 strips x (4 accumulate
+    + 6 rotate), loads 10. Dynamics ~70 per evaluation; 4 evaluations per RK4 step. Element per
+    centre: 5 x 3 (distance) + 2 + the vectorised exp (~35), then W.beta (2) and the adaptation
+    (2).
     """
-    wave = n_comp * (6 + 3 + 3 + 67 + 40 + n_strips * 10 + 10)
-    plant = 4 * substeps * (wave + 70 + 40)  # + the current's interpolation and 2 trig
-    element = sum(n * (15 + 2 + 20 + 4) for n in (n_centres_s, n_centres_p))
+    per_comp_stage = 8 + 3 + 67 + n_strips * 10 + 10
+    wave = n_comp * (4 * per_comp_stage + 40 + 3 * 73)  # one RK4 step
+    plant = substeps * (wave + 4 * (70 + 40))  # + the current's interpolation and 2 trig
+    element = sum(n * (15 + 2 + 35 + 4) for n in (n_centres_s, n_centres_p))
     rest = 400  # sensors, guidance (4 trig), reference models, inversion, logging
-    return plant + element + rest, {"waves": 4 * substeps * wave, "element": element}
+    return plant + element + rest, {"waves": substeps * wave, "element": element}
 
 
 def dgemm_gflops(n=1000, repeats=5):

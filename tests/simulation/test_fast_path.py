@@ -231,3 +231,46 @@ def test_runs_without_the_jit_with_a_notice(tmp_path):
 
 def test_jit_mode_is_reported():
     assert jit_mode() in ("numba", "numba-nocache", "python")
+
+
+def test_anchored_wave_loads_match_the_reference_kernel(paper):
+    """The compiled wave loads against Plant.wave_load at an RK4 step's four stages, with the
+    phases rotated from the first stage's anchor, and after a move too large to rotate (libm)."""
+    from auvtrack.simulation import fast
+    from auvtrack.simulation import fast_kernels as K
+
+    sc, plant, _, _ = paper
+    has, wv, sx, sv, svx, uniform, dx, c_ax, c_lat = fast._wave_arrays(plant)
+    assert has and uniform
+    wbuf, wa, out = np.empty((9, wv.shape[1])), np.zeros(3), np.empty(3)
+    base = np.array([12.3, 1.7, -2.2, 0.4])  # t, north, east, heading
+    moves = [(0.0, 0.0, 0.0, 0.0), (0.0125, 0.02, 0.01, 0.004), (0.025, 0.04, -0.02, 0.008),
+             (0.7, 1.3, -0.9, 0.5)]  # the last is beyond SMALL_ANGLE for the short waves
+    for q, mv in enumerate(moves):
+        t, xn, ye, psi = base + np.array(mv)
+        K.wave_loads(t, xn, ye, psi, wv, sx, sv, svx, uniform, dx, c_ax, c_lat, q == 0, wbuf, wa,
+                     out)
+        state = np.zeros(8)
+        state[0], state[1], state[2] = xn, ye, psi
+        ref = np.asarray(plant.wave_load(t, state))
+        np.testing.assert_allclose(out, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
+def test_vectorised_exp_is_within_one_ulp_of_libm():
+    from auvtrack.simulation import fast_kernels as K
+
+    rng = np.random.default_rng(7)
+    a = -np.concatenate([np.linspace(0.0, 40.0, 40001), rng.uniform(0.0, 708.0, 20000),
+                         [0.0, 1e-300, 5e-324, 0.5 * np.log(2.0), np.log(2.0), 700.0]])
+    out, kbits = np.empty_like(a), np.empty(a.size, dtype=np.int64)
+    K.exp_nonpositive(a, out, kbits)
+    ref = np.exp(a)
+    ulp = np.spacing(ref)
+    assert np.max(np.abs(out - ref) / ulp) <= 1.0
+    assert np.all(out[a == 0.0] == 1.0)
+    # below -708 the kernel value is 0 (libm: a subnormal or 0), no subnormal is produced
+    deep = -np.array([708.5, 745.2, 1e4, np.inf])
+    low = np.empty(4)
+    K.exp_nonpositive(deep, low, np.empty(4, dtype=np.int64))
+    assert low.tolist() == [0.0, 0.0, 0.0, 0.0]
+    assert np.all(np.abs(low - np.exp(deep)) < 3.3e-308)

@@ -151,7 +151,7 @@ def _guidance_vector(g, period: float) -> np.ndarray:
     return v
 
 
-_DUMMY_CENTRES = np.zeros((1, 5))
+_DUMMY_CENTRES = np.zeros((5, 1))  # transposed (dim, n), as the kernels take the centres
 
 
 def _channel_into(cp, o, design, ref_model, period):
@@ -173,7 +173,7 @@ def _channel_into(cp, o, design, ref_model, period):
         cp[o + K.CH_P12], cp[o + K.CH_P22] = p12, p22
     if el is None:
         return _DUMMY_CENTRES, np.zeros(5), np.ones(5)
-    return (np.ascontiguousarray(el.centres, dtype=np.float64),
+    return (np.ascontiguousarray(np.asarray(el.centres, dtype=np.float64).T),
             np.ascontiguousarray(el.feature_mean, dtype=np.float64),
             np.ascontiguousarray(el.feature_scale, dtype=np.float64))
 

@@ -111,28 +111,66 @@ def current_ned(t, cur_speed, cur_dir, cur_dt, has_current, out):
     out[1] = sp * math.sin(di)
 
 
-# 1/((2m)(2m+1)) and 1/((2m-1)(2m)) for the Horner form of the sine and cosine series
-_SIN_C = tuple(1.0 / ((2 * m) * (2 * m + 1)) for m in range(11, 0, -1))
-_COS_C = tuple(1.0 / ((2 * m - 1) * (2 * m)) for m in range(11, 0, -1))
-
-
 # 1/((2m)(2m+1)) and 1/((2m-1)(2m)), m = 11..1: Horner form of the sine and cosine series
 _SIN_C = tuple(1.0 / ((2 * m) * (2 * m + 1)) for m in range(11, 0, -1))
 _COS_C = tuple(1.0 / ((2 * m - 1) * (2 * m)) for m in range(11, 0, -1))
 SMALL_ANGLE = 1.5  # [rad] the series to degree 22/23 is exact to < 1e-19 below this
 
 
+def _sincos_small(b):
+    """(sin b, cos b) by the series to degree 23/22, for |b| <= SMALL_ANGLE.
+
+    Written out with constant indices: a loop over the coefficient tuple is not unrolled by
+    Numba and runs about five times slower (the loops calling this vectorise).
+    """
+    b2 = b * b
+    sn = 1.0 - b2 * _SIN_C[0]
+    cs = 1.0 - b2 * _COS_C[0]
+    sn = 1.0 - b2 * _SIN_C[1] * sn
+    cs = 1.0 - b2 * _COS_C[1] * cs
+    sn = 1.0 - b2 * _SIN_C[2] * sn
+    cs = 1.0 - b2 * _COS_C[2] * cs
+    sn = 1.0 - b2 * _SIN_C[3] * sn
+    cs = 1.0 - b2 * _COS_C[3] * cs
+    sn = 1.0 - b2 * _SIN_C[4] * sn
+    cs = 1.0 - b2 * _COS_C[4] * cs
+    sn = 1.0 - b2 * _SIN_C[5] * sn
+    cs = 1.0 - b2 * _COS_C[5] * cs
+    sn = 1.0 - b2 * _SIN_C[6] * sn
+    cs = 1.0 - b2 * _COS_C[6] * cs
+    sn = 1.0 - b2 * _SIN_C[7] * sn
+    cs = 1.0 - b2 * _COS_C[7] * cs
+    sn = 1.0 - b2 * _SIN_C[8] * sn
+    cs = 1.0 - b2 * _COS_C[8] * cs
+    sn = 1.0 - b2 * _SIN_C[9] * sn
+    cs = 1.0 - b2 * _COS_C[9] * cs
+    sn = 1.0 - b2 * _SIN_C[10] * sn
+    cs = 1.0 - b2 * _COS_C[10] * cs
+    return b * sn, cs
+
+
+if _numba is not None and JIT_MODE != "python":  # inlined into its callers (cached with them)
+    _sincos_small = _numba.njit(inline="always")(_sincos_small)
+
+
 @_jit
 def wave_loads(t, x_n, y_e, psi, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
-               coef_axial, coef_lateral, wbuf, out):
+               coef_axial, coef_lateral, anchor, wbuf, wa, out):
     """waves._wave_loads with the depth factor precomputed.
 
     ``wv`` rows: omega, g = -omega^2 A e^{-k z}, kx, ky, phase, cos(beta), sin(beta); ``wbuf``
-    is scratch (6, N). With uniformly spaced strips (``hull_strips`` makes them so)
-    sin(theta_i - k_ax,i x_j) is advanced strip to strip by a rotation (angle addition), the
-    rotation's sin/cos of the small step angle by its Taylor series, and the strip loop runs
-    over all components at once (SIMD): two libm calls per component instead of one per
-    component and strip. The rounding differs from the reference by ~1e-13 relative.
+    is scratch (9, N), ``wa`` (3,) the anchor's (t, x_n, y_e). With uniformly spaced strips
+    (``hull_strips`` makes them so) sin(theta_i - k_ax,i x_j) is advanced strip to strip by a
+    rotation (angle addition), the rotation's sin/cos of the small step angle by its Taylor
+    series, and the strip loop runs over all components at once (SIMD).
+
+    Anchoring: with ``anchor`` true the strip-0 phases theta_a,i are evaluated with libm and kept
+    (rows 6-8 of ``wbuf``, the point in ``wa``); a later call with ``anchor`` false (the other
+    RK4 stages of the same step) rotates them by the small phase change
+    d_i = omega_i (t - t_a) - kx_i (x - x_a) - ky_i (y - y_a) - (k_ax,i - k_ax,a,i) x_0, again
+    by the series (no libm call), or falls back to libm if some |d_i| exceeds SMALL_ANGLE. Two
+    libm calls per component and RK4 step instead of per component and stage. The rounding
+    differs from the reference by ~1e-13 relative.
     """
     c = math.cos(psi)
     s = math.sin(psi)
@@ -142,34 +180,54 @@ def wave_loads(t, x_n, y_e, psi, wv, strip_x, strip_vol, strip_volx, uniform, st
     fy = 0.0
     fn = 0.0
     sa, ca, sb, cb, sv, svx = wbuf[0], wbuf[1], wbuf[2], wbuf[3], wbuf[4], wbuf[5]
+    s_an, c_an, k_an = wbuf[6], wbuf[7], wbuf[8]
     if uniform:
+        x0 = strip_x[0]
         bmax = 0.0
+        dmax = 0.0
+        dt = t - wa[0]
+        dxn = x_n - wa[1]
+        dye = y_e - wa[2]
         for i in range(n_comp):
-            theta0 = wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i]
             k_axial = wv[2, i] * c + wv[3, i] * s
-            sa[i] = theta0 - k_axial * strip_x[0]  # theta of strip 0
+            if anchor:
+                sa[i] = wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i] - k_axial * x0
+                k_an[i] = k_axial
+            else:  # phase change since the anchor
+                d = wv[0, i] * dt - wv[2, i] * dxn - wv[3, i] * dye - (k_axial - k_an[i]) * x0
+                sa[i] = d
+                dmax = max(dmax, abs(d))
             sb[i] = k_axial * strip_dx  # theta_{j+1} = theta_j - b
             bmax = max(bmax, abs(sb[i]))
         if bmax <= SMALL_ANGLE:
             for i in range(n_comp):  # vectorisable: no calls
-                b = sb[i]
-                b2 = b * b
-                sn = 1.0
-                cs = 1.0
-                for q in range(11):
-                    sn = 1.0 - b2 * _SIN_C[q] * sn
-                    cs = 1.0 - b2 * _COS_C[q] * cs
-                sb[i] = b * sn
-                cb[i] = cs
+                sb[i], cb[i] = _sincos_small(sb[i])
         else:
             for i in range(n_comp):
                 b = sb[i]
                 sb[i] = math.sin(b)
                 cb[i] = math.cos(b)
+        if anchor or dmax > SMALL_ANGLE:
+            for i in range(n_comp):
+                if not anchor:  # fallback: the phase itself
+                    sa[i] = (wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i]
+                             - (wv[2, i] * c + wv[3, i] * s) * x0)
+                a = sa[i]
+                sa[i] = math.sin(a)
+                ca[i] = math.cos(a)
+            if anchor:
+                for i in range(n_comp):
+                    s_an[i] = sa[i]
+                    c_an[i] = ca[i]
+                wa[0] = t
+                wa[1] = x_n
+                wa[2] = y_e
+        else:
+            for i in range(n_comp):  # vectorisable: rotate the anchor by d
+                sn, cs = _sincos_small(sa[i])
+                sa[i] = s_an[i] * cs + c_an[i] * sn
+                ca[i] = c_an[i] * cs - s_an[i] * sn
         for i in range(n_comp):
-            a = sa[i]
-            sa[i] = math.sin(a)
-            ca[i] = math.cos(a)
             sv[i] = 0.0
             svx[i] = 0.0
         for j in range(m):
@@ -209,11 +267,13 @@ def wave_loads(t, x_n, y_e, psi, wv, strip_x, strip_vol, strip_volx, uniform, st
 @_jit
 def derivative(t, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves, wv,
                strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial, coef_lateral,
-               wbuf, cbuf, tau, out):
-    """Plant.derivative -> remus100.dynamics (+ hydrodynamic_forces, thrust, actuator_rates)."""
+               anchor, wbuf, wa, cbuf, tau, out):
+    """Plant.derivative -> remus100.dynamics (+ hydrodynamic_forces, thrust, actuator_rates).
+
+    ``anchor``: this is an RK4 step's first stage (see ``wave_loads``)."""
     if has_waves:
         wave_loads(t, x[0], x[1], x[2], wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
-                   coef_axial, coef_lateral, wbuf, tau)
+                   coef_axial, coef_lateral, anchor, wbuf, wa, tau)
     else:
         tau[0] = 0.0
         tau[1] = 0.0
@@ -333,23 +393,74 @@ def guidance(t, y, tp, gp, period, cs, d, ref):
     ref[12] = cs[S_CE]
 
 
+# exp on a vector of non-positive arguments (the Gaussian kernel's), in a form LLVM vectorises
+# (libm's exp is a call per element: no SIMD). exp(a) = 2^k exp(r), k = round(a / ln 2),
+# r = a - k ln 2 in two parts (Cody-Waite: k ln2_hi is exact), |r| <= ln 2 / 2, exp(r) by its
+# Taylor series to degree 13 (truncation < 4e-18 relative), 2^k built in the exponent bits.
+# Within 1 ulp of libm (tests/simulation/test_fast_path.py); arguments below -708 give 0
+# (libm: a subnormal < 3.3e-308 or 0), so that no subnormal reaches the W.beta sums, where
+# subnormal arithmetic costs ~100 cycles an operation.
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.0 / math.log(2.0)
+_EXP_C = tuple(1.0 / math.factorial(q) for q in range(13, -1, -1))  # 1/13!, ..., 1/1!, 1
+
+
 @_jit
-def element_beta(xb, centres, fmean, fscale, inv2s2, beta, z):
-    """LSSVMElement.beta: [1, exp(-|c_i - z|^2 / (2 sigma^2))], z the scaled input (scratch)."""
-    n, dim = centres.shape
+def exp_nonpositive(a, out, kbits):
+    """out[i] = exp(a[i]) for a[i] <= 0, i < a.shape[0]; ``kbits`` int64 scratch (>= a.size)."""
+    n = a.shape[0]
+    kf = kbits.view(np.float64)
+    for i in range(n):  # vectorisable: no calls
+        x = max(a[i], -708.0)
+        k = math.floor(x * _INV_LN2 + 0.5)
+        r = (x - k * _LN2_HI) - k * _LN2_LO
+        p = _EXP_C[0]
+        p = p * r + _EXP_C[1]
+        p = p * r + _EXP_C[2]
+        p = p * r + _EXP_C[3]
+        p = p * r + _EXP_C[4]
+        p = p * r + _EXP_C[5]
+        p = p * r + _EXP_C[6]
+        p = p * r + _EXP_C[7]
+        p = p * r + _EXP_C[8]
+        p = p * r + _EXP_C[9]
+        p = p * r + _EXP_C[10]
+        p = p * r + _EXP_C[11]
+        p = p * r + _EXP_C[12]
+        p = p * r + _EXP_C[13]
+        out[i] = p if a[i] >= -708.0 else 0.0
+        kbits[i] = (np.int64(k) + 1023) << 52
+    for i in range(n):
+        out[i] *= kf[i]
+
+
+@_jit
+def element_beta(xb, centres_t, fmean, fscale, inv2s2, beta, z, d2, kbits):
+    """LSSVMElement.beta: [1, exp(-|c_i - z|^2 / (2 sigma^2))], z the scaled input (scratch).
+
+    ``centres_t`` is the centres transposed (dim, n) so that the distance loops run over the
+    centres (SIMD); ``d2`` float scratch (>= n), ``kbits`` int64 scratch (>= n).
+    """
+    dim, n = centres_t.shape
     for q in range(dim):
         z[q] = (xb[q] - fmean[q]) / fscale[q]
-    beta[0] = 1.0
     for i in range(n):
-        d2 = 0.0
-        for q in range(dim):
-            diff = centres[i, q] - z[q]
-            d2 += diff * diff
-        beta[i + 1] = math.exp(-d2 * inv2s2)
+        d2[i] = 0.0
+    for q in range(dim):
+        zq = z[q]
+        for i in range(n):
+            diff = centres_t[q, i] - zq
+            d2[i] += diff * diff
+    for i in range(n):
+        d2[i] = -d2[i] * inv2s2
+    beta[0] = 1.0
+    exp_nonpositive(d2[:n], beta[1:n + 1], kbits)
 
 
 @_jit
-def channel(cp, o, xm0, xm1, x, xd, r_in, w, centres, fmean, fscale, beta, xb, z, res):
+def channel(cp, o, xm0, xm1, x, xd, r_in, w, centres, fmean, fscale, beta, xb, z, d2, kbits,
+            res):
     """controllers.channel_pseudo_control for the channel at offset ``o`` of ``cp``.
 
     res: v, v_bar, v_ad, e, e'.
@@ -363,7 +474,7 @@ def channel(cp, o, xm0, xm1, x, xd, r_in, w, centres, fmean, fscale, beta, xb, z
     v_ad = 0.0
     if cp[o + CH_HAS_EL] != 0.0:
         xb[0], xb[1], xb[2], xb[3], xb[4] = x, xd, e, ed, vbar
-        element_beta(xb, centres, fmean, fscale, cp[o + CH_INV2S2], beta, z)
+        element_beta(xb, centres, fmean, fscale, cp[o + CH_INV2S2], beta, z, d2, kbits)
         acc = 0.0
         for i in range(w.shape[0]):
             acc += w[i] * beta[i]
@@ -401,11 +512,13 @@ def norm(w, has):
 
 @_jit
 def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p, mean_p,
-              scale_p, beta_s, beta_p, work, cmd, out):
+              scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out):
     """DIController.update: guidance, reference models, pseudo-controls, inversion, adaptation.
 
     ``cs`` (controller state) and ``yf`` (filtered measurement), ``w_s``/``w_p`` are updated
-    in place; ``work`` is scratch (>= 40); ``cmd`` (2,) and ``out`` (31,) are written.
+    in place; ``work`` is scratch (>= 46), ``ebuf`` (float) and ``kbits`` (int64) scratch of
+    the larger element's size; ``cmd`` (2,) and ``out`` (31,) are written. The element centres
+    ``cen_s``/``cen_p`` are transposed, (dim, n).
     """
     d = work[0:8]
     ref = work[8:21]
@@ -431,7 +544,8 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
     # speed channel
     rs = ref[2] + (cp[CH_KD] * ref[3] + ref[4]) / cp[CH_KP]
     xms0, xms1 = cs[S_XMS0], cs[S_XMS1]
-    channel(cp, 0, xms0, xms1, ref[0], ref[1], rs, w_s, cen_s, mean_s, scale_s, beta_s, xb, z, res)
+    channel(cp, 0, xms0, xms1, ref[0], ref[1], rs, w_s, cen_s, mean_s, scale_s, beta_s, xb, z,
+            ebuf, kbits, res)
     vs, vbar_s, vad_s, es, eds = res[0], res[1], res[2], res[3], res[4]
     m11, xuu, kt, nmax = cp[C_M11], cp[C_XUU], cp[C_KT], cp[C_NMAX]
     thrust = m11 * vs - xuu * u * abs(u)
@@ -442,7 +556,8 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
     # heading channel
     rp = ref[5] + (cp[h + CH_KD] * ref[6] + ref[7]) / cp[h + CH_KP]
     xmp0, xmp1 = cs[S_XMP0], cs[S_XMP1]
-    channel(cp, h, xmp0, xmp1, psi, r, rp, w_p, cen_p, mean_p, scale_p, beta_p, xb, z, res)
+    channel(cp, h, xmp0, xmp1, psi, r, rp, w_p, cen_p, mean_p, scale_p, beta_p, xb, z, ebuf,
+            kbits, res)
     vp, vbar_p, vad_p, ep, edp = res[0], res[1], res[2], res[3], res[4]
     izz, nrr, nur, nuv = cp[C_IZZ], cp[C_NRR], cp[C_NUR], cp[C_NUV]
     rgain, rlim = cp[C_RGAIN], cp[C_RLIM]
@@ -573,11 +688,14 @@ def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_cur
     tau = np.empty(3)
     work = np.empty(48)
     dpos = np.empty(8)
-    wbuf = np.empty((6, max(wv.shape[1], 1)))
+    wbuf = np.empty((9, max(wv.shape[1], 1)))
+    wa = np.zeros(3)
     n_out = N_DI_OUT if kind == 1 else N_PID_OUT
     out = np.empty(n_out)
     beta_s = np.empty(w_s.shape[0])
     beta_p = np.empty(w_p.shape[0])
+    ebuf = np.empty(max(w_s.shape[0], w_p.shape[0]))
+    kbits = np.empty(ebuf.shape[0], dtype=np.int64)
     h = period / substeps
     width = 20 + n_out
     # sample 0 was measured by the caller for initial_state: redo it identically (same noise row)
@@ -587,7 +705,7 @@ def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_cur
         measure(x, cbuf[0], cbuf[1], bias, std, noisy, noise[k if noisy else 0], y)
         if kind == 1:
             di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
-                      mean_p, scale_p, beta_s, beta_p, work, cmd, out)
+                      mean_p, scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out)
         else:
             pid_update(t, y, cs, cp, tp, gp, work, cmd, out)
         row = log[k]
@@ -622,22 +740,22 @@ def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_cur
             hh = 0.5 * h
             derivative(ti, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves, wv,
                        strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                       coef_lateral, wbuf, cbuf, tau, k1)
+                       coef_lateral, True, wbuf, wa, cbuf, tau, k1)
             for q in range(8):
                 xs[q] = x[q] + hh * k1[q]
             derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
                        wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                       coef_lateral, wbuf, cbuf, tau, k2)
+                       coef_lateral, False, wbuf, wa, cbuf, tau, k2)
             for q in range(8):
                 xs[q] = x[q] + hh * k2[q]
             derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
                        wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                       coef_lateral, wbuf, cbuf, tau, k3)
+                       coef_lateral, False, wbuf, wa, cbuf, tau, k3)
             for q in range(8):
                 xs[q] = x[q] + h * k3[q]
             derivative(ti + h, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
                        wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                       coef_lateral, wbuf, cbuf, tau, k4)
+                       coef_lateral, False, wbuf, wa, cbuf, tau, k4)
             h6 = h / 6.0
             for q in range(8):
                 x[q] = x[q] + h6 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
@@ -650,12 +768,14 @@ def di_update_batch(times, ys, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scal
     """Run ``di_update`` over a sequence of measurements (benchmark of one update)."""
     beta_s = np.empty(w_s.shape[0])
     beta_p = np.empty(w_p.shape[0])
+    ebuf = np.empty(max(w_s.shape[0], w_p.shape[0]))
+    kbits = np.empty(ebuf.shape[0], dtype=np.int64)
     work = np.empty(48)
     cmd = np.empty(2)
     out = np.empty(N_DI_OUT)
     acc = 0.0
     for k in range(times.shape[0]):
         di_update(times[k], ys[k], cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
-                  mean_p, scale_p, beta_s, beta_p, work, cmd, out)
+                  mean_p, scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out)
         acc += cmd[1]
     return acc
