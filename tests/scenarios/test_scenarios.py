@@ -92,3 +92,24 @@ def test_shipped_fault_example_loads():
     sc = load_scenario("paper-faults")
     assert [f.kind for f in sc.faults] == ["rudder-jam", "thrust-loss"]
     assert sc.controller.adaptation.law == "robust"
+
+
+def test_top_speed_sets_the_propeller_limit():
+    """vehicle.top_speed_m_s: maximum thrust balances the drag at that speed (scales with its
+    square), and reaches the plant, the nominal model and the propulsion check."""
+    from auvtrack.simulation.scenario import acceleration_margin, make_controller, vehicle_of
+
+    base = load_scenario("paper")
+    fast = load_scenario("paper", ["vehicle.top_speed_m_s=3.9"])
+    p0, p1 = vehicle_of(base), vehicle_of(fast)
+    t0 = p0.thrust_coefficient * p0.max_shaft_speed**2
+    t1 = p1.thrust_coefficient * p1.max_shaft_speed**2
+    assert t0 == pytest.approx(-p0.x_uu * 2.6**2, rel=1e-12)
+    assert t1 / t0 == pytest.approx((3.9 / 2.6) ** 2, rel=1e-12)
+    assert make_controller(fast, "di-pd").nominal.max_shaft_speed == pytest.approx(p1.max_shaft_speed)
+    m0, m1 = acceleration_margin(base), acceleration_margin(fast)
+    assert m0["max_thrust_n"] == pytest.approx(t0, rel=1e-9)
+    assert m1["max_thrust_n"] == pytest.approx(t1, rel=1e-9)
+    assert m1["required_thrust_n"] == pytest.approx(m0["required_thrust_n"], rel=1e-12)
+    with pytest.raises(ScenarioError, match="top_speed_m_s"):
+        load_scenario("paper", ["vehicle.top_speed_m_s=-1"])

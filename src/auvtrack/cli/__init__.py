@@ -14,7 +14,8 @@ import sys
 
 from auvtrack import __version__
 
-SUBCOMMAND_MODULES = ("maneuver", "envelope", "run", "compare", "campaign", "replay", "example")
+SUBCOMMAND_MODULES = ("maneuver", "envelope", "run", "compare", "budget", "campaign", "replay",
+                      "example")
 
 
 class UserError(Exception):

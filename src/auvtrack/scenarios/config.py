@@ -32,6 +32,9 @@ class VehicleConfig(_Section):
     fin_lift_scale: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
     rudder_limit_deg: float = Field(13.6, gt=0, lt=60, allow_inf_nan=False)
     rudder_rate_limit_deg_s: float = Field(40.0, gt=0, le=1000, allow_inf_nan=False)
+    # the spec's top speed sets the maximum shaft speed (thrust = drag there): a stronger
+    # motor is a higher top speed; maximum thrust scales with its square
+    top_speed_m_s: float = Field(2.6, gt=0, le=10, allow_inf_nan=False)
     note: str = ""
 
 

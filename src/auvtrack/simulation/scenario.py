@@ -46,7 +46,8 @@ def vehicle_of(sc: Scenario) -> Remus100Params:
 
     v = sc.vehicle
     p = get_vehicle(v.name, v.fin_lift_scale, v.rudder_limit_deg)
-    return replace(p, rudder_rate_limit_deg_s=v.rudder_rate_limit_deg_s)
+    return replace(p, rudder_rate_limit_deg_s=v.rudder_rate_limit_deg_s,
+                   top_speed_m_s=v.top_speed_m_s)
 
 
 def trajectory_of(sc: Scenario) -> Trajectory:
