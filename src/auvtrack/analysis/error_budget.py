@@ -264,8 +264,8 @@ def plot_budget(rows: Sequence[BudgetRow], path) -> Path:
     labels = [f"{r.label}: {r.controller}" for r in rows]
     vals = [r.values("rms_position_error_cruise_m") for r in rows]
     mean = np.array([v.mean() for v in vals])
-    lo = mean - np.array([v.min() for v in vals])
-    hi = np.array([v.max() for v in vals]) - mean
+    lo = np.maximum(mean - np.array([v.min() for v in vals]), 0.0)  # >= 0 despite rounding
+    hi = np.maximum(np.array([v.max() for v in vals]) - mean, 0.0)
     fig, ax = plt.subplots(figsize=(9, 0.45 * len(rows) + 1.6))
     y = np.arange(len(rows))[::-1]
     colours = {"di-pd": "tab:gray", "di-pd-lssvm-frozen": "tab:olive",
