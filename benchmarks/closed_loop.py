@@ -67,22 +67,23 @@ def _best(fn, repeats):
 
 def controller_update_us(ctrl, y_log, times, batch=50, n_batches=2000):
     """Median per-update time [us] of the compiled DI update (see the module docstring)."""
-    cp, (cs_, ms, ss), (cp_, mp, sp), _ = fast._controller_vectors(ctrl)
+    cp, (cs_, ms, ss, w0s), (cp_, mp, sp, w0p), _ = fast._controller_vectors(ctrl)
     tp = fast._trajectory_vector(ctrl.trajectory)
     gp = fast._guidance_vector(ctrl.guidance, float(ctrl.period))
     cstate = ctrl.initial_state(0.0, y_log[0])
     cs, yf, w_s, w_p = fast._controller_state(ctrl, cstate)
     n = y_log.shape[0]
-    K.di_update_batch(times[:2], y_log[:2], cs, yf, cp, tp, gp, w_s, w_p, cs_, ms, ss, cp_, mp,
-                      sp)  # compile / load
+    K.di_update_batch(times[:2], y_log[:2], cs, yf, cp, tp, gp, w_s, w_p, w0s, w0p, cs_, ms, ss,
+                      cp_, mp, sp)  # compile / load
     empty, full = [], []
     for b in range(n_batches):
         i0 = (b * batch) % (n - batch)
         tb, yb = times[i0:i0 + batch], y_log[i0:i0 + batch]
         t0 = time.perf_counter()
-        K.di_update_batch(tb[:0], yb[:0], cs, yf, cp, tp, gp, w_s, w_p, cs_, ms, ss, cp_, mp, sp)
+        K.di_update_batch(tb[:0], yb[:0], cs, yf, cp, tp, gp, w_s, w_p, w0s, w0p, cs_, ms, ss, cp_,
+                          mp, sp)
         t1 = time.perf_counter()
-        K.di_update_batch(tb, yb, cs, yf, cp, tp, gp, w_s, w_p, cs_, ms, ss, cp_, mp, sp)
+        K.di_update_batch(tb, yb, cs, yf, cp, tp, gp, w_s, w_p, w0s, w0p, cs_, ms, ss, cp_, mp, sp)
         t2 = time.perf_counter()
         empty.append(t1 - t0)
         full.append(t2 - t1)

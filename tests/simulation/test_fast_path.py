@@ -23,6 +23,7 @@ from auvtrack.scenarios.config import load_scenario
 from auvtrack.simulation import scenario as S
 from auvtrack.simulation.fast import jit_mode, simulate_fast, unsupported_reason
 from auvtrack.simulation.loop import OpenLoop, simulate
+from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.sensors import SensorParams
 
 SHAFT = ("shaft_speed_cmd", "shaft_speed", "meas_shaft_speed")
@@ -185,7 +186,7 @@ def test_unsupported_controllers_fall_back(paper):
         res.data, simulate(plant, open_loop, S.initial_state(sc), 2.0).data)
     assert notes
 
-    class OtherLaw:  # e.g. one of the robust laws of issue 7
+    class OtherLaw:  # a user's own law
         def step(self, w, beta, e, ed, w0, ctx):
             return 0.99 * w, 1.0
 
@@ -197,6 +198,13 @@ def test_unsupported_controllers_fall_back(paper):
     b = simulate(plant, ctrl, S.initial_state(sc), 3.0)
     np.testing.assert_array_equal(a.data, b.data)
     assert notes and "OtherLaw" in notes[0]
+    from auvtrack.control.robust_laws import RobustLaw
+
+    base = S.make_controller(sc, "adaptive-lssvm", elements)
+    ellipsoid = RobustLaw(1.0, 0.02, base.heading.gains, projection_radius=1.0,
+                          projection_scale=tuple([1.0] * base.heading.element.weights0.size))
+    ctrl = replace(base, heading=replace(base.heading, law=ellipsoid))
+    assert "ellipsoidal" in unsupported_reason(plant, ctrl)
 
 
 def test_run_scenario_engine_validates():
@@ -274,3 +282,95 @@ def test_vectorised_exp_is_within_one_ulp_of_libm():
     K.exp_nonpositive(deep, low, np.empty(4, dtype=np.int64))
     assert low.tolist() == [0.0, 0.0, 0.0, 0.0]
     assert np.all(np.abs(low - np.exp(deep)) < 3.3e-308)
+
+
+@pytest.mark.parametrize("law,extra", [
+    ("robust", []),  # the default: sigma toward W0, smooth dead zone 0.5, freeze when saturated
+    ("sigma", ["controller.adaptation.sigma=0.5"]),
+    ("emod", ["controller.adaptation.kappa=2.0"]),
+    # a small ball, so that the projection acts (the boundary layer and the radial pull-back)
+    ("projection", ["controller.adaptation.projection_radius=0.05"]),
+    ("robust", ["controller.adaptation.robust_base=\"emod\"",
+                "controller.adaptation.projection_radius=0.05",
+                "controller.adaptation.freeze_when_saturated=false",
+                "controller.adaptation.smooth_dead_zone_delta=0.2"]),
+])
+def test_robust_laws_match_reference(paper, law, extra):
+    sc0, plant, elements, duration = paper
+    sc = load_scenario("paper", [f"controller.adaptation.law=\"{law}\"",
+                                 "controller.adaptation.speed_gamma=20",
+                                 "controller.adaptation.heading_gamma=20"] + extra)
+    ctrl = S.make_controller(sc, "adaptive-lssvm", elements)
+    assert unsupported_reason(plant, ctrl) == ""
+    ref, fast = _run_both(sc, plant, ctrl, duration)
+    assert_same(ref, fast)
+    w0 = np.linalg.norm(elements["heading"].weights0)
+    moved = np.abs(ref["w_norm_psi"] - w0).max()
+    assert moved > 1e-6  # the law did act
+    if "projection_radius=0.05" in " ".join(extra):
+        # the ball holds: ||W - W0|| <= R implies | ||W|| - ||W0|| | <= R
+        assert moved <= 0.05 + 1e-9
+
+
+def test_shipped_fault_scenario_matches_reference():
+    """paper-faults (robust law, a rudder jam and a thrust loss) runs compiled, and agrees."""
+    sc = load_scenario("paper-faults")
+    notes = []
+    fast = S.run_scenario(sc, controllers=("adaptive-lssvm", "di-pd"), engine="fast",
+                          progress=notes.append)
+    assert not [n for n in notes if "fast path not used" in n]
+    ref = S.run_scenario(sc, controllers=("adaptive-lssvm", "di-pd"), engine="reference")
+    for name in ("adaptive-lssvm", "di-pd"):
+        assert_same(ref.results[name], fast.results[name])
+        _assert_close(ref.metrics[name], fast.metrics[name])
+
+
+def _assert_close(a, b, path="metrics"):
+    """Equal structure, floats to 1e-7 relative / 1e-9 absolute, everything else equal."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), path
+        for k in a:
+            _assert_close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _assert_close(x, y, f"{path}[{i}]")
+    elif isinstance(a, float):
+        assert b == pytest.approx(a, rel=1e-7, abs=1e-9, nan_ok=True), path
+    else:
+        assert a == b, path
+
+
+def test_every_fault_kind_matches_reference(paper):
+    """All five fault kinds at once (with overlaps), noise bursts drawn from the hooks' own
+    generator in the reference's order."""
+    from auvtrack.simulation.faults import Fault, FaultHooks, SteppedCurrent
+
+    sc, plant, elements, duration = paper
+    faults = (Fault("rudder-jam", 6.0, 1.5, angle_deg=-5.0),
+              Fault("thrust-loss", 9.0, 3.0, fraction=0.4),
+              Fault("sensor-dropout", 0.0, 0.5, signal="psi"),  # active from the first sample
+              Fault("sensor-dropout", 12.0, 1.0, signal="vel_north"),
+              Fault("noise-burst", 14.0, 2.0, signal="r", std=0.02),
+              Fault("noise-burst", 15.0, 2.0, signal="u", std=0.05))
+    steps = (Fault("current-step", 4.0, 6.0, delta_speed_m_s=0.15, delta_direction_deg=70.0),
+             Fault("current-step", 8.0, 3.0, delta_speed_m_s=-0.5))  # speed clipped at 0
+    stepped = Plant(plant.vehicle, current=SteppedCurrent(plant.current, steps, 240.0),
+                    waves=plant.waves, depth_m=plant.depth_m)
+    ctrl = S.make_controller(sc, "adaptive-lssvm", elements)
+    args = (stepped, ctrl, S.initial_state(sc), duration, sc.simulation.controller_period_s,
+            sc.simulation.substeps, S.sensors_of(sc), None, sc.simulation.divergence_bound_m,
+            S.trajectory_of(sc).position)
+    hooks = FaultHooks(faults, np.random.default_rng(11))
+    assert unsupported_reason(stepped, ctrl, hooks) == ""
+    ref = simulate(*args, hooks=hooks)
+    fast = simulate_fast(*args, hooks=FaultHooks(faults, np.random.default_rng(11)))
+    assert_same(ref, fast)
+    t = ref.time
+    jam = (t >= 6.0) & (t < 7.5)
+    assert np.all(ref["rudder_angle_cmd"][jam] == np.radians(-5.0))
+    held = (t >= 12.0) & (t < 13.0)
+    assert np.ptp(fast["meas_vel_north"][held]) == 0.0
+    # the bursts come from the hooks' generator: another seed gives other draws
+    other = simulate_fast(*args, hooks=FaultHooks(faults, np.random.default_rng(12)))
+    assert np.abs(other["meas_r"] - fast["meas_r"]).max() > 1e-3

@@ -35,10 +35,12 @@ import numpy as np
 
 from auvtrack.control.adaptive import LSSVMElement, PaperLaw
 from auvtrack.control.controllers import DIController, PIDController
+from auvtrack.control.robust_laws import RobustLaw
 from auvtrack.environment.current import CurrentRealisation
 from auvtrack.environment.waves import REMUS_AXIAL_ADDED_MASS_COEFFICIENT, WATER_DENSITY, WaveField
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation import fast_kernels as K
+from auvtrack.simulation.faults import FaultHooks, SteppedCurrent
 from auvtrack.simulation.loop import (
     _first_nonfinite,
     check_timing,
@@ -48,7 +50,7 @@ from auvtrack.simulation.loop import (
 )
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
-from auvtrack.simulation.sensors import SensorParams
+from auvtrack.simulation.sensors import MEASUREMENT_LABELS, SensorParams
 from auvtrack.vehicles.remus100 import STATE_LABELS
 
 __all__ = ["simulate_fast", "unsupported_reason", "jit_mode"]
@@ -71,14 +73,21 @@ def unsupported_reason(plant, controller, hooks=None) -> str:
     >>> unsupported_reason(Plant(Remus100Params()), OpenLoop(lambda t: (0.0, 0.0)))
     'controller OpenLoop is not supported'
     """
-    if hooks is not None:
+    if hooks is not None and type(hooks) is not FaultHooks:
         return f"hooks ({type(hooks).__name__}) are not supported"
+    if hooks is not None and any(f.kind not in _FAULT_CODES for f in hooks.faults):
+        return "fault kinds other than " + ", ".join(_FAULT_CODES) + " in hooks are not supported"
     if type(plant) is not Plant:
         return f"plant {type(plant).__name__} is not supported"
     if plant.extra_load is not None:
         return "plant.extra_load is not supported"
-    if plant.current is not None and type(plant.current) is not CurrentRealisation:
-        return f"current {type(plant.current).__name__} is not supported"
+    cur = plant.current
+    if type(cur) is SteppedCurrent:
+        if any(f.kind != "current-step" for f in cur.steps):
+            return "SteppedCurrent with faults other than current-step is not supported"
+        cur = cur.base
+    if cur is not None and type(cur) is not CurrentRealisation:
+        return f"current {type(cur).__name__} is not supported"
     if plant.waves is not None and type(plant.waves) is not WaveField:
         return f"waves {type(plant.waves).__name__} is not supported"
     if type(controller) is PIDController:
@@ -90,8 +99,12 @@ def unsupported_reason(plant, controller, hooks=None) -> str:
             return f"{name} element {type(ch.element).__name__} is not supported"
         if ch.element is not None and ch.element.centres.shape[1] != 5:
             return f"{name} element has {ch.element.centres.shape[1]} features, expected 5"
-        if ch.law is not None and type(ch.law) is not PaperLaw:
-            return f"{name} adaptation law {type(ch.law).__name__} is not supported"
+        law = ch.law
+        if law is not None and not (type(law) is PaperLaw or (
+                isinstance(law, RobustLaw) and law.projection_scale is None)):
+            what = type(law).__name__ + (" with an ellipsoidal projection"
+                                         if isinstance(law, RobustLaw) else "")
+            return f"{name} adaptation law {what} is not supported"
     return _trajectory_reason(controller.trajectory)
 
 
@@ -171,11 +184,22 @@ def _channel_into(cp, o, design, ref_model, period):
         cp[o + K.CH_GAMMA_DT] = law.gamma * period
         cp[o + K.CH_DEADZONE] = law.dead_zone
         cp[o + K.CH_P12], cp[o + K.CH_P22] = p12, p22
+        # PaperLaw = RobustLaw with every option off
+        cp[o + K.CH_PROJ_R], cp[o + K.CH_DZ_DELTA] = math.inf, -1.0
+        if isinstance(law, RobustLaw):
+            cp[o + K.CH_BASE] = {"none": 0.0, "sigma": 1.0, "emod": 2.0}[law.base]
+            cp[o + K.CH_SIGMA], cp[o + K.CH_KAPPA] = law.sigma, law.kappa
+            cp[o + K.CH_PROJ_R] = law.projection_radius
+            cp[o + K.CH_PROJ_EPS] = law.projection_epsilon
+            if law.smooth_dead_zone_delta is not None:
+                cp[o + K.CH_DZ_DELTA] = law.smooth_dead_zone_delta
+            cp[o + K.CH_FREEZE] = float(law.freeze_when_saturated)
     if el is None:
-        return _DUMMY_CENTRES, np.zeros(5), np.ones(5)
+        return _DUMMY_CENTRES, np.zeros(5), np.ones(5), np.zeros(1)
     return (np.ascontiguousarray(np.asarray(el.centres, dtype=np.float64).T),
             np.ascontiguousarray(el.feature_mean, dtype=np.float64),
-            np.ascontiguousarray(el.feature_scale, dtype=np.float64))
+            np.ascontiguousarray(el.feature_scale, dtype=np.float64),
+            np.ascontiguousarray(el.weights0, dtype=np.float64))
 
 
 def _controller_vectors(controller):
@@ -195,7 +219,7 @@ def _controller_vectors(controller):
         cp[K.C_PID_KPU], cp[K.C_PID_KIU], cp[K.C_PID_KALONG] = g.kp_u, g.ki_u, g.k_along
         cp[K.C_PID_LIM] = g.integral_limit / g.ki if g.ki > 0 else 0.0
         cp[K.C_PID_ULIM] = 100.0 / g.ki_u if g.ki_u > 0 else 0.0
-        z = (_DUMMY_CENTRES, np.zeros(5), np.ones(5))
+        z = (_DUMMY_CENTRES, np.zeros(5), np.ones(5), np.zeros(1))
         return cp, z, z, 2
     cp[K.C_HEDGE] = float(bool(controller.hedging))
     cp[K.C_WFILT] = controller.wave_filter_s
@@ -247,11 +271,47 @@ def _wave_arrays(plant: Plant):
 
 
 def _current_arrays(plant: Plant):
+    """(has base current, speed, direction, dt, steps) with SteppedCurrent unwrapped."""
     c = plant.current
+    steps = np.zeros((0, 5))
+    if type(c) is SteppedCurrent:
+        steps = np.array([[f.start_s, f.end_s, f.delta_speed_m_s,
+                           math.radians(f.delta_direction_deg), math.radians(c.direction_to_deg)]
+                          for f in c.steps if f.kind == "current-step"]).reshape(-1, 5)
+        c = c.base
     if c is None:
-        return False, np.zeros(2), np.zeros(2), 1.0
+        return False, np.zeros(2), np.zeros(2), 1.0, steps
     return (True, np.ascontiguousarray(c.speed), np.ascontiguousarray(c.direction_to_rad),
-            float(c.dt_s))
+            float(c.dt_s), steps)
+
+
+_FAULT_CODES = {"rudder-jam": K.F_JAM, "thrust-loss": K.F_THRUST, "sensor-dropout": K.F_DROPOUT,
+                "noise-burst": K.F_NOISE}
+
+
+def _fault_arrays(hooks, n: int, period: float):
+    """FaultHooks as kernel rows (kind, start, end, value, signal index) and the noise bursts'
+    draws, taken from ``hooks.rng`` in the reference's order (sample by sample, fault by
+    fault), before the loop."""
+    if hooks is None:
+        return np.zeros((0, 5)), np.zeros(1)
+    rows = []
+    for f in hooks.faults:
+        j = MEASUREMENT_LABELS.index(f.signal) if f.kind in ("sensor-dropout", "noise-burst") \
+            else 0
+        value = {"rudder-jam": f.angle_rad, "thrust-loss": math.sqrt(1.0 - f.fraction),
+                 "sensor-dropout": 0.0, "noise-burst": f.std}[f.kind]
+        rows.append([_FAULT_CODES[f.kind], f.start_s, f.end_s, value, j])
+    faults = np.array(rows, dtype=float).reshape(-1, 5)
+    bursts = [f for f in hooks.faults if f.kind == "noise-burst" and f.std > 0]
+    draws = []
+    if bursts:
+        time = np.arange(n + 1) * period
+        for t in time:
+            for f in bursts:
+                if f.active(float(t)):
+                    draws.append(hooks.rng.standard_normal())
+    return faults, np.array(draws + [0.0])
 
 
 def _reference_mode(reference, divergence_bound_m, n, period):
@@ -345,22 +405,27 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
     else:
         noise = np.zeros((1, 10))
     y0 = _measure0(x, plant.current_ned(0.0), std, bias, noise[0], noisy)
+    faults, fnoise = _fault_arrays(hooks, n, float(controller_period_s))
+    if faults.shape[0]:  # the kernel redoes this on sample 0 with its own fault state
+        K.measurement_faults(0.0, y0, faults, np.zeros((5, max(10, faults.shape[0]))), fnoise, 0)
     cstate = controller.initial_state(0.0, y0)
     cs, yf, w_s, w_p = _controller_state(controller, cstate)
-    cp, (cen_s, mean_s, scale_s), (cen_p, mean_p, scale_p), kind = _controller_vectors(controller)
+    cp, (cen_s, mean_s, scale_s, w0_s), (cen_p, mean_p, scale_p, w0_p), kind = \
+        _controller_vectors(controller)
     tp = _trajectory_vector(controller.trajectory)
     gp = _guidance_vector(controller.guidance, float(controller.period))
     has_waves, wv, sx, sv, svx, uniform, dx, coef_ax, coef_lat = _wave_arrays(plant)
-    has_current, cur_speed, cur_dir, cur_dt = _current_arrays(plant)
+    has_current, cur_speed, cur_dir, cur_dt, steps = _current_arrays(plant)
     div_mode, div_bound, div_tp, div_ref = _reference_mode(reference, divergence_bound_m, n,
                                                            controller_period_s)
     n_out = len(controller.output_labels)
     log = np.full((n + 1, 20 + n_out), np.nan)
     last, status_code, err = K.closed_loop(
         n, float(controller_period_s), substeps, x, _vehicle_vector(plant.vehicle), cur_speed,
-        cur_dir, cur_dt, has_current, has_waves, wv, sx, sv, svx, uniform, dx, coef_ax, coef_lat,
-        bias, std, noisy, noise, kind, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s,
-        cen_p, mean_p, scale_p, div_mode, div_bound, div_tp, div_ref, log)
+        cur_dir, cur_dt, has_current, steps, faults, fnoise, has_waves, wv, sx, sv, svx, uniform,
+        dx, coef_ax, coef_lat,
+        bias, std, noisy, noise, kind, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s,
+        scale_s, cen_p, mean_p, scale_p, div_mode, div_bound, div_tp, div_ref, log)
     time = np.arange(n + 1) * controller_period_s
     status, message = "ok", ""
     if status_code == 1:

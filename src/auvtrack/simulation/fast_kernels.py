@@ -66,7 +66,8 @@ def _jit(fn):
 # ----- controller slots (control/*.py) ------------------------------------------------------------
 # per channel (offset 0 speed, C_CH heading): reference model, saturation, element, law
 (CH_KP, CH_KD, CH_P00, CH_P01, CH_P10, CH_P11, CH_G0, CH_G1, CH_VSAT, CH_HAS_EL, CH_INV2S2,
- CH_HAS_LAW, CH_GAMMA_DT, CH_DEADZONE, CH_P12, CH_P22, C_CH) = range(17)
+ CH_HAS_LAW, CH_GAMMA_DT, CH_DEADZONE, CH_P12, CH_P22, CH_BASE, CH_SIGMA, CH_KAPPA, CH_PROJ_R,
+ CH_PROJ_EPS, CH_DZ_DELTA, CH_FREEZE, C_CH) = range(24)
 C_HEAD = C_CH
 _C0 = 2 * C_CH
 (C_M11, C_XUU, C_KT, C_NMAX, C_IZZ, C_NRR, C_NUR, C_NUV, C_RGAIN, C_RLIM, C_MINU, C_HEDGE,
@@ -88,27 +89,94 @@ def wrap_pi(a):
 
 
 @_jit
-def current_ned(t, cur_speed, cur_dir, cur_dt, has_current, out):
-    """CurrentRealisation.velocity_ned (scalar branch of _interp), or (0, 0) without current."""
-    if not has_current:
-        out[0] = 0.0
-        out[1] = 0.0
-        return
-    n = cur_speed.shape[0]
-    s = t / cur_dt
-    if s <= 0.0 or s >= n - 1:
-        k = 0 if s <= 0.0 else n - 1
-        sp = cur_speed[k]
-        di = cur_dir[k]
-    else:
-        k = min(int(s), n - 2)
-        f = s - k
-        v0, v1 = cur_speed[k], cur_speed[k + 1]
-        b0, b1 = cur_dir[k], cur_dir[k + 1]
-        sp = v0 + f * (v1 - v0)
-        di = b0 + f * (b1 - b0)
-    out[0] = sp * math.cos(di)
-    out[1] = sp * math.sin(di)
+def current_ned(t, cur_speed, cur_dir, cur_dt, has_current, steps, out):
+    """CurrentRealisation.velocity_ned (scalar branch of _interp), or (0, 0) without current;
+    then SteppedCurrent's ``current-step`` faults, rows of ``steps``: start, end, delta speed,
+    delta direction [rad], direction [rad] to use where the base current is zero."""
+    vn = 0.0
+    ve = 0.0
+    if has_current:
+        n = cur_speed.shape[0]
+        s = t / cur_dt
+        if s <= 0.0 or s >= n - 1:
+            k = 0 if s <= 0.0 else n - 1
+            sp = cur_speed[k]
+            di = cur_dir[k]
+        else:
+            k = min(int(s), n - 2)
+            f = s - k
+            v0, v1 = cur_speed[k], cur_speed[k + 1]
+            b0, b1 = cur_dir[k], cur_dir[k + 1]
+            sp = v0 + f * (v1 - v0)
+            di = b0 + f * (b1 - b0)
+        vn = sp * math.cos(di)
+        ve = sp * math.sin(di)
+    active = False
+    for i in range(steps.shape[0]):
+        if steps[i, 0] <= t < steps[i, 1]:
+            active = True
+    if active:
+        speed = math.hypot(vn, ve)
+        direction = math.atan2(ve, vn) if speed > 1e-12 else steps[0, 4]
+        for i in range(steps.shape[0]):
+            if steps[i, 0] <= t < steps[i, 1]:
+                speed = max(0.0, speed + steps[i, 2])
+                direction += steps[i, 3]
+        vn = speed * math.cos(direction)
+        ve = speed * math.sin(direction)
+    out[0] = vn
+    out[1] = ve
+
+
+# fault kinds in the ``faults`` rows (kind, start, end, value, signal index): FaultHooks
+F_JAM, F_THRUST, F_DROPOUT, F_NOISE = 1.0, 2.0, 3.0, 4.0
+
+
+@_jit
+def measurement_faults(t, y, faults, fstate, fnoise, ptr):
+    """FaultHooks.measurement in place on ``y``; returns the advanced pointer into ``fnoise``.
+
+    ``fstate`` rows: 0 the raw measurement of the previous sample (``_last``), 1 the held
+    values per fault, 2 whether a value is held, 3[0] whether there is a previous sample, 4 a
+    copy of this sample's raw measurement. ``fnoise``: the noise bursts' standard normal draws,
+    in the order the reference draws them (sample by sample, fault by fault).
+    """
+    raw = fstate[4]
+    for q in range(10):
+        raw[q] = y[q]
+    for i in range(faults.shape[0]):
+        kind = faults[i, 0]
+        if kind != F_DROPOUT and kind != F_NOISE:
+            continue
+        j = int(faults[i, 4])
+        if not (faults[i, 1] <= t < faults[i, 2]):
+            fstate[2, i] = 0.0
+            continue
+        if kind == F_DROPOUT:
+            if fstate[2, i] == 0.0:  # the last good value, from the previous sample
+                fstate[1, i] = fstate[0, j] if fstate[3, 0] != 0.0 else raw[j]
+                fstate[2, i] = 1.0
+            y[j] = fstate[1, i]
+        elif faults[i, 3] > 0.0:
+            y[j] += faults[i, 3] * fnoise[ptr]
+            ptr += 1
+    for q in range(10):
+        fstate[0, q] = raw[q]
+    fstate[3, 0] = 1.0
+    return ptr
+
+
+@_jit
+def command_faults(t, cmd, faults):
+    """FaultHooks.command in place: a jam replaces the rudder command, a thrust loss scales the
+    shaft command by sqrt(1 - fraction) (``value``)."""
+    for i in range(faults.shape[0]):
+        if not (faults[i, 1] <= t < faults[i, 2]):
+            continue
+        if faults[i, 0] == F_JAM:
+            cmd[1] = faults[i, 3]
+        elif faults[i, 0] == F_THRUST:
+            cmd[0] *= faults[i, 3]
 
 
 # 1/((2m)(2m+1)) and 1/((2m-1)(2m)), m = 11..1: Horner form of the sine and cosine series
@@ -265,7 +333,7 @@ def wave_loads(t, x_n, y_e, psi, wv, strip_x, strip_vol, strip_volx, uniform, st
 
 
 @_jit
-def derivative(t, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves, wv,
+def derivative(t, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps, has_waves, wv,
                strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial, coef_lateral,
                anchor, wbuf, wa, cbuf, tau, out):
     """Plant.derivative -> remus100.dynamics (+ hydrodynamic_forces, thrust, actuator_rates).
@@ -278,7 +346,7 @@ def derivative(t, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves
         tau[0] = 0.0
         tau[1] = 0.0
         tau[2] = 0.0
-    current_ned(t, cur_speed, cur_dir, cur_dt, has_current, cbuf)
+    current_ned(t, cur_speed, cur_dir, cur_dt, has_current, steps, cbuf)
     psi, u, v, r, delta = x[2], x[3], x[4], x[5], x[7]
     cpsi, spsi = math.cos(psi), math.sin(psi)
     m = vp[V_M]
@@ -487,17 +555,73 @@ def channel(cp, o, xm0, xm1, x, xd, r_in, w, centres, fmean, fscale, beta, xb, z
 
 
 @_jit
-def adapt(cp, o, w, beta, e, ed):
-    """PaperLaw.step in place (eq. 23 with a hard dead zone); returns the activity."""
+def adapt(cp, o, w, w0, beta, e, ed, saturated, dw):
+    """RobustLaw.step in place (PaperLaw.step when every option is off); returns the activity.
+
+    Slots: CH_BASE 0 none / 1 sigma / 2 emod leakage toward ``w0``, CH_PROJ_R the ball's
+    radius (inf: no projection), CH_DZ_DELTA the smooth dead zone's delta (< 0: the paper's
+    hard one), CH_FREEZE hold W while ``saturated``. ``dw`` is scratch (>= w.size).
+    """
     if cp[o + CH_HAS_EL] == 0.0 or cp[o + CH_HAS_LAW] == 0.0:
         return 0.0
-    if math.hypot(e, ed) <= cp[o + CH_DEADZONE]:
+    if cp[o + CH_FREEZE] != 0.0 and saturated:
+        return 0.0
+    norm_e = math.hypot(e, ed)
+    e0 = cp[o + CH_DEADZONE]
+    delta = cp[o + CH_DZ_DELTA]
+    if delta < 0.0:
+        mu = 1.0 if norm_e > e0 else 0.0
+    elif e0 <= 0.0:
+        mu = 1.0 if norm_e > 0.0 else 0.0
+    else:
+        mu = min(max((norm_e - delta * e0) / ((1.0 - delta) * e0), 0.0), 1.0)
+    if mu == 0.0:
         return 0.0
     s = e * cp[o + CH_P12] + ed * cp[o + CH_P22]
-    step = cp[o + CH_GAMMA_DT] * s
-    for i in range(w.shape[0]):
-        w[i] = w[i] - step * beta[i]
-    return 1.0
+    g = cp[o + CH_GAMMA_DT]
+    a = g * s if mu == 1.0 else g * mu * s
+    n = w.shape[0]
+    for i in range(n):
+        dw[i] = a * beta[i]
+    base = cp[o + CH_BASE]
+    if base == 1.0 and cp[o + CH_SIGMA] > 0.0:
+        c = g * mu * cp[o + CH_SIGMA]
+        for i in range(n):
+            dw[i] = dw[i] + c * (w[i] - w0[i])
+    elif base == 2.0 and cp[o + CH_KAPPA] > 0.0:
+        c = g * mu * cp[o + CH_KAPPA] * abs(s)
+        for i in range(n):
+            dw[i] = dw[i] + c * (w[i] - w0[i])
+    radius = cp[o + CH_PROJ_R]
+    if math.isfinite(radius):  # RobustLaw._project with a ball
+        r2 = radius * radius
+        eps = cp[o + CH_PROJ_EPS]
+        t2 = 0.0
+        for i in range(n):
+            t2 += (w[i] - w0[i]) * (w[i] - w0[i])
+        f = ((1.0 + eps) * t2 - r2) / (eps * r2)
+        if f > 0.0:
+            outward = 0.0
+            for i in range(n):
+                outward -= (w[i] - w0[i]) * dw[i]
+            if outward > 0.0:
+                k = outward * min(f, 1.0) / t2
+                for i in range(n):
+                    dw[i] = dw[i] + (w[i] - w0[i]) * k
+        for i in range(n):
+            w[i] = w[i] - dw[i]
+        nn = 0.0
+        for i in range(n):
+            nn += (w[i] - w0[i]) * (w[i] - w0[i])
+        nn = math.sqrt(nn)
+        if nn > radius:  # Euler overshoot: back onto the boundary, radially
+            q = radius / nn
+            for i in range(n):
+                w[i] = w0[i] + (w[i] - w0[i]) * q
+        return mu
+    for i in range(n):
+        w[i] = w[i] - dw[i]
+    return mu
 
 
 @_jit
@@ -511,8 +635,8 @@ def norm(w, has):
 
 
 @_jit
-def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p, mean_p,
-              scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out):
+def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, scale_s, cen_p,
+              mean_p, scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out):
     """DIController.update: guidance, reference models, pseudo-controls, inversion, adaptation.
 
     ``cs`` (controller state) and ``yf`` (filtered measurement), ``w_s``/``w_p`` are updated
@@ -567,8 +691,10 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
     delta = min(max(delta, -rlim), rlim)
     rudder_cmd = delta
     vach_p = (nrr * r * abs(r) + nur * u * r + nuv * u * v + rgain * u * u * delta) / izz
-    act_s = adapt(cp, 0, w_s, beta_s, es, eds)
-    act_p = adapt(cp, h, w_p, beta_p, ep, edp)
+    sat_s = abs(vs - vach_s) > 1e-9
+    sat_p = abs(vp - vach_p) > 1e-9
+    act_s = adapt(cp, 0, w_s, w0_s, beta_s, es, eds, sat_s, ebuf)
+    act_p = adapt(cp, h, w_p, w0_p, beta_p, ep, edp, sat_p, ebuf)
     hedging = cp[C_HEDGE] != 0.0
     hs = (vs - vach_s) if hedging else 0.0
     hp = (vp - vach_p) if hedging else 0.0
@@ -664,12 +790,15 @@ def measure(x, cn, ce, bias, std, noisy, noise_row, y):
 
 
 @_jit
-def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_current,
-                has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                coef_lateral, bias, std, noisy, noise, kind, cs, yf, cp, tp, gp, w_s, w_p,
-                cen_s, mean_s, scale_s, cen_p, mean_p, scale_p, div_mode, div_bound, div_tp,
+def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                faults, fnoise, has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                coef_axial, coef_lateral, bias, std, noisy, noise, kind, cs, yf, cp, tp, gp, w_s, w_p, w0_s,
+                w0_p, cen_s, mean_s, scale_s, cen_p, mean_p, scale_p, div_mode, div_bound, div_tp,
                 div_ref, log):
     """loop.simulate: ZOH controller, RK4 substeps, one log row per sample.
+
+    ``steps`` (n, 5): current-step faults (see ``current_ned``); ``faults`` (m, 5): measurement
+    and command faults (see ``measurement_faults``), ``fnoise`` the noise bursts' draws.
 
     kind: 1 DI controller, 2 PID. div_mode: 0 none, 1 trajectory ``div_tp``, 2 positions
     ``div_ref`` (n+1, 2). Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, err).
@@ -698,16 +827,23 @@ def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_cur
     kbits = np.empty(ebuf.shape[0], dtype=np.int64)
     h = period / substeps
     width = 20 + n_out
+    has_faults = faults.shape[0] > 0
+    fstate = np.zeros((5, max(10, faults.shape[0])))
+    ptr = 0
     # sample 0 was measured by the caller for initial_state: redo it identically (same noise row)
     for k in range(n + 1):
         t = k * period
-        current_ned(t, cur_speed, cur_dir, cur_dt, has_current, cbuf)
+        current_ned(t, cur_speed, cur_dir, cur_dt, has_current, steps, cbuf)
         measure(x, cbuf[0], cbuf[1], bias, std, noisy, noise[k if noisy else 0], y)
+        if has_faults:
+            ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
         if kind == 1:
-            di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
-                      mean_p, scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out)
+            di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, scale_s,
+                      cen_p, mean_p, scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out)
         else:
             pid_update(t, y, cs, cp, tp, gp, work, cmd, out)
+        if has_faults:
+            command_faults(t, cmd, faults)
         row = log[k]
         finite = True
         for q in range(8):
@@ -738,24 +874,24 @@ def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_cur
         for i in range(substeps):
             ti = t + i * h
             hh = 0.5 * h
-            derivative(ti, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves, wv,
-                       strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                       coef_lateral, True, wbuf, wa, cbuf, tau, k1)
+            derivative(ti, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                       has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                       coef_axial, coef_lateral, True, wbuf, wa, cbuf, tau, k1)
             for q in range(8):
                 xs[q] = x[q] + hh * k1[q]
-            derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
-                       wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                       coef_lateral, False, wbuf, wa, cbuf, tau, k2)
+            derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                       has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                       coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k2)
             for q in range(8):
                 xs[q] = x[q] + hh * k2[q]
-            derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
-                       wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                       coef_lateral, False, wbuf, wa, cbuf, tau, k3)
+            derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                       has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                       coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k3)
             for q in range(8):
                 xs[q] = x[q] + h * k3[q]
-            derivative(ti + h, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, has_waves,
-                       wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                       coef_lateral, False, wbuf, wa, cbuf, tau, k4)
+            derivative(ti + h, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                       has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                       coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k4)
             h6 = h / 6.0
             for q in range(8):
                 x[q] = x[q] + h6 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
@@ -763,8 +899,8 @@ def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_cur
 
 
 @_jit
-def di_update_batch(times, ys, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
-                    mean_p, scale_p):
+def di_update_batch(times, ys, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, scale_s,
+                    cen_p, mean_p, scale_p):
     """Run ``di_update`` over a sequence of measurements (benchmark of one update)."""
     beta_s = np.empty(w_s.shape[0])
     beta_p = np.empty(w_p.shape[0])
@@ -775,7 +911,8 @@ def di_update_batch(times, ys, cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scal
     out = np.empty(N_DI_OUT)
     acc = 0.0
     for k in range(times.shape[0]):
-        di_update(times[k], ys[k], cs, yf, cp, tp, gp, w_s, w_p, cen_s, mean_s, scale_s, cen_p,
+        di_update(times[k], ys[k], cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s,
+                  scale_s, cen_p,
                   mean_p, scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out)
         acc += cmd[1]
     return acc
