@@ -16,13 +16,17 @@ only batches of hundreds of runs amortise it, and a single run (tuning, the CLI)
 faster at all. A compiled scalar loop is fast for one run and stays simple to check against the
 reference operation by operation.
 
-Supported: :class:`~auvtrack.control.controllers.DIController` (no element, frozen element or
-:class:`~auvtrack.control.adaptive.PaperLaw` on either channel, any wave filter / hedging) and
-:class:`~auvtrack.control.controllers.PIDController`; a
-:class:`~auvtrack.environment.current.CurrentRealisation` or no current;
-a :class:`~auvtrack.environment.waves.WaveField` or no waves; no ``extra_load``; no hooks.
-Anything else (another adaptation law, fault hooks, a wrapped current, a custom controller)
-runs the reference loop instead, and :func:`unsupported_reason` / the ``notice`` callback say
+Supported: :class:`~auvtrack.control.controllers.DIController` (no element, frozen element,
+:class:`~auvtrack.control.adaptive.PaperLaw` or any
+:class:`~auvtrack.control.robust_laws.RobustLaw` with a ball projection on either channel, any
+wave filter / hedging) and :class:`~auvtrack.control.controllers.PIDController`; a
+:class:`~auvtrack.environment.current.CurrentRealisation`, no current, or either wrapped in a
+:class:`~auvtrack.simulation.faults.SteppedCurrent`; a
+:class:`~auvtrack.environment.waves.WaveField` or no waves; no ``extra_load``; no hooks or
+:class:`~auvtrack.simulation.faults.FaultHooks` (every fault kind; noise bursts are pre-drawn
+from the hooks' generator in the reference's order). Anything else (an ellipsoidal projection,
+the ``SmoothDeadZone`` wrapper, other hooks, a custom controller) runs the reference loop
+instead, and :func:`unsupported_reason` / the ``notice`` callback say
 why. The two paths agree to 1e-9 on every logged signal (``tests/simulation/test_fast_path.py``).
 """
 
