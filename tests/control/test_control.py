@@ -187,3 +187,34 @@ def test_model_errors_validation():
         ModelErrors(damping=-1.5)
     with pytest.raises(ValueError, match="k_p"):
         ChannelGains(-1.0, 2.0)
+
+
+def test_thrust_critical_ramp_rule():
+    """On `paper` the ramp needs > 80 % of the thrust: with the rule the speed channel never
+    throttles back below full thrust while behind the plan on the ramp, and the cruise error
+    falls; with margin 0 it is the pure PD (which does throttle back)."""
+    from auvtrack.control.controllers import LoopOptions
+    from auvtrack.scenarios.config import load_scenario
+    from auvtrack.simulation.scenario import run_scenario, vehicle_of
+
+    n_max = vehicle_of(load_scenario("paper")).max_shaft_speed
+    out = {}
+    for margin in (0.2, 0.0):
+        sc = load_scenario("paper", [f"controller.loop.thrust_critical_margin={margin}"])
+        o = run_scenario(sc, controllers=("di-pd",), engine="auto")
+        out[margin] = (o.results["di-pd"], o.metrics["di-pd"])
+    for margin, (res, _) in out.items():
+        t = res.time
+        ramp = (t < sc.trajectory.cruise_speed_m_s / sc.trajectory.accel_m_s2) & \
+            (res["e_along"] < 0.15)  # the plan accelerates from t = 0 for 7 s
+        assert ramp.sum() > 50
+        at_max = np.isclose(res["shaft_speed_cmd"][ramp], n_max, rtol=0, atol=1e-9)
+        if margin > 0:
+            assert at_max.all()
+        else:
+            assert not at_max.all()
+    assert out[0.2][1]["rms_position_error_cruise_m"] < 0.7 * out[0.0][1]["rms_position_error_cruise_m"]
+    for bad in ({"thrust_critical_margin": 1.0}, {"thrust_critical_margin": -0.1},
+                {"thrust_critical_lead_m": -1.0}, {"thrust_critical_margin": float("nan")}):
+        with pytest.raises(ValueError, match="controller.loop"):
+            LoopOptions(**bad)

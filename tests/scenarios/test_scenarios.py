@@ -49,7 +49,9 @@ def test_cli_user_errors_are_one_line_exit_2(capsys, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[current]\nspeed_m_s = 'fast'\n")
     for argv in (["run", str(bad)], ["run", "no-such-scenario"], ["run", "paper", "--set", "x"],
-                 ["compare", "paper", "--seed", "-3"]):
+                 ["compare", "paper", "--seed", "-3"],
+                 ["run", "paper", "--out", str(bad)], ["compare", "paper", "--out", str(bad)],
+                 ["budget", "paper", "--out", str(bad)]):  # an existing file as the folder
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("error:")

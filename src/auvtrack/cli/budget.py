@@ -56,13 +56,14 @@ def register(sub) -> None:
 
 def main(args) -> int:
     from auvtrack.analysis import error_budget as eb
+    from auvtrack.cli.run import _out_dir
     from auvtrack.scenarios.config import load_scenario
     from auvtrack.simulation.io import atomic_write_json, atomic_write_text
 
     seeds = _seeds(args.seeds)
     eb.check_authority((args.rudder_limit, args.top_speed_factor))
     sc = load_scenario(args.scenario, args.overrides)
-    out = args.out if args.out is not None else Path("auvtrack-out") / f"{sc.name}-budget"
+    out = _out_dir(args, sc, "-budget")
     out.mkdir(parents=True, exist_ok=True)
 
     def save(rows, complete=False):

@@ -12,7 +12,6 @@ def register(sub) -> None:
 
 
 def main(args) -> int:
-    from pathlib import Path
 
     from auvtrack.analysis.report import summary_table, write_run
     from auvtrack.scenarios.config import CONTROLLER_NAMES, load_scenario
@@ -21,7 +20,7 @@ def main(args) -> int:
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     sc = load_scenario(args.scenario, args.overrides)
-    out = args.out if args.out is not None else Path(str(_out_dir(args, sc)) + "-compare")
+    out = _out_dir(args, sc, "-compare")
     outcome = run_scenario(sc, args.seed, controllers=CONTROLLER_NAMES, progress=_progress(args),
                            engine=args.engine)
     write_run(outcome, out, figures=not args.no_figures)

@@ -29,8 +29,12 @@ def register(sub) -> None:
     p.set_defaults(func=main)
 
 
-def _out_dir(args, sc) -> Path:
-    return args.out if args.out is not None else Path("auvtrack-out") / sc.name
+def _out_dir(args, sc, suffix: str = "") -> Path:
+    """The output folder, checked before any work is done (a file there is an error)."""
+    out = args.out if args.out is not None else Path("auvtrack-out") / (sc.name + suffix)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} exists and is not a folder")
+    return out
 
 
 def _progress(args):

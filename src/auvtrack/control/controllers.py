@@ -47,6 +47,41 @@ def wrap_pi(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+@dataclass(frozen=True)
+class LoopOptions:
+    """Loop-level options of the DI controller (off by default).
+
+    ``thrust_critical_margin`` > 0 switches on the thrust-critical ramp rule of the speed
+    channel. While the plan accelerates and the thrust it needs at the end of the ramp (nominal
+    model: the planned acceleration at the cruise speed plus the estimated current taken as a
+    head current) exceeds ``1 - margin`` of the maximum thrust, the PD correction may not
+    throttle back: the command is full thrust unless the vehicle is ahead of the plan by at
+    least ``thrust_critical_lead_m``, and then no less than the plan's own feedforward thrust.
+    Why: on such a ramp there is no thrust left to win back ground lost to a throttle-back
+    (the derivative term answering a wave-induced surge, say), so every one becomes a
+    permanent along-track lag at the start of the cruise. Both DI controllers get the rule;
+    it does not change what the adaptive element is told (hedging still sees v - v_ach).
+
+    Examples
+    --------
+    >>> LoopOptions().thrust_critical_margin
+    0.0
+    """
+
+    thrust_critical_margin: float = 0.0
+    thrust_critical_lead_m: float = 0.15
+
+    def __post_init__(self) -> None:
+        m, lead = self.thrust_critical_margin, self.thrust_critical_lead_m
+        for name, v in (("thrust_critical_margin", m), ("thrust_critical_lead_m", lead)):
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise ValueError(f"controller.loop.{name} must be a finite number, got {v!r}")
+        if not 0.0 <= m < 1.0:
+            raise ValueError(f"controller.loop.thrust_critical_margin must be in [0, 1), got {m!r}")
+        if lead < 0.0:
+            raise ValueError(f"controller.loop.thrust_critical_lead_m must be >= 0, got {lead!r}")
+
+
 @dataclass
 class DIState:
     guidance: GuidanceState
@@ -131,6 +166,7 @@ class DIController:
     hedging: bool = True
     name: str = "adaptive-lssvm"
     wave_filter_s: float = 0.0
+    loop: LoopOptions = LoopOptions()
     output_labels: tuple[str, ...] = DI_OUTPUT_LABELS
     output_units: tuple[str, ...] = DI_OUTPUT_UNITS
     _ref_s: ReferenceModel = field(init=False, repr=False, default=None)  # type: ignore
@@ -139,6 +175,24 @@ class DIController:
     def __post_init__(self) -> None:
         object.__setattr__(self, "_ref_s", ReferenceModel(self.speed.gains, self.period))
         object.__setattr__(self, "_ref_psi", ReferenceModel(self.heading.gains, self.period))
+
+    def _thrust_critical(self, ref, u: float, shaft_cmd: float, vach_s: float):
+        """The thrust-critical ramp rule (see ``LoopOptions``): (shaft command, v_ach)."""
+        nm, lo = self.nominal, self.loop
+        u_end = self.trajectory.profile.peak_speed + math.hypot(ref.current_north,
+                                                                ref.current_east)
+        t_max = nm.thrust_coefficient * nm.max_shaft_speed * nm.max_shaft_speed
+        need = nm.m11 * ref.s_accel_ref - nm.x_uu * u_end * u_end
+        if need <= (1.0 - lo.thrust_critical_margin) * t_max:
+            return shaft_cmd, vach_s
+        if ref.e_along < lo.thrust_critical_lead_m:
+            shaft_cmd = nm.max_shaft_speed
+        else:
+            uw = max(0.0, ref.water_speed_ref)
+            t_plan = nm.m11 * ref.s_accel_ref - nm.x_uu * uw * uw
+            shaft_cmd = max(shaft_cmd, math.copysign(
+                math.sqrt(abs(t_plan) / nm.thrust_coefficient), t_plan))
+        return shaft_cmd, nm.speed_accel(u, shaft_cmd)
 
     def initial_state(self, t0: float, y0: np.ndarray) -> DIState:
         d = self.trajectory.at(t0)
@@ -168,6 +222,8 @@ class DIController:
         vs, vbar_s, vad_s, es, eds, beta_s = channel_pseudo_control(
             self.speed, self._ref_s, st.xm_s, ref.s_vehicle, ref.s_rate_vehicle, rs, st.w_s)
         shaft_cmd, vach_s = self.nominal.invert_speed(u, vs)
+        if self.loop.thrust_critical_margin > 0 and ref.s_accel_ref > 0:
+            shaft_cmd, vach_s = self._thrust_critical(ref, u, shaft_cmd, vach_s)
         # heading channel
         rp = self._ref_psi.shaped_input(ref.heading_ref, ref.heading_rate_ff, ref.heading_accel_ff)
         vp, vbar_p, vad_p, ep, edp, beta_p = channel_pseudo_control(

@@ -184,6 +184,13 @@ class PIDConfig(_Section):
 CONTROLLER_NAMES = ("di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm", "pid")
 
 
+class LoopConfig(_Section):
+    """Loop-level options of the DI controllers (``auvtrack.control.controllers.LoopOptions``)."""
+
+    thrust_critical_margin: float = Field(0.0, ge=0, lt=1, allow_inf_nan=False)  # 0: off
+    thrust_critical_lead_m: float = Field(0.15, ge=0, le=100, allow_inf_nan=False)
+
+
 class ControllerConfig(_Section):
     name: Literal["di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm", "pid"] = "adaptive-lssvm"
     speed_natural_frequency: float = Field(3.0, gt=0, le=100, allow_inf_nan=False)
@@ -197,6 +204,7 @@ class ControllerConfig(_Section):
     lssvm: LSSVMConfig = LSSVMConfig()
     adaptation: AdaptationConfig = AdaptationConfig()
     pid: PIDConfig = PIDConfig()
+    loop: LoopConfig = LoopConfig()
 
 
 class FaultConfig(_Section):

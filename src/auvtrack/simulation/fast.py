@@ -226,6 +226,9 @@ def _controller_vectors(controller):
         z = (_DUMMY_CENTRES, np.zeros(5), np.ones(5), np.zeros(1))
         return cp, z, z, 2
     cp[K.C_HEDGE] = float(bool(controller.hedging))
+    cp[K.C_TC_MARGIN] = controller.loop.thrust_critical_margin
+    cp[K.C_TC_LEAD] = controller.loop.thrust_critical_lead_m
+    cp[K.C_VPEAK] = controller.trajectory.profile.peak_speed
     cp[K.C_WFILT] = controller.wave_filter_s
     if controller.wave_filter_s > 0:
         cp[K.C_WFA] = min(1.0, controller.period / controller.wave_filter_s)

@@ -72,7 +72,7 @@ C_HEAD = C_CH
 _C0 = 2 * C_CH
 (C_M11, C_XUU, C_KT, C_NMAX, C_IZZ, C_NRR, C_NUR, C_NUV, C_RGAIN, C_RLIM, C_MINU, C_HEDGE,
  C_WFILT, C_WFA, C_PERIOD, C_PID_KP, C_PID_KI, C_PID_KD, C_PID_KPU, C_PID_KIU, C_PID_KALONG,
- C_PID_LIM, C_PID_ULIM, N_CTRL) = range(_C0, _C0 + 24)
+ C_PID_LIM, C_PID_ULIM, C_TC_MARGIN, C_TC_LEAD, C_VPEAK, N_CTRL) = range(_C0, _C0 + 27)
 
 # controller state slots: guidance estimator, reference models, unwrapped heading, PID integrals
 (S_CN, S_CE, S_DRIFT, S_INIT, S_XMS0, S_XMS1, S_XMP0, S_XMP1, S_PSI, S_INTPSI, S_INTU,
@@ -675,6 +675,16 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, sca
     thrust = m11 * vs - xuu * u * abs(u)
     n = math.copysign(math.sqrt(abs(thrust) / kt), thrust)
     n = min(max(n, -nmax), nmax)
+    if cp[C_TC_MARGIN] > 0.0 and ref[4] > 0.0:  # DIController._thrust_critical
+        u_end = cp[C_VPEAK] + math.hypot(ref[11], ref[12])
+        need = m11 * ref[4] - xuu * u_end * u_end
+        if need > (1.0 - cp[C_TC_MARGIN]) * (kt * nmax * nmax):
+            if ref[8] < cp[C_TC_LEAD]:
+                n = nmax
+            else:
+                uw = max(0.0, ref[10])
+                t_plan = m11 * ref[4] - xuu * uw * uw
+                n = max(n, math.copysign(math.sqrt(abs(t_plan) / kt), t_plan))
     shaft_cmd = n
     vach_s = (xuu * u * abs(u) + kt * n * abs(n)) / m11
     # heading channel

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from auvtrack.control.adaptive import PaperLaw
-from auvtrack.control.controllers import ChannelDesign, DIController, PIDController, PIDGains
+from auvtrack.control.controllers import ChannelDesign, DIController, LoopOptions, PIDController, PIDGains
 from auvtrack.control.nominal import ModelErrors, NominalModel
 from auvtrack.control.reference_model import ChannelGains
 from auvtrack.control.training import TrainingReport, channel_dataset, train_element
@@ -157,6 +157,10 @@ def make_law(sc: Scenario, channel: str, gains: ChannelGains):
                      freeze_when_saturated=a.freeze_when_saturated)
 
 
+def _loop_of(sc: Scenario) -> LoopOptions:
+    return LoopOptions(**sc.controller.loop.model_dump())
+
+
 def make_controller(sc: Scenario, name: str, elements: dict | None = None):
     """One of ``CONTROLLER_NAMES`` for this scenario (LSSVM ones need ``elements``)."""
     if name not in CONTROLLER_NAMES:
@@ -172,7 +176,8 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
     if name == "di-pd":
         return DIController(traj, guidance, nominal, ChannelDesign(gs, v_saturation=ls.speed_v_saturation),
                             ChannelDesign(gp, v_saturation=ls.heading_v_saturation), period,
-                            sc.controller.hedging, name, sc.controller.wave_filter_s)
+                            sc.controller.hedging, name, sc.controller.wave_filter_s,
+                            loop=_loop_of(sc))
     if not elements:
         raise ValueError(f"controller {name!r} needs the offline-trained LSSVM elements")
     adaptive = name == "adaptive-lssvm"
@@ -182,7 +187,7 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
                       ls.speed_v_saturation),
         ChannelDesign(gp, elements["heading"], make_law(sc, "heading", gp) if adaptive else None,
                       ls.heading_v_saturation),
-        period, sc.controller.hedging, name, sc.controller.wave_filter_s)
+        period, sc.controller.hedging, name, sc.controller.wave_filter_s, loop=_loop_of(sc))
 
 
 @dataclass
