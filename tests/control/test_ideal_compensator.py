@@ -67,6 +67,8 @@ def test_budget_cli_writes_rows_for_every_variant(tmp_path, capsys):
                    ("as configured", "adaptive-lssvm"), ("perfect nominal model", "di-pd"),
                    ("ideal compensator", "ideal-compensator"), ("calm water", "di-pd"),
                    ("calm water", "adaptive-lssvm"), ("more authority", "di-pd"),
+                   ("thrust-critical ramp rule", "di-pd"),
+                   ("thrust-critical ramp rule", "adaptive-lssvm"),
                    ("more authority", "adaptive-lssvm")}
     for r in data["rows"]:
         (m,) = r["metrics"]

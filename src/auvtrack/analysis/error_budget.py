@@ -5,6 +5,9 @@ thing changed, so that the rows can be compared with each other:
 
 * the controllers as configured (``di-pd``, ``di-pd-lssvm-frozen``, ``adaptive-lssvm``);
 * ``di-pd`` with a perfect nominal model (coefficient errors 0, sway-yaw coupling on);
+* if the scenario does not use it, both DI controllers with the thrust-critical ramp rule
+  (``controller.loop``, margin 0.2: no PD throttle-back on a ramp that needs > 80 % of the
+  thrust);
 * ``ideal-compensator``: DI + PD whose compensation is the inversion error itself, measured
   exactly one controller period late (:class:`IdealCompensator`). It knows what no learning
   element can (the waves' phase included), so its error bounds from below what any
@@ -194,8 +197,11 @@ def error_budget(sc, seeds: Sequence[int] = tuple(range(1, 11)),
     rudder, speed_factor = check_authority(authority)
     top = sc.vehicle.top_speed_m_s * speed_factor
     more = (f"vehicle.rudder_limit_deg={rudder:g}", f"vehicle.top_speed_m_s={top:g}")
-    plan = [("as configured", None, ()), ("perfect nominal model", "di-pd", PERFECT_MODEL),
-            ("calm water", None, CALM),
+    plan = [("as configured", None, ()), ("perfect nominal model", "di-pd", PERFECT_MODEL)]
+    if sc.controller.loop.thrust_critical_margin == 0.0:
+        plan.append(("thrust-critical ramp rule (margin 0.2)", None,
+                     ("controller.loop.thrust_critical_margin=0.2",)))
+    plan += [("calm water", None, CALM),
             (f"more authority (rudder {rudder:g} deg, thrust x{speed_factor ** 2:.2f})", None, more)]
     base_dump = sc.model_dump(mode="json")
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
@@ -205,8 +211,8 @@ def error_budget(sc, seeds: Sequence[int] = tuple(range(1, 11)),
     def rows() -> list[BudgetRow]:
         out = [BudgetRow(label, name, overrides_of.get(label, ()), tuple(done), tuple(ms))
                for (label, name), ms in groups.items()]
-        order = ["as configured", "perfect nominal model", "ideal compensator", "calm water",
-                 "more authority"]
+        order = ["as configured", "perfect nominal model", "ideal compensator",
+                 "thrust-critical ramp rule", "calm water", "more authority"]
         return sorted(out, key=lambda r: next(i for i, o in enumerate(order)
                                               if r.label.startswith(o)))
 

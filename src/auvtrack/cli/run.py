@@ -59,8 +59,9 @@ def main(args) -> int:
     if sc.vehicle.note:
         print(f"vehicle: {sc.vehicle.name} ({sc.vehicle.note})")
     env = outcome.envelope
-    print(f"envelope: feasible={env.get('feasible')} required rudder "
-          f"{env.get('required_rudder_deg', float('nan')):.1f} deg of "
+    rudder = env.get("required_rudder_deg")  # None: no steady turn exists
+    rudder_txt = "(no steady turn)" if rudder is None else f"{rudder:.1f} deg"
+    print(f"envelope: feasible={env.get('feasible')} required rudder {rudder_txt} of "
           f"±{sc.vehicle.rudder_limit_deg:g}")
     acc = env.get("acceleration", {})
     if acc:

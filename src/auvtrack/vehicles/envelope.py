@@ -149,8 +149,9 @@ def _rudder_eliminated(beta, r, speed, p: Remus100Params):
     _, y1, n1 = _forces(u, v, r, 1.0, p)
     n1 = n1 - n0
     y1 = y1 - y0
-    delta = -n0 / n1
-    return y0 + y1 * delta, delta
+    with np.errstate(divide="ignore", invalid="ignore"):  # no rudder authority: inf/nan, rejected
+        delta = -n0 / n1
+        return y0 + y1 * delta, delta
 
 
 def _drift_roots(r: float, speed: float, p: Remus100Params) -> list[float]:
