@@ -16,7 +16,10 @@ Rows
 * ``auvtrack run paper --no-figures`` whole process, warm cache (reference engine, as the CLI
   runs it) and the same work with ``run_scenario(engine="fast")``.
 * one hour (and ten minutes) simulated at the controller rate, logged: wall time and peak RSS
-  of a subprocess (``resource.getrusage`` maxrss).
+  of a subprocess (its own high-water mark, ``VmHWM``: ``ru_maxrss`` would carry the
+  parent's over fork + exec), with DI + PD (no training, so the learning
+  stack, scikit-learn and pandas, is not loaded) and with the adaptive LSSVM (trained first on
+  one lap of ``paper``, which loads it).
 * flop estimate of one controller step and the floor it implies at the measured dgemm rate.
 """
 
@@ -117,27 +120,39 @@ def cli_seconds(out_dir, repeats=3):
 
 _LONG = (
     "import resource, sys, time, numpy as np\n"
+    "def peak_mb():  # VmHWM: this process's own high-water mark (ru_maxrss carries the\n"
+    "    try:        # parent's over fork + exec on Linux)\n"
+    "        with open('/proc/self/status') as f:\n"
+    "            for line in f:\n"
+    "                if line.startswith('VmHWM:'):\n"
+    "                    return int(line.split()[1]) / 1024.0\n"
+    "    except OSError:\n"
+    "        pass\n"
+    "    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0\n"
     "from auvtrack.scenarios.config import load_scenario\n"
     "from auvtrack.simulation import scenario as S\n"
     "from auvtrack.simulation.fast import simulate_fast\n"
-    "dur = float(sys.argv[1])\n"
+    "dur, name = float(sys.argv[1]), sys.argv[2]\n"
     "sc = load_scenario('paper', ['trajectory.laps=1000'])\n"
     "st = S.rngs(1)\n"
+    "elements = None\n"
+    "if name != 'di-pd':  # trains the LSSVM on one lap (loads scikit-learn)\n"
+    "    _, elements, _, _ = S.collect_and_train(load_scenario('paper'), S.rngs(1), engine='fast')\n"
     "plant = S.make_plant(sc, st['current'], st['waves'], dur)\n"
-    "ctrl = S.make_controller(sc, 'di-pd')\n"
+    "ctrl = S.make_controller(sc, name, elements)\n"
     "simulate_fast(plant, ctrl, S.initial_state(sc), 1.0)\n"
-    "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0\n"
+    "base = peak_mb()\n"
     "t0 = time.perf_counter()\n"
     "r = simulate_fast(plant, ctrl, S.initial_state(sc), dur, 0.05, 2, S.sensors_of(sc), None, "
     "20.0, S.trajectory_of(sc).position)\n"
     "wall = time.perf_counter() - t0\n"
-    "rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0\n"
+    "rss = peak_mb()\n"
     "print(wall, rss, r.data.shape[0], r.status, r.data.nbytes / 2**20, base)\n"
 )
 
 
-def long_run(duration_s):
-    out = subprocess.run([sys.executable, "-c", _LONG, str(duration_s)], check=True,
+def long_run(duration_s, controller="di-pd"):
+    out = subprocess.run([sys.executable, "-c", _LONG, str(duration_s), controller], check=True,
                          capture_output=True, text=True).stdout.split()
     return {"wall_s": float(out[0]), "peak_rss_mb": float(out[1]), "samples": int(out[2]),
             "status": out[3], "log_mb": float(out[4]), "rss_before_run_mb": float(out[5])}
@@ -212,6 +227,7 @@ def main(argv=None) -> int:
         ten, hour = long_run(600.0), long_run(3600.0)
         out["run_10min"] = ten
         out["run_60min"] = hour
+        out["run_60min_adaptive"] = long_run(3600.0, "adaptive-lssvm")
         out["time_ratio_60_over_10"] = hour["wall_s"] / ten["wall_s"]
     if a.json:
         print(json.dumps(out))
@@ -228,7 +244,7 @@ def main(argv=None) -> int:
     if not a.quick:
         print(f"{'auvtrack run paper --no-figures [s]':<{w}}{out['cli_run_paper_s_fast']:>12.2f}"
               f"{out['cli_run_paper_s_reference']:>12.2f}")
-        for k in ("run_10min", "run_60min"):
+        for k in ("run_10min", "run_60min", "run_60min_adaptive"):
             r = out[k]
             print(f"{k + ' wall [s] / peak RSS [MB]':<{w}}{r['wall_s']:>12.2f}"
                   f"{r['peak_rss_mb']:>12.0f}  (before the run {r['rss_before_run_mb']:.0f} MB,"

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,7 +21,6 @@ from auvtrack.control.adaptive import PaperLaw
 from auvtrack.control.controllers import ChannelDesign, DIController, LoopOptions, PIDController, PIDGains
 from auvtrack.control.nominal import ModelErrors, NominalModel
 from auvtrack.control.reference_model import ChannelGains
-from auvtrack.control.training import TrainingReport, channel_dataset, train_element
 from auvtrack.environment import CurrentParams, WaveParams, realise_current, realise_waves
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.trajectory import Trajectory
@@ -31,6 +30,9 @@ from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
 from auvtrack.vehicles.remus100 import Remus100Params, get_vehicle
+
+if TYPE_CHECKING:  # the learning stack (scikit-learn, pandas: ~70 MB) loads only to train
+    from auvtrack.control.training import TrainingReport
 
 STREAMS = ("current", "waves", "sensors", "collect_current", "collect_waves", "collect_sensors",
            "split", "faults")  # "faults" appended last (issue 7): the earlier children are unchanged
@@ -282,6 +284,8 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = 
                    config={"purpose": "data collection"})
     if res.status != "ok":
         raise ValueError(f"the data-collection run failed: {res.message}")
+    from auvtrack.control.training import channel_dataset, train_element
+
     ls = sc.controller.lssvm
     elements, reports, models = {}, {}, {}
     for ch, vsat in (("speed", ls.speed_v_saturation), ("heading", ls.heading_v_saturation)):
