@@ -146,23 +146,13 @@ CALM = ("current.speed_m_s=0", 'waves.spectrum="none"')
 
 
 def _run_ideal(sc, seed: int) -> dict[str, Any]:
-    """``run_scenario``'s loop for the ideal compensator (reference engine)."""
-    from auvtrack.analysis.metrics import compute_metrics
+    """``run_scenario``'s evaluation run for the ideal compensator (reference engine)."""
     from auvtrack.simulation import scenario as S
-    from auvtrack.simulation.loop import simulate
 
     streams = S.rngs(seed)
-    duration = S.duration_of(sc)
-    plant = S.make_plant(sc, streams["current"], streams["waves"], duration, S.faults_of(sc))
-    sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
-    traj = S.trajectory_of(sc)
-    res = simulate(plant, ideal_compensator(sc), S.initial_state(sc), duration,
-                   sc.simulation.controller_period_s, sc.simulation.substeps, S.sensors_of(sc),
-                   np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
-                   traj.position, seed=seed, hooks=S.fault_hooks(sc, streams))
-    m = compute_metrics(res, traj, sc)
-    m["seed"] = seed
-    return m
+    plant = S.make_plant(sc, streams["current"], streams["waves"], S.duration_of(sc),
+                         S.faults_of(sc))
+    return S.evaluate_controller(sc, ideal_compensator(sc), seed, streams, plant)[1]
 
 
 def check_authority(authority: tuple[float, float]) -> tuple[float, float]:

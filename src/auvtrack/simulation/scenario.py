@@ -298,6 +298,31 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = 
     return res, elements, reports, models
 
 
+def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Plant,
+                        sim=simulate) -> tuple[SimulationResult, dict[str, Any]]:
+    """One evaluation run of ``ctrl`` on ``plant`` (the scenario's sensors, fault hooks and
+    divergence bound, the sensor draws of ``streams``) and its metrics (with the fault metrics
+    when the scenario has faults). ``sim`` is ``loop.simulate`` or a compatible engine."""
+    from auvtrack.analysis.metrics import compute_metrics
+
+    traj = trajectory_of(sc)
+    name = getattr(ctrl, "name", type(ctrl).__name__)
+    sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
+    res = sim(plant, ctrl, initial_state(sc), duration_of(sc), sc.simulation.controller_period_s,
+              sc.simulation.substeps, sensors_of(sc), np.random.default_rng(sensor_seed),
+              sc.simulation.divergence_bound_m, traj.position,
+              config={"scenario": sc.model_dump(mode="json"), "controller": name, "seed": seed},
+              seed=seed, hooks=fault_hooks(sc, streams))
+    m = compute_metrics(res, traj, sc)
+    if sc.faults:  # issue 7: errors during and after the faults
+        from auvtrack.simulation.faults import fault_metrics
+
+        m.update(fault_metrics(res, traj, faults_of(sc)))
+    m["seed"] = seed
+    m["controller"] = name
+    return res, m
+
+
 def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, ...] | None = None,
                  progress=None, engine: str = "reference") -> ScenarioOutcome:
     """Run a scenario for one or several controllers on the same seed.
@@ -311,8 +336,6 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     >>> from auvtrack.scenarios.config import load_scenario
     >>> out = run_scenario(load_scenario("paper"), controllers=("di-pd",))  # doctest: +SKIP
     """
-    from auvtrack.analysis.metrics import compute_metrics
-
     seed = sc.seed if seed is None else int(seed)
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
@@ -326,31 +349,16 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     if progress and not env.get("feasible", False):
         progress("warning: the path is beyond the vehicle's steady-turn envelope: "
                  + "; ".join(env.get("reasons", [])))
-    duration = duration_of(sc)
-    plant = make_plant(sc, streams["current"], streams["waves"], duration, faults_of(sc))
-    sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
+    plant = make_plant(sc, streams["current"], streams["waves"], duration_of(sc), faults_of(sc))
     collection, elements, reports, models = None, None, {}, {}
     if any(n in ("adaptive-lssvm", "di-pd-lssvm-frozen") for n in controllers):
         collection, elements, reports, models = collect_and_train(sc, streams, progress, engine)
-    traj = trajectory_of(sc)
     results, metrics = {}, {}
     for name in controllers:
-        ctrl = make_controller(sc, name, elements)
-        res = sim(plant, ctrl, initial_state(sc), duration, sc.simulation.controller_period_s,
-                  sc.simulation.substeps, sensors_of(sc),
-                       np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
-                       traj.position, config={"scenario": sc.model_dump(mode="json"),
-                                              "controller": name, "seed": seed},
-                       seed=seed, hooks=fault_hooks(sc, streams))
+        res, m = evaluate_controller(sc, make_controller(sc, name, elements), seed, streams,
+                                     plant, sim)
         results[name] = res
-        m = compute_metrics(res, traj, sc)
-        if sc.faults:  # issue 7: errors during and after the faults
-            from auvtrack.simulation.faults import fault_metrics
-
-            m.update(fault_metrics(res, traj, faults_of(sc)))
-        m["seed"] = seed
         m["envelope"] = env
-        m["controller"] = name
         for ch, rep in reports.items():
             m[f"lssvm_train_rmse_{ch}"] = rep.train_rmse
             m[f"lssvm_test_rmse_{ch}"] = rep.test_rmse
