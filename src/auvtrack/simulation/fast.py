@@ -47,7 +47,7 @@ from auvtrack.simulation import fast_kernels as K
 from auvtrack.simulation.faults import FaultHooks, SteppedCurrent
 from auvtrack.simulation.loop import (
     _first_nonfinite,
-    check_timing,
+    check_run_inputs,
     divergence_message,
     make_result,
     simulate,
@@ -55,7 +55,6 @@ from auvtrack.simulation.loop import (
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import MEASUREMENT_LABELS, SensorParams
-from auvtrack.vehicles.remus100 import STATE_LABELS
 
 __all__ = ["simulate_fast", "unsupported_reason", "jit_mode"]
 
@@ -171,6 +170,11 @@ def _guidance_vector(g, period: float) -> np.ndarray:
 _DUMMY_CENTRES = np.zeros((5, 1))  # transposed (dim, n), as the kernels take the centres
 
 
+def _no_element():
+    """(centres, feature mean, feature scale, W0) of a channel without an element."""
+    return _DUMMY_CENTRES, np.zeros(5), np.ones(5), np.zeros(1)
+
+
 def _channel_into(cp, o, design, ref_model, period):
     g = design.gains
     cp[o + K.CH_KP], cp[o + K.CH_KD] = g.k_p, g.k_d
@@ -199,7 +203,7 @@ def _channel_into(cp, o, design, ref_model, period):
                 cp[o + K.CH_DZ_DELTA] = law.smooth_dead_zone_delta
             cp[o + K.CH_FREEZE] = float(law.freeze_when_saturated)
     if el is None:
-        return _DUMMY_CENTRES, np.zeros(5), np.ones(5), np.zeros(1)
+        return _no_element()
     return (np.ascontiguousarray(np.asarray(el.centres, dtype=np.float64).T),
             np.ascontiguousarray(el.feature_mean, dtype=np.float64),
             np.ascontiguousarray(el.feature_scale, dtype=np.float64),
@@ -223,8 +227,7 @@ def _controller_vectors(controller):
         cp[K.C_PID_KPU], cp[K.C_PID_KIU], cp[K.C_PID_KALONG] = g.kp_u, g.ki_u, g.k_along
         cp[K.C_PID_LIM] = g.integral_limit / g.ki if g.ki > 0 else 0.0
         cp[K.C_PID_ULIM] = 100.0 / g.ki_u if g.ki_u > 0 else 0.0
-        z = (_DUMMY_CENTRES, np.zeros(5), np.ones(5), np.zeros(1))
-        return cp, z, z, 2
+        return cp, _no_element(), _no_element(), 2
     cp[K.C_HEDGE] = float(bool(controller.hedging))
     cp[K.C_TC_MARGIN] = controller.loop.thrust_critical_margin
     cp[K.C_TC_LEAD] = controller.loop.thrust_critical_lead_m
@@ -394,17 +397,9 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
             notice(msg)
         return simulate(plant, controller, x0, duration_s, controller_period_s, substeps,
                         sensors, rng, divergence_bound_m, reference, config, seed, hooks)
-    n = check_timing(duration_s, controller_period_s, substeps)
-    sensors = sensors if sensors is not None else SensorParams()
-    std, bias = sensors.vectors()
+    n, sensors, std, bias, x = check_run_inputs(duration_s, controller_period_s, substeps, x0,
+                                                sensors, rng)
     noisy = bool(rng is not None and np.any(std > 0))
-    if np.any(std > 0) and rng is None:
-        raise ValueError("rng is required when sensor noise is set")
-    x = np.array(x0, dtype=float)
-    if x.shape != (len(STATE_LABELS),):
-        raise ValueError(f"x0 must have shape ({len(STATE_LABELS)},), got {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"x0 must be finite, got {x}")
     if noisy:
         noise = np.empty((n + 1, 10))
         for k in range(n + 1):  # the reference's calls, one per sample, in order

@@ -106,16 +106,8 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     >>> res.time[-1]
     1.0
     """
-    n = check_timing(duration_s, controller_period_s, substeps)
-    sensors = sensors if sensors is not None else SensorParams()
-    std, bias = sensors.vectors()
-    if np.any(std > 0) and rng is None:
-        raise ValueError("rng is required when sensor noise is set")
-    x = np.array(x0, dtype=float)
-    if x.shape != (len(STATE_LABELS),):
-        raise ValueError(f"x0 must have shape ({len(STATE_LABELS)},), got {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"x0 must be finite, got {x}")
+    n, sensors, std, bias, x = check_run_inputs(duration_s, controller_period_s, substeps, x0,
+                                                sensors, rng)
     n_out = len(controller.output_labels)
     n_x, n_u, n_y = len(STATE_LABELS), len(INPUT_LABELS), len(MEASUREMENT_LABELS)
     width = n_x + n_u + n_y + n_out
@@ -161,6 +153,21 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
             x = rk4_step(f, t + i * h, x, cmd, h)
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
                        duration_s, seed, status, message)
+
+
+def check_run_inputs(duration_s, controller_period_s, substeps, x0, sensors, rng):
+    """The checks both engines make at the edge: (samples n, sensors, noise std, bias, x0 copy)."""
+    n = check_timing(duration_s, controller_period_s, substeps)
+    sensors = sensors if sensors is not None else SensorParams()
+    std, bias = sensors.vectors()
+    if np.any(std > 0) and rng is None:
+        raise ValueError("rng is required when sensor noise is set")
+    x = np.array(x0, dtype=float)
+    if x.shape != (len(STATE_LABELS),):
+        raise ValueError(f"x0 must have shape ({len(STATE_LABELS)},), got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"x0 must be finite, got {x}")
+    return n, sensors, std, bias, x
 
 
 def divergence_message(err: float, bound: float, t: float) -> str:
