@@ -483,7 +483,7 @@ def exp_nonpositive(a, out, kbits):
         x = max(a[i], -708.0)
         k = math.floor(x * _INV_LN2 + 0.5)
         r = (x - k * _LN2_HI) - k * _LN2_LO
-        p = _EXP_C[0]
+        p = _EXP_C[0]  # Horner written out: see _sincos_small for why not a loop
         p = p * r + _EXP_C[1]
         p = p * r + _EXP_C[2]
         p = p * r + _EXP_C[3]
