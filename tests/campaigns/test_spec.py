@@ -23,7 +23,7 @@ def spec_of(**kw):
 @pytest.mark.parametrize("change, needles", [
     ({"runs": 0}, ["runs=0", "greater than or equal to 1"]),
     ({"seed": -3}, ["seed=-3"]),
-    ({"controllers": ["di-pd", "lqr"]}, ["controllers", "'lqr'", "di-pd, di-pd-lssvm-frozen"]),
+    ({"controllers": ["di-pd", "lqr"]}, ["controllers", "'lqr'", "di-pd, di-pd-i, di-pd-lssvm-frozen"]),
     ({"parameters": {"current.speed_m_s": {"dist": "gamma", "k": 1}}},
      ["parameters.current.speed_m_s", "gamma", "uniform"]),
     ({"parameters": {"current.speed_m_s": {"dist": "uniform", "low": 1.0, "high": 0.5}}},

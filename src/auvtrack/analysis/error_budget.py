@@ -28,8 +28,6 @@ Examples
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,84 +35,11 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.control.controllers import DIController, DIState
+from auvtrack.control.ideal import IdealCompensator
+from auvtrack.simulation.scenario import ideal_compensator
 
 __all__ = ["IdealCompensator", "BudgetRow", "error_budget", "format_budget", "ideal_compensator",
            "plot_budget"]
-
-
-class _UnitFeature:
-    """A one-feature 'element' whose output is its single weight: v_ad = w[0]."""
-
-    n_centres = 0
-    weights0 = np.zeros(1)
-
-    def beta(self, x_bar: np.ndarray) -> np.ndarray:
-        return np.ones(1)
-
-
-@dataclass(frozen=True)
-class IdealCompensator:
-    """DI + PD with v_ad = -Delta, Delta measured exactly from the last period.
-
-    Delta_k-1 = (channel rate now - channel rate one period ago) / T - f_bar(y_k-1): the
-    channel acceleration the plant actually had over the last period minus what the nominal
-    model gives for the state and the *actual* actuator positions (measured shaft speed and
-    rudder angle) at its start; the speed channel's rate is the along-track ground speed, the
-    heading channel's the yaw rate. With v_ad = -Delta_k-1 the inversion is corrected, one
-    period late, for everything the nominal model leaves out: coefficient errors, neglected
-    coupling, current and waves. Not for the actuators' lag and limits, which are not an error
-    of f_bar (a compensator that tried would chase its own commands). Measurements must be
-    noise-free for this to mean anything (the finite difference amplifies noise).
-    """
-
-    inner: DIController
-    name: str = "ideal-compensator"
-
-    @property
-    def output_labels(self) -> tuple[str, ...]:
-        return self.inner.output_labels
-
-    @property
-    def output_units(self) -> tuple[str, ...]:
-        return self.inner.output_units
-
-    @property
-    def period(self) -> float:
-        return self.inner.period
-
-    def initial_state(self, t0: float, y0: np.ndarray) -> tuple[DIState, np.ndarray | None]:
-        st = self.inner.initial_state(t0, y0)
-        st.w_s, st.w_psi = np.zeros(1), np.zeros(1)
-        return st, None
-
-    def update(self, t: float, y: np.ndarray, state):
-        st, prev = state
-        i_rate = self.inner.output_labels.index("s_rate_vehicle")
-        nom = self.inner.nominal
-        if prev is not None:
-            # this period's along-track rate, from a throw-away update (the guidance state moves)
-            _, _, probe = self.inner.update(t, y, copy.deepcopy(st))
-            period = self.inner.period
-            delta_s = (probe[i_rate] - prev[0]) / period - prev[1]
-            delta_p = (float(y[5]) - prev[2]) / period - prev[3]
-            st = dataclasses.replace(st, w_s=np.array([-delta_s]), w_psi=np.array([-delta_p]))
-        cmd, new, out = self.inner.update(t, y, st)
-        u, v, r, shaft, rudder = (float(y[i]) for i in (3, 4, 5, 8, 9))
-        memory = np.array([out[i_rate], nom.speed_accel(u, shaft), r,
-                           nom.yaw_accel(u, v, r, rudder)])
-        return cmd, (new, memory), out
-
-
-def ideal_compensator(sc) -> IdealCompensator:
-    """The scenario's DI + PD controller with the ideal compensator in both channels."""
-    from auvtrack.simulation.scenario import make_controller
-
-    base = make_controller(sc, "di-pd")
-    unit = _UnitFeature()
-    return IdealCompensator(dataclasses.replace(
-        base, speed=dataclasses.replace(base.speed, element=unit),
-        heading=dataclasses.replace(base.heading, element=unit), name="ideal-compensator"))
 
 
 @dataclass(frozen=True)
@@ -151,7 +76,7 @@ def _run_ideal(sc, seed: int) -> dict[str, Any]:
 
     streams = S.rngs(seed)
     plant = S.make_plant(sc, streams["current"], streams["waves"], S.duration_of(sc),
-                         S.faults_of(sc))
+                         S.faults_of(sc), changed=True)
     return S.evaluate_controller(sc, ideal_compensator(sc), seed, streams, plant)[1]
 
 

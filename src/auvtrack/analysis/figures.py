@@ -145,20 +145,26 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
     axs[0].set_title("Actuators" + sub)
     paths.append(_save(fig, out / "actuators.png"))
 
-    if "w_norm_s" in res:
-        fig, axs = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
-        axs[0].plot(t, res["w_norm_s"], label="speed channel")
-        axs[0].plot(t, res["w_norm_psi"], label="heading channel")
-        axs[0].set_ylabel("‖W‖ [-]")
+    if "w_change_s" in res:
+        # ||W|| is the wrong figure: the offline alpha sum to zero, so an update is almost
+        # orthogonal to W; how far W moved, and what that adds to v_ad, show the learning
+        fig, axs = plt.subplots(3, 1, figsize=(7.2, 7.2), sharex=True)
+        axs[0].plot(t, res["w_change_s"], label="speed")
+        axs[0].plot(t, res["w_change_psi"], label="heading")
+        axs[0].set_ylabel("‖W − W0‖ [-]")
         axs[0].legend(fontsize=8)
-        axs[0].grid(True)
-        axs[1].step(t, res["adapt_s"], where="post", label="speed: adapting")
-        axs[1].step(t, res["adapt_psi"] + 1.5, where="post", label="heading: adapting (+1.5)")
-        axs[1].set_ylabel("outside dead zone [0/1]")
-        axs[1].set_xlabel("time [s]")
+        axs[1].plot(t, res["vad_learned_s"], label="speed [m/s²]")
+        axs[1].plot(t, res["vad_learned_psi"], label="heading [rad/s²]")
+        axs[1].set_ylabel("(W − W0)ᵀβ")
         axs[1].legend(fontsize=8)
-        axs[1].grid(True)
-        axs[0].set_title("Adaptive element: weight norm and dead-zone activity" + sub)
+        axs[2].step(t, res["adapt_s"], where="post", label="speed")
+        axs[2].step(t, res["adapt_psi"] + 1.5, where="post", label="heading (+1.5)")
+        axs[2].set_ylabel("law active [0..1]")
+        axs[2].set_xlabel("time [s]")
+        axs[2].legend(fontsize=8)
+        for ax in axs:
+            ax.grid(True)
+        axs[0].set_title("Adaptation: weight change and what it adds" + sub, fontsize=10)
         paths.append(_save(fig, out / "adaptation.png"))
         fig, axs = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
         axs[0].plot(t, res["vad_s"], label="v_ad speed [m/s²]")

@@ -71,8 +71,12 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
             written.append(save_lssvm(out / "lssvm.npz", outcome))
         if figures:
             from auvtrack.analysis.figures import compare_figures, run_figures
+            from auvtrack.analysis.learning import learning_curve_figure
 
             written += compare_figures(outcome.results, traj, out)
+            curve = learning_curve_figure(outcome.metrics, out, outcome.scenario.name)
+            if curve is not None:
+                written.append(curve)
             if "adaptive-lssvm" in outcome.results:
                 written += run_figures(outcome.results["adaptive-lssvm"], traj,
                                        out / "adaptive-lssvm", outcome.training,
@@ -80,15 +84,26 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
     return written
 
 
+def _last_lap(m: dict[str, Any]) -> float:
+    laps = m.get("per_lap_cruise_rms_m") or []
+    return float(laps[-1]) if laps and laps[-1] is not None else float("nan")
+
+
 def summary_table(metrics: dict[str, dict[str, Any]]) -> str:
+    """The comparison as text: one column per controller (bounds marked), one row per metric."""
     names = list(metrics)
+    heads = [f"{n} (bound)" if metrics[n].get("is_bound") else n for n in names]
+    col = max([14] + [len(h) + 2 for h in heads])
     width = max(len(lab) for _, lab in SUMMARY_KEYS) + 2
-    lines = [" " * width + "".join(f"{n:>20}" for n in names)]
-    for key, lab in SUMMARY_KEYS:
+    lines = [" " * width + "".join(f"{h:>{col}}" for h in heads)]
+    rows = list(SUMMARY_KEYS)
+    if any(len(metrics[n].get("per_lap_cruise_rms_m") or []) > 1 for n in names):
+        rows.append(("_last_lap", "cruise RMS, last lap [m]"))
+    for key, lab in rows:
         row = f"{lab:<{width}}"
         for n in names:
-            v = metrics[n].get(key, float("nan"))
-            row += f"{v:>20.3f}" if isinstance(v, float) else f"{v!s:>20}"
+            v = _last_lap(metrics[n]) if key == "_last_lap" else metrics[n].get(key, float("nan"))
+            row += f"{v:>{col}.3f}" if isinstance(v, float) else f"{v!s:>{col}}"
         lines.append(row)
-    lines.append(f"{'status':<{width}}" + "".join(f"{metrics[n]['status']:>20}" for n in names))
+    lines.append(f"{'status':<{width}}" + "".join(f"{metrics[n]['status']:>{col}}" for n in names))
     return "\n".join(lines)

@@ -33,12 +33,14 @@ DI_OUTPUT_LABELS = (
     "vad_psi", "vach_psi",
     "w_norm_s", "w_norm_psi", "adapt_s", "adapt_psi",
     "e_along", "e_cross", "north_ref", "east_ref", "current_north_est", "current_east_est",
+    "w_change_s", "w_change_psi", "vad_learned_s", "vad_learned_psi",
 )
 DI_OUTPUT_UNITS = (
     "m", "m/s", "m", "m", "m/s", "m", "m/s", "m/s^2", "m/s^2", "m/s^2", "m/s^2",
     "rad", "rad", "rad", "rad/s", "rad", "rad/s", "rad/s^2", "rad/s^2", "rad/s^2", "rad/s^2",
     "-", "-", "-", "-",
     "m", "m", "m", "m", "m/s", "m/s",
+    "-", "-", "m/s^2", "rad/s^2",
 )
 
 
@@ -105,11 +107,12 @@ class ChannelDesign:
 
 
 def channel_pseudo_control(design: ChannelDesign, ref_model: ReferenceModel, xm, x: float,
-                           xd: float, r_in: float, w):
+                           xd: float, r_in: float, w, psi: float = 0.0):
     """Pseudo-control of one channel (paper eq. 8-9 with the sign convention e = x - x_m).
 
-    v = x_m'' - K_p e - K_D e' + v_ad, v_ad = W^T beta(x_bar), x_bar = [x, x', e, e', v_bar] with
-    v_bar the saturated pseudo-control before v_ad is added.
+    v = x_m'' - K_p e - K_D e' + v_ad, v_ad = W^T beta(x_bar), x_bar the element's input
+    (``LSSVMElement.features``: [x, x', e, e', v_bar] or [cos psi, sin psi, x', e, e', v_bar])
+    with v_bar the saturated pseudo-control before v_ad is added and psi the heading [rad].
 
     Returns (v, v_bar, v_ad, e, e', beta or None).
     """
@@ -120,18 +123,27 @@ def channel_pseudo_control(design: ChannelDesign, ref_model: ReferenceModel, xm,
     vbar = min(max(v_base, -design.v_saturation), design.v_saturation)
     v_ad, beta = 0.0, None
     if design.element is not None and w is not None:
-        beta = design.element.beta(np.array([x, xd, e, ed, vbar]))
+        beta = design.element.beta(design.element.features(x, xd, e, ed, vbar, psi))
         v_ad = float(w @ beta)
     return v_base + v_ad, vbar, v_ad, e, ed, beta
 
 
 def adapt_channel(design: ChannelDesign, w, beta, e: float, ed: float, dt: float,
-                  saturated: bool = False):
+                  saturated: bool = False, ramp: bool = False):
     """One period of the channel's adaptation law; (W, activity). No law: W unchanged."""
     if design.law is None or w is None or beta is None:
         return w, 0.0
     return design.law.step(w, beta, e, ed, design.element.weights0,
-                           AdaptationContext(dt=dt, saturated=saturated))
+                           AdaptationContext(dt=dt, saturated=saturated, ramp=ramp))
+
+
+def learned_part(design: ChannelDesign, w, beta) -> tuple[float, float]:
+    """(||W - W0||, (W - W0)^T beta): how far adaptation moved the element and what that adds
+    to v_ad now (the offline weights' own output excluded)."""
+    if w is None or design.element is None:
+        return 0.0, 0.0
+    dw = w - design.element.weights0
+    return float(np.sqrt(dw @ dw)), float(dw @ beta) if beta is not None else 0.0
 
 
 @dataclass(frozen=True)
@@ -220,20 +232,23 @@ class DIController:
         # speed channel
         rs = self._ref_s.shaped_input(ref.s_ref, ref.s_rate_ref, ref.s_accel_ref)
         vs, vbar_s, vad_s, es, eds, beta_s = channel_pseudo_control(
-            self.speed, self._ref_s, st.xm_s, ref.s_vehicle, ref.s_rate_vehicle, rs, st.w_s)
+            self.speed, self._ref_s, st.xm_s, ref.s_vehicle, ref.s_rate_vehicle, rs, st.w_s, psi)
         shaft_cmd, vach_s = self.nominal.invert_speed(u, vs)
         if self.loop.thrust_critical_margin > 0 and ref.s_accel_ref > 0:
             shaft_cmd, vach_s = self._thrust_critical(ref, u, shaft_cmd, vach_s)
         # heading channel
         rp = self._ref_psi.shaped_input(ref.heading_ref, ref.heading_rate_ff, ref.heading_accel_ff)
         vp, vbar_p, vad_p, ep, edp, beta_p = channel_pseudo_control(
-            self.heading, self._ref_psi, st.xm_psi, psi, r, rp, st.w_psi)
+            self.heading, self._ref_psi, st.xm_psi, psi, r, rp, st.w_psi, psi)
         rudder_cmd, vach_p = self.nominal.invert_heading(u, v, r, vp)
         sat_s = abs(vs - vach_s) > 1e-9
         sat_p = abs(vp - vach_p) > 1e-9
-        w_s, act_s = adapt_channel(self.speed, st.w_s, beta_s, es, eds, self.period, sat_s)
+        ramp = t < self.trajectory.profile.accel_time
+        _, learned_s = learned_part(self.speed, st.w_s, beta_s)
+        _, learned_p = learned_part(self.heading, st.w_psi, beta_p)
+        w_s, act_s = adapt_channel(self.speed, st.w_s, beta_s, es, eds, self.period, sat_s, ramp)
         w_psi, act_p = adapt_channel(self.heading, st.w_psi, beta_p, ep, edp, self.period,
-                                     sat_p)
+                                     sat_p, ramp)
         hs = (vs - vach_s) if self.hedging else 0.0
         hp = (vp - vach_p) if self.hedging else 0.0
         new = DIState(guidance=st.guidance, xm_s=self._ref_s.step(st.xm_s, rs, hs),
@@ -246,7 +261,9 @@ class DIController:
             vbar_s, vad_s, vach_s,
             psi, ref.heading_ref, st.xm_psi[0], st.xm_psi[1], ep, edp, vp, vbar_p, vad_p, vach_p,
             _norm(w_s), _norm(w_psi), act_s, act_p,
-            ref.e_along, ref.e_cross, d.north, d.east, ref.current_north, ref.current_east])
+            ref.e_along, ref.e_cross, d.north, d.east, ref.current_north, ref.current_east,
+            learned_part(self.speed, w_s, None)[0], learned_part(self.heading, w_psi, None)[0],
+            learned_s, learned_p])
         return np.array([shaft_cmd, rudder_cmd]), new, out
 
 

@@ -38,7 +38,13 @@ from typing import Literal
 
 import numpy as np
 
-from auvtrack.control.adaptive import AdaptationContext, PaperLaw
+from auvtrack.control.adaptive import (
+    AdaptationContext,
+    PaperLaw,
+    check_law_options,
+    law_gain,
+    law_held,
+)
 from auvtrack.control.reference_model import ChannelGains, lyapunov_p
 
 BASES = ("none", "sigma", "emod")
@@ -103,8 +109,9 @@ class RobustLaw:
         Diagonal D of an ellipsoid (one entry per weight, > 0); None for a ball.
     smooth_dead_zone_delta : float, optional
         delta in [0, 1) for the smooth dead zone; None for the paper's hard one.
-    freeze_when_saturated : bool
-        Hold W while ``ctx.saturated``.
+    freeze_when_saturated, normalise, adapt_during_ramp : bool
+        The options every law has; see :class:`auvtrack.control.adaptive.PaperLaw` for what
+        each does to the Lyapunov argument.
 
     Examples
     --------
@@ -128,6 +135,8 @@ class RobustLaw:
     smooth_dead_zone_delta: float | None = None
     freeze_when_saturated: bool = False
     name: str = "robust"
+    normalise: bool = False
+    adapt_during_ramp: bool = True
     _pb: tuple[float, float] = field(init=False, repr=False, default=(0.0, 0.0))
     _inv_scale: np.ndarray | None = field(init=False, repr=False, default=None)
 
@@ -144,9 +153,7 @@ class RobustLaw:
         if self.smooth_dead_zone_delta is not None:
             _number("adaptation.smooth_dead_zone_delta", self.smooth_dead_zone_delta, hi=1.0,
                     hi_strict=True)
-        if not isinstance(self.freeze_when_saturated, bool):
-            raise ValueError(f"adaptation.freeze_when_saturated must be a bool, got "
-                             f"{self.freeze_when_saturated!r}")
+        check_law_options(self)
         if self.projection_scale is not None:
             s = np.asarray(self.projection_scale, dtype=float)
             if s.ndim != 1 or s.size == 0 or not np.all(np.isfinite(s)) or np.any(s <= 0):
@@ -160,7 +167,9 @@ class RobustLaw:
     @classmethod
     def from_paper(cls, law: PaperLaw, **options) -> RobustLaw:
         """The paper's law with robust options added."""
-        return cls(law.gamma, law.dead_zone, law.gains, **options)
+        keep = {k: getattr(law, k) for k in ("normalise", "freeze_when_saturated",
+                                             "adapt_during_ramp")}
+        return cls(law.gamma, law.dead_zone, law.gains, **(keep | options))
 
     def pb(self) -> tuple[float, float]:
         """P B = (P_12, P_22), so that E^T P B = P_12 e + P_22 e'."""
@@ -173,7 +182,7 @@ class RobustLaw:
     def step(self, w: np.ndarray, beta: np.ndarray, e: float, ed: float, w0: np.ndarray,
              ctx: AdaptationContext) -> tuple[np.ndarray, float]:
         """One period of adaptation. Returns (new W, activity mu in [0, 1])."""
-        if self.freeze_when_saturated and ctx.saturated:
+        if law_held(self, ctx):
             return w, 0.0
         mu = dead_zone_mu(math.hypot(e, ed), self.dead_zone, self.smooth_dead_zone_delta)
         if mu == 0.0:
@@ -183,7 +192,7 @@ class RobustLaw:
     def _update(self, w, beta, e, ed, w0, dt: float, mu: float) -> np.ndarray:
         p12, p22 = self._pb
         s = e * p12 + ed * p22  # E^T P B
-        g = self.gamma * dt
+        g = law_gain(self, beta, dt)
         # dw = -W' dt; the first line is PaperLaw's expression, so options off is bit-identical
         dw = (g * s) * beta if mu == 1.0 else (g * mu * s) * beta
         if self.base == "sigma" and self.sigma > 0:
@@ -305,7 +314,7 @@ class SmoothDeadZone:
 
     def step(self, w, beta, e, ed, w0, ctx: AdaptationContext):
         inner = self.law
-        if inner.freeze_when_saturated and ctx.saturated:
+        if law_held(inner, ctx):
             return w, 0.0
         mu = dead_zone_mu(math.hypot(e, ed), inner.dead_zone, self.delta)
         if mu == 0.0:
@@ -320,18 +329,26 @@ def build_law(law: str, gamma: float, dead_zone: float, gains: ChannelGains, *,
               base: str = "sigma", sigma: float = 0.1, kappa: float = 1.0,
               projection_radius: float = math.inf, projection_epsilon: float = 0.1,
               smooth_dead_zone_delta: float | None = None,
-              freeze_when_saturated: bool = False):
+              freeze_when_saturated: bool = False, normalise: bool = False,
+              adapt_during_ramp: bool = True):
     """The law a scenario names, with its parameters (the scenario loader's one entry point).
 
-    ``paper`` is :class:`PaperLaw` exactly (the options are ignored). ``sigma``/``emod``/
+    ``paper`` is :class:`PaperLaw` (eq. 23; of the options it takes the ones every law has:
+    ``normalise``, ``freeze_when_saturated``, ``adapt_during_ramp``). ``sigma``/``emod``/
     ``projection`` are the single remedies plus the shared options (smooth dead zone,
     freezing); ``robust`` combines ``base`` leakage with projection and the options.
+
+    Examples
+    --------
+    >>> build_law("paper", 1.0, 0.02, ChannelGains(9.0, 6.0), normalise=True).normalise
+    True
     """
+    every = dict(freeze_when_saturated=freeze_when_saturated, normalise=normalise,
+                 adapt_during_ramp=adapt_during_ramp)
     common = dict(smooth_dead_zone_delta=smooth_dead_zone_delta,
-                  freeze_when_saturated=freeze_when_saturated,
-                  projection_epsilon=projection_epsilon)
+                  projection_epsilon=projection_epsilon, **every)
     if law == "paper":
-        return PaperLaw(gamma, dead_zone, gains)
+        return PaperLaw(gamma, dead_zone, gains, **every)
     if law == "sigma":
         return SigmaModLaw(gamma, dead_zone, gains, sigma=sigma, **common)
     if law == "emod":

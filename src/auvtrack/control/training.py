@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import savgol_filter
 
-from auvtrack.control.adaptive import LSSVMElement
+from auvtrack.control.adaptive import INPUT_KINDS, LSSVMElement
 from auvtrack.learning import tune
 from auvtrack.simulation.result import SimulationResult
 
@@ -25,17 +25,26 @@ FEATURES = {
     "speed": ("s_vehicle", "s_rate_vehicle", "e_s", "ed_s", "vbar_s"),
     "heading": ("psi_unwrapped", "meas_r", "e_psi", "ed_psi", "vbar_psi"),
 }
+# "stationary" inputs: cos psi and sin psi of the controller's heading, then FEATURES[ch][1:]
+HEADING = "psi_unwrapped"
 RATE = {"speed": "s_rate_vehicle", "heading": "meas_r"}
 ACHIEVED = {"speed": "vach_s", "heading": "vach_psi"}
 
 
-def channel_dataset(result: SimulationResult, channel: str, smoothing_window_s: float = 0.6
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Inputs x_bar (n, 5) and targets -Delta (n,) of one channel from a logged run."""
+def channel_dataset(result: SimulationResult, channel: str, inputs: str = "paper",
+                    smoothing_window_s: float = 0.6) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs x_bar (n, 5 or 6, ``LSSVMElement.features``' order for ``inputs``) and targets
+    -Delta (n,) of one channel from a logged run."""
     if channel not in FEATURES:
         raise ValueError(f"channel must be one of {tuple(FEATURES)}, got {channel!r}")
+    if inputs not in INPUT_KINDS:
+        raise ValueError(f"inputs must be one of {INPUT_KINDS}, got {inputs!r}")
     dt = float(result.time[1] - result.time[0])
-    x = np.column_stack([result[k] for k in FEATURES[channel]])[:-1]
+    cols = [result[k] for k in FEATURES[channel]]
+    if inputs == "stationary":
+        psi = result[HEADING]
+        cols = [np.cos(psi), np.sin(psi)] + cols[1:]
+    x = np.column_stack(cols)[:-1]
     rate = result[RATE[channel]]
     acc = np.diff(rate) / dt
     win = max(5, int(round(smoothing_window_s / dt)) | 1)
@@ -70,7 +79,8 @@ class TrainingReport:
 
 def train_element(X: np.ndarray, y: np.ndarray, rng: np.random.Generator, channel: str,
                   v_saturation: float, n_train: int = 300, n_test: int = 200,
-                  mask: np.ndarray | None = None) -> tuple[LSSVMElement, TrainingReport, object]:
+                  mask: np.ndarray | None = None, inputs: str = "paper"
+                  ) -> tuple[LSSVMElement, TrainingReport, object]:
     """Fit the channel's LSSVM on ``n_train`` samples, test on ``n_test`` held-out ones."""
     n_total = n_train + n_test
     idx_all = np.flatnonzero(np.all(np.isfinite(X), axis=1) & np.isfinite(y)
@@ -88,7 +98,7 @@ def train_element(X: np.ndarray, y: np.ndarray, rng: np.random.Generator, channe
     zs_te = (X[te] - mean) / scale
     model, _table = tune(zs_tr, y[tr])
     p_tr, p_te = model.predict(zs_tr), model.predict(zs_te)
-    element = LSSVMElement.from_lssvr(model, mean, scale, v_saturation)
+    element = LSSVMElement.from_lssvr(model, mean, scale, v_saturation, inputs)
     rep = TrainingReport(channel=channel, n_train=n_train, n_test=n_test, C=float(model.C),
                          sigma=float(model.sigma),
                          train_rmse=float(np.sqrt(np.mean((p_tr - y[tr]) ** 2))),

@@ -11,7 +11,7 @@ import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -25,6 +25,7 @@ class _Section(BaseModel):
 
 
 PositiveFloat = Field(gt=0, allow_inf_nan=False)
+DeadZone = Annotated[float, Field(ge=0, allow_inf_nan=False)] | Literal["auto"]
 
 
 class VehicleConfig(_Section):
@@ -143,6 +144,12 @@ class GuidanceConfig(_Section):
 
 
 class LSSVMConfig(_Section):
+    """The LSSVM element. ``inputs``: ``"paper"`` is eq. 20's x_bar = [x, x', e, e', v_bar]
+    (x the along-track distance or the unwrapped heading, which grow lap after lap);
+    ``"stationary"`` is [cos psi, sin psi, x', e, e', v_bar] for both channels, inputs that
+    stay inside the training range over any number of laps (the default)."""
+
+    inputs: Literal["paper", "stationary"] = "stationary"
     n_train: int = Field(300, ge=2, le=20000)
     n_test: int = Field(200, ge=1, le=20000)
     speed_v_saturation: float = Field(1.0, gt=0, allow_inf_nan=False)
@@ -158,8 +165,12 @@ class AdaptationConfig(_Section):
     law: Literal["paper", "sigma", "emod", "projection", "robust"] = "robust"
     speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     heading_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
-    speed_dead_zone: float = Field(0.02, ge=0, allow_inf_nan=False)
-    heading_dead_zone: float = Field(0.02, ge=0, allow_inf_nan=False)
+    # e_0 on ||(e, e')||, or "auto": the channel's sensor noise floor (0 with noise-free sensors)
+    speed_dead_zone: DeadZone = 0.02
+    heading_dead_zone: DeadZone = 0.02
+    # --- options of every law (auvtrack.control.adaptive.PaperLaw says what each does) ---
+    normalise: bool = False  # gain gamma / (1 + beta^T beta)
+    adapt_during_ramp: bool = True  # false: hold W during the start-up acceleration
     # --- robust laws (auvtrack.control.robust_laws); ignored by law = "paper" ---
     robust_base: Literal["none", "sigma", "emod"] = "sigma"  # leakage used by law = "robust"
     sigma: float = Field(0.01, ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]
@@ -167,7 +178,7 @@ class AdaptationConfig(_Section):
     projection_radius: float = Field(10.0, gt=0, le=1e9, allow_inf_nan=False)  # ||W - W0|| <= R
     projection_epsilon: float = Field(0.1, gt=0, le=10, allow_inf_nan=False)
     smooth_dead_zone_delta: float | None = Field(0.5, ge=0, lt=1, allow_inf_nan=False)
-    freeze_when_saturated: bool = True
+    freeze_when_saturated: bool = True  # every law: hold W while the inversion saturates
 
 
 class PIDConfig(_Section):
@@ -181,7 +192,12 @@ class PIDConfig(_Section):
     k_along: float = Field(1.5, ge=0, allow_inf_nan=False)
 
 
-CONTROLLER_NAMES = ("di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm", "pid")
+CONTROLLER_NAMES = ("di-pd", "di-pd-i", "di-pd-lssvm-frozen", "adaptive-lssvm",
+                    "lssvm-learned-frozen", "pid", "ideal-compensator")
+#: controllers that need the offline-trained elements
+LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen")
+#: rows of a comparison that are bounds, not controllers one could build
+BOUNDS = ("ideal-compensator",)
 
 
 class LoopConfig(_Section):
@@ -192,7 +208,8 @@ class LoopConfig(_Section):
 
 
 class ControllerConfig(_Section):
-    name: Literal["di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm", "pid"] = "adaptive-lssvm"
+    name: Literal["di-pd", "di-pd-i", "di-pd-lssvm-frozen", "adaptive-lssvm",
+                  "lssvm-learned-frozen", "pid", "ideal-compensator"] = "adaptive-lssvm"
     speed_natural_frequency: float = Field(3.0, gt=0, le=100, allow_inf_nan=False)
     heading_natural_frequency: float = Field(3.5, gt=0, le=100, allow_inf_nan=False)
     damping_ratio: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
@@ -205,6 +222,31 @@ class ControllerConfig(_Section):
     adaptation: AdaptationConfig = AdaptationConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
+
+
+class TrainingConfig(_Section):
+    """The data-collection run of the offline fit. ``laps``: its length in laps of the path,
+    independent of ``trajectory.laps``; ``with_compensator``: collect a second time with the
+    first offline element (frozen) in the loop and fit on that run, whose states are those of
+    the compensated loop the element will serve."""
+
+    laps: int = Field(1, ge=1, le=100)
+    with_compensator: bool = False
+
+
+class PlantChangeConfig(_Section):
+    """A change of the true vehicle in the evaluation runs only (the data-collection run flies
+    the unchanged vehicle; the controller's nominal model never hears of it):
+    ``Remus100Params.changed`` with these multipliers, from ``start_s`` seconds into the run."""
+
+    fin_lift_factor: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
+    mass_factor: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
+    drag_factor: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
+    start_s: float = Field(0.0, ge=0, le=1e6, allow_inf_nan=False)
+
+    @property
+    def active(self) -> bool:
+        return (self.fin_lift_factor, self.mass_factor, self.drag_factor) != (1.0, 1.0, 1.0)
 
 
 class FaultConfig(_Section):
@@ -259,6 +301,8 @@ class Scenario(_Section):
     sensors: SensorsConfig = SensorsConfig()
     simulation: SimulationConfig = SimulationConfig()
     controller: ControllerConfig = ControllerConfig()
+    training: TrainingConfig = TrainingConfig()
+    plant_change: PlantChangeConfig = PlantChangeConfig()
     faults: list[FaultConfig] = Field(default_factory=list, max_length=100)  # issue 7
 
     @field_validator("name")
@@ -413,17 +457,18 @@ def _cross_checks(sc: Scenario) -> None:
                             f" controller samples (trajectory length / cruise_speed_m_s, laps, "
                             f"settle_s); expected at most {MAX_CONTROLLER_SAMPLES:g}")
     ls = sc.controller.lssvm
-    if sc.controller.name in ("adaptive-lssvm", "di-pd-lssvm-frozen"):
+    if sc.controller.name in LSSVM_CONTROLLERS:
         from auvtrack.guidance.trajectory import Trajectory
 
         t = sc.trajectory
         traj = Trajectory.circle(t.radius_m, (t.centre_north_m, t.centre_east_m),
                                  t.cruise_speed_m_s, t.accel_m_s2, t.start_angle_deg, t.clockwise,
-                                 t.laps)
+                                 sc.training.laps)
         n_samples = int((traj.duration + sim.settle_s) / sim.controller_period_s)
         if ls.n_train + ls.n_test > n_samples:
             raise ScenarioError(f"controller.lssvm.n_train + n_test = {ls.n_train + ls.n_test} "
-                                f"exceeds the {n_samples} samples of the data-collection run")
+                                f"exceeds the {n_samples} samples of the data-collection run "
+                                f"(training.laps = {sc.training.laps})")
 
 
 def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scenario:

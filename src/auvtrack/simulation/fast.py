@@ -100,8 +100,6 @@ def unsupported_reason(plant, controller, hooks=None) -> str:
     for name, ch in (("speed", controller.speed), ("heading", controller.heading)):
         if ch.element is not None and type(ch.element) is not LSSVMElement:
             return f"{name} element {type(ch.element).__name__} is not supported"
-        if ch.element is not None and ch.element.centres.shape[1] != 5:
-            return f"{name} element has {ch.element.centres.shape[1]} features, expected 5"
         law = ch.law
         if law is not None and not (type(law) is PaperLaw or (
                 isinstance(law, RobustLaw) and law.projection_scale is None)):
@@ -167,12 +165,12 @@ def _guidance_vector(g, period: float) -> np.ndarray:
     return v
 
 
-_DUMMY_CENTRES = np.zeros((5, 1))  # transposed (dim, n), as the kernels take the centres
+_DUMMY_CENTRES = np.zeros((6, 1))  # transposed (dim, n), as the kernels take the centres
 
 
 def _no_element():
     """(centres, feature mean, feature scale, W0) of a channel without an element."""
-    return _DUMMY_CENTRES, np.zeros(5), np.ones(5), np.zeros(1)
+    return _DUMMY_CENTRES, np.zeros(6), np.ones(6), np.zeros(1)
 
 
 def _channel_into(cp, o, design, ref_model, period):
@@ -187,7 +185,12 @@ def _channel_into(cp, o, design, ref_model, period):
     cp[o + K.CH_HAS_EL] = float(el is not None)
     cp[o + K.CH_INV2S2] = el._inv2s2 if el is not None else 0.0
     cp[o + K.CH_HAS_LAW] = float(law is not None)
+    if el is not None:
+        cp[o + K.CH_INPUTS] = {"paper": 0.0, "stationary": 1.0}[el.inputs]
     if law is not None:
+        cp[o + K.CH_FREEZE] = float(law.freeze_when_saturated)
+        cp[o + K.CH_NORM] = float(law.normalise)
+        cp[o + K.CH_RAMP_HOLD] = float(not law.adapt_during_ramp)
         p12, p22 = law.pb()
         cp[o + K.CH_GAMMA_DT] = law.gamma * period
         cp[o + K.CH_DEADZONE] = law.dead_zone
@@ -201,7 +204,6 @@ def _channel_into(cp, o, design, ref_model, period):
             cp[o + K.CH_PROJ_EPS] = law.projection_epsilon
             if law.smooth_dead_zone_delta is not None:
                 cp[o + K.CH_DZ_DELTA] = law.smooth_dead_zone_delta
-            cp[o + K.CH_FREEZE] = float(law.freeze_when_saturated)
     if el is None:
         return _no_element()
     return (np.ascontiguousarray(np.asarray(el.centres, dtype=np.float64).T),
@@ -232,6 +234,7 @@ def _controller_vectors(controller):
     cp[K.C_TC_MARGIN] = controller.loop.thrust_critical_margin
     cp[K.C_TC_LEAD] = controller.loop.thrust_critical_lead_m
     cp[K.C_VPEAK] = controller.trajectory.profile.peak_speed
+    cp[K.C_TRAMP] = controller.trajectory.profile.accel_time
     cp[K.C_WFILT] = controller.wave_filter_s
     if controller.wave_filter_s > 0:
         cp[K.C_WFA] = min(1.0, controller.period / controller.wave_filter_s)
@@ -422,8 +425,11 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
                                                            controller_period_s)
     n_out = len(controller.output_labels)
     log = np.full((n + 1, 20 + n_out), np.nan)
+    vp = _vehicle_vector(plant.vehicle)
+    if plant.changed is not None:  # Plant.vehicle_at: both sets and the time of the change
+        vp = np.concatenate([vp, _vehicle_vector(plant.changed), [float(plant.change_start_s)]])
     last, status_code, err = K.closed_loop(
-        n, float(controller_period_s), substeps, x, _vehicle_vector(plant.vehicle), cur_speed,
+        n, float(controller_period_s), substeps, x, vp, cur_speed,
         cur_dir, cur_dt, has_current, steps, faults, fnoise, has_waves, wv, sx, sv, svx, uniform,
         dx, coef_ax, coef_lat,
         bias, std, noisy, noise, kind, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s,
@@ -438,5 +444,9 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
     elif status_code == 2:
         status = "diverged"
         message = divergence_message(err, divergence_bound_m, time[last])
+    weights = None
+    if kind == 1:
+        weights = {"speed": w_s if controller.speed.element is not None else None,
+                   "heading": w_p if controller.heading.element is not None else None}
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
-                       duration_s, seed, status, message)
+                       duration_s, seed, status, message, final_weights=weights)

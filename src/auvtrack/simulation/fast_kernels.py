@@ -67,18 +67,18 @@ def _jit(fn):
 # per channel (offset 0 speed, C_CH heading): reference model, saturation, element, law
 (CH_KP, CH_KD, CH_P00, CH_P01, CH_P10, CH_P11, CH_G0, CH_G1, CH_VSAT, CH_HAS_EL, CH_INV2S2,
  CH_HAS_LAW, CH_GAMMA_DT, CH_DEADZONE, CH_P12, CH_P22, CH_BASE, CH_SIGMA, CH_KAPPA, CH_PROJ_R,
- CH_PROJ_EPS, CH_DZ_DELTA, CH_FREEZE, C_CH) = range(24)
+ CH_PROJ_EPS, CH_DZ_DELTA, CH_FREEZE, CH_INPUTS, CH_NORM, CH_RAMP_HOLD, C_CH) = range(27)
 C_HEAD = C_CH
 _C0 = 2 * C_CH
 (C_M11, C_XUU, C_KT, C_NMAX, C_IZZ, C_NRR, C_NUR, C_NUV, C_RGAIN, C_RLIM, C_MINU, C_HEDGE,
  C_WFILT, C_WFA, C_PERIOD, C_PID_KP, C_PID_KI, C_PID_KD, C_PID_KPU, C_PID_KIU, C_PID_KALONG,
- C_PID_LIM, C_PID_ULIM, C_TC_MARGIN, C_TC_LEAD, C_VPEAK, N_CTRL) = range(_C0, _C0 + 27)
+ C_PID_LIM, C_PID_ULIM, C_TC_MARGIN, C_TC_LEAD, C_VPEAK, C_TRAMP, N_CTRL) = range(_C0, _C0 + 28)
 
 # controller state slots: guidance estimator, reference models, unwrapped heading, PID integrals
 (S_CN, S_CE, S_DRIFT, S_INIT, S_XMS0, S_XMS1, S_XMP0, S_XMP1, S_PSI, S_INTPSI, S_INTU,
  N_CSTATE) = range(12)
 
-N_DI_OUT = 31
+N_DI_OUT = 35
 N_PID_OUT = 9
 
 
@@ -528,8 +528,10 @@ def element_beta(xb, centres_t, fmean, fscale, inv2s2, beta, z, d2, kbits):
 
 @_jit
 def channel(cp, o, xm0, xm1, x, xd, r_in, w, centres, fmean, fscale, beta, xb, z, d2, kbits,
-            res):
-    """controllers.channel_pseudo_control for the channel at offset ``o`` of ``cp``.
+            res, psi):
+    """controllers.channel_pseudo_control for the channel at offset ``o`` of ``cp``; the input
+    kind in CH_INPUTS (0 the paper's [x, x', e, e', v_bar], 1 [cos psi, sin psi, x', e, e',
+    v_bar]; ``xb`` holds 6).
 
     res: v, v_bar, v_ad, e, e'.
     """
@@ -541,7 +543,11 @@ def channel(cp, o, xm0, xm1, x, xd, r_in, w, centres, fmean, fscale, beta, xb, z
     vbar = min(max(v_base, -vsat), vsat)
     v_ad = 0.0
     if cp[o + CH_HAS_EL] != 0.0:
-        xb[0], xb[1], xb[2], xb[3], xb[4] = x, xd, e, ed, vbar
+        if cp[o + CH_INPUTS] == 0.0:
+            xb[0], xb[1], xb[2], xb[3], xb[4] = x, xd, e, ed, vbar
+        else:
+            xb[0], xb[1], xb[2], xb[3], xb[4], xb[5] = (math.cos(psi), math.sin(psi), xd, e, ed,
+                                                        vbar)
         element_beta(xb, centres, fmean, fscale, cp[o + CH_INV2S2], beta, z, d2, kbits)
         acc = 0.0
         for i in range(w.shape[0]):
@@ -555,16 +561,19 @@ def channel(cp, o, xm0, xm1, x, xd, r_in, w, centres, fmean, fscale, beta, xb, z
 
 
 @_jit
-def adapt(cp, o, w, w0, beta, e, ed, saturated, dw):
+def adapt(cp, o, w, w0, beta, e, ed, saturated, dw, ramp):
     """RobustLaw.step in place (PaperLaw.step when every option is off); returns the activity.
 
     Slots: CH_BASE 0 none / 1 sigma / 2 emod leakage toward ``w0``, CH_PROJ_R the ball's
     radius (inf: no projection), CH_DZ_DELTA the smooth dead zone's delta (< 0: the paper's
-    hard one), CH_FREEZE hold W while ``saturated``. ``dw`` is scratch (>= w.size).
+    hard one), CH_FREEZE hold W while ``saturated``, CH_RAMP_HOLD hold W while ``ramp``,
+    CH_NORM the gain over 1 + beta^T beta (adaptive.law_gain). ``dw`` is scratch (>= w.size).
     """
     if cp[o + CH_HAS_EL] == 0.0 or cp[o + CH_HAS_LAW] == 0.0:
         return 0.0
     if cp[o + CH_FREEZE] != 0.0 and saturated:
+        return 0.0
+    if cp[o + CH_RAMP_HOLD] != 0.0 and ramp:
         return 0.0
     norm_e = math.hypot(e, ed)
     e0 = cp[o + CH_DEADZONE]
@@ -579,8 +588,13 @@ def adapt(cp, o, w, w0, beta, e, ed, saturated, dw):
         return 0.0
     s = e * cp[o + CH_P12] + ed * cp[o + CH_P22]
     g = cp[o + CH_GAMMA_DT]
-    a = g * s if mu == 1.0 else g * mu * s
     n = w.shape[0]
+    if cp[o + CH_NORM] != 0.0:
+        bb = 0.0
+        for i in range(n):
+            bb += beta[i] * beta[i]
+        g = g / (1.0 + bb)
+    a = g * s if mu == 1.0 else g * mu * s
     for i in range(n):
         dw[i] = a * beta[i]
     base = cp[o + CH_BASE]
@@ -635,21 +649,35 @@ def norm(w, has):
 
 
 @_jit
+def learned_part(w, w0, beta, has):
+    """controllers.learned_part: (||W - W0||, (W - W0)^T beta)."""
+    if not has:
+        return 0.0, 0.0
+    n2 = 0.0
+    dot = 0.0
+    for i in range(w.shape[0]):
+        d = w[i] - w0[i]
+        n2 += d * d
+        dot += d * beta[i]
+    return math.sqrt(n2), dot
+
+
+@_jit
 def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, scale_s, cen_p,
               mean_p, scale_p, beta_s, beta_p, ebuf, kbits, work, cmd, out):
     """DIController.update: guidance, reference models, pseudo-controls, inversion, adaptation.
 
     ``cs`` (controller state) and ``yf`` (filtered measurement), ``w_s``/``w_p`` are updated
-    in place; ``work`` is scratch (>= 46), ``ebuf`` (float) and ``kbits`` (int64) scratch of
-    the larger element's size; ``cmd`` (2,) and ``out`` (31,) are written. The element centres
+    in place; ``work`` is scratch (>= 48), ``ebuf`` (float) and ``kbits`` (int64) scratch of
+    the larger element's size; ``cmd`` (2,) and ``out`` (N_DI_OUT,) are written. The element centres
     ``cen_s``/``cen_p`` are transposed, (dim, n).
     """
     d = work[0:8]
     ref = work[8:21]
     res = work[21:26]
-    xb = work[26:31]
-    ym = work[31:41]
-    z = work[41:46]
+    xb = work[26:32]
+    ym = work[32:42]
+    z = work[42:48]
     period = cp[C_PERIOD]
     st_psi = cs[S_PSI]
     psi = st_psi + wrap_pi(y[2] - st_psi)
@@ -669,7 +697,7 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, sca
     rs = ref[2] + (cp[CH_KD] * ref[3] + ref[4]) / cp[CH_KP]
     xms0, xms1 = cs[S_XMS0], cs[S_XMS1]
     channel(cp, 0, xms0, xms1, ref[0], ref[1], rs, w_s, cen_s, mean_s, scale_s, beta_s, xb, z,
-            ebuf, kbits, res)
+            ebuf, kbits, res, psi)
     vs, vbar_s, vad_s, es, eds = res[0], res[1], res[2], res[3], res[4]
     m11, xuu, kt, nmax = cp[C_M11], cp[C_XUU], cp[C_KT], cp[C_NMAX]
     thrust = m11 * vs - xuu * u * abs(u)
@@ -691,7 +719,7 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, sca
     rp = ref[5] + (cp[h + CH_KD] * ref[6] + ref[7]) / cp[h + CH_KP]
     xmp0, xmp1 = cs[S_XMP0], cs[S_XMP1]
     channel(cp, h, xmp0, xmp1, psi, r, rp, w_p, cen_p, mean_p, scale_p, beta_p, xb, z, ebuf,
-            kbits, res)
+            kbits, res, psi)
     vp, vbar_p, vad_p, ep, edp = res[0], res[1], res[2], res[3], res[4]
     izz, nrr, nur, nuv = cp[C_IZZ], cp[C_NRR], cp[C_NUR], cp[C_NUV]
     rgain, rlim = cp[C_RGAIN], cp[C_RLIM]
@@ -703,8 +731,12 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, sca
     vach_p = (nrr * r * abs(r) + nur * u * r + nuv * u * v + rgain * u * u * delta) / izz
     sat_s = abs(vs - vach_s) > 1e-9
     sat_p = abs(vp - vach_p) > 1e-9
-    act_s = adapt(cp, 0, w_s, w0_s, beta_s, es, eds, sat_s, ebuf)
-    act_p = adapt(cp, h, w_p, w0_p, beta_p, ep, edp, sat_p, ebuf)
+    ramp = t < cp[C_TRAMP]
+    has_s, has_p = cp[CH_HAS_EL] != 0.0, cp[h + CH_HAS_EL] != 0.0
+    learned_s = learned_part(w_s, w0_s, beta_s, has_s)[1]
+    learned_p = learned_part(w_p, w0_p, beta_p, has_p)[1]
+    act_s = adapt(cp, 0, w_s, w0_s, beta_s, es, eds, sat_s, ebuf, ramp)
+    act_p = adapt(cp, h, w_p, w0_p, beta_p, ep, edp, sat_p, ebuf, ramp)
     hedging = cp[C_HEDGE] != 0.0
     hs = (vs - vach_s) if hedging else 0.0
     hp = (vp - vach_p) if hedging else 0.0
@@ -735,6 +767,10 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, sca
     out[28] = d[1]
     out[29] = ref[11]
     out[30] = ref[12]
+    out[31] = learned_part(w_s, w0_s, beta_s, has_s)[0]
+    out[32] = learned_part(w_p, w0_p, beta_p, has_p)[0]
+    out[33] = learned_s
+    out[34] = learned_p
 
 
 @_jit
@@ -810,12 +846,20 @@ def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_cur
     ``steps`` (n, 5): current-step faults (see ``current_ned``); ``faults`` (m, 5): measurement
     and command faults (see ``measurement_faults``), ``fnoise`` the noise bursts' draws.
 
+    ``vp``: the vehicle's parameters (N_VEHICLE), or those followed by the changed vehicle's
+    and the time from which it applies (2 N_VEHICLE + 1; Plant.vehicle_at): each RK4 stage
+    uses the set of its own time.
+
     kind: 1 DI controller, 2 PID. div_mode: 0 none, 1 trajectory ``div_tp``, 2 positions
     ``div_ref`` (n+1, 2). Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, err).
     ``cs``, ``yf``, ``w_s``, ``w_p`` are the controller state after ``initial_state`` and are
     updated in place.
     """
     x = x0.copy()
+    nv = N_VEHICLE
+    v_a = vp[:nv]
+    v_b = vp[nv:2 * nv] if vp.shape[0] > nv else vp[:nv]
+    t_change = vp[2 * nv] if vp.shape[0] > nv else math.inf
     xs = np.empty(8)
     k1 = np.empty(8)
     k2 = np.empty(8)
@@ -884,22 +928,25 @@ def closed_loop(n, period, substeps, x0, vp, cur_speed, cur_dir, cur_dt, has_cur
         for i in range(substeps):
             ti = t + i * h
             hh = 0.5 * h
-            derivative(ti, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+            v0 = v_a if ti < t_change else v_b
+            vm = v_a if ti + hh < t_change else v_b
+            v1 = v_a if ti + h < t_change else v_b
+            derivative(ti, x, cmd, v0, cur_speed, cur_dir, cur_dt, has_current, steps,
                        has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
                        coef_axial, coef_lateral, True, wbuf, wa, cbuf, tau, k1)
             for q in range(8):
                 xs[q] = x[q] + hh * k1[q]
-            derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+            derivative(ti + hh, xs, cmd, vm, cur_speed, cur_dir, cur_dt, has_current, steps,
                        has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
                        coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k2)
             for q in range(8):
                 xs[q] = x[q] + hh * k2[q]
-            derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+            derivative(ti + hh, xs, cmd, vm, cur_speed, cur_dir, cur_dt, has_current, steps,
                        has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
                        coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k3)
             for q in range(8):
                 xs[q] = x[q] + h * k3[q]
-            derivative(ti + h, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+            derivative(ti + h, xs, cmd, v1, cur_speed, cur_dir, cur_dt, has_current, steps,
                        has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
                        coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k4)
             h6 = h / 6.0

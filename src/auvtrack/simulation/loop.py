@@ -151,8 +151,11 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
             break
         for i in range(substeps):
             x = rk4_step(f, t + i * h, x, cmd, h)
+    weights = None
+    if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
+        weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
-                       duration_s, seed, status, message)
+                       duration_s, seed, status, message, final_weights=weights)
 
 
 def check_run_inputs(duration_s, controller_period_s, substeps, x0, sensors, rng):
@@ -175,9 +178,10 @@ def divergence_message(err: float, bound: float, t: float) -> str:
 
 
 def make_result(time, log, last: int, controller, config, controller_period_s: float,
-                substeps: int, duration_s: float, seed, status: str, message: str
-                ) -> SimulationResult:
-    """The labelled result of a loop's log up to sample ``last`` (shared by both engines)."""
+                substeps: int, duration_s: float, seed, status: str, message: str,
+                final_weights: dict | None = None) -> SimulationResult:
+    """The labelled result of a loop's log up to sample ``last`` (shared by both engines);
+    ``final_weights``: the DI controller's element weights W at the end, per channel."""
     labels = (STATE_LABELS + INPUT_LABELS + tuple("meas_" + s for s in MEASUREMENT_LABELS)
               + tuple(controller.output_labels))
     units = (STATE_UNITS + INPUT_UNITS + MEASUREMENT_UNITS + tuple(controller.output_units))
@@ -186,7 +190,8 @@ def make_result(time, log, last: int, controller, config, controller_period_s: f
     cfg.setdefault("substeps", substeps)
     cfg.setdefault("duration_s", duration_s)
     return SimulationResult(time=time[:last + 1], data=log[:last + 1], labels=labels,
-                            units=units, config=cfg, seed=seed, status=status, message=message)
+                            units=units, config=cfg, seed=seed, status=status, message=message,
+                            final_weights=final_weights)
 
 
 def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:

@@ -17,6 +17,17 @@ class Plant:
     ``current`` needs ``velocity_ned(t) -> (north, east)``; ``waves`` needs
     ``loads(t, x_n, y_e, psi, depth, strip_x, strip_volume, ...) -> (3,)``. Either may be None.
     ``extra_load`` (optional) is a callable ``(t, x) -> (X, Y, N)`` for test disturbances.
+    ``changed`` (optional) is the vehicle after a change (``Remus100Params.changed``) that
+    applies from ``change_start_s`` on (:meth:`vehicle_at`); the hull strips stay the original
+    vehicle's (the change leaves the hull's shape alone).
+
+    Examples
+    --------
+    >>> from auvtrack.vehicles import Remus100Params
+    >>> p = Remus100Params()
+    >>> plant = Plant(p, changed=p.changed(mass_factor=1.5), change_start_s=10.0)
+    >>> plant.vehicle_at(9.9) is p, plant.vehicle_at(10.0).izz / p.izz
+    (True, 1.5)
     """
 
     vehicle: Remus100Params
@@ -25,10 +36,14 @@ class Plant:
     depth_m: float = 2.0
     strips: HullStrips = field(default=None)  # type: ignore[assignment]
     extra_load: Any = None
+    changed: Remus100Params | None = None
+    change_start_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.depth_m) or self.depth_m < 0:
             raise ValueError(f"depth_m must be >= 0, got {self.depth_m!r}")
+        if not (np.isfinite(self.change_start_s) and self.change_start_s >= 0):
+            raise ValueError(f"plant_change.start_s must be >= 0, got {self.change_start_s!r}")
         if self.strips is None:
             object.__setattr__(self, "strips", hull_strips(self.vehicle))
 
@@ -50,4 +65,10 @@ class Plant:
         if self.extra_load is not None:
             e = self.extra_load(t, x)
             tau = (tau[0] + e[0], tau[1] + e[1], tau[2] + e[2])
-        return dynamics(t, x, cmd, self.vehicle, self.current_ned(t), tau)
+        return dynamics(t, x, cmd, self.vehicle_at(t), self.current_ned(t), tau)
+
+    def vehicle_at(self, t: float) -> Remus100Params:
+        """The vehicle's parameters at time ``t`` [s]."""
+        if self.changed is not None and t >= self.change_start_s:
+            return self.changed
+        return self.vehicle

@@ -43,6 +43,7 @@ class SimulationResult:
     seed: int | None = None
     status: str = "ok"
     message: str = ""
+    final_weights: dict[str, Any] | None = None  # element weights W at the end, per channel
 
     def __post_init__(self) -> None:
         self.labels = tuple(self.labels)

@@ -10,6 +10,7 @@ on the waves it was trained on.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -17,14 +18,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from auvtrack.control.adaptive import PaperLaw
+from auvtrack.control.adaptive import LSSVMElement
 from auvtrack.control.controllers import ChannelDesign, DIController, LoopOptions, PIDController, PIDGains
+from auvtrack.control.ideal import IdealCompensator
 from auvtrack.control.nominal import ModelErrors, NominalModel
 from auvtrack.control.reference_model import ChannelGains
 from auvtrack.environment import CurrentParams, WaveParams, realise_current, realise_waves
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.trajectory import Trajectory
-from auvtrack.scenarios.config import CONTROLLER_NAMES, Scenario
+from auvtrack.scenarios.config import BOUNDS, CONTROLLER_NAMES, LSSVM_CONTROLLERS, Scenario
 from auvtrack.simulation.loop import simulate
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
@@ -63,7 +65,9 @@ def duration_of(sc: Scenario) -> float:
 
 
 def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
-               faults: tuple = ()) -> Plant:
+               faults: tuple = (), changed: bool = False) -> Plant:
+    """The plant of one run; ``changed``: with the scenario's ``[plant_change]`` (evaluation
+    runs only)."""
     c = sc.current
     cp = CurrentParams(speed_m_s=c.speed_m_s, direction_to_deg=c.toward_deg, model=c.model,
                        speed_time_constant_s=c.speed_time_constant_s,
@@ -86,7 +90,12 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
         from auvtrack.simulation.faults import SteppedCurrent
 
         current = SteppedCurrent(current, steps, c.toward_deg)
-    return Plant(vehicle_of(sc), current=current, waves=waves, depth_m=sc.environment.depth_m)
+    vehicle = vehicle_of(sc)
+    pc = sc.plant_change
+    new = vehicle.changed(pc.fin_lift_factor, pc.mass_factor, pc.drag_factor) \
+        if changed and pc.active else None
+    return Plant(vehicle, current=current, waves=waves, depth_m=sc.environment.depth_m,
+                 changed=new, change_start_s=pc.start_s)
 
 
 def faults_of(sc: Scenario) -> tuple:
@@ -141,22 +150,54 @@ def _base_parts(sc: Scenario):
     return nominal, guidance, gs, gp
 
 
+#: the measured signals behind each channel's error E = (e, e'): the speed channel's e is the
+#: along-track position (from the position fix), e' its rate (from the ground velocity)
+NOISE_SIGNALS = {"speed": (("x_n", "y_e"), ("vel_north", "vel_east")),
+                 "heading": (("psi",), ("r",))}
+
+
+def noise_floor(sc: Scenario, channel: str) -> float:
+    """RMS of ||E|| that the sensor noise alone causes: sqrt(sigma_e^2 + sigma_e'^2), with the
+    larger std of the signals behind e and behind e' (``NOISE_SIGNALS``); 0 without noise.
+
+    ``"auto"`` dead zones use it: below it the gradient E^T P B is noise, and adapting on it
+    makes W drift; above it the law should act (a fixed e_0 = 0.02 on the heading channel holds
+    adaptation off for inversion errors up to K_p e_0).
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> noise_floor(load_scenario("paper"), "heading")
+    0.0
+    >>> sc = load_scenario("paper", ["sensors.noise_std.psi=0.003", "sensors.noise_std.r=0.004"])
+    >>> round(noise_floor(sc, "heading"), 12)
+    0.005
+    """
+    std = sc.sensors.noise_std
+    e_sig, ed_sig = NOISE_SIGNALS[channel]
+    se = max(std.get(k, 0.0) for k in e_sig)
+    sed = max(std.get(k, 0.0) for k in ed_sig)
+    return math.hypot(se, sed)
+
+
 def make_law(sc: Scenario, channel: str, gains: ChannelGains):
+    """The channel's adaptation law, from ``controller.adaptation`` (``"auto"`` dead zones
+    resolved by :func:`noise_floor`)."""
+    from auvtrack.control.robust_laws import LAW_NAMES, build_law
+
     a = sc.controller.adaptation
     gamma = a.speed_gamma if channel == "speed" else a.heading_gamma
     dz = a.speed_dead_zone if channel == "speed" else a.heading_dead_zone
-    if a.law == "paper":
-        return PaperLaw(gamma, dz, gains)
-    # robust laws (issue 7): auvtrack.control.robust_laws
-    from auvtrack.control.robust_laws import LAW_NAMES, build_law
-
+    if dz == "auto":
+        dz = noise_floor(sc, channel)
     if a.law not in LAW_NAMES:
         raise ValueError(f"controller.adaptation.law must be one of {LAW_NAMES}, got {a.law!r}")
     return build_law(a.law, gamma, dz, gains, base=a.robust_base, sigma=a.sigma, kappa=a.kappa,
                      projection_radius=a.projection_radius,
                      projection_epsilon=a.projection_epsilon,
                      smooth_dead_zone_delta=a.smooth_dead_zone_delta,
-                     freeze_when_saturated=a.freeze_when_saturated)
+                     freeze_when_saturated=a.freeze_when_saturated, normalise=a.normalise,
+                     adapt_during_ramp=a.adapt_during_ramp)
 
 
 def _loop_of(sc: Scenario) -> LoopOptions:
@@ -164,9 +205,12 @@ def _loop_of(sc: Scenario) -> LoopOptions:
 
 
 def make_controller(sc: Scenario, name: str, elements: dict | None = None):
-    """One of ``CONTROLLER_NAMES`` for this scenario (LSSVM ones need ``elements``)."""
+    """One of ``CONTROLLER_NAMES`` for this scenario (LSSVM ones need ``elements``; for
+    ``lssvm-learned-frozen`` the elements whose ``weights0`` are the adapted weights)."""
     if name not in CONTROLLER_NAMES:
         raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
+    if name == "ideal-compensator":
+        return ideal_compensator(sc)
     nominal, guidance, gs, gp = _base_parts(sc)
     traj = trajectory_of(sc)
     period = sc.simulation.controller_period_s
@@ -180,6 +224,13 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
                             ChannelDesign(gp, v_saturation=ls.heading_v_saturation), period,
                             sc.controller.hedging, name, sc.controller.wave_filter_s,
                             loop=_loop_of(sc))
+    if name == "di-pd-i":  # integral action: a bias-only element adapted by the same law
+        unit = LSSVMElement.bias_only(ls.inputs)
+        return DIController(
+            traj, guidance, nominal,
+            ChannelDesign(gs, unit, make_law(sc, "speed", gs), ls.speed_v_saturation),
+            ChannelDesign(gp, unit, make_law(sc, "heading", gp), ls.heading_v_saturation),
+            period, sc.controller.hedging, name, sc.controller.wave_filter_s, loop=_loop_of(sc))
     if not elements:
         raise ValueError(f"controller {name!r} needs the offline-trained LSSVM elements")
     adaptive = name == "adaptive-lssvm"
@@ -190,6 +241,15 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
         ChannelDesign(gp, elements["heading"], make_law(sc, "heading", gp) if adaptive else None,
                       ls.heading_v_saturation),
         period, sc.controller.hedging, name, sc.controller.wave_filter_s, loop=_loop_of(sc))
+
+
+def ideal_compensator(sc) -> IdealCompensator:
+    """The scenario's DI + PD controller with the ideal compensator in both channels."""
+    base = make_controller(sc, "di-pd")
+    unit = LSSVMElement.bias_only()
+    return IdealCompensator(dataclasses.replace(
+        base, speed=dataclasses.replace(base.speed, element=unit),
+        heading=dataclasses.replace(base.heading, element=unit), name="ideal-compensator"))
 
 
 @dataclass
@@ -269,32 +329,54 @@ def _engine(engine: str, progress=None):
     return partial(simulate_fast, notice=progress if engine == "fast" else None)
 
 
+def collection_scenario(sc: Scenario) -> Scenario:
+    """The scenario of the data-collection run: the path flown ``training.laps`` times."""
+    if sc.training.laps == sc.trajectory.laps:
+        return sc
+    return sc.model_copy(update={"trajectory": sc.trajectory.model_copy(
+        update={"laps": sc.training.laps})})
+
+
 def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = "reference"):
     """The data-collection run (DI + PD) and the offline fit of both channels.
 
-    The scenario's faults are not injected here: they stand for unforeseen events, and the
-    offline fit should describe the healthy vehicle (issue 7).
+    The run flies ``training.laps`` laps of the path with the unchanged vehicle (no
+    ``[plant_change]``). With ``training.with_compensator`` a second run (same current and
+    waves, fresh sensor draws from the collection stream's seed) flies DI + PD with the first
+    fit's elements frozen in the loop, and the elements are fitted again on it. The scenario's
+    faults are not injected here: they stand for unforeseen events, and the offline fit should
+    describe the healthy vehicle (issue 7).
     """
-    duration = duration_of(sc)
-    plant = make_plant(sc, streams["collect_current"], streams["collect_waves"], duration)
-    ctrl = make_controller(sc, "di-pd")
-    res = _engine(engine, progress)(
-        plant, ctrl, initial_state(sc), duration, sc.simulation.controller_period_s,
-        sc.simulation.substeps, sensors_of(sc), streams["collect_sensors"],
-                   config={"purpose": "data collection"})
-    if res.status != "ok":
-        raise ValueError(f"the data-collection run failed: {res.message}")
     from auvtrack.control.training import channel_dataset, train_element
 
+    csc = collection_scenario(sc)
+    duration = duration_of(csc)
+    plant = make_plant(csc, streams["collect_current"], streams["collect_waves"], duration)
     ls = sc.controller.lssvm
-    elements, reports, models = {}, {}, {}
-    for ch, vsat in (("speed", ls.speed_v_saturation), ("heading", ls.heading_v_saturation)):
-        X, y = channel_dataset(res, ch)
-        el, rep, model = train_element(X, y, streams["split"], ch, vsat, ls.n_train, ls.n_test)
-        elements[ch], reports[ch], models[ch] = el, rep, model
-        if progress:
-            progress(f"offline LSSVM {ch}: C={rep.C:.3g} sigma={rep.sigma:.3g} "
-                     f"train RMSE={rep.train_rmse:.4g} test RMSE={rep.test_rmse:.4g}")
+    sim = _engine(engine, progress)
+    sensor_rngs = [streams["collect_sensors"]]
+    if sc.training.with_compensator:
+        seed_seq = streams["collect_sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
+        sensor_rngs.append(np.random.default_rng(seed_seq.spawn(1)[0]))
+    elements = None
+    for stage, rng in enumerate(sensor_rngs):
+        ctrl = make_controller(csc, "di-pd" if elements is None else "di-pd-lssvm-frozen",
+                               elements)
+        res = sim(plant, ctrl, initial_state(csc), duration, sc.simulation.controller_period_s,
+                  sc.simulation.substeps, sensors_of(sc), rng,
+                  config={"purpose": "data collection", "stage": stage})
+        if res.status != "ok":
+            raise ValueError(f"the data-collection run failed: {res.message}")
+        elements, reports, models = {}, {}, {}
+        for ch, vsat in (("speed", ls.speed_v_saturation), ("heading", ls.heading_v_saturation)):
+            X, y = channel_dataset(res, ch, ls.inputs)
+            el, rep, model = train_element(X, y, streams["split"], ch, vsat, ls.n_train,
+                                           ls.n_test, inputs=ls.inputs)
+            elements[ch], reports[ch], models[ch] = el, rep, model
+            if progress:
+                tag = " (with the first fit in the loop)" if stage else ""
+                progress(f"offline LSSVM {ch}{tag}: C={rep.C:.3g} sigma={rep.sigma:.3g} "
+                         f"train RMSE={rep.train_rmse:.4g} test RMSE={rep.test_rmse:.4g}")
     return res, elements, reports, models
 
 
@@ -302,7 +384,9 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
                         sim=simulate) -> tuple[SimulationResult, dict[str, Any]]:
     """One evaluation run of ``ctrl`` on ``plant`` (the scenario's sensors, fault hooks and
     divergence bound, the sensor draws of ``streams``) and its metrics (with the fault metrics
-    when the scenario has faults). ``sim`` is ``loop.simulate`` or a compatible engine."""
+    when the scenario has faults, and the learning metrics). ``sim`` is ``loop.simulate`` or a
+    compatible engine."""
+    from auvtrack.analysis.learning import learning_metrics
     from auvtrack.analysis.metrics import compute_metrics
 
     traj = trajectory_of(sc)
@@ -318,9 +402,19 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
         from auvtrack.simulation.faults import fault_metrics
 
         m.update(fault_metrics(res, traj, faults_of(sc)))
+    m.update(learning_metrics(res, traj, sc))
     m["seed"] = seed
     m["controller"] = name
+    m["is_bound"] = name in BOUNDS
     return res, m
+
+
+def learned_elements(elements: dict, res: SimulationResult) -> dict:
+    """The elements with the weights an adaptive run ended with as their (frozen) weights."""
+    if not res.final_weights:
+        raise ValueError("the adaptive run did not report its final weights")
+    return {ch: dataclasses.replace(el, weights0=np.array(res.final_weights[ch], dtype=float))
+            for ch, el in elements.items()}
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, ...] | None = None,
@@ -329,7 +423,11 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
 
     ``engine``: "reference" (the NumPy loop), "fast" (the compiled loop of
     ``auvtrack.simulation.fast``; unsupported configurations fall back to the reference loop
-    with a ``progress`` notice) or "auto" (the same, silently).
+    with a ``progress`` notice) or "auto" (the same, silently). The ideal compensator (a
+    bound, ``BOUNDS``) always runs the reference loop.
+
+    ``lssvm-learned-frozen`` flies the weights the ``adaptive-lssvm`` run of the same seed
+    ended with, frozen: the adaptive run is flown first (and reported only if asked for).
 
     Examples
     --------
@@ -339,7 +437,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     seed = sc.seed if seed is None else int(seed)
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
-    controllers = controllers or (sc.controller.name,)
+    controllers = tuple(controllers or (sc.controller.name,))
     for name in controllers:
         if name not in CONTROLLER_NAMES:
             raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
@@ -349,14 +447,30 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     if progress and not env.get("feasible", False):
         progress("warning: the path is beyond the vehicle's steady-turn envelope: "
                  + "; ".join(env.get("reasons", [])))
-    plant = make_plant(sc, streams["current"], streams["waves"], duration_of(sc), faults_of(sc))
+    plant = make_plant(sc, streams["current"], streams["waves"], duration_of(sc), faults_of(sc),
+                       changed=True)
     collection, elements, reports, models = None, None, {}, {}
-    if any(n in ("adaptive-lssvm", "di-pd-lssvm-frozen") for n in controllers):
+    if any(n in LSSVM_CONTROLLERS for n in controllers):
         collection, elements, reports, models = collect_and_train(sc, streams, progress, engine)
+    order = list(controllers)
+    if "lssvm-learned-frozen" in order:  # the adaptive run's weights are needed first
+        if "adaptive-lssvm" in order:
+            order.remove("adaptive-lssvm")
+        order.insert(order.index("lssvm-learned-frozen"), "adaptive-lssvm")
+    runs: dict[str, tuple[SimulationResult, dict[str, Any]]] = {}
+    for name in order:
+        els = elements
+        if name == "lssvm-learned-frozen":
+            els = learned_elements(elements, runs["adaptive-lssvm"][0])
+        ctrl = make_controller(sc, "di-pd-lssvm-frozen" if name == "lssvm-learned-frozen"
+                               else name, els)
+        if name == "lssvm-learned-frozen":
+            ctrl = dataclasses.replace(ctrl, name=name)
+        runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant,
+                                         simulate if name in BOUNDS else sim)
     results, metrics = {}, {}
     for name in controllers:
-        res, m = evaluate_controller(sc, make_controller(sc, name, elements), seed, streams,
-                                     plant, sim)
+        res, m = runs[name]
         results[name] = res
         m["envelope"] = env
         for ch, rep in reports.items():

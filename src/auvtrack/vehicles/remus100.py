@@ -188,6 +188,39 @@ class Remus100Params:
         """
         return cls(fin_lift_scale=2.0, rudder_limit_deg=25.0, name="remus100-paper-fins")
 
+    def changed(self, fin_lift_factor: float = 1.0, mass_factor: float = 1.0,
+                drag_factor: float = 1.0) -> Remus100Params:
+        """The same vehicle after a change the controller does not know of (``[plant_change]``).
+
+        ``fin_lift_factor`` multiplies the rudder terms Y_uudr, N_uudr (on top of
+        ``fin_lift_scale``: fin damage, a fouled or stalled fin); ``mass_factor`` the rigid-body
+        mass and yaw inertia (a payload; added mass unchanged); ``drag_factor`` every damping
+        coefficient X_u|u|, Y_v|v|, Y_r|r|, N_v|v|, N_r|r| (a fouled hull, an appendage). The
+        propeller is unchanged: its maximum shaft speed stays what it was (the top speed moves).
+
+        Examples
+        --------
+        >>> p = Remus100Params()
+        >>> q = p.changed(drag_factor=2.0)
+        >>> round(q.x_uu / p.x_uu, 12), round(q.max_shaft_speed / p.max_shaft_speed, 12)
+        (2.0, 1.0)
+        """
+        for key, v in (("fin_lift_factor", fin_lift_factor), ("mass_factor", mass_factor),
+                       ("drag_factor", drag_factor)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or v <= 0:
+                raise ValueError(f"plant_change.{key} must be a finite number > 0, got {v!r}")
+        if (fin_lift_factor, mass_factor, drag_factor) == (1.0, 1.0, 1.0):
+            return self
+        f = drag_factor
+        return replace(self, fin_lift_scale=self.fin_lift_scale * fin_lift_factor,
+                       weight_n=self.weight_n * mass_factor, izz=self.izz * mass_factor,
+                       x_uu=self.x_uu * f, y_vv=self.y_vv * f, y_rr=self.y_rr * f,
+                       n_vv=self.n_vv * f, n_rr=self.n_rr * f,
+                       top_speed_m_s=self.top_speed_m_s / math.sqrt(f),
+                       name=f"{self.name}+changed(fin x{fin_lift_factor:g}, mass x{mass_factor:g},"
+                            f" drag x{drag_factor:g})")
+
     def with_fins(self, fin_lift_scale: float, rudder_limit_deg: float) -> Remus100Params:
         """A copy with a declared fin change."""
         return replace(self, fin_lift_scale=fin_lift_scale, rudder_limit_deg=rudder_limit_deg,
