@@ -93,17 +93,18 @@ def summary_table(metrics: dict[str, dict[str, Any]]) -> str:
     """The comparison as text: one column per controller (bounds marked), one row per metric."""
     names = list(metrics)
     heads = [f"{n} (bound)" if metrics[n].get("is_bound") else n for n in names]
-    col = max([14] + [len(h) + 2 for h in heads])
+    cols = [max(10, len(h) + 2) for h in heads]
     width = max(len(lab) for _, lab in SUMMARY_KEYS) + 2
-    lines = [" " * width + "".join(f"{h:>{col}}" for h in heads)]
+    lines = [" " * width + "".join(f"{h:>{c}}" for h, c in zip(heads, cols, strict=True))]
     rows = list(SUMMARY_KEYS)
     if any(len(metrics[n].get("per_lap_cruise_rms_m") or []) > 1 for n in names):
         rows.append(("_last_lap", "cruise RMS, last lap [m]"))
     for key, lab in rows:
         row = f"{lab:<{width}}"
-        for n in names:
+        for n, c in zip(names, cols, strict=True):
             v = _last_lap(metrics[n]) if key == "_last_lap" else metrics[n].get(key, float("nan"))
-            row += f"{v:>{col}.3f}" if isinstance(v, float) else f"{v!s:>{col}}"
+            row += f"{v:>{c}.3f}" if isinstance(v, float) else f"{v!s:>{c}}"
         lines.append(row)
-    lines.append(f"{'status':<{width}}" + "".join(f"{metrics[n]['status']:>{col}}" for n in names))
+    lines.append(f"{'status':<{width}}" + "".join(f"{metrics[n]['status']:>{c}}"
+                                                  for n, c in zip(names, cols, strict=True)))
     return "\n".join(lines)

@@ -264,6 +264,7 @@ class ScenarioOutcome:
     collection: SimulationResult | None = None
     envelope: dict[str, Any] = field(default_factory=dict)
     models: dict[str, Any] = field(default_factory=dict)
+    elements: dict[str, LSSVMElement] = field(default_factory=dict)  # the offline elements
 
 
 def envelope_check(sc: Scenario) -> dict[str, Any]:
@@ -484,7 +485,8 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
             progress(f"{name}: max|e_x|={m['max_abs_error_x_m']:.3f} m "
                      f"max|e_y|={m['max_abs_error_y_m']:.3f} m "
                      f"cruise RMS={m['rms_position_error_cruise_m']:.3f} m ({res.status})")
-    return ScenarioOutcome(sc, seed, results, metrics, reports, collection, env, models)
+    return ScenarioOutcome(sc, seed, results, metrics, reports, collection, env, models,
+                           elements or {})
 
 
 def _isfinite(x) -> bool:
