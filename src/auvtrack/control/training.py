@@ -19,6 +19,7 @@ from scipy.signal import savgol_filter
 
 from auvtrack.control.adaptive import INPUT_KINDS, LSSVMElement
 from auvtrack.learning import tune
+from auvtrack.learning.tuning import default_sigmas
 from auvtrack.simulation.result import SimulationResult
 
 FEATURES = {
@@ -79,9 +80,18 @@ class TrainingReport:
 
 def train_element(X: np.ndarray, y: np.ndarray, rng: np.random.Generator, channel: str,
                   v_saturation: float, n_train: int = 300, n_test: int = 200,
-                  mask: np.ndarray | None = None, inputs: str = "paper"
+                  mask: np.ndarray | None = None, inputs: str = "paper", min_sigma: float = 0.0
                   ) -> tuple[LSSVMElement, TrainingReport, object]:
-    """Fit the channel's LSSVM on ``n_train`` samples, test on ``n_test`` held-out ones."""
+    """Fit the channel's LSSVM on ``n_train`` samples, test on ``n_test`` held-out ones.
+
+    ``min_sigma`` > 0 keeps the (C, sigma) search to widths of at least that many standard
+    deviations of the (standardised) inputs. Why: the samples of one lap are correlated in time,
+    so leave-one-out rewards kernels narrow enough to interpolate between neighbouring samples;
+    such an element fits the lap it saw but its kernels hardly overlap along the path, and an
+    online update at one point then teaches it nothing about the next (on `learning`, seeds
+    16 and 18 chose a heading sigma of 0.45 and plateaued at 1.4x the ideal compensator; with
+    widths >= 1 they reached 1.0x).
+    """
     n_total = n_train + n_test
     idx_all = np.flatnonzero(np.all(np.isfinite(X), axis=1) & np.isfinite(y)
                              & (mask if mask is not None else True))
@@ -96,7 +106,11 @@ def train_element(X: np.ndarray, y: np.ndarray, rng: np.random.Generator, channe
     scale = np.where(scale > 1e-9, scale, 1.0)
     zs_tr = (X[tr] - mean) / scale
     zs_te = (X[te] - mean) / scale
-    model, _table = tune(zs_tr, y[tr])
+    sigmas = None
+    if min_sigma > 0:
+        grid = np.asarray(default_sigmas(zs_tr), dtype=float)
+        sigmas = grid[grid >= min_sigma] if np.any(grid >= min_sigma) else np.array([min_sigma])
+    model, _table = tune(zs_tr, y[tr], sigmas=sigmas)
     p_tr, p_te = model.predict(zs_tr), model.predict(zs_te)
     element = LSSVMElement.from_lssvr(model, mean, scale, v_saturation, inputs)
     rep = TrainingReport(channel=channel, n_train=n_train, n_test=n_test, C=float(model.C),

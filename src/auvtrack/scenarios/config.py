@@ -150,6 +150,9 @@ class LSSVMConfig(_Section):
     stay inside the training range over any number of laps (the default)."""
 
     inputs: Literal["paper", "stationary"] = "stationary"
+    # narrowest RBF width the offline search may pick [std of the standardised inputs]; 0: any
+    # (auvtrack.control.training.train_element says why an adaptive element wants wide ones)
+    min_sigma: float = Field(1.0, ge=0, le=100, allow_inf_nan=False)
     n_train: int = Field(300, ge=2, le=20000)
     n_test: int = Field(200, ge=1, le=20000)
     speed_v_saturation: float = Field(1.0, gt=0, allow_inf_nan=False)

@@ -372,7 +372,7 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = 
         for ch, vsat in (("speed", ls.speed_v_saturation), ("heading", ls.heading_v_saturation)):
             X, y = channel_dataset(res, ch, ls.inputs)
             el, rep, model = train_element(X, y, streams["split"], ch, vsat, ls.n_train,
-                                           ls.n_test, inputs=ls.inputs)
+                                           ls.n_test, inputs=ls.inputs, min_sigma=ls.min_sigma)
             elements[ch], reports[ch], models[ch] = el, rep, model
             if progress:
                 tag = " (with the first fit in the loop)" if stage else ""
