@@ -333,6 +333,9 @@ def test_shipped_fault_scenario_matches_reference():
     ref = S.run_scenario(sc, controllers=("adaptive-lssvm", "di-pd"), engine="reference")
     for name in ("adaptive-lssvm", "di-pd"):
         assert_same(ref.results[name], fast.results[name])
+        # each records the loop that ran; everything else agrees
+        assert (ref.metrics[name].pop("engine"), fast.metrics[name].pop("engine")) == (
+            "python", "compiled")
         _assert_close(ref.metrics[name], fast.metrics[name])
 
 

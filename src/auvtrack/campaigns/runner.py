@@ -72,15 +72,14 @@ class RunTask:
 
 def _run_scenario(sc, seed: int, controllers: tuple[str, ...]):
     # one BLAS thread per run: the same floating-point result in every executor, and no
-    # oversubscription when one process per core runs
+    # oversubscription when one process per core runs; the compiled loop wherever it supports
+    # the configuration (each controller's metrics record the engine that ran)
+    from threadpoolctl import threadpool_limits
+
     from auvtrack.simulation.scenario import run_scenario
 
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - threadpoolctl ships with the scientific stack
-        return run_scenario(sc, seed, controllers)
     with threadpool_limits(1):
-        return run_scenario(sc, seed, controllers)
+        return run_scenario(sc, seed, controllers, engine="auto")
 
 
 def _one_line(text: str) -> str:

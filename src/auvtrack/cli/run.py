@@ -16,10 +16,11 @@ def add_scenario_args(p) -> None:
                    help="override a scenario field by its dotted path, e.g. "
                    "--set current.speed_m_s=0.3 (repeatable)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.add_argument("--engine", choices=("reference", "fast", "auto"), default="reference",
-                   help="closed-loop engine: the NumPy reference loop (default; a single run is "
-                   "dominated by imports and training), or the compiled fast path (fast: with a "
-                   "notice when it falls back; auto: silently where supported)")
+    p.add_argument("--engine", choices=("auto", "fast", "reference"), default="auto",
+                   help="closed-loop engine, a debugging switch: auto (default) runs the compiled "
+                   "loop where it supports the configuration and the NumPy loop otherwise; fast "
+                   "the same with a notice when it falls back; reference always the NumPy loop. "
+                   "metrics.json records the one that ran as \"engine\"")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
 
 

@@ -370,7 +370,8 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
     -------
     SimulationResult
         Identical labels, units, config, status and message to the reference loop; the signals
-        agree to rounding (1e-9 is tested).
+        agree to rounding (1e-9 is tested). ``engine`` is ``"compiled"``, or ``"python"`` where
+        the reference loop ran instead (unsupported configuration, or Numba missing).
 
     Notes
     -----
@@ -386,8 +387,8 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
     >>> st = S.rngs(1)
     >>> plant = S.make_plant(sc, st["current"], st["waves"], 5.0)
     >>> res = simulate_fast(plant, S.make_controller(sc, "di-pd"), S.initial_state(sc), 5.0)
-    >>> res.status, res.data.shape
-    ('ok', (101, 51))
+    >>> res.status, res.data.shape, res.engine
+    ('ok', (101, 51), 'compiled')
     """
     reason = unsupported_reason(plant, controller, hooks)
     if reason:
@@ -438,5 +439,7 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
     elif status_code == 2:
         status = "diverged"
         message = divergence_message(err, divergence_bound_m, time[last])
+    # kernels interpreted (no Numba) are not the compiled loop: say which one ran
+    engine = "compiled" if K.JIT_MODE.startswith("numba") else "python"
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
-                       duration_s, seed, status, message)
+                       duration_s, seed, status, message, engine)

@@ -175,9 +175,10 @@ def divergence_message(err: float, bound: float, t: float) -> str:
 
 
 def make_result(time, log, last: int, controller, config, controller_period_s: float,
-                substeps: int, duration_s: float, seed, status: str, message: str
-                ) -> SimulationResult:
-    """The labelled result of a loop's log up to sample ``last`` (shared by both engines)."""
+                substeps: int, duration_s: float, seed, status: str, message: str,
+                engine: str = "python") -> SimulationResult:
+    """The labelled result of a loop's log up to sample ``last`` (shared by both engines);
+    ``engine`` names the loop that ran (``"python"`` or ``"compiled"``)."""
     labels = (STATE_LABELS + INPUT_LABELS + tuple("meas_" + s for s in MEASUREMENT_LABELS)
               + tuple(controller.output_labels))
     units = (STATE_UNITS + INPUT_UNITS + MEASUREMENT_UNITS + tuple(controller.output_units))
@@ -186,7 +187,8 @@ def make_result(time, log, last: int, controller, config, controller_period_s: f
     cfg.setdefault("substeps", substeps)
     cfg.setdefault("duration_s", duration_s)
     return SimulationResult(time=time[:last + 1], data=log[:last + 1], labels=labels,
-                            units=units, config=cfg, seed=seed, status=status, message=message)
+                            units=units, config=cfg, seed=seed, status=status, message=message,
+                            engine=engine)
 
 
 def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:

@@ -26,6 +26,9 @@ class SimulationResult:
         The run's full configuration (JSON-serialisable), including the seed.
     status : str
         ``"ok"``, ``"diverged"`` or ``"nonfinite"``; ``message`` says why.
+    engine : str
+        The loop that actually produced the run: ``"compiled"`` (the Numba fast path) or
+        ``"python"`` (the reference loop, also where the fast path fell back to it).
 
     Examples
     --------
@@ -43,6 +46,7 @@ class SimulationResult:
     seed: int | None = None
     status: str = "ok"
     message: str = ""
+    engine: str = "python"
 
     def __post_init__(self) -> None:
         self.labels = tuple(self.labels)
@@ -79,7 +83,8 @@ class SimulationResult:
         """Write to a NumPy ``.npz`` (no pickle) with the metadata as JSON; atomically."""
         path = Path(path)
         meta = {"labels": list(self.labels), "units": list(self.units), "config": self.config,
-                "seed": self.seed, "status": self.status, "message": self.message}
+                "seed": self.seed, "status": self.status, "message": self.message,
+                "engine": self.engine}
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
         try:
@@ -98,7 +103,8 @@ class SimulationResult:
             meta = json.loads(str(z["meta"]))
             return cls(time=z["time"], data=z["data"], labels=tuple(meta["labels"]),
                        units=tuple(meta["units"]), config=meta["config"], seed=meta["seed"],
-                       status=meta["status"], message=meta["message"])
+                       status=meta["status"], message=meta["message"],
+                       engine=meta.get("engine", "python"))
 
     def write_csv(self, path: str | os.PathLike) -> Path:
         """Time series as CSV with a ``label [unit]`` header; written atomically."""

@@ -269,7 +269,7 @@ def _engine(engine: str, progress=None):
     return partial(simulate_fast, notice=progress if engine == "fast" else None)
 
 
-def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = "reference"):
+def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = "auto"):
     """The data-collection run (DI + PD) and the offline fit of both channels.
 
     The scenario's faults are not injected here: they stand for unforeseen events, and the
@@ -320,16 +320,19 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
         m.update(fault_metrics(res, traj, faults_of(sc)))
     m["seed"] = seed
     m["controller"] = name
+    m["engine"] = res.engine
     return res, m
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, ...] | None = None,
-                 progress=None, engine: str = "reference") -> ScenarioOutcome:
+                 progress=None, engine: str = "auto") -> ScenarioOutcome:
     """Run a scenario for one or several controllers on the same seed.
 
-    ``engine``: "reference" (the NumPy loop), "fast" (the compiled loop of
-    ``auvtrack.simulation.fast``; unsupported configurations fall back to the reference loop
-    with a ``progress`` notice) or "auto" (the same, silently).
+    ``engine``: "auto" (default: the compiled loop of ``auvtrack.simulation.fast`` where it
+    supports the configuration, the NumPy reference loop otherwise), "fast" (the same, with a
+    ``progress`` notice when it falls back) or "reference" (the NumPy loop; for debugging).
+    Each controller's metrics record the loop that actually ran as ``"engine"``:
+    ``"compiled"`` or ``"python"``.
 
     Examples
     --------
