@@ -24,6 +24,7 @@ from sklearn.utils import check_X_y
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .kernels import check_kernel_params, check_positive, gram_lower, kernel_matrix
+from .threads import blas_threads_for
 
 __all__ = ["LSSVR"]
 
@@ -261,8 +262,9 @@ class LSSVR(RegressorMixin, BaseEstimator):
         kernel, sigma, degree, coef0 = self._kernel_params()
         X, y = validate_xy(X, y, estimator=self)
         Y = y[:, None] if y.ndim == 1 else y
-        G = gram_lower(X, kernel, sigma, degree, coef0, ridge=1.0 / C)
-        b, alpha, factor, nu, s = solve_kkt(G, Y)
+        with blas_threads_for(X.shape[0]):
+            G = gram_lower(X, kernel, sigma, degree, coef0, ridge=1.0 / C)
+            b, alpha, factor, nu, s = solve_kkt(G, Y)
 
         # validate_data hands back the caller's own array when it is already float64; copy it so
         # that later changes to that array cannot move the fitted model's centres.

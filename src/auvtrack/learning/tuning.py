@@ -26,6 +26,7 @@ from sklearn.model_selection import KFold
 
 from .kernels import gram_lower
 from .lssvr import LSSVR, validate_xy
+from .threads import blas_threads_for
 
 __all__ = ["default_Cs", "default_sigmas", "tune"]
 
@@ -226,8 +227,9 @@ def tune(X, y, sigmas=None, Cs=None, cv="loo", *, method="eigen", random_state=0
 
     compute = _eigen_errors if method == "eigen" else _direct_errors
     errors = np.empty((sigmas.size, Cs.size))
-    for i, sigma in enumerate(sigmas):
-        errors[i] = compute(X, Y, float(sigma), Cs, folds)
+    with blas_threads_for(X.shape[0]):  # small problems: one BLAS thread
+        for i, sigma in enumerate(sigmas):
+            errors[i] = compute(X, Y, float(sigma), Cs, folds)
 
     table = pd.DataFrame(
         {
