@@ -12,6 +12,8 @@ An, Liu & Venkatesh 2007 for k folds):
 
 So the search costs one O(N^3) eigendecomposition per sigma and O(N^2) per C (LOO), instead of
 one O(N^3) factorisation per (sigma, C) pair.
+By default (``search="descent"`` on the default widths) only the sigmas on a downhill walk
+from the middle of the grid are evaluated.
 """
 
 from __future__ import annotations
@@ -165,7 +167,8 @@ def _direct_errors(X, Y, sigma, Cs, folds):
     return errors
 
 
-def tune(X, y, sigmas=None, Cs=None, cv="loo", *, method="eigen", random_state=0):
+def tune(X, y, sigmas=None, Cs=None, cv="loo", *, method="eigen", random_state=0,
+         search="auto"):
     """Pick (C, sigma) of an RBF :class:`LSSVR` by minimising the cross-validated error.
 
     Parameters
@@ -189,14 +192,24 @@ def tune(X, y, sigmas=None, Cs=None, cv="loo", *, method="eigen", random_state=0
         Shuffles the k folds (``sklearn.model_selection.KFold``); unused for ``cv="loo"``.
         The default 0 keeps a search reproducible; None draws from NumPy's global RandomState,
         as in scikit-learn.
+    search : {"auto", "descent", "grid"}, default="auto"
+        ``"grid"``: every sigma. ``"descent"``: a walk on the sorted sigmas from the middle one
+        (of the default grid: 0.39 times the median pairwise distance) toward lower error, one
+        sigma at a time, stopping where neither neighbour is better. It returns the grid's
+        choice whenever the error profile (the best C for each sigma) falls strictly to one
+        minimum and rises strictly after it, at no more than 3 + (steps from the middle)
+        eigendecompositions instead of one per sigma (3 or 4 of 10 on the ``paper``
+        scenario's channels). ``"auto"``: descent on the default sigmas, the whole grid when
+        ``sigmas`` is given.
 
     Returns
     -------
     model : LSSVR
         Refitted on all of (X, y) with the best pair (the first of any ties in table order).
     table : pandas.DataFrame
-        One row per (sigma, C), sigma-major, columns ``sigma``, ``C`` and ``error``: the mean
-        squared CV residual over samples and outputs [units of y squared].
+        One row per evaluated (sigma, C), sigma-major in the order of ``sigmas``, columns
+        ``sigma``, ``C`` and ``error``: the mean squared CV residual over samples and outputs
+        [units of y squared].
 
     Notes
     -----
@@ -209,12 +222,19 @@ def tune(X, y, sigmas=None, Cs=None, cv="loo", *, method="eigen", random_state=0
     >>> rng = np.random.default_rng(0)
     >>> X = rng.uniform(-1.0, 1.0, (80, 1))
     >>> y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(80)
-    >>> model, table = tune(X, y)
+    >>> model, table = tune(X, y, search="grid")
     >>> len(table), bool(table["error"].min() < 0.01)
     (100, True)
+    >>> quick, part = tune(X, y)  # descent over the default sigmas: fewer rows, same choice here
+    >>> len(part) < 100, (quick.C, quick.sigma) == (model.C, model.sigma)
+    (True, True)
     """
     X, y = validate_xy(X, y)
     Y = y[:, None] if y.ndim == 1 else y
+    if search not in ("auto", "descent", "grid"):
+        raise ValueError(f"search must be 'auto', 'descent' or 'grid', got search={search!r}")
+    if search == "auto":
+        search = "descent" if sigmas is None else "grid"
     sigmas = default_sigmas(X) if sigmas is None else _check_grid(sigmas, "sigmas")
     Cs = default_Cs() if Cs is None else _check_grid(Cs, "Cs")
     cv = _check_cv(cv, X.shape[0])
@@ -226,10 +246,31 @@ def tune(X, y, sigmas=None, Cs=None, cv="loo", *, method="eigen", random_state=0
         folds = [test for _, test in splitter.split(X)]
 
     compute = _eigen_errors if method == "eigen" else _direct_errors
-    errors = np.empty((sigmas.size, Cs.size))
+    errors = np.full((sigmas.size, Cs.size), np.nan)
+    done = np.zeros(sigmas.size, dtype=bool)
+
+    def profile(i):  # best finite CV error of sigma i, computed once
+        if not done[i]:
+            errors[i] = compute(X, Y, float(sigmas[i]), Cs, folds)
+            done[i] = True
+        row = errors[i][np.isfinite(errors[i])]
+        return float(row.min()) if row.size else np.inf
+
     with blas_threads_for(X.shape[0]):  # small problems: one BLAS thread
-        for i, sigma in enumerate(sigmas):
-            errors[i] = compute(X, Y, float(sigma), Cs, folds)
+        if search == "grid":
+            for i in range(sigmas.size):
+                profile(i)
+        else:
+            order = np.argsort(sigmas, kind="stable")
+            at = (sigmas.size - 1) // 2
+            while True:  # move to the better neighbour until neither is better
+                here = profile(order[at])
+                steps = [j for j in (at - 1, at + 1) if 0 <= j < sigmas.size]
+                scores = [profile(order[j]) for j in steps]
+                if not steps or min(scores) >= here:
+                    break
+                at = steps[int(np.argmin(scores))]
+    sigmas, errors = sigmas[done], errors[done]
 
     table = pd.DataFrame(
         {
