@@ -9,6 +9,7 @@ every task carries its own seed.
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
@@ -45,20 +46,48 @@ class LocalExecutor:
         tasks = list(tasks)
         if not tasks:
             return
-        with ProcessPoolExecutor(max_workers=min(self.workers, len(tasks))) as pool:
+        # workers ignore SIGINT: Ctrl-C reaches the whole process group, and the parent alone
+        # decides (it stops them below) instead of every worker printing a traceback
+        pool = ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)),
+                                   initializer=_ignore_sigint)
+        finished = False
+        try:
             futures = {pool.submit(fn, t): t for t in tasks}
-            try:
-                for fut in as_completed(futures):
-                    try:
-                        yield futures[fut], fut.result(), None
-                    except Exception as exc:  # noqa: BLE001 - e.g. BrokenProcessPool
-                        yield futures[fut], None, f"{type(exc).__name__}: {exc}"
-            finally:
-                for fut in futures:
-                    fut.cancel()
+            for fut in as_completed(futures):
+                try:
+                    yield futures[fut], fut.result(), None
+                except Exception as exc:  # noqa: BLE001 - e.g. BrokenProcessPool
+                    yield futures[fut], None, f"{type(exc).__name__}: {exc}"
+            finished = True
+        finally:
+            if finished:
+                pool.shutdown(wait=True)
+            else:  # interrupted (Ctrl-C, an error in the caller): stop the workers now
+                _terminate(pool)
 
     def close(self) -> None:
         pass
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and kill the workers (their runs are not recorded: a resumed
+    campaign redoes them)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    stop = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if stop is not None:
+        stop()
+        return
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.join(timeout=2.0)
+        if p.is_alive():
+            p.kill()
 
 
 class DaskExecutor:

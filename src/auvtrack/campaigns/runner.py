@@ -232,6 +232,8 @@ class CampaignOutcome:
     n_skipped: int
     files: list[Path] = field(default_factory=list)
     summary: Any = None
+    #: runs whose worker was lost (one line each); not recorded, so a resume retries them
+    lost: list[str] = field(default_factory=list)
 
     @property
     def complete(self) -> bool:
@@ -250,8 +252,10 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
     """Run (or resume) a campaign into folder ``out``.
 
     Runs already complete in ``out/results.csv`` are skipped; ``max_runs`` caps how many new
-    runs this call executes (the rest are left for a later call). The summary and figures are
-    written once every run is complete.
+    runs this call executes (the rest are left for a later call). A run whose worker process was
+    lost (killed, out of memory, the executor broken) is not a result: it is listed in
+    ``lost`` and left for a later call. The summary and figures are written once every run is
+    complete.
 
     Examples
     --------
@@ -301,14 +305,14 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
 
     executor = executor or LocalExecutor()
     n_skipped = len(done)
+    lost: list[str] = []
     bar = _progress_bar(spec.runs, len(done), quiet)
     try:
         with open(results, "a", encoding="utf-8", newline="") as f:
             for task, rows, err in executor.map_unordered(execute_run, tasks):
-                if err is not None:  # the worker itself was lost: record, carry on
-                    rows = [{"run": task.plan.index, "run_seed": task.plan.run_seed,
-                             **task.plan.parameters, "controller": c, "status": "failed",
-                             "error": _one_line(err)} for c in task.controllers]
+                if err is not None:  # the worker itself was lost (killed, out of memory):
+                    lost.append(f"run {task.plan.index}: {_one_line(err)}")  # not a result:
+                    continue  # a resumed campaign retries it
                 lines = [[format_cell(r.get(c)) for c in cols]
                          for r in sorted(rows, key=lambda r: r["controller"])]
                 f.write(_csv_lines(lines))  # one write per run: whole lines only
@@ -320,7 +324,7 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
         bar.close()
         executor.close()
 
-    outcome = CampaignOutcome(out, spec.runs, len(done), n_skipped)
+    outcome = CampaignOutcome(out, spec.runs, len(done), n_skipped, lost=lost)
     if outcome.complete:
         atomic_write_text(results, _csv_lines([cols, *[r for k in sorted(done) for r in done[k]]]))
         from auvtrack.campaigns.summary import write_summary

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import copy
 import math
+import types
+import typing
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -148,13 +150,26 @@ def _check_dotted(key: str) -> list[str]:
     model: Any = Scenario
     for i, p in enumerate(parts):
         if not (isinstance(model, type) and issubclass(model, BaseModel)):
-            break  # below a free-form table (e.g. sensors.noise_std): anything goes
+            if typing.get_origin(model) is dict:
+                break  # below a free-form table (e.g. sensors.noise_std): anything goes
+            where = ".".join(parts[:i])
+            kind = ("a list" if typing.get_origin(model) in (list, tuple)
+                    else "a value, not a section")
+            raise ValueError(f"{key!r} is not a scenario field: {where} is {kind}")
         if p not in model.model_fields:
             where = ".".join(parts[:i]) or "the scenario"
             raise ValueError(f"{key!r} is not a scenario field ({where} has "
                              f"{', '.join(model.model_fields)})")
-        model = model.model_fields[p].annotation
+        model = _section_type(model.model_fields[p].annotation)
     return parts
+
+
+def _section_type(annotation: Any) -> Any:
+    """``X`` of an optional ``X | None`` annotation, else the annotation itself."""
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType) and len(args) == 1:
+        return args[0]
+    return annotation
 
 
 class CampaignSpec(BaseModel):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 
@@ -48,4 +49,8 @@ def main(args) -> int:
         print(res.summary)
     else:
         print("incomplete: run the same command again to resume")
+    if res.lost:  # not user errors: the runs are retried by a resume
+        print(f"error: {len(res.lost)} run(s) lost with their worker, not recorded (first: "
+              f"{res.lost[0]}); run the same command again to retry them", file=sys.stderr)
+        return 1
     return 0
