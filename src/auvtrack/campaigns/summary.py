@@ -1,4 +1,6 @@
-"""The end-of-campaign summary: per controller, success rate and error-metric percentiles.
+"""The end-of-campaign summary: per controller, success rate, error-metric percentiles, mean and
+its 95 % bootstrap interval; per pair of controllers the paired differences and a Wilcoxon test
+(:mod:`auvtrack.campaigns.statistics`; also in ``summary_paired.csv``).
 
 Percentiles are taken over the runs whose status is ``"ok"`` (a diverged, failed, invalid or
 non-finite run counts against the success rate and is listed in the figures, but its errors are
@@ -17,9 +19,15 @@ from auvtrack.campaigns.runner import ERROR_METRICS, atomic_write_text, read_res
 from auvtrack.campaigns.spec import CampaignSpec
 
 
-def summarize(df, controllers: list[str]) -> list[dict[str, Any]]:
+def summarize(df, controllers: list[str], rng: np.random.Generator | None = None
+              ) -> list[dict[str, Any]]:
     """One record per (controller, error metric): n_runs, n_ok, success_rate, median, p95,
-    worst and the run index of the worst."""
+    worst and the run index of the worst, the mean and its 95 % bootstrap interval
+    (``ci95_low``, ``ci95_high``; resamples from ``rng``, by default the statistics generator
+    of seed 0, see :mod:`auvtrack.campaigns.statistics`)."""
+    from auvtrack.campaigns.statistics import bootstrap_mean_ci, stats_rng
+
+    rng = stats_rng(0) if rng is None else rng
     records = []
     for c in controllers:
         sub = df[df["controller"] == c]
@@ -35,13 +43,14 @@ def summarize(df, controllers: list[str]) -> list[dict[str, Any]]:
                 i = int(np.argmax(vals))
                 rec.update(median=float(np.median(vals)), p95=float(np.percentile(vals, 95)),
                            worst=float(vals[i]), worst_run=int(ok["run"].to_numpy()[i]))
+            rec["mean"], rec["ci95_low"], rec["ci95_high"] = bootstrap_mean_ci(vals, rng)
             records.append(rec)
     return records
 
 
-def format_summary(records: list[dict[str, Any]], status_counts: dict[str, dict[str, int]]
-                   ) -> str:
-    """A plain-text table of :func:`summarize` records."""
+def format_summary(records: list[dict[str, Any]], status_counts: dict[str, dict[str, int]],
+                   paired: list[dict[str, Any]] | None = None) -> str:
+    """A plain-text table of :func:`summarize` records (and the paired comparisons)."""
     lines = [f"{'controller':<20}{'metric':<30}{'success':>9}{'median':>10}{'p95':>10}"
              f"{'worst':>10}{'worst run':>10}"]
     for r in records:
@@ -51,6 +60,15 @@ def format_summary(records: list[dict[str, Any]], status_counts: dict[str, dict[
                      f"{r['worst']:>10.3f}{wr:>10}")
     for c, counts in status_counts.items():
         lines.append(f"{c}: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    if records and "mean" in records[0]:
+        lines.append(f"{'controller':<20}{'metric':<30}{'mean':>10}  95 % bootstrap CI")
+        lines += [f"{r['controller']:<20}{r['metric']:<30}{r['mean']:>10.3f}  "
+                  f"[{r['ci95_low']:.3f}, {r['ci95_high']:.3f}]" for r in records]
+    for r in paired or []:
+        lines.append(f"{r['controller_a']} - {r['controller_b']}, {r['metric']}: mean "
+                     f"{r['paired_mean_diff']:+.3f} [{r['paired_ci95_low']:+.3f}, "
+                     f"{r['paired_ci95_high']:+.3f}] over {r['n_pairs']} paired runs, Wilcoxon "
+                     f"p = {r['wilcoxon_p']:.3g}")
     return "\n".join(lines)
 
 
@@ -61,16 +79,25 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
     """
     import pandas as pd
 
+    from auvtrack.campaigns.statistics import paired_comparisons, stats_rng
+
     out = Path(out)
     df = read_results(out)
-    records = summarize(df, spec.controllers)
+    rng = stats_rng(spec.seed)  # the bootstrap draws from the campaign's seed
+    records = summarize(df, spec.controllers, rng)
+    paired = paired_comparisons(df, spec.controllers, ERROR_METRICS, rng)
     counts = {c: {str(k): int(v) for k, v in
                   df[df["controller"] == c]["status"].value_counts().items()}
               for c in spec.controllers}
     files = [atomic_write_text(out / "summary.csv", pd.DataFrame(records).to_csv(index=False))]
+    if paired:
+        files.append(atomic_write_text(out / "summary_paired.csv",
+                                       pd.DataFrame(paired).to_csv(index=False)))
     doc = {c: {"status_counts": counts[c],
-               "metrics": {r["metric"]: {k: r[k] for k in ("median", "p95", "worst", "worst_run")}
+               "metrics": {r["metric"]: {k: r[k] for k in ("median", "p95", "worst", "worst_run",
+                                                           "mean", "ci95_low", "ci95_high")}
                            for r in records if r["controller"] == c},
+               "paired": _paired_of(c, paired),
                "n_runs": next(r["n_runs"] for r in records if r["controller"] == c),
                "success_rate": next(r["success_rate"] for r in records
                                     if r["controller"] == c)}
@@ -81,4 +108,26 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
         from auvtrack.campaigns.plots import campaign_figures
 
         files += campaign_figures(df, spec, out)
-    return format_summary(records, counts), files
+    return format_summary(records, counts, paired), files
+
+
+_PAIRED_KEYS = ("n_pairs", "paired_mean_diff", "paired_ci95_low", "paired_ci95_high",
+                "wilcoxon_p")
+
+
+def _paired_of(c: str, paired: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, Any]]]:
+    """``{other: {metric: stats}}`` of controller ``c``, the difference always ``c - other``
+    (a pair computed as other - c is negated, its interval flipped; the p-value is symmetric)."""
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for r in paired:
+        if c == r["controller_a"]:
+            other, rec = r["controller_b"], {k: r[k] for k in _PAIRED_KEYS}
+        elif c == r["controller_b"]:
+            other = r["controller_a"]
+            rec = {"n_pairs": r["n_pairs"], "paired_mean_diff": -r["paired_mean_diff"],
+                   "paired_ci95_low": -r["paired_ci95_high"],
+                   "paired_ci95_high": -r["paired_ci95_low"], "wilcoxon_p": r["wilcoxon_p"]}
+        else:
+            continue
+        out.setdefault(other, {})[r["metric"]] = rec
+    return out
