@@ -10,10 +10,9 @@ from auvtrack.environment import current, sea_states, waves
 
 
 @pytest.mark.parametrize("module", [current, waves, sea_states], ids=lambda m: m.__name__)
-def test_docstring_examples_run(module):
-    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS, verbose=False)
-    assert result.attempted > 0
-    assert result.failed == 0
+def test_docstring_examples_exist(module):
+    # they run with the tests (pytest --doctest-modules over src/, see pyproject.toml)
+    assert sum(len(t.examples) for t in doctest.DocTestFinder().find(module)) > 0
 
 
 @pytest.mark.parametrize("name", env.__all__)

@@ -1,6 +1,6 @@
-"""Meta-tests: every public name of auvtrack.learning is documented, and its examples run."""
+"""Meta-tests: every public name of auvtrack.learning is documented with an example (the examples
+run with the tests: pytest --doctest-modules over src/)."""
 
-import doctest
 import importlib
 import inspect
 
@@ -14,13 +14,6 @@ MODULES = [
     "auvtrack.learning.tuning",
     "auvtrack.learning.example",
 ]
-
-
-@pytest.mark.parametrize("name", MODULES)
-def test_docstring_examples_run(name):
-    module = importlib.import_module(name)
-    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS, verbose=False)
-    assert result.failed == 0
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -15,8 +15,8 @@ def rk4_step(f: Callable[[float, np.ndarray, np.ndarray], np.ndarray], t: float,
     --------
     >>> import numpy as np
     >>> x1 = rk4_step(lambda t, x, u: -x, 0.0, np.array([1.0]), None, 0.1)
-    >>> round(float(x1[0]), 6)  # exp(-0.1) = 0.904837
-    0.904838
+    >>> float(x1[0])  # 1 - h + h^2/2 - h^3/6 + h^4/24 at h = 0.1; exp(-0.1) = 0.90483742
+    0.9048375
     """
     k1 = f(t, x, u)
     k2 = f(t + 0.5 * h, x + (0.5 * h) * k1, u)
