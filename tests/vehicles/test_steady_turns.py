@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from scipy.optimize import fsolve
 
 from auvtrack.simulation import Plant
+from auvtrack.simulation.maneuvers import _turning_metrics, fit_circle, turning_circle, zigzag
 from auvtrack.vehicles import Remus100Params
 from auvtrack.vehicles.envelope import (
     NoSteadyTurnError,
@@ -23,7 +24,6 @@ from auvtrack.vehicles.envelope import (
     steady_turn_at_shaft_speed,
     straight_shaft_speed,
 )
-from auvtrack.vehicles.maneuvers import _turning_metrics, fit_circle, turning_circle, zigzag
 
 # ----- independent model: Prestero (2001) horizontal-plane coefficients -----------------------
 M = 299.0 / 9.81

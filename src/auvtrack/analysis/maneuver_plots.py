@@ -137,7 +137,7 @@ def plot_maneuver(maneuver: dict, out_dir: str | os.PathLike) -> list[Path]:
     Parameters
     ----------
     maneuver : dict
-        As returned by :func:`auvtrack.vehicles.maneuvers.turning_circle` or ``zigzag``.
+        As returned by :func:`auvtrack.simulation.maneuvers.turning_circle` or ``zigzag``.
     out_dir : path
         Directory, created if missing.
 

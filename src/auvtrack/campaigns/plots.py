@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auvtrack.campaigns.runner import ERROR_METRICS
+from auvtrack.campaigns.results import ERROR_METRICS
 from auvtrack.campaigns.spec import CampaignSpec
 
 METRIC_LABELS = {

@@ -20,11 +20,16 @@ import json
 import math
 import os
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+# shared with the summary and the figures (a lower module: no import circle); re-exported
+from auvtrack.campaigns.results import (  # noqa: F401
+    ERROR_METRICS,
+    atomic_write_text,
+    read_results,
+)
 from auvtrack.campaigns.spec import (
     CampaignError,
     CampaignSpec,
@@ -47,9 +52,6 @@ METRIC_COLUMNS = (
     "lssvm_train_rmse_speed", "lssvm_test_rmse_speed", "lssvm_train_rmse_heading",
     "lssvm_test_rmse_heading", "envelope_feasible", "envelope_required_rudder_deg",
 )
-#: The error metrics that the summary and the figures report.
-ERROR_METRICS = ("max_abs_error_x_m", "max_abs_error_y_m", "rms_position_error_cruise_m",
-                 "max_position_error_m")
 _DROPPED = ("status", "message", "seed", "controller", "envelope")
 
 
@@ -155,22 +157,6 @@ def _csv_lines(rows: list[list[str]]) -> str:
     return buf.getvalue()
 
 
-def atomic_write_text(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
 def saved_campaign(spec: CampaignSpec) -> dict[str, Any]:
     """What ``campaign.json`` holds: the campaign and its base scenario (overrides applied)."""
     base, label = base_scenario_dict(spec)
@@ -203,15 +189,6 @@ def _read_raw(path: Path, cols: list[str]) -> list[list[str]]:
         raise CampaignError(f"{str(path)!r} has other columns than this campaign writes; use "
                             f"another --out folder")
     return [r for r in rows[1:] if len(r) == len(cols)]
-
-
-def read_results(out: Path):
-    """``DIR/results.csv`` as a :class:`pandas.DataFrame`, floats read back exactly."""
-    import pandas as pd
-
-    # pandas >= 3 parses floats exactly by default and deprecates the option
-    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
-    return pd.read_csv(Path(out) / "results.csv", keep_default_na=False, na_values=[""], **exact)
 
 
 def _complete_runs(rows: list[list[str]], controllers: list[str]) -> dict[int, list[list[str]]]:

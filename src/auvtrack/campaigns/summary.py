@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.campaigns.runner import ERROR_METRICS, atomic_write_text, read_results
+from auvtrack.campaigns.results import ERROR_METRICS, atomic_write_text, read_results
 from auvtrack.campaigns.spec import CampaignSpec
 
 

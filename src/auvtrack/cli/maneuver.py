@@ -69,7 +69,7 @@ def _check_heading_flag(value: float) -> float:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from auvtrack.vehicles import maneuvers
+    from auvtrack.simulation import maneuvers
 
     params = vehicle_from_args(args)
     speed = check_speed_flag(args.speed, params)

@@ -222,7 +222,7 @@ class FaultConfig(_Section):
 
     @model_validator(mode="after")
     def _params_of_kind(self):
-        from auvtrack.simulation.sensors import MEASUREMENT_LABELS
+        from auvtrack.vehicles.measurements import MEASUREMENT_LABELS
 
         needs = {"rudder-jam": ("angle_deg",), "thrust-loss": ("fraction",),
                  "sensor-dropout": ("signal",), "noise-burst": ("signal", "std"),
@@ -386,7 +386,7 @@ def _cross_checks(sc: Scenario) -> None:
         raise ScenarioError(f"controller.guidance.fade_start_m_s={g.fade_start_m_s} must be below "
                             f"controller.guidance.fade_speed_m_s={g.fade_speed_m_s}")
     for key in ("noise_std", "bias"):
-        from auvtrack.simulation.sensors import MEASUREMENT_LABELS
+        from auvtrack.vehicles.measurements import MEASUREMENT_LABELS
 
         for sig, v in getattr(sc.sensors, key).items():
             if sig not in MEASUREMENT_LABELS:

@@ -14,9 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-MEASUREMENT_LABELS = ("x_n", "y_e", "psi", "u", "v", "r", "vel_north", "vel_east",
-                      "shaft_speed", "rudder_angle")
-MEASUREMENT_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s", "m/s", "m/s", "rad/s", "rad")
+# the layout lives with the vehicle (below the scenario schema, which checks signal names)
+from auvtrack.vehicles.measurements import MEASUREMENT_LABELS, MEASUREMENT_UNITS  # noqa: F401
 
 
 def _check_signals(name: str, d: dict[str, float]) -> dict[str, float]:

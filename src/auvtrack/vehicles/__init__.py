@@ -24,14 +24,5 @@ __all__ = [
 
 from auvtrack.vehicles.envelope import EnvelopeResult, envelope, steady_turn  # noqa: E402
 
-
-def __getattr__(name):
-    # manoeuvres run the simulation loop, which imports this package: load them lazily
-    if name in ("turning_circle", "zigzag"):
-        from auvtrack.vehicles import maneuvers
-
-        return getattr(maneuvers, name)
-    raise AttributeError(f"module 'auvtrack.vehicles' has no attribute {name!r}")
-
-
-__all__ += ["EnvelopeResult", "envelope", "steady_turn", "turning_circle", "zigzag"]
+# the manoeuvres (turning circle, zig-zag) run the closed loop: auvtrack.simulation.maneuvers
+__all__ += ["EnvelopeResult", "envelope", "steady_turn"]

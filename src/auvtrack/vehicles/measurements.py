@@ -1,0 +1,18 @@
+"""The measurement vector of the vehicle: what its sensors report, in this order.
+
+Position x_n, y_e [m] (navigation fix), heading psi [rad] (compass), water-relative surge and
+sway u, v [m/s] (DVL water track), yaw rate r [rad/s] (gyro), ground velocity in NED vel_north,
+vel_east [m/s] (DVL bottom track / INS), shaft speed [rad/s] and rudder angle [rad] (actuator
+feedback). The sensor model (noise, bias) is :mod:`auvtrack.simulation.sensors`; the labels sit
+here, in the lowest layer, so that the scenario schema can check signal names without importing
+the simulation.
+
+Examples
+--------
+>>> MEASUREMENT_LABELS[:3], MEASUREMENT_UNITS[:3]
+(('x_n', 'y_e', 'psi'), ('m', 'm', 'rad'))
+"""
+
+MEASUREMENT_LABELS = ("x_n", "y_e", "psi", "u", "v", "r", "vel_north", "vel_east",
+                      "shaft_speed", "rudder_angle")
+MEASUREMENT_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s", "m/s", "m/s", "rad/s", "rad")
