@@ -73,6 +73,8 @@ def test_budget_cli_writes_rows_for_every_variant(tmp_path, capsys):
     for r in data["rows"]:
         (m,) = r["metrics"]
         assert np.isfinite(m["rms_position_error_cruise_m"]) and m["status"] == "ok"
+        # the compiled loop wherever it can run; the ideal compensator is Python by design
+        assert m["engine"] == ("python" if r["controller"] == "ideal-compensator" else "compiled")
     text = capsys.readouterr().out
     assert "ideal compensator" in text and (tmp_path / "budget.txt").exists()
 

@@ -133,7 +133,7 @@ class BudgetRow:
     def to_dict(self) -> dict[str, Any]:
         keep = ("rms_position_error_cruise_m", "max_abs_error_x_m", "max_abs_error_y_m",
                 "distance_to_reach_speed_m", "heading_change_deg", "rudder_saturated_fraction",
-                "status")
+                "status", "engine")
         return {"label": self.label, "controller": self.controller,
                 "overrides": list(self.overrides), "seeds": list(self.seeds),
                 "metrics": [{k: m.get(k) for k in keep} for m in self.metrics]}
