@@ -20,11 +20,16 @@ import json
 import math
 import os
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+# shared with the summary and the figures (a lower module: no import circle); re-exported
+from auvtrack.campaigns.results import (  # noqa: F401
+    ERROR_METRICS,
+    atomic_write_text,
+    read_results,
+)
 from auvtrack.campaigns.spec import (
     CampaignError,
     CampaignSpec,
@@ -47,9 +52,6 @@ METRIC_COLUMNS = (
     "lssvm_train_rmse_speed", "lssvm_test_rmse_speed", "lssvm_train_rmse_heading",
     "lssvm_test_rmse_heading", "envelope_feasible", "envelope_required_rudder_deg",
 )
-#: The error metrics that the summary and the figures report.
-ERROR_METRICS = ("max_abs_error_x_m", "max_abs_error_y_m", "rms_position_error_cruise_m",
-                 "max_position_error_m")
 _DROPPED = ("status", "message", "seed", "controller", "envelope")
 
 
@@ -72,15 +74,14 @@ class RunTask:
 
 def _run_scenario(sc, seed: int, controllers: tuple[str, ...]):
     # one BLAS thread per run: the same floating-point result in every executor, and no
-    # oversubscription when one process per core runs
+    # oversubscription when one process per core runs; the compiled loop wherever it supports
+    # the configuration (each controller's metrics record the engine that ran)
+    from threadpoolctl import threadpool_limits
+
     from auvtrack.simulation.scenario import run_scenario
 
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - threadpoolctl ships with the scientific stack
-        return run_scenario(sc, seed, controllers)
     with threadpool_limits(1):
-        return run_scenario(sc, seed, controllers)
+        return run_scenario(sc, seed, controllers, engine="auto")
 
 
 def _one_line(text: str) -> str:
@@ -156,22 +157,6 @@ def _csv_lines(rows: list[list[str]]) -> str:
     return buf.getvalue()
 
 
-def atomic_write_text(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
 def saved_campaign(spec: CampaignSpec) -> dict[str, Any]:
     """What ``campaign.json`` holds: the campaign and its base scenario (overrides applied)."""
     base, label = base_scenario_dict(spec)
@@ -206,15 +191,6 @@ def _read_raw(path: Path, cols: list[str]) -> list[list[str]]:
     return [r for r in rows[1:] if len(r) == len(cols)]
 
 
-def read_results(out: Path):
-    """``DIR/results.csv`` as a :class:`pandas.DataFrame`, floats read back exactly."""
-    import pandas as pd
-
-    # pandas >= 3 parses floats exactly by default and deprecates the option
-    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
-    return pd.read_csv(Path(out) / "results.csv", keep_default_na=False, na_values=[""], **exact)
-
-
 def _complete_runs(rows: list[list[str]], controllers: list[str]) -> dict[int, list[list[str]]]:
     by_run: dict[int, dict[str, list[str]]] = {}
     for r in rows:
@@ -233,6 +209,8 @@ class CampaignOutcome:
     n_skipped: int
     files: list[Path] = field(default_factory=list)
     summary: Any = None
+    #: runs whose worker was lost (one line each); not recorded, so a resume retries them
+    lost: list[str] = field(default_factory=list)
 
     @property
     def complete(self) -> bool:
@@ -251,8 +229,10 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
     """Run (or resume) a campaign into folder ``out``.
 
     Runs already complete in ``out/results.csv`` are skipped; ``max_runs`` caps how many new
-    runs this call executes (the rest are left for a later call). The summary and figures are
-    written once every run is complete.
+    runs this call executes (the rest are left for a later call). A run whose worker process was
+    lost (killed, out of memory, the executor broken) is not a result: it is listed in
+    ``lost`` and left for a later call. The summary and figures are written once every run is
+    complete.
 
     Examples
     --------
@@ -302,14 +282,14 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
 
     executor = executor or LocalExecutor()
     n_skipped = len(done)
+    lost: list[str] = []
     bar = _progress_bar(spec.runs, len(done), quiet)
     try:
         with open(results, "a", encoding="utf-8", newline="") as f:
             for task, rows, err in executor.map_unordered(execute_run, tasks):
-                if err is not None:  # the worker itself was lost: record, carry on
-                    rows = [{"run": task.plan.index, "run_seed": task.plan.run_seed,
-                             **task.plan.parameters, "controller": c, "status": "failed",
-                             "error": _one_line(err)} for c in task.controllers]
+                if err is not None:  # the worker itself was lost (killed, out of memory):
+                    lost.append(f"run {task.plan.index}: {_one_line(err)}")  # not a result:
+                    continue  # a resumed campaign retries it
                 lines = [[format_cell(r.get(c)) for c in cols]
                          for r in sorted(rows, key=lambda r: r["controller"])]
                 f.write(_csv_lines(lines))  # one write per run: whole lines only
@@ -321,7 +301,7 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
         bar.close()
         executor.close()
 
-    outcome = CampaignOutcome(out, spec.runs, len(done), n_skipped)
+    outcome = CampaignOutcome(out, spec.runs, len(done), n_skipped, lost=lost)
     if outcome.complete:
         atomic_write_text(results, _csv_lines([cols, *[r for k in sorted(done) for r in done[k]]]))
         from auvtrack.campaigns.summary import write_summary

@@ -103,8 +103,8 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     >>> import numpy as np
     >>> from auvtrack.vehicles import Remus100Params
     >>> res = simulate(Plant(Remus100Params()), OpenLoop(lambda t: (150.0, 0.0)), np.zeros(8), 1.0)
-    >>> res.time[-1]
-    1.0
+    >>> float(res.time[-1]), res.status
+    (1.0, 'ok')
     """
     n, sensors, std, bias, x = check_run_inputs(duration_s, controller_period_s, substeps, x0,
                                                 sensors, rng)
@@ -155,7 +155,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
         weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
-                       duration_s, seed, status, message, final_weights=weights)
+                       duration_s, seed, status, message, "python", final_weights=weights)
 
 
 def check_run_inputs(duration_s, controller_period_s, substeps, x0, sensors, rng):
@@ -179,9 +179,10 @@ def divergence_message(err: float, bound: float, t: float) -> str:
 
 def make_result(time, log, last: int, controller, config, controller_period_s: float,
                 substeps: int, duration_s: float, seed, status: str, message: str,
-                final_weights: dict | None = None) -> SimulationResult:
+                engine: str = "python", final_weights: dict | None = None) -> SimulationResult:
     """The labelled result of a loop's log up to sample ``last`` (shared by both engines);
-    ``final_weights``: the DI controller's element weights W at the end, per channel."""
+    ``engine`` names the loop that ran (``"python"`` or ``"compiled"``), ``final_weights`` the
+    DI controller's element weights W at the end, per channel."""
     labels = (STATE_LABELS + INPUT_LABELS + tuple("meas_" + s for s in MEASUREMENT_LABELS)
               + tuple(controller.output_labels))
     units = (STATE_UNITS + INPUT_UNITS + MEASUREMENT_UNITS + tuple(controller.output_units))
@@ -191,7 +192,7 @@ def make_result(time, log, last: int, controller, config, controller_period_s: f
     cfg.setdefault("duration_s", duration_s)
     return SimulationResult(time=time[:last + 1], data=log[:last + 1], labels=labels,
                             units=units, config=cfg, seed=seed, status=status, message=message,
-                            final_weights=final_weights)
+                            engine=engine, final_weights=final_weights)
 
 
 def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:

@@ -338,7 +338,7 @@ def collection_scenario(sc: Scenario) -> Scenario:
         update={"laps": sc.training.laps})})
 
 
-def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = "reference"):
+def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = "auto"):
     """The data-collection run (DI + PD) and the offline fit of both channels.
 
     The run flies ``training.laps`` laps of the path with the unchanged vehicle (no
@@ -406,6 +406,7 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
     m.update(learning_metrics(res, traj, sc))
     m["seed"] = seed
     m["controller"] = name
+    m["engine"] = res.engine
     m["is_bound"] = name in BOUNDS
     return res, m
 
@@ -419,13 +420,15 @@ def learned_elements(elements: dict, res: SimulationResult) -> dict:
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, ...] | None = None,
-                 progress=None, engine: str = "reference") -> ScenarioOutcome:
+                 progress=None, engine: str = "auto") -> ScenarioOutcome:
     """Run a scenario for one or several controllers on the same seed.
 
-    ``engine``: "reference" (the NumPy loop), "fast" (the compiled loop of
-    ``auvtrack.simulation.fast``; unsupported configurations fall back to the reference loop
-    with a ``progress`` notice) or "auto" (the same, silently). The ideal compensator (a
-    bound, ``BOUNDS``) always runs the reference loop.
+    ``engine``: "auto" (default: the compiled loop of ``auvtrack.simulation.fast`` where it
+    supports the configuration, the NumPy reference loop otherwise), "fast" (the same, with a
+    ``progress`` notice when it falls back) or "reference" (the NumPy loop; for debugging).
+    Each controller's metrics record the loop that actually ran as ``"engine"``:
+    ``"compiled"`` or ``"python"``. The ideal compensator (a bound, ``BOUNDS``) always runs
+    the Python loop.
 
     ``lssvm-learned-frozen`` flies the weights the ``adaptive-lssvm`` run of the same seed
     ended with, frozen: the adaptive run is flown first (and reported only if asked for).
