@@ -40,6 +40,21 @@ def save_lssvm(path: Path, outcome) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
+def vehicle_record(scenario) -> dict[str, Any]:
+    """The flown vehicle's name, file and provenance, for every metrics.json (issue 13)."""
+    from auvtrack.simulation.scenario import vehicle_of
+
+    p = vehicle_of(scenario)
+    return {"name": p.name, "file": scenario.vehicle.file, "provenance": dict(p.provenance)}
+
+
+def file_label(name: str) -> str:
+    """A controller name usable in a file name (a user controller's spec holds '/' and ':')."""
+    import re
+
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", name.rsplit("/", 1)[-1])
+
+
 def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
     from auvtrack.simulation.scenario import trajectory_of
 
@@ -51,6 +66,7 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
         (name, res), = outcome.results.items()
         m = dict(outcome.metrics[name])
         m["vehicle_note"] = outcome.scenario.vehicle.note
+        m["vehicle"] = vehicle_record(outcome.scenario)
         written.append(atomic_write_json(out / "metrics.json", m))
         written.append(res.write_csv(out / "timeseries.csv"))
         written.append(res.save(out / "result.npz"))
@@ -63,10 +79,11 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
     else:
         m = {"seed": outcome.seed, "envelope": outcome.envelope,
              "vehicle_note": outcome.scenario.vehicle.note,
+             "vehicle": vehicle_record(outcome.scenario),
              "controllers": outcome.metrics}
         written.append(atomic_write_json(out / "metrics.json", m))
         for name, res in outcome.results.items():
-            written.append(res.write_csv(out / f"timeseries_{name}.csv"))
+            written.append(res.write_csv(out / f"timeseries_{file_label(name)}.csv"))
         if outcome.training:
             written.append(save_lssvm(out / "lssvm.npz", outcome))
         if figures:

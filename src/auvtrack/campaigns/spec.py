@@ -39,6 +39,7 @@ from auvtrack.scenarios.config import (
     CONTROLLER_NAMES,
     Scenario,
     ScenarioError,
+    check_controller_name,
     read_named_toml,
     read_scenario_dict,
     scenario_from_dict,
@@ -176,9 +177,12 @@ class CampaignSpec(BaseModel):
     @classmethod
     def _controllers_ok(cls, v: list[str]) -> list[str]:
         for name in v:
-            if name not in CONTROLLER_NAMES:
+            if ":" in name:  # a user controller (issue 13)
+                check_controller_name(name)
+            elif name not in CONTROLLER_NAMES:
                 raise ValueError(f"{name!r} is not a controller; expected a subset of "
-                                 f"{', '.join(CONTROLLER_NAMES)}")
+                                 f"{', '.join(CONTROLLER_NAMES)} or 'package.module:ClassName' "
+                                 "/ 'path/to/file.py:ClassName'")
         if len(set(v)) != len(v):
             raise ValueError(f"controllers must not repeat, got {v!r}")
         return v
@@ -249,6 +253,12 @@ def campaign_from_dict(data: dict[str, Any], source: str = "", base_dir: Path | 
     if not isinstance(data, dict):
         raise CampaignError(f"invalid campaign {source}: expected a table")
     data = dict(data)
+    if base_dir is not None and isinstance(data.get("controllers"), list):
+        # a user controller's file is relative to the campaign file (issue 13)
+        from auvtrack.control.user import resolve_controller_spec
+
+        data["controllers"] = [resolve_controller_spec(c, base_dir) if isinstance(c, str) else c
+                               for c in data["controllers"]]
     for key, stop in (("parameters", True), ("scenario_overrides", False)):
         if isinstance(data.get(key), dict):
             data[key] = _flatten(data[key], stop_at_dist=stop)

@@ -8,20 +8,52 @@ from auvtrack.cli.run import _out_dir, _progress, add_scenario_args
 def register(sub) -> None:
     p = sub.add_parser("compare", help="run every controller on the same seed and compare")
     add_scenario_args(p)
+    p.add_argument("--controllers", default=None, metavar="NAME[,NAME...]",
+                   help="the controllers to compare (default: every built-in controller): "
+                   "built-in names and your own, 'package.module:ClassName' or "
+                   "'path/to/file.py:ClassName' (a relative path is relative to the working "
+                   "directory)")
     p.set_defaults(func=main)
+
+
+def controllers_option(value: str | None) -> tuple[str, ...]:
+    """The ``--controllers`` list: built-in names and user controllers, relative files made
+    absolute against the working directory, each checked."""
+    from pathlib import Path
+
+    from auvtrack.control.user import resolve_controller_spec
+    from auvtrack.scenarios.config import CONTROLLER_NAMES, check_controller_name
+
+    if value is None:
+        return tuple(CONTROLLER_NAMES)
+    names = [n.strip() for n in value.split(",")]
+    if not value.strip() or any(not n for n in names):
+        raise ValueError(f"--controllers expects NAME[,NAME...], got {value!r}")
+    out = []
+    for n in names:
+        n = resolve_controller_spec(n, Path.cwd())
+        try:
+            check_controller_name(n)
+        except ValueError as exc:
+            raise ValueError(f"--controllers: {exc}") from None
+        if n in out:
+            raise ValueError(f"--controllers: {n!r} is named twice")
+        out.append(n)
+    return tuple(out)
 
 
 def main(args) -> int:
 
     from auvtrack.analysis.report import summary_table, write_run
-    from auvtrack.scenarios.config import CONTROLLER_NAMES, load_scenario
+    from auvtrack.scenarios.config import load_scenario
     from auvtrack.simulation.scenario import run_scenario
 
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    controllers = controllers_option(args.controllers)
     sc = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, sc, "-compare")
-    outcome = run_scenario(sc, args.seed, controllers=CONTROLLER_NAMES, progress=_progress(args),
+    outcome = run_scenario(sc, args.seed, controllers=controllers, progress=_progress(args),
                            engine=args.engine)
     write_run(outcome, out, figures=not args.no_figures)
     print(f"auvtrack compare {sc.name}: seed {outcome.seed}")

@@ -21,7 +21,8 @@ def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
     """``--vehicle``, ``--fin-lift-scale``, ``--rudder-limit-deg`` (shared with ``envelope``)."""
     p.add_argument("--vehicle", default="remus100",
                    help=f"vehicle and variant, one of {', '.join(sorted(VEHICLES))} "
-                        "(default remus100, the stock vehicle)")
+                        "(default remus100, the stock vehicle), or a vehicle file (.toml, "
+                        "the form of auvtrack/vehicles/remus100.toml)")
     p.add_argument("--fin-lift-scale", type=float, default=None, metavar="S",
                    help="declared fin change: multiply the fins' lift derivatives by S")
     p.add_argument("--rudder-limit-deg", type=float, default=None, metavar="L",
@@ -30,9 +31,12 @@ def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
 
 def vehicle_from_args(args: argparse.Namespace) -> Remus100Params:
     """The vehicle the flags select; a bad value raises ValueError naming the flag."""
-    if args.vehicle not in VEHICLES:
-        raise ValueError(f"--vehicle {args.vehicle!r} is unknown; choose one of "
-                         f"{', '.join(sorted(VEHICLES))}")
+    from auvtrack.vehicles.vehicle_file import shipped_vehicles
+
+    if args.vehicle not in VEHICLES and args.vehicle not in shipped_vehicles() \
+            and not Path(args.vehicle).is_file():
+        raise ValueError(f"--vehicle {args.vehicle!r} is neither one of "
+                         f"{', '.join(sorted(VEHICLES))} nor a vehicle file")
     for flag, value in (("--fin-lift-scale", args.fin_lift_scale),
                         ("--rudder-limit-deg", args.rudder_limit_deg)):
         if value is not None and not (math.isfinite(value) and value > 0):
@@ -89,6 +93,7 @@ def _run(args: argparse.Namespace) -> int:
 
     files.append(str(result["result"].save(out_dir / "timeseries.npz")))
     metrics["files"] = files
+    metrics["vehicle_provenance"] = dict(params.provenance)  # issue 13: in every output
     files.append(str(atomic_write_json(out_dir / "metrics.json", metrics)))
     if args.json:
         print(json.dumps(metrics, allow_nan=False, default=str))

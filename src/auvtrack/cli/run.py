@@ -56,8 +56,11 @@ def main(args) -> int:
     write_run(outcome, out, figures=not args.no_figures)
     name = sc.controller.name
     print(f"auvtrack run {sc.name}: controller {name}, seed {outcome.seed}")
+    vname = sc.vehicle.name or sc.vehicle.file or "remus100"
     if sc.vehicle.note:
-        print(f"vehicle: {sc.vehicle.name} ({sc.vehicle.note})")
+        print(f"vehicle: {vname} ({sc.vehicle.note})")
+    elif sc.vehicle.file:
+        print(f"vehicle: {vname}")
     env = outcome.envelope
     rudder = env.get("required_rudder_deg")  # None: no steady turn exists
     rudder_txt = "(no steady turn)" if rudder is None else f"{rudder:.1f} deg"

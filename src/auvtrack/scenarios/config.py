@@ -28,14 +28,45 @@ PositiveFloat = Field(gt=0, allow_inf_nan=False)
 
 
 class VehicleConfig(_Section):
-    name: Literal["remus100", "remus100-stock", "remus100-paper-fins"] = "remus100"
-    fin_lift_scale: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
-    rudder_limit_deg: float = Field(13.6, gt=0, lt=60, allow_inf_nan=False)
-    rudder_rate_limit_deg_s: float = Field(40.0, gt=0, le=1000, allow_inf_nan=False)
+    """The vehicle: a shipped one by ``name`` or a vehicle file by ``file`` (not both), and
+    overrides of the vehicle's own values, spelled as in the vehicle file. A value left out is
+    the vehicle's (its file is the single source of the defaults); validation fills it in, so
+    ``scenario.vehicle.rudder_limit_deg`` is always the value flown."""
+
+    name: str | None = None  # a shipped vehicle or variant (default remus100)
+    file: str | None = None  # a vehicle file; relative to the scenario file
+    fin_lift_scale: float | None = Field(None, gt=0, le=10, allow_inf_nan=False)
+    rudder_limit_deg: float | None = Field(None, gt=0, lt=60, allow_inf_nan=False)
+    rudder_rate_limit_deg_s: float | None = Field(None, gt=0, le=1000, allow_inf_nan=False)
     # the spec's top speed sets the maximum shaft speed (thrust = drag there): a stronger
     # motor is a higher top speed; maximum thrust scales with its square
-    top_speed_m_s: float = Field(2.6, gt=0, le=10, allow_inf_nan=False)
+    top_speed_m_s: float | None = Field(None, gt=0, le=10, allow_inf_nan=False)
     note: str = ""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _defaults_from_vehicle(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        from auvtrack.vehicles.remus100 import VEHICLES, get_vehicle
+        from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS, load_vehicle, shipped_vehicles
+
+        name, file = data.get("name"), data.get("file")
+        if name is not None and file is not None:
+            raise ValueError(f"give vehicle.name or vehicle.file, not both (name={name!r}, "
+                             f"file={file!r})")
+        if file is not None:
+            if not isinstance(file, str) or not file:
+                raise ValueError(f"vehicle.file={file!r}: expected the path of a vehicle file")
+            base = load_vehicle(file)
+            data = {**data, "file": str(Path(file).resolve())}
+        else:
+            names = sorted(set(VEHICLES) | set(shipped_vehicles()))
+            if name is not None and name not in names:
+                raise ValueError(f"vehicle.name={name!r}: expected one of {', '.join(names)} "
+                                 "(or give vehicle.file)")
+            base = get_vehicle(name or "remus100")
+        return {**{k: getattr(base, k) for k in OVERRIDE_KEYS}, **data}
 
 
 class TrajectoryConfig(_Section):
@@ -191,8 +222,25 @@ class LoopConfig(_Section):
     thrust_critical_lead_m: float = Field(0.15, ge=0, le=100, allow_inf_nan=False)
 
 
+def check_controller_name(name: str) -> str:
+    """``name`` if it is one of ``CONTROLLER_NAMES`` or a user controller
+    (``package.module:ClassName``, ``path/to/file.py:ClassName``); ValueError otherwise."""
+    from auvtrack.control.user import check_user_spec, is_user_spec
+
+    if not isinstance(name, str):
+        raise ValueError(f"controller must be a name, got {name!r}")
+    if is_user_spec(name):
+        check_user_spec(name)
+        return name
+    if name not in CONTROLLER_NAMES:
+        raise ValueError(f"controller {name!r} is not one of {', '.join(CONTROLLER_NAMES)} nor "
+                         "'package.module:ClassName' / 'path/to/file.py:ClassName'")
+    return name
+
+
 class ControllerConfig(_Section):
-    name: Literal["di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm", "pid"] = "adaptive-lssvm"
+    # one of CONTROLLER_NAMES, or your own: "package.module:ClassName", "file.py:ClassName"
+    name: str = "adaptive-lssvm"
     speed_natural_frequency: float = Field(3.0, gt=0, le=100, allow_inf_nan=False)
     heading_natural_frequency: float = Field(3.5, gt=0, le=100, allow_inf_nan=False)
     damping_ratio: float = Field(1.0, gt=0, le=10, allow_inf_nan=False)
@@ -205,6 +253,13 @@ class ControllerConfig(_Section):
     adaptation: AdaptationConfig = AdaptationConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
+    # handed to a user controller as ControllerParts.options (issue 13); unused by the built-ins
+    options: dict[str, bool | int | float | str | list[float]] = Field(default_factory=dict)
+
+    @field_validator("name")
+    @classmethod
+    def _name_ok(cls, v: str) -> str:
+        return check_controller_name(v)
 
 
 class FaultConfig(_Section):
@@ -322,9 +377,25 @@ def read_named_toml(name_or_path: str, root, names: list[str], kind: str,
 
 def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:
     """The raw TOML table of a shipped scenario name or a path, and a label for messages."""
-    data, label, _ = read_named_toml(name_or_path, resources.files("auvtrack.scenarios"),
-                                     shipped_scenarios(), "scenario", ScenarioError)
-    return data, label
+    data, label, path = read_named_toml(name_or_path, resources.files("auvtrack.scenarios"),
+                                        shipped_scenarios(), "scenario", ScenarioError)
+    base = path.parent if path is not None else Path(str(resources.files("auvtrack.scenarios")))
+    return resolve_relative_files(data, base), label
+
+
+def resolve_relative_files(data: dict[str, Any], base: Path) -> dict[str, Any]:
+    """``vehicle.file`` and a ``controller.name`` naming a ``.py`` file, made absolute against
+    ``base`` (the scenario file's folder) where they are relative (issue 13)."""
+    from auvtrack.control.user import resolve_controller_spec
+
+    out = dict(data)
+    v = out.get("vehicle")
+    if isinstance(v, dict) and isinstance(v.get("file"), str) and v["file"]:
+        out["vehicle"] = {**v, "file": str((base / v["file"]).resolve())}
+    c = out.get("controller")
+    if isinstance(c, dict) and isinstance(c.get("name"), str):
+        out["controller"] = {**c, "name": resolve_controller_spec(c["name"], base)}
+    return out
 
 
 def parse_override(item: str) -> tuple[list[str], Any]:

@@ -24,7 +24,7 @@ from auvtrack.control.reference_model import ChannelGains
 from auvtrack.environment import CurrentParams, WaveParams, realise_current, realise_waves
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.trajectory import Trajectory
-from auvtrack.scenarios.config import CONTROLLER_NAMES, Scenario
+from auvtrack.scenarios.config import CONTROLLER_NAMES, Scenario, check_controller_name
 from auvtrack.simulation.loop import simulate
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
@@ -44,10 +44,16 @@ def rngs(seed: int) -> dict[str, np.random.Generator]:
 
 
 def vehicle_of(sc: Scenario) -> Remus100Params:
+    """The scenario's vehicle: ``vehicle.file`` or ``vehicle.name``, with the scenario's
+    overrides (``fin_lift_scale``, ``rudder_limit_deg``, ...) applied."""
     from dataclasses import replace
 
+    from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS, load_vehicle
+
     v = sc.vehicle
-    p = get_vehicle(v.name, v.fin_lift_scale, v.rudder_limit_deg)
+    if v.file is not None:
+        return load_vehicle(v.file, {k: getattr(v, k) for k in OVERRIDE_KEYS})
+    p = get_vehicle(v.name or "remus100", v.fin_lift_scale, v.rudder_limit_deg)
     return replace(p, rudder_rate_limit_deg_s=v.rudder_rate_limit_deg_s,
                    top_speed_m_s=v.top_speed_m_s)
 
@@ -164,7 +170,12 @@ def _loop_of(sc: Scenario) -> LoopOptions:
 
 
 def make_controller(sc: Scenario, name: str, elements: dict | None = None):
-    """One of ``CONTROLLER_NAMES`` for this scenario (LSSVM ones need ``elements``)."""
+    """One of ``CONTROLLER_NAMES`` for this scenario (LSSVM ones need ``elements``), or a user
+    controller ``"module:Class"`` / ``"file.py:Class"`` (auvtrack.simulation.user_controller)."""
+    if ":" in name:  # issue 13
+        from auvtrack.simulation.user_controller import build_user_controller
+
+        return build_user_controller(sc, name)
     if name not in CONTROLLER_NAMES:
         raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
     nominal, guidance, gs, gp = _base_parts(sc)
@@ -341,8 +352,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         raise ValueError(f"seed must be >= 0, got {seed}")
     controllers = controllers or (sc.controller.name,)
     for name in controllers:
-        if name not in CONTROLLER_NAMES:
-            raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
+        check_controller_name(name)  # a built-in or a user controller (issue 13)
     sim = _engine(engine, progress)
     streams = rngs(seed)
     env = envelope_check(sc)

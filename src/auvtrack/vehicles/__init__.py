@@ -35,3 +35,8 @@ def __getattr__(name):
 
 
 __all__ += ["EnvelopeResult", "envelope", "steady_turn", "turning_circle", "zigzag"]
+
+from auvtrack.vehicles.hull import MyringHull, TableHull  # noqa: E402
+from auvtrack.vehicles.vehicle_file import VehicleFileError, load_vehicle, shipped_vehicles  # noqa: E402
+
+__all__ += ["MyringHull", "TableHull", "VehicleFileError", "load_vehicle", "shipped_vehicles"]

@@ -29,6 +29,9 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from auvtrack.vehicles.hull import MyringHull, TableHull
+from auvtrack.vehicles.vehicle_file import shipped_defaults
+
 G = 9.81  # [m/s^2]
 
 STATE_LABELS = ("x_n", "y_e", "psi", "u", "v", "r", "shaft_speed", "rudder_angle")
@@ -38,6 +41,8 @@ INPUT_UNITS = ("rad/s", "rad")
 
 # Index constants, so that code reads as the equations do.
 X_N, Y_E, PSI, U, V, R, SHAFT, RUDDER = range(8)
+
+_D = shipped_defaults("remus100")  # the shipped vehicle file, read once
 
 
 def _require(name: str, value: float, *, positive: bool = False, nonneg: bool = False) -> None:
@@ -66,49 +71,64 @@ class Remus100Params:
     25.0
     """
 
+    # The defaults are the shipped vehicle file ``vehicles/remus100.toml`` (its single source;
+    # the comments give the tables and units, see also ``shared/reference/remus100.md``).
     # rigid body (Prestero Table 4.1 / 4.2)
-    weight_n: float = 299.0  # W [N]
-    buoyancy_n: float = 306.0  # B [N]
-    izz: float = 3.45  # [kg m^2]
-    length_m: float = 1.33
-    diameter_m: float = 0.191
-    rho: float = 1025.0  # sea water [kg/m^3]
+    weight_n: float = _D["weight_n"]  # W [N]
+    buoyancy_n: float = _D["buoyancy_n"]  # B [N]
+    izz: float = _D["izz"]  # [kg m^2]
+    length_m: float = _D["length_m"]
+    diameter_m: float = _D["diameter_m"]
+    rho: float = _D["rho"]  # sea water [kg/m^3]
     # added mass (Prestero Table 4.x)
-    x_udot: float = -0.93  # [kg]
-    y_vdot: float = -35.5  # [kg]
-    y_rdot: float = 1.93  # [kg m/rad]
-    n_vdot: float = 1.93  # [kg m]
-    n_rdot: float = -4.88  # [kg m^2/rad]
+    x_udot: float = _D["x_udot"]  # [kg]
+    y_vdot: float = _D["y_vdot"]  # [kg]
+    y_rdot: float = _D["y_rdot"]  # [kg m/rad]
+    n_vdot: float = _D["n_vdot"]  # [kg m]
+    n_rdot: float = _D["n_rdot"]  # [kg m^2/rad]
     # combined hydrodynamic coefficients (Prestero Table C.x)
-    x_uu: float = -1.62  # X_u|u| [kg/m]
-    x_vr: float = 35.5  # [kg/rad]
-    x_rr: float = -1.93  # [kg m/rad]
-    y_vv: float = -1.31e3  # Y_v|v| [kg/m]
-    y_rr: float = 0.632  # Y_r|r| [kg m/rad^2]
-    y_uv: float = -28.6  # [kg/m]
-    y_ur: float = 5.22  # [kg/rad]
-    y_uudr: float = 9.64  # [kg/(m rad)]
-    n_vv: float = -3.18  # N_v|v| [kg]
-    n_rr: float = -94.0  # N_r|r| [kg m^2/rad^2]
-    n_uv: float = -24.0  # [kg]
-    n_ur: float = -2.00  # [kg m/rad]
-    n_uudr: float = -6.15  # [kg/rad]
+    x_uu: float = _D["x_uu"]  # X_u|u| [kg/m]
+    x_vr: float = _D["x_vr"]  # [kg/rad]
+    x_rr: float = _D["x_rr"]  # [kg m/rad]
+    y_vv: float = _D["y_vv"]  # Y_v|v| [kg/m]
+    y_rr: float = _D["y_rr"]  # Y_r|r| [kg m/rad^2]
+    y_uv: float = _D["y_uv"]  # [kg/m]
+    y_ur: float = _D["y_ur"]  # [kg/rad]
+    y_uudr: float = _D["y_uudr"]  # [kg/(m rad)]
+    n_vv: float = _D["n_vv"]  # N_v|v| [kg]
+    n_rr: float = _D["n_rr"]  # N_r|r| [kg m^2/rad^2]
+    n_uv: float = _D["n_uv"]  # [kg]
+    n_ur: float = _D["n_ur"]  # [kg m/rad]
+    n_uudr: float = _D["n_uudr"]  # [kg/rad]
     # propeller: T = k_T n|n|, fitted to X_prop = 3.86 N at 1500 rpm (Prestero Table C.9)
-    thrust_coefficient: float = 3.86 / (1500.0 * 2.0 * math.pi / 60.0) ** 2  # [N/(rad/s)^2]
-    shaft_time_constant_s: float = 0.3  # first-order lag of the shaft speed [s]
-    top_speed_m_s: float = 2.6  # vehicle spec, sets the maximum shaft speed
+    thrust_coefficient: float = _D["thrust_coefficient"]  # [N/(rad/s)^2]
+    shaft_time_constant_s: float = _D["shaft_time_constant_s"]  # shaft-speed lag [s] (assumed)
+    top_speed_m_s: float = _D["top_speed_m_s"]  # vehicle spec, sets the maximum shaft speed
     # rudder servo
-    rudder_time_constant_s: float = 0.1  # [s]
-    rudder_rate_limit_deg_s: float = 40.0  # [deg/s] (assumed; Prestero gives none)
-    rudder_limit_deg: float = 13.6  # stock fin limit [deg]
-    fin_lift_scale: float = 1.0  # multiplies Y_uudr, N_uudr
-    name: str = field(default="remus100-stock")
+    rudder_time_constant_s: float = _D["rudder_time_constant_s"]  # [s] (assumed)
+    rudder_rate_limit_deg_s: float = _D["rudder_rate_limit_deg_s"]  # [deg/s] (assumed)
+    rudder_limit_deg: float = _D["rudder_limit_deg"]  # stock fin limit [deg]
+    fin_lift_scale: float = _D["fin_lift_scale"]  # multiplies Y_uudr, N_uudr
+    name: str = field(default=_D["name"])
+    # the hull profile of the strip-wise wave loads, and where the numbers come from
+    hull: MyringHull | TableHull = _D["hull"]
+    provenance: tuple[tuple[str, str], ...] = _D["provenance"]
 
     def __post_init__(self) -> None:
         for f in fields(self):
             if f.name == "name":
                 if not isinstance(self.name, str) or not self.name:
                     raise ValueError(f"name must be a non-empty string, got {self.name!r}")
+                continue
+            if f.name == "hull":
+                if not isinstance(self.hull, (MyringHull, TableHull)):
+                    raise ValueError(f"hull must be a MyringHull or TableHull, got {self.hull!r}")
+                continue
+            if f.name == "provenance":
+                if not all(isinstance(kv, tuple) and len(kv) == 2 and all(isinstance(x, str)
+                           for x in kv) for kv in self.provenance):
+                    raise ValueError("provenance must be (key, text) string pairs, got "
+                                     f"{self.provenance!r}")
                 continue
             _require(f.name, getattr(self, f.name))
         for name in ("weight_n", "buoyancy_n", "izz", "length_m", "diameter_m", "rho",
@@ -176,8 +196,8 @@ class Remus100Params:
     # ----- variants ------------------------------------------------------------------------
     @classmethod
     def stock(cls) -> Remus100Params:
-        """The stock vehicle: fin limit 13.6 deg, fin-lift scale 1."""
-        return cls()
+        """The stock vehicle (the shipped file): fin limit 13.6 deg, fin-lift scale 1."""
+        return cls(name="remus100-stock")
 
     @classmethod
     def paper_fins(cls) -> Remus100Params:
@@ -204,7 +224,11 @@ class Remus100Params:
                        n_ur=am["n_ur"], name=self.name + "-inviscid")
 
     def to_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        """The parameters as a JSON-ready dict (hull and provenance as tables)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["hull"] = self.hull.to_dict()
+        out["provenance"] = dict(self.provenance)
+        return out
 
 
 VEHICLES = {
@@ -216,16 +240,26 @@ VEHICLES = {
 
 def get_vehicle(name: str, fin_lift_scale: float | None = None,
                 rudder_limit_deg: float | None = None) -> Remus100Params:
-    """Look up a vehicle by name, optionally with a declared fin change.
+    """Look up a vehicle by name (a variant of ``VEHICLES``, a shipped vehicle file's name) or
+    a vehicle file's path, optionally with a declared fin change.
 
     Examples
     --------
     >>> get_vehicle("remus100", fin_lift_scale=2, rudder_limit_deg=25).fin_lift_scale
     2.0
     """
-    if name not in VEHICLES:
-        raise ValueError(f"vehicle must be one of {sorted(VEHICLES)}, got {name!r}")
-    p = VEHICLES[name]()
+    if name in VEHICLES:
+        p = VEHICLES[name]()
+    else:
+        import os
+
+        from auvtrack.vehicles.vehicle_file import load_vehicle, shipped_vehicles
+
+        if name in shipped_vehicles() or str(name).endswith(".toml") or os.path.isfile(name):
+            p = load_vehicle(name)
+        else:
+            raise ValueError(f"vehicle must be one of {sorted(VEHICLES)} or a vehicle file "
+                             f"(.toml), got {name!r}")
     if fin_lift_scale is not None or rudder_limit_deg is not None:
         p = p.with_fins(float(fin_lift_scale if fin_lift_scale is not None else p.fin_lift_scale),
                         float(rudder_limit_deg if rudder_limit_deg is not None else p.rudder_limit_deg))
@@ -245,40 +279,33 @@ class HullStrips:
     volume: np.ndarray
 
 
-def myring_radius(xi: np.ndarray) -> np.ndarray:
-    """REMUS 100 Myring hull radius [m] at distance ``xi`` [m] from the nose tip.
+def myring_radius(xi: np.ndarray, hull: MyringHull | TableHull | None = None) -> np.ndarray:
+    """Hull radius [m] at distance ``xi`` [m] from the nose tip, by default of REMUS 100.
 
     Prestero (2001) Table 2.1: a = 0.191, b = 0.654, c = 0.541 m, n = 2, theta = 0.436 rad,
-    d = 0.191 m, with nose and tail offsets 0.0165 and 0.0368 m (total length 1.33 m).
+    d = 0.191 m, with nose and tail offsets 0.0165 and 0.0368 m (total length 1.33 m); the
+    numbers are the ``[hull]`` table of ``vehicles/remus100.toml``.
     """
-    a, b, c, n, theta, d = 0.191, 0.654, 0.541, 2.0, 0.436, 0.191
-    a_off = 0.0165
-    s = np.asarray(xi, dtype=float) + a_off  # position along the full (un-truncated) Myring body
-    r = np.full_like(s, d / 2)
-    nose = s < a
-    r[nose] = 0.5 * d * np.clip(1.0 - ((s[nose] - a) / a) ** 2, 0.0, None) ** (1.0 / n)
-    tail = s > a + b
-    q = s[tail] - a - b
-    r[tail] = (0.5 * d - (3 * d / (2 * c**2) - math.tan(theta) / c) * q**2
-               + (d / c**3 - math.tan(theta) / c**2) * q**3)
-    return np.clip(r, 0.0, None)
+    return (hull if hull is not None else _D["hull"]).radius(xi)
 
 
 def hull_strips(params: Remus100Params, n_strips: int = 12) -> HullStrips:
-    """Split the Myring hull into ``n_strips`` equal-length strips about the centre of buoyancy.
+    """Split the hull (``params.hull``) into ``n_strips`` equal-length strips about the centre of
+    buoyancy.
 
     The centre of buoyancy is the volume centroid of the profile, computed here.
     """
     if n_strips < 2:
         raise ValueError(f"n_strips must be >= 2, got {n_strips}")
     length = params.length_m
+    radius = params.hull.radius
     fine = np.linspace(0.0, length, 4001)
-    area = math.pi * myring_radius(fine) ** 2
+    area = math.pi * radius(fine) ** 2
     vol = np.trapezoid(area, fine)
     x_cb_from_nose = np.trapezoid(area * fine, fine) / vol
     edges = np.linspace(0.0, length, n_strips + 1)
     centres = 0.5 * (edges[1:] + edges[:-1])
-    volume = np.array([np.trapezoid(math.pi * myring_radius(np.linspace(lo, hi, 201)) ** 2,
+    volume = np.array([np.trapezoid(math.pi * radius(np.linspace(lo, hi, 201)) ** 2,
                                     np.linspace(lo, hi, 201)) for lo, hi in zip(edges[:-1], edges[1:],
                                                                                strict=True)])
     # body x is positive forward, the nose is forward of the centre of buoyancy

@@ -1,0 +1,251 @@
+"""Vehicle files: a vehicle's every parameter in one TOML file, in Prestero's (2001) form.
+
+A vehicle file has a top-level ``name`` and ``water_density_kg_m3`` and the tables
+``[rigid_body]``, ``[hydrodynamics]``, ``[propulsion]``, ``[actuators]``, ``[hull]`` and
+``[provenance]``; :data:`FILE_KEYS` lists every key with its unit. The shipped REMUS 100
+(``auvtrack/vehicles/remus100.toml``) is the model to copy, and the single source of
+:class:`~auvtrack.vehicles.remus100.Remus100Params`' defaults. Every value is checked; a bad one
+raises :class:`VehicleFileError` (a ``ValueError``) in one line naming the file, the key and the
+value.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from auvtrack.vehicles.hull import MyringHull, TableHull
+
+if TYPE_CHECKING:
+    from auvtrack.vehicles.remus100 import Remus100Params
+
+
+class VehicleFileError(ValueError):
+    """A vehicle file (or a vehicle override) that does not validate."""
+
+
+# (table, key) -> (Remus100Params field, unit); table "" is the top level
+FILE_KEYS: dict[tuple[str, str], tuple[str, str]] = {
+    ("", "water_density_kg_m3"): ("rho", "kg/m^3"),
+    ("rigid_body", "weight_n"): ("weight_n", "N"),
+    ("rigid_body", "buoyancy_n"): ("buoyancy_n", "N"),
+    ("rigid_body", "izz_kg_m2"): ("izz", "kg m^2"),
+    ("rigid_body", "length_m"): ("length_m", "m"),
+    ("rigid_body", "diameter_m"): ("diameter_m", "m"),
+    ("hydrodynamics", "X_uu"): ("x_uu", "kg/m"),
+    ("hydrodynamics", "X_udot"): ("x_udot", "kg"),
+    ("hydrodynamics", "X_vr"): ("x_vr", "kg/rad"),
+    ("hydrodynamics", "X_rr"): ("x_rr", "kg m/rad"),
+    ("hydrodynamics", "Y_vv"): ("y_vv", "kg/m"),
+    ("hydrodynamics", "Y_rr"): ("y_rr", "kg m/rad^2"),
+    ("hydrodynamics", "Y_uv"): ("y_uv", "kg/m"),
+    ("hydrodynamics", "Y_ur"): ("y_ur", "kg/rad"),
+    ("hydrodynamics", "Y_vdot"): ("y_vdot", "kg"),
+    ("hydrodynamics", "Y_rdot"): ("y_rdot", "kg m/rad"),
+    ("hydrodynamics", "Y_uudr"): ("y_uudr", "kg/(m rad)"),
+    ("hydrodynamics", "N_vv"): ("n_vv", "kg"),
+    ("hydrodynamics", "N_rr"): ("n_rr", "kg m^2/rad^2"),
+    ("hydrodynamics", "N_uv"): ("n_uv", "kg"),
+    ("hydrodynamics", "N_ur"): ("n_ur", "kg m/rad"),
+    ("hydrodynamics", "N_vdot"): ("n_vdot", "kg m"),
+    ("hydrodynamics", "N_rdot"): ("n_rdot", "kg m^2/rad"),
+    ("hydrodynamics", "N_uudr"): ("n_uudr", "kg/rad"),
+    ("propulsion", "thrust_coefficient"): ("thrust_coefficient", "N/(rad/s)^2"),
+    ("propulsion", "top_speed_m_s"): ("top_speed_m_s", "m/s"),
+    ("propulsion", "shaft_time_constant_s"): ("shaft_time_constant_s", "s"),
+    ("actuators", "rudder_limit_deg"): ("rudder_limit_deg", "deg"),
+    ("actuators", "rudder_rate_limit_deg_s"): ("rudder_rate_limit_deg_s", "deg/s"),
+    ("actuators", "rudder_time_constant_s"): ("rudder_time_constant_s", "s"),
+    ("actuators", "fin_lift_scale"): ("fin_lift_scale", "-"),
+}
+OPTIONAL_KEYS = {("actuators", "fin_lift_scale"): 1.0}
+MYRING_KEYS = ("nose_length_m", "midbody_length_m", "tail_length_m", "nose_shape_exponent",
+               "tail_semi_angle_rad", "max_diameter_m", "nose_offset_m", "tail_offset_m")
+TABLES = ("rigid_body", "hydrodynamics", "propulsion", "actuators", "hull", "provenance")
+# the scenario's [vehicle] keys that override a file's value, spelled as in the file
+OVERRIDE_KEYS = ("fin_lift_scale", "rudder_limit_deg", "rudder_rate_limit_deg_s", "top_speed_m_s")
+_FIELD_TO_KEY = {f: (f"{t}.{k}" if t else k) for (t, k), (f, _) in FILE_KEYS.items()}
+_ROOT = "auvtrack.vehicles"
+
+
+def shipped_vehicles() -> list[str]:
+    """Names of the vehicle files shipped in the package.
+
+    Examples
+    --------
+    >>> "remus100" in shipped_vehicles()
+    True
+    """
+    return sorted(p.name[:-5] for p in resources.files(_ROOT).iterdir() if p.name.endswith(".toml"))
+
+
+def _number(label: str, key: str, value: Any) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise VehicleFileError(f"vehicle file {label}: {key}={value!r}: expected a finite number")
+    return float(value)
+
+
+def _hull(label: str, table: Any):
+    if not isinstance(table, dict):
+        raise VehicleFileError(f"vehicle file {label}: hull must be a table, got {table!r}")
+    kind = table.get("profile")
+    if kind == "myring":
+        keys = MYRING_KEYS
+    elif kind == "table":
+        keys = ("x_m", "radius_m")
+    else:
+        raise VehicleFileError(f"vehicle file {label}: hull.profile={kind!r}: expected 'myring' "
+                               "or 'table'")
+    for k in table:
+        if k != "profile" and k not in keys:
+            raise VehicleFileError(f"vehicle file {label}: unknown key 'hull.{k}' for profile "
+                                   f"{kind!r} (expected {', '.join(keys)})")
+    missing = [k for k in keys if k not in table]
+    if missing:
+        raise VehicleFileError(f"vehicle file {label}: missing key 'hull.{missing[0]}'")
+    try:
+        if kind == "myring":
+            return MyringHull(**{k: _number(label, f"hull.{k}", table[k]) for k in keys})
+        vals = {}
+        for k in keys:
+            v = table[k]
+            if not isinstance(v, list):
+                raise VehicleFileError(f"vehicle file {label}: hull.{k}={v!r}: expected a list "
+                                       "of numbers")
+            vals[k] = tuple(_number(label, f"hull.{k}[{i}]", x) for i, x in enumerate(v))
+        return TableHull(**vals)
+    except VehicleFileError:
+        raise
+    except ValueError as exc:
+        raise VehicleFileError(f"vehicle file {label}: hull.{exc}") from None
+
+
+def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
+    """The ``Remus100Params`` fields of a parsed vehicle file, every key checked.
+
+    Examples
+    --------
+    >>> import tomllib
+    >>> from importlib import resources
+    >>> text = resources.files("auvtrack.vehicles").joinpath("remus100.toml").read_text()
+    >>> vehicle_fields(tomllib.loads(text))["y_uudr"]
+    9.64
+    """
+    label = repr(label) if label else "(unnamed)"
+    if not isinstance(data, dict):
+        raise VehicleFileError(f"vehicle file {label}: expected a TOML table")
+    top = {"name", "water_density_kg_m3", *TABLES}
+    for k in data:
+        if k not in top:
+            raise VehicleFileError(f"vehicle file {label}: unknown key {k!r} (expected "
+                                   f"{', '.join(sorted(top))})")
+    for t in TABLES:
+        if t not in data:
+            raise VehicleFileError(f"vehicle file {label}: missing table [{t}]")
+        if not isinstance(data[t], dict):
+            raise VehicleFileError(f"vehicle file {label}: {t} must be a table, got {data[t]!r}")
+    out: dict[str, Any] = {}
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise VehicleFileError(f"vehicle file {label}: name={name!r}: expected a non-empty string")
+    out["name"] = name
+    for t in ("rigid_body", "hydrodynamics", "propulsion", "actuators"):
+        known = {k for (tt, k) in FILE_KEYS if tt == t}
+        for k in data[t]:
+            if k not in known:
+                raise VehicleFileError(f"vehicle file {label}: unknown key '{t}.{k}' (expected "
+                                       f"{', '.join(sorted(known))})")
+    for (t, k), (fname, _) in FILE_KEYS.items():
+        table = data if t == "" else data[t]
+        key = f"{t}.{k}" if t else k
+        if k not in table:
+            if (t, k) in OPTIONAL_KEYS:
+                out[fname] = OPTIONAL_KEYS[(t, k)]
+                continue
+            raise VehicleFileError(f"vehicle file {label}: missing key {key!r}")
+        out[fname] = _number(label, key, table[k])
+    out["hull"] = _hull(label, data["hull"])
+    prov = data["provenance"]
+    for k, v in prov.items():
+        if k not in ("source", "notes"):
+            raise VehicleFileError(f"vehicle file {label}: unknown key 'provenance.{k}' (expected "
+                                   "source, notes)")
+        if not isinstance(v, str):
+            raise VehicleFileError(f"vehicle file {label}: provenance.{k}={v!r}: expected a string")
+    if not prov.get("source", "").strip():
+        raise VehicleFileError(f"vehicle file {label}: provenance.source: say where the numbers "
+                               "come from (a non-empty string)")
+    out["provenance"] = tuple((k, prov[k]) for k in ("source", "notes") if k in prov)
+    length = out["length_m"]
+    if abs(out["hull"].length_m - length) > 0.02 * length:
+        raise VehicleFileError(f"vehicle file {label}: the hull profile is "
+                               f"{out['hull'].length_m:.4g} m long, rigid_body.length_m={length!r}"
+                               " (expected within 2 %)")
+    return out
+
+
+def read_vehicle_file(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
+    """The checked fields of a shipped vehicle name or a vehicle file, and a label."""
+    name_or_path = str(name_or_path)
+    if name_or_path in shipped_vehicles():
+        text = resources.files(_ROOT).joinpath(name_or_path + ".toml").read_text(encoding="utf-8")
+        label = name_or_path
+    else:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise VehicleFileError(f"vehicle {name_or_path!r} is neither a shipped vehicle "
+                                   f"({', '.join(shipped_vehicles())}) nor a file")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise VehicleFileError(f"cannot read vehicle file {str(path)!r}: {exc}") from None
+        label = str(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise VehicleFileError(f"vehicle file {label!r} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise VehicleFileError(f"vehicle file {label!r} is nested too deeply") from None
+    return vehicle_fields(data, label), label
+
+
+def _build(fields: dict[str, Any], label: str) -> Remus100Params:
+    from auvtrack.vehicles.remus100 import Remus100Params
+
+    try:
+        return Remus100Params(**fields)
+    except ValueError as exc:  # name the file's key, not the field
+        msg = str(exc)
+        head = msg.split(" ", 1)[0]
+        if head in _FIELD_TO_KEY:
+            msg = _FIELD_TO_KEY[head] + msg[len(head):]
+        raise VehicleFileError(f"vehicle file {label!r}: {msg}") from None
+
+
+def load_vehicle(name_or_path: str | Path, overrides: dict[str, float] | None = None
+                 ) -> Remus100Params:
+    """A vehicle from a shipped name or a vehicle file, with scenario-style overrides.
+
+    ``overrides`` maps keys of :data:`OVERRIDE_KEYS` (spelled as in the file) to values.
+
+    Examples
+    --------
+    >>> p = load_vehicle("remus100", {"fin_lift_scale": 2.0})
+    >>> p.name, p.fin_lift_scale, dict(p.provenance)["source"][:11]
+    ('remus100', 2.0, 'T. Prestero')
+    """
+    fields, label = read_vehicle_file(name_or_path)
+    for k, v in (overrides or {}).items():
+        if k not in OVERRIDE_KEYS:
+            raise VehicleFileError(f"vehicle override {k!r} is not one of {', '.join(OVERRIDE_KEYS)}")
+        if v is not None:
+            fields[k] = _number(label, f"vehicle.{k}", v)
+    return _build(fields, label)
+
+
+def shipped_defaults(name: str = "remus100") -> dict[str, Any]:
+    """The fields of a shipped vehicle file (``Remus100Params``' defaults come from here)."""
+    return read_vehicle_file(name)[0]
