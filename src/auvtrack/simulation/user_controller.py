@@ -155,7 +155,7 @@ def build_user_controller(sc: Scenario, name: str):
     cls = load_controller_class(name)
     try:
         inner = cls(controller_parts(sc, name))
-    except (TypeError, ValueError, KeyError) as exc:
+    except Exception as exc:  # user code: report it in one line, whatever it raised
         raise ValueError(f"controller {name!r}: {cls.__name__}(parts) failed: "
                          f"{type(exc).__name__}: {exc}") from None
     return _Checked(inner, name)
