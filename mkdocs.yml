@@ -1,0 +1,45 @@
+site_name: auvtrack
+site_description: Trajectory tracking of a REMUS 100 AUV with an adaptive LSSVM controller
+docs_dir: docs
+strict: true
+theme:
+  name: material
+  features:
+    - content.code.copy
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+  - pymdownx.arithmatex:
+      generic: true
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            heading_level: 2
+            members_order: source
+            show_if_no_docstring: false
+            merge_init_into_class: true
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+# theory.md and reproduction.md (written on another branch) go into the nav at merge time,
+# under exactly those names: "Theory: theory.md", "Reproducing the paper: reproduction.md"
+nav:
+  - Getting started: index.md
+  - Paths and guidance: paths.md
+  - Controllers: controllers.md
+  - Vehicles: vehicles.md
+  - LSSVM estimator: lssvm.md
+  - API reference: api.md
