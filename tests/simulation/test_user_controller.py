@@ -88,20 +88,22 @@ def test_a_tiny_campaign_with_the_user_controller_local_and_dask(user_dir, tmp_p
     from auvtrack.campaigns.spec import load_campaign
 
     camp = user_dir / "camp.toml"
-    camp.write_text(f'scenario = "paper"\ncontrollers = ["di-pd", "{SPEC}"]\nruns = 2\nseed = 5\n'
+    camp.write_text(f'scenario = "paper"\ncontrollers = ["{SPEC}"]\nruns = 2\nseed = 5\n'
                     '[parameters]\n"current.speed_m_s" = {dist = "uniform", low = 0.0, high = 0.2}\n'
                     '[scenario_overrides]\n"trajectory.radius_m" = 6.0\n'
                     '"trajectory.cruise_speed_m_s" = 1.2\n"controller.name" = "di-pd"\n')
     spec = load_campaign(camp)
-    assert spec.controllers[1] == f"{(user_dir / EXAMPLE.name).resolve()}:SlidingModeHeading"
+    assert spec.controllers[0] == f"{(user_dir / EXAMPLE.name).resolve()}:SlidingModeHeading"
     tables = []
     for name, ex in (("local", LocalExecutor(workers=2)), ("dask", DaskExecutor(local_workers=1))):
         run_campaign(spec, tmp_path / name, ex, figures=False)
         df = read_results(tmp_path / name).sort_values(["run", "controller"]).reset_index(drop=True)
         assert (df["status"] == "ok").all(), df[["controller", "status", "error"]]
-        assert len(df) == 4
+        assert len(df) == 2 and (df["max_position_error_m"] < 2.0).all()
         tables.append(df)
     pd.testing.assert_frame_equal(tables[0], tables[1], check_exact=True)
+    saved = json.loads((tmp_path / "local" / "campaign.json").read_text())
+    assert "Prestero" in saved["vehicle"]["provenance"]["source"]
 
 
 def test_user_controller_errors_are_one_line(user_dir, tmp_path, capsys):

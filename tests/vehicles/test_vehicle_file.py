@@ -82,6 +82,15 @@ def test_shipped_file_holds_prestero_values_and_is_the_default():
         {k: v for k, v in d.to_dict().items() if k != "name"}
 
 
+def test_the_file_holds_every_parameter_of_the_plant():
+    from dataclasses import fields
+
+    from auvtrack.vehicles.vehicle_file import FILE_KEYS
+
+    in_file = {f for f, _ in FILE_KEYS.values()} | {"name", "hull", "provenance"}
+    assert in_file == {f.name for f in fields(Remus100Params)}
+
+
 def test_vehicle_file_run_is_bit_identical_to_the_built_in_vehicle(tmp_path):
     from auvtrack.analysis.report import write_run
     from auvtrack.simulation.scenario import run_scenario

@@ -100,7 +100,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
 def summary_table(metrics: dict[str, dict[str, Any]]) -> str:
     names = list(metrics)
     width = max(len(lab) for _, lab in SUMMARY_KEYS) + 2
-    lines = [" " * width + "".join(f"{n:>20}" for n in names)]
+    # a user controller's spec holds its file's path: show "file.py:Class" (issue 13)
+    lines = [" " * width + "".join(f"{n.rsplit('/', 1)[-1]:>20}" for n in names)]
     for key, lab in SUMMARY_KEYS:
         row = f"{lab:<{width}}"
         for n in names:

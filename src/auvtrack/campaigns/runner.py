@@ -174,9 +174,14 @@ def atomic_write_text(path: Path, text: str) -> Path:
 
 def saved_campaign(spec: CampaignSpec) -> dict[str, Any]:
     """What ``campaign.json`` holds: the campaign and its base scenario (overrides applied)."""
+    from auvtrack.analysis.report import vehicle_record
+    from auvtrack.scenarios.config import scenario_from_dict
+
     base, label = base_scenario_dict(spec)
     doc = {"format": 1, "campaign": spec.model_dump(mode="json"), "base_scenario": base,
-           "scenario_label": label}
+           "scenario_label": label,
+           # issue 13: the base scenario's vehicle, its file and provenance
+           "vehicle": vehicle_record(scenario_from_dict(base, label))}
     return json.loads(json.dumps(doc))  # normalised, as it reads back
 
 

@@ -259,7 +259,10 @@ class ControllerConfig(_Section):
     @field_validator("name")
     @classmethod
     def _name_ok(cls, v: str) -> str:
-        return check_controller_name(v)
+        from auvtrack.control.user import resolve_controller_spec
+
+        # a file still relative here came from --set: relative to the working directory
+        return check_controller_name(resolve_controller_spec(v, Path.cwd()))
 
 
 class FaultConfig(_Section):
