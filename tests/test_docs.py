@@ -53,7 +53,8 @@ def test_page_code_examples_run(page, tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("name", ["auvtrack.vehicles.vehicle_file", "auvtrack.vehicles.hull",
-                                  "auvtrack.control.user", "auvtrack.simulation.user_controller"])
+                                  "auvtrack.vehicles.remus100", "auvtrack.control.user",
+                                  "auvtrack.simulation.user_controller"])
 def test_issue13_docstring_examples_run(name):
     result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0

@@ -162,9 +162,10 @@ def test_modified_vehicle_steady_turns_match_an_independent_fsolve(tmp_path, rud
     u, v, r = res["u"][-1], res["v"][-1], res["r"][-1]
     assert abs(res["r"][-1] - res["r"][-200]) < 1e-4 * abs(r)  # settled
     u_s, v_s, r_s = _steady_turn_fsolve(tomllib.loads(path.read_text()), shaft, delta)
-    assert u == pytest.approx(u_s, rel=0.03)
-    assert r == pytest.approx(r_s, rel=0.03)
-    assert v == pytest.approx(v_s, rel=0.03, abs=1e-3)
+    # the issue asks for 3 %; a settled run agrees far closer (1e-7 measured)
+    assert u == pytest.approx(u_s, rel=1e-3)
+    assert r == pytest.approx(r_s, rel=1e-3)
+    assert v == pytest.approx(v_s, rel=1e-3)
     # and the change matters: the stock vehicle turns differently
     stock = simulate(Plant(Remus100Params()), OpenLoop(lambda t: (shaft, delta)), x0, 90.0)
     assert abs(stock["r"][-1] - r) > 0.05 * abs(r)

@@ -41,7 +41,14 @@ def save_lssvm(path: Path, outcome) -> Path:
 
 
 def vehicle_record(scenario) -> dict[str, Any]:
-    """The flown vehicle's name, file and provenance, for every metrics.json (issue 13)."""
+    """The flown vehicle's name, file and provenance, for every metrics.json (issue 13).
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> vehicle_record(load_scenario("paper"))["provenance"]["source"][:11]
+    'T. Prestero'
+    """
     from auvtrack.simulation.scenario import vehicle_of
 
     p = vehicle_of(scenario)
@@ -49,7 +56,13 @@ def vehicle_record(scenario) -> dict[str, Any]:
 
 
 def file_label(name: str) -> str:
-    """A controller name usable in a file name (a user controller's spec holds '/' and ':')."""
+    """A controller name usable in a file name (a user controller's spec holds '/' and ':').
+
+    Examples
+    --------
+    >>> file_label("/home/me/smc.py:Sliding")
+    'smc.py_Sliding'
+    """
     import re
 
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name.rsplit("/", 1)[-1])

@@ -71,7 +71,15 @@ def resolve_controller_spec(name: str, base: Path | str) -> str:
 
 
 def check_user_spec(name: str) -> None:
-    """Cheap checks of a user spec (well formed; the file exists): ValueError otherwise."""
+    """Cheap checks of a user spec (well formed; the file exists): ValueError otherwise.
+
+    Examples
+    --------
+    >>> check_user_spec("/no/such/file.py:C")
+    Traceback (most recent call last):
+    ...
+    ValueError: controller '/no/such/file.py:C': no file '/no/such/file.py'
+    """
     target, _, is_file = split_spec(name)
     if is_file and not Path(target).is_file():
         raise ValueError(f"controller {name!r}: no file {target!r}")

@@ -224,7 +224,13 @@ class LoopConfig(_Section):
 
 def check_controller_name(name: str) -> str:
     """``name`` if it is one of ``CONTROLLER_NAMES`` or a user controller
-    (``package.module:ClassName``, ``path/to/file.py:ClassName``); ValueError otherwise."""
+    (``package.module:ClassName``, ``path/to/file.py:ClassName``); ValueError otherwise.
+
+    Examples
+    --------
+    >>> check_controller_name("pid"), check_controller_name("my_pkg.ctrl:Mine")
+    ('pid', 'my_pkg.ctrl:Mine')
+    """
     from auvtrack.control.user import check_user_spec, is_user_spec
 
     if not isinstance(name, str):
@@ -388,7 +394,13 @@ def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:
 
 def resolve_relative_files(data: dict[str, Any], base: Path) -> dict[str, Any]:
     """``vehicle.file`` and a ``controller.name`` naming a ``.py`` file, made absolute against
-    ``base`` (the scenario file's folder) where they are relative (issue 13)."""
+    ``base`` (the scenario file's folder) where they are relative (issue 13).
+
+    Examples
+    --------
+    >>> resolve_relative_files({"vehicle": {"file": "auv.toml"}}, Path("/data"))["vehicle"]
+    {'file': '/data/auv.toml'}
+    """
     from auvtrack.control.user import resolve_controller_spec
 
     out = dict(data)

@@ -105,7 +105,15 @@ class ControllerParts:
 
 
 def controller_parts(sc: Scenario, name: str = "") -> ControllerParts:
-    """The :class:`ControllerParts` of a scenario (what a user controller is built from)."""
+    """The :class:`ControllerParts` of a scenario (what a user controller is built from).
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> parts = controller_parts(load_scenario("paper"), "mine.py:Mine")
+    >>> parts.name, round(parts.nominal.rudder_limit, 4)  # the paper's +/-25 deg fins
+    ('mine.py:Mine', 0.4363)
+    """
     from auvtrack.simulation.scenario import _base_parts, trajectory_of
 
     nominal, guidance, gs, gp = _base_parts(sc)
@@ -151,7 +159,14 @@ class _Checked:
 
 
 def build_user_controller(sc: Scenario, name: str):
-    """Load the class ``name`` names and build it from the scenario's :class:`ControllerParts`."""
+    """Load the class ``name`` names and build it from the scenario's :class:`ControllerParts`.
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> build_user_controller(load_scenario("paper"), "auvtrack.simulation.loop:OpenLoop").name
+    'auvtrack.simulation.loop:OpenLoop'
+    """
     cls = load_controller_class(name)
     try:
         inner = cls(controller_parts(sc, name))

@@ -188,7 +188,14 @@ def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
 
 
 def read_vehicle_file(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
-    """The checked fields of a shipped vehicle name or a vehicle file, and a label."""
+    """The checked fields of a shipped vehicle name or a vehicle file, and a label.
+
+    Examples
+    --------
+    >>> fields, label = read_vehicle_file("remus100")
+    >>> label, fields["n_uudr"]
+    ('remus100', -6.15)
+    """
     name_or_path = str(name_or_path)
     if name_or_path in shipped_vehicles():
         text = resources.files(_ROOT).joinpath(name_or_path + ".toml").read_text(encoding="utf-8")
@@ -247,5 +254,11 @@ def load_vehicle(name_or_path: str | Path, overrides: dict[str, float] | None = 
 
 
 def shipped_defaults(name: str = "remus100") -> dict[str, Any]:
-    """The fields of a shipped vehicle file (``Remus100Params``' defaults come from here)."""
+    """The fields of a shipped vehicle file (``Remus100Params``' defaults come from here).
+
+    Examples
+    --------
+    >>> shipped_defaults()["rudder_limit_deg"]
+    13.6
+    """
     return read_vehicle_file(name)[0]
