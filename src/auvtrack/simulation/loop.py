@@ -21,7 +21,19 @@ from auvtrack.vehicles.remus100 import INPUT_LABELS, INPUT_UNITS, STATE_LABELS, 
 
 
 class Controller(Protocol):
-    """What the loop needs of a controller: an explicit state and one update per sample."""
+    """What the loop needs of a controller: an explicit state and one update per sample.
+
+    ``y`` is the measurement (``auvtrack.simulation.sensors.MEASUREMENT_LABELS`` order), the
+    command is (shaft-speed command [rad/s], rudder-angle command [rad]), and the outputs are
+    logged under ``output_labels`` with ``output_units``. The loop owns the state: ``update``
+    returns the new one and must not mutate the controller. Your own controllers follow this
+    protocol and are built from ``auvtrack.simulation.user_controller.ControllerParts``.
+
+    Examples
+    --------
+    >>> isinstance(OpenLoop(lambda t: (0.0, 0.0)).output_labels, tuple)
+    True
+    """
 
     output_labels: tuple[str, ...]
     output_units: tuple[str, ...]
