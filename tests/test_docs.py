@@ -54,6 +54,7 @@ def test_page_code_examples_run(page, tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("name", ["auvtrack.vehicles.vehicle_file", "auvtrack.vehicles.hull",
                                   "auvtrack.vehicles.remus100", "auvtrack.control.user",
+                                  "auvtrack.simulation.loop",
                                   "auvtrack.simulation.user_controller"])
 def test_issue13_docstring_examples_run(name):
     result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)

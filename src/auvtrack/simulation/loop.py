@@ -115,7 +115,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     >>> import numpy as np
     >>> from auvtrack.vehicles import Remus100Params
     >>> res = simulate(Plant(Remus100Params()), OpenLoop(lambda t: (150.0, 0.0)), np.zeros(8), 1.0)
-    >>> res.time[-1]
+    >>> float(res.time[-1])
     1.0
     """
     n, sensors, std, bias, x = check_run_inputs(duration_s, controller_period_s, substeps, x0,
