@@ -391,7 +391,7 @@ def simulate_fast(plant: Plant, controller, x0: np.ndarray, duration_s: float,
     >>> plant = S.make_plant(sc, st["current"], st["waves"], 5.0)
     >>> res = simulate_fast(plant, S.make_controller(sc, "di-pd"), S.initial_state(sc), 5.0)
     >>> res.status, res.data.shape, res.engine
-    ('ok', (101, 51), 'compiled')
+    ('ok', (101, 55), 'compiled')
     """
     reason = unsupported_reason(plant, controller, hooks)
     if reason:

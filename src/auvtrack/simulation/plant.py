@@ -26,7 +26,7 @@ class Plant:
     >>> from auvtrack.vehicles import Remus100Params
     >>> p = Remus100Params()
     >>> plant = Plant(p, changed=p.changed(mass_factor=1.5), change_start_s=10.0)
-    >>> plant.vehicle_at(9.9) is p, plant.vehicle_at(10.0).izz / p.izz
+    >>> plant.vehicle_at(9.9) is p, round(plant.vehicle_at(10.0).izz / p.izz, 12)
     (True, 1.5)
     """
 

@@ -26,11 +26,18 @@ from auvtrack.control.reference_model import ChannelGains
 from auvtrack.environment import CurrentParams, WaveParams, realise_current, realise_waves
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.trajectory import Trajectory
-from auvtrack.scenarios.config import BOUNDS, CONTROLLER_NAMES, LSSVM_CONTROLLERS, Scenario
+from auvtrack.scenarios.config import (
+    BOUNDS,
+    CONTROLLER_NAMES,
+    LSSVM_CONTROLLERS,
+    Scenario,
+    check_controller_name,
+)
 from auvtrack.simulation.loop import simulate
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
+from auvtrack.simulation.user_controller import ControllerParts, build_user_controller
 from auvtrack.vehicles.remus100 import Remus100Params, get_vehicle
 
 if TYPE_CHECKING:  # the learning stack (scikit-learn, pandas: ~70 MB) loads only to train
@@ -46,10 +53,17 @@ def rngs(seed: int) -> dict[str, np.random.Generator]:
 
 
 def vehicle_of(sc: Scenario) -> Remus100Params:
+    """The scenario's vehicle: ``vehicle.file`` or ``vehicle.name``, with the scenario's
+    overrides (``fin_lift_scale``, ``rudder_limit_deg``, ...) applied."""
     from dataclasses import replace
 
+    from auvtrack.vehicles.remus100 import load_vehicle
+    from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS
+
     v = sc.vehicle
-    p = get_vehicle(v.name, v.fin_lift_scale, v.rudder_limit_deg)
+    if v.file is not None:
+        return load_vehicle(v.file, {k: getattr(v, k) for k in OVERRIDE_KEYS})
+    p = get_vehicle(v.name or "remus100", v.fin_lift_scale, v.rudder_limit_deg)
     return replace(p, rudder_rate_limit_deg_s=v.rudder_rate_limit_deg_s,
                    top_speed_m_s=v.top_speed_m_s)
 
@@ -180,6 +194,22 @@ def noise_floor(sc: Scenario, channel: str) -> float:
     return math.hypot(se, sed)
 
 
+def controller_parts(sc: Scenario, name: str = "") -> ControllerParts:
+    """The :class:`~auvtrack.simulation.user_controller.ControllerParts` of a scenario (what a
+    user controller is built from).
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> parts = controller_parts(load_scenario("paper"), "mine.py:Mine")
+    >>> parts.name, round(parts.nominal.rudder_limit, 4)  # the paper's +/-25 deg fins
+    ('mine.py:Mine', 0.4363)
+    """
+    nominal, guidance, gs, gp = _base_parts(sc)
+    return ControllerParts(name or sc.controller.name, trajectory_of(sc), nominal, guidance, gs,
+                           gp, sc.simulation.controller_period_s, dict(sc.controller.options), sc)
+
+
 def make_law(sc: Scenario, channel: str, gains: ChannelGains):
     """The channel's adaptation law, from ``controller.adaptation`` (``"auto"`` dead zones
     resolved by :func:`noise_floor`)."""
@@ -206,7 +236,11 @@ def _loop_of(sc: Scenario) -> LoopOptions:
 
 def make_controller(sc: Scenario, name: str, elements: dict | None = None):
     """One of ``CONTROLLER_NAMES`` for this scenario (LSSVM ones need ``elements``; for
-    ``lssvm-learned-frozen`` the elements whose ``weights0`` are the adapted weights)."""
+    ``lssvm-learned-frozen`` the elements whose ``weights0`` are the adapted weights), or a
+    user controller ``"module:Class"`` / ``"file.py:Class"``
+    (auvtrack.simulation.user_controller)."""
+    if ":" in name:  # issue 13
+        return build_user_controller(controller_parts(sc, name), name)
     if name not in CONTROLLER_NAMES:
         raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
     if name == "ideal-compensator":
@@ -443,8 +477,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         raise ValueError(f"seed must be >= 0, got {seed}")
     controllers = tuple(controllers or (sc.controller.name,))
     for name in controllers:
-        if name not in CONTROLLER_NAMES:
-            raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
+        check_controller_name(name)  # a built-in or a user controller (issue 13)
     sim = _engine(engine, progress)
     streams = rngs(seed)
     env = envelope_check(sc)

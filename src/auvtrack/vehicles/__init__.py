@@ -26,3 +26,9 @@ from auvtrack.vehicles.envelope import EnvelopeResult, envelope, steady_turn  # 
 
 # the manoeuvres (turning circle, zig-zag) run the closed loop: auvtrack.simulation.maneuvers
 __all__ += ["EnvelopeResult", "envelope", "steady_turn"]
+
+from auvtrack.vehicles.hull import MyringHull, TableHull  # noqa: E402
+from auvtrack.vehicles.remus100 import load_vehicle  # noqa: E402
+from auvtrack.vehicles.vehicle_file import VehicleFileError, shipped_vehicles  # noqa: E402
+
+__all__ += ["MyringHull", "TableHull", "VehicleFileError", "load_vehicle", "shipped_vehicles"]
