@@ -71,7 +71,10 @@ class DaskExecutor:
     name = "dask"
 
     def __init__(self, address: str | None = None, local_workers: int | None = None):
-        from distributed import Client, LocalCluster
+        from auvtrack._optional import require
+
+        distributed = require("distributed", "dask", "--executor dask")
+        Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
         if (address is None) == (local_workers is None):
             raise ValueError("--executor dask needs exactly one of --scheduler ADDRESS or "

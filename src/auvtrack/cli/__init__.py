@@ -13,9 +13,11 @@ import importlib
 import sys
 
 from auvtrack import __version__
+from auvtrack._optional import MissingExtraError
 
 SUBCOMMAND_MODULES = ("maneuver", "envelope", "run", "compare", "budget", "campaign", "replay",
                       "example")
+SUBCOMMAND_MODULES += ("scenarios", "reproduce", "report")  # issue 14
 
 
 class UserError(Exception):
@@ -52,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except (UserError, ValueError, FileNotFoundError, IsADirectoryError, NotADirectoryError,
-            PermissionError) as exc:
+            PermissionError, MissingExtraError) as exc:
         msg = " ".join(str(exc).split()) or type(exc).__name__
         print(f"error: {msg}", file=sys.stderr)
         return 2

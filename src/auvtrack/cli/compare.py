@@ -7,7 +7,7 @@ from auvtrack.cli.run import _out_dir, _progress, add_scenario_args
 
 def register(sub) -> None:
     p = sub.add_parser("compare", help="run every controller on the same seed and compare")
-    add_scenario_args(p)
+    add_scenario_args(p, out_suffix="-compare")
     p.set_defaults(func=main)
 
 

@@ -6,9 +6,14 @@ from pathlib import Path
 
 
 def register(sub) -> None:
-    p = sub.add_parser("example", help="fit the LSSVM regressor on the shipped example data")
-    p.add_argument("--out", type=Path, default=Path("auvtrack-out/lssvm-example"))
-    p.add_argument("--seed", type=int, default=0)
+    p = sub.add_parser("example", help="fit the LSSVM regressor on the shipped example data",
+                       description="Fit an RBF LSSVM regressor (tuned by leave-one-out on 75 % "
+                       "of the samples) to the shipped Munk sound-speed profile, print its test "
+                       "error on the other 25 % and draw the fit (lssvm_munk_fit.png).")
+    p.add_argument("--out", type=Path, default=Path("auvtrack-out/lssvm-example"),
+                   help="folder for the figure (default auvtrack-out/lssvm-example)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the train/test split (default 0)")
     p.set_defaults(func=main)
 
 

@@ -6,11 +6,13 @@ import sys
 from pathlib import Path
 
 
-def add_scenario_args(p) -> None:
-    p.add_argument("scenario", help="a shipped scenario name (paper, remus100-stock) or a TOML "
-                   "file")
+def add_scenario_args(p, out_suffix: str = "") -> None:
+    from auvtrack.cli.scenarios import scenario_names
+
+    p.add_argument("scenario", help="a shipped scenario name (" + ", ".join(scenario_names())
+                   + "; see `auvtrack scenarios`) or a TOML file")
     p.add_argument("--out", type=Path, default=None, help="output folder (default "
-                   "auvtrack-out/SCENARIO)")
+                   f"auvtrack-out/SCENARIO{out_suffix})")
     p.add_argument("--seed", type=int, default=None, help="run seed (default: the scenario's)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario field by its dotted path, e.g. "

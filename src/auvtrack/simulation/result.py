@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -81,7 +80,9 @@ class SimulationResult:
         meta = {"labels": list(self.labels), "units": list(self.units), "config": self.config,
                 "seed": self.seed, "status": self.status, "message": self.message}
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        from auvtrack.simulation.io import mkstemp_for
+
+        fd, tmp = mkstemp_for(path, prefix=path.name)
         try:
             with os.fdopen(fd, "wb") as fh:
                 np.savez(fh, time=self.time, data=self.data,
