@@ -1,0 +1,296 @@
+"""``auvtrack/Tracking-v0``: track a scenario's trajectory with direct actuator commands.
+
+An episode is one run of a scenario (its trajectory, current, waves, sensors, actuator limits
+and faults; the length of ``auvtrack run``'s closed loop), stepped at the scenario's controller
+period. The agent takes the place of the controller: every step it sets the shaft-speed and
+rudder commands, which are held for one period while the compiled plant of the fast path
+(:func:`auvtrack.simulation.fast_kernels.derivative`, the same RK4 substeps as
+:func:`auvtrack.simulation.fast_kernels.closed_loop`) integrates the REMUS 100 in the current
+and the waves. The actuators then follow the commands with their own lags, rate and angle
+limits, and the scenario's faults (rudder jam, thrust loss, sensor dropouts, noise bursts)
+act as in ``auvtrack run``.
+
+Action (``Box(-1, 1, (2,), float32)``)
+    ``a[0]``: shaft-speed command as a fraction of the maximum shaft speed (``a[0] = 1``:
+    ``vehicle.max_shaft_speed``, forward); ``a[1]``: rudder command as a fraction of the rudder
+    limit (positive turns to port, Prestero's sign). Values outside [-1, 1] are clipped.
+
+Observation (``Box(low, high, (12,), float32)``, bounds ±1e4 m on positions, ±pi on the
+heading error, ±50 on speeds and rates, ±10 on the actuator fractions, [0, 1] on the time;
+observations are clipped to them), from the *measurements* (sensor noise,
+biases and faults included) and the reference point of the trajectory at the step's time,
+in the body frame (x forward, y starboard):
+
+    ====  ===========================================================  ========
+    0     reference point relative to the vehicle, body x (ahead)      [m]
+    1     reference point relative to the vehicle, body y (starboard)  [m]
+    2     heading error: reference path heading minus heading, wrapped  [rad]
+    3-5   surge speed u, sway speed v, yaw rate r                        [m/s, m/s, rad/s]
+    6-7   reference velocity (ds/dt along the path) in body x, y         [m/s]
+    8     reference yaw rate                                             [rad/s]
+    9     shaft speed / maximum shaft speed                              [-]
+    10    rudder angle / rudder limit                                    [-]
+    11    time / episode duration                                        [-]
+    ====  ===========================================================  ========
+
+Reward
+    ``-position_weight * e**2 - actuator_penalty * (a[0]**2 + a[1]**2)`` per step, with ``e``
+    the *true* distance [m] from the vehicle to the reference point at the end of the step
+    (what the paper's figures 7-8 measure) and ``a`` the clipped action; defaults
+    ``position_weight=1``, ``actuator_penalty=0.01``.
+
+Episode end
+    ``truncated`` at the scenario's duration (trajectory + settle time); ``terminated`` when the
+    true position error exceeds ``simulation.divergence_bound_m`` or the state is not finite.
+
+Seeding
+    ``reset(seed=s)`` uses ``s`` as the run seed of the scenario (the same current, waves, sensor
+    noise and fault draws as ``auvtrack run SCENARIO --seed s``), so the same seed and actions
+    give the same episode bit for bit. ``reset()`` without a seed draws the run seed from the
+    environment's ``np_random``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from auvtrack.simulation import fast_kernels as K
+
+__all__ = ["TrackingEnv", "plant_steps"]
+
+
+@K._jit
+def plant_steps(x, cmd, t, h, substeps, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
+                coef_lateral, wbuf, wa, cbuf, tau, k1, k2, k3, k4, xs):
+    """``substeps`` RK4 steps of ``h`` from ``t`` of the compiled plant, ``x`` updated in place.
+
+    The inner loop of :func:`auvtrack.simulation.fast_kernels.closed_loop` (same stages, same
+    order of operations), with the command ``cmd`` held.
+    """
+    for i in range(substeps):
+        ti = t + i * h
+        hh = 0.5 * h
+        K.derivative(ti, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps, has_waves,
+                     wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
+                     coef_lateral, True, wbuf, wa, cbuf, tau, k1)
+        for q in range(8):
+            xs[q] = x[q] + hh * k1[q]
+        K.derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                     has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                     coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k2)
+        for q in range(8):
+            xs[q] = x[q] + hh * k2[q]
+        K.derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                     has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                     coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k3)
+        for q in range(8):
+            xs[q] = x[q] + h * k3[q]
+        K.derivative(ti + h, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
+                     has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
+                     coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k4)
+        h6 = h / 6.0
+        for q in range(8):
+            x[q] = x[q] + h6 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
+
+
+# observation bounds (far outside any run that has not diverged); observations are clipped to them
+_OBS_BOUND = np.array([1e4, 1e4, math.pi, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 10.0, 10.0, 1.0],
+                      dtype=np.float32)
+_OBS_LOW = np.array([1.0] * 11 + [0.0], dtype=np.float32)  # time runs from 0
+
+
+def _nonneg(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v >= 0.0):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return v
+
+
+class TrackingEnv(gymnasium.Env):
+    """Trajectory tracking of a scenario with (shaft, rudder) commands; see the module docstring.
+
+    Parameters
+    ----------
+    scenario : str
+        A shipped scenario name (``"paper"``, ...) or a scenario TOML file.
+    overrides : list of str, optional
+        ``dotted.key=value`` overrides, as ``auvtrack run --set``.
+    position_weight : float
+        Weight of the squared position error in the reward [1/m²] (default 1).
+    actuator_penalty : float
+        Weight of the squared (scaled) action in the reward (default 0.01).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> env = TrackingEnv("paper")
+    >>> obs, info = env.reset(seed=1)
+    >>> obs.shape, env.action_space.shape
+    ((12,), (2,))
+    >>> obs, reward, terminated, truncated, info = env.step(np.array([0.5, 0.0], np.float32))
+    >>> bool(reward <= 0.0), terminated, truncated
+    (True, False, False)
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: str = "paper", overrides: list[str] | None = None,
+                 position_weight: float = 1.0, actuator_penalty: float = 0.01,
+                 render_mode: str | None = None):
+        from auvtrack.scenarios.config import load_scenario
+        from auvtrack.simulation.scenario import duration_of, trajectory_of, vehicle_of
+
+        if render_mode is not None:
+            raise ValueError(f"render_mode must be None (no rendering), got {render_mode!r}")
+        self.render_mode = None
+        self.position_weight = _nonneg("position_weight", position_weight)
+        self.actuator_penalty = _nonneg("actuator_penalty", actuator_penalty)
+        self.scenario = load_scenario(scenario, list(overrides or []))
+        sim = self.scenario.simulation
+        self.period = float(sim.controller_period_s)
+        self.substeps = int(sim.substeps)
+        self.duration = duration_of(self.scenario)
+        self.n_steps = round(self.duration / self.period)
+        self.trajectory = trajectory_of(self.scenario)
+        p = vehicle_of(self.scenario)
+        self.max_shaft_speed = float(p.max_shaft_speed)
+        self.rudder_limit = float(p.rudder_limit)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.observation_space = spaces.Box(-_OBS_BOUND * _OBS_LOW, _OBS_BOUND, dtype=np.float32)
+        self._x: np.ndarray | None = None
+
+    # ----- the run's realisation ---------------------------------------------------------------
+    def _setup(self, run_seed: int) -> None:
+        from auvtrack.simulation import fast as F
+        from auvtrack.simulation.loop import check_run_inputs
+        from auvtrack.simulation.scenario import (
+            fault_hooks,
+            faults_of,
+            initial_state,
+            make_plant,
+            rngs,
+            sensors_of,
+        )
+
+        sc = self.scenario
+        streams = rngs(run_seed)
+        plant = make_plant(sc, streams["current"], streams["waves"], self.duration, faults_of(sc))
+        hooks = fault_hooks(sc, streams)
+        rng = np.random.default_rng(streams["sensors"].bit_generator.seed_seq)
+        n, _, std, bias, x = check_run_inputs(self.duration, self.period, self.substeps,
+                                              initial_state(sc), sensors_of(sc), rng)
+        self._noisy = bool(np.any(std > 0))
+        # the sensor noise rows in the order the loop draws them (one per sample)
+        self._noise = np.zeros((n + 1 if self._noisy else 1, 10))
+        if self._noisy:
+            for k in range(n + 1):
+                self._noise[k] = rng.standard_normal(10)
+        self._std, self._bias = std, bias
+        self._faults, self._fnoise = F._fault_arrays(hooks, n, self.period)
+        self._fstate = np.zeros((5, max(10, self._faults.shape[0])))
+        self._fptr = 0
+        self._vp = F._vehicle_vector(plant.vehicle)
+        (self._has_waves, self._wv, self._sx, self._sv, self._svx, self._uniform, self._dx,
+         self._cax, self._clat) = F._wave_arrays(plant)
+        (self._has_current, self._cur_speed, self._cur_dir, self._cur_dt,
+         self._steps) = F._current_arrays(plant)
+        self._wbuf = np.empty((9, max(self._wv.shape[1], 1)))
+        self._wa = np.zeros(3)
+        self._cbuf = np.empty(2)
+        self._tau = np.empty(3)
+        self._k = [np.empty(8) for _ in range(5)]
+        self._y = np.empty(10)
+        self._cmd = np.empty(2)
+        self._x = np.array(x, dtype=np.float64)
+        self._step = 0
+        self.run_seed = run_seed
+
+    def _measure(self) -> np.ndarray:
+        t = self._step * self.period
+        K.current_ned(t, self._cur_speed, self._cur_dir, self._cur_dt, self._has_current,
+                      self._steps, self._cbuf)
+        row = self._noise[self._step if self._noisy else 0]
+        K.measure(self._x, self._cbuf[0], self._cbuf[1], self._bias, self._std, self._noisy, row,
+                  self._y)
+        if self._faults.shape[0]:
+            self._fptr = K.measurement_faults(t, self._y, self._faults, self._fstate, self._fnoise,
+                                              self._fptr)
+        return self._y
+
+    def _observation(self, y: np.ndarray) -> np.ndarray:
+        t = self._step * self.period
+        d = self.trajectory.at(t)
+        psi = y[2]
+        c, s = math.cos(psi), math.sin(psi)
+        dn, de = d.north - y[0], d.east - y[1]
+        vn, ve = d.speed * math.cos(d.heading), d.speed * math.sin(d.heading)
+        err = (d.heading - psi + math.pi) % (2.0 * math.pi) - math.pi
+        return np.array([c * dn + s * de, -s * dn + c * de, err, y[3], y[4], y[5],
+                         c * vn + s * ve, -s * vn + c * ve, d.yaw_rate,
+                         y[8] / self.max_shaft_speed, y[9] / self.rudder_limit,
+                         t / self.duration], dtype=np.float32).clip(
+                             -_OBS_BOUND * _OBS_LOW, _OBS_BOUND)
+
+    def _position_error(self) -> float:
+        pn, pe = self.trajectory.position(self._step * self.period)
+        return math.hypot(self._x[0] - pn, self._x[1] - pe)
+
+    @property
+    def state(self) -> np.ndarray:
+        """The plant's true state (a copy): x_n, y_e, psi, u, v, r, shaft speed, rudder angle."""
+        if self._x is None:
+            raise RuntimeError("call reset() first")
+        return self._x.copy()
+
+    # ----- Gymnasium API -----------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is not None and int(seed) < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
+        run_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
+        self._setup(run_seed)
+        obs = self._observation(self._measure())
+        return obs, {"time_s": 0.0, "position_error_m": self._position_error(),
+                     "run_seed": run_seed}
+
+    def step(self, action):
+        if self._x is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+        t = self._step * self.period
+        self._cmd[0] = a[0] * self.max_shaft_speed
+        self._cmd[1] = a[1] * self.rudder_limit
+        if self._faults.shape[0]:
+            K.command_faults(t, self._cmd, self._faults)
+        k1, k2, k3, k4, xs = self._k
+        plant_steps(self._x, self._cmd, t, self.period / self.substeps, self.substeps, self._vp,
+                    self._cur_speed, self._cur_dir, self._cur_dt, self._has_current, self._steps,
+                    self._has_waves, self._wv, self._sx, self._sv, self._svx, self._uniform,
+                    self._dx, self._cax, self._clat, self._wbuf, self._wa, self._cbuf, self._tau,
+                    k1, k2, k3, k4, xs)
+        self._step += 1
+        finite = bool(np.all(np.isfinite(self._x)))
+        err = self._position_error() if finite else math.inf
+        status = "ok"
+        if not finite:
+            status = "nonfinite"
+            obs = np.zeros(12, dtype=np.float32)
+            reward = -1e6
+        else:
+            obs = self._observation(self._measure())
+            reward = -(self.position_weight * err * err
+                       + self.actuator_penalty * float(a[0] * a[0] + a[1] * a[1]))
+            bound = self.scenario.simulation.divergence_bound_m
+            if bound is not None and err > bound:
+                status = "diverged"
+        terminated = status != "ok"
+        truncated = (not terminated) and self._step >= self.n_steps
+        info = {"time_s": self._step * self.period, "position_error_m": err,
+                "run_seed": self.run_seed, "status": status}
+        return obs, float(reward), terminated, truncated, info
