@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.simulation.io import atomic_write_bytes, atomic_write_json
+from auvtrack.simulation.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 SUMMARY_KEYS = (
     ("max_abs_error_x_m", "max |e_x| over the lap [m]"),
@@ -40,6 +40,24 @@ def save_lssvm(path: Path, outcome) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
+def write_scenario_toml(path: Path, scenario) -> Path:
+    """The scenario as a TOML file that ``auvtrack run`` loads back (issue 14).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> sc = load_scenario("paper")
+    >>> p = write_scenario_toml(Path(tempfile.mkdtemp()) / "scenario.toml", sc)
+    >>> load_scenario(str(p)) == sc
+    True
+    """
+    from auvtrack.analysis.html_report import _toml
+
+    return atomic_write_text(path, "# written by auvtrack; run it with: auvtrack run THIS_FILE\n"
+                             + _toml(scenario.model_dump(mode="json")))
+
+
 def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
     from auvtrack.simulation.scenario import trajectory_of
 
@@ -47,6 +65,7 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     traj = trajectory_of(outcome.scenario)
+    written.append(write_scenario_toml(out / "scenario.toml", outcome.scenario))
     if len(outcome.results) == 1:
         (name, res), = outcome.results.items()
         m = dict(outcome.metrics[name])
