@@ -69,9 +69,13 @@ def test_claims_table_and_verdicts(reproduced):
     for c, row in zip(doc["claims"], rows, strict=True):
         assert c["paper"] in row
         strict = sum(v <= bounds[c["id"]] for v in measured[c["id"]])
-        about = sum(v <= 1.1 * bounds[c["id"]] for v in measured[c["id"]])
+        if c["id"] in ("speed_distance", "heading_360"):  # the paper says "about"
+            about = sum(v <= 1.1 * bounds[c["id"]] for v in measured[c["id"]])
+            assert row.rstrip().endswith(f"| {strict} of 2 seeds | {about} of 2 seeds |")
+        else:
+            about = None
+            assert row.rstrip().endswith(f"| {strict} of 2 seeds | — (no \"about\" in the claim) |")
         assert (c["holds_on"], c["holds_on_about"]) == (strict, about)
-        assert row.rstrip().endswith(f"| {strict} of 2 seeds | {about} of 2 seeds |")
         for r in c["readings"]:
             assert r in page
     a = doc["summary"]["as configured"]["adaptive-lssvm"]

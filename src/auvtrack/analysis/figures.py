@@ -114,6 +114,7 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(True)
         paths.append(_save(fig, out / name))
+    paths.append(track_error_figure(res, traj, out / "track_errors.png", sub))
 
     fig, ax = plt.subplots(figsize=(5.6, 5.6))
     full = np.linspace(0, traj.duration, 400)
@@ -129,18 +130,21 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
     ax.grid(True)
     paths.append(_save(fig, out / "fig9_path.png"))
 
-    fig, axs = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
+    fig, axs = plt.subplots(2, 1, figsize=(8.0, 5.2), sharex=True)
     axs[0].plot(t, np.degrees(res["rudder_angle_cmd"]), "c-", lw=0.8, label="command")
     axs[0].plot(t, np.degrees(res["rudder_angle"]), "r-", label="actual")
     axs[0].set_ylabel("rudder angle [deg]")
-    axs[0].legend(fontsize=8)
+    rudder_lim, shaft_lim = actuator_limits(res)
+    _limit_lines(axs[0], rudder_lim, f"limit ±{rudder_lim:g} deg" if rudder_lim else "")
+    axs[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axs[0].grid(True)
     rpm = 60.0 / (2 * math.pi)
     axs[1].plot(t, res["shaft_speed_cmd"] * rpm, "c-", lw=0.8, label="command")
     axs[1].plot(t, res["shaft_speed"] * rpm, "r-", label="actual")
+    _limit_lines(axs[1], shaft_lim, f"limit ±{shaft_lim:.0f} rpm" if shaft_lim else "")
     axs[1].set_ylabel("propeller shaft speed [rpm]")
     axs[1].set_xlabel("time [s]")
-    axs[1].legend(fontsize=8)
+    axs[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axs[1].grid(True)
     axs[0].set_title("Actuators" + sub)
     paths.append(_save(fig, out / "actuators.png"))
@@ -192,17 +196,108 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
     return paths
 
 
-def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out: Path
-                    ) -> list[Path]:
-    """Overlay figures of several controllers on the same seed."""
+def actuator_limits(res: SimulationResult) -> tuple[float | None, float | None]:
+    """(rudder limit [deg], maximum shaft speed [rpm]) of the vehicle a run flew, read from the
+    scenario in its configuration; ``(None, None)`` for a run without one.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> actuator_limits(SimulationResult(np.arange(2.0), np.zeros((2, 1)), ("a",), ("-",)))
+    (None, None)
+    """
+    sc = (res.config or {}).get("scenario")
+    if not sc:
+        return None, None
+    from auvtrack.scenarios.config import scenario_from_dict
+    from auvtrack.simulation.scenario import vehicle_of
+
+    p = vehicle_of(scenario_from_dict(sc))
+    return float(math.degrees(p.rudder_limit)), float(p.max_shaft_speed * 60.0 / (2 * math.pi))
+
+
+def _limit_lines(ax, lim: float | None, label: str) -> None:
+    if lim:
+        ax.axhline(lim, color="k", ls="--", lw=0.9, label=label)
+        ax.axhline(-lim, color="k", ls="--", lw=0.9)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(min(lo, -1.12 * lim), max(hi, 1.12 * lim))
+
+
+def track_errors(res: SimulationResult, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Along-track and cross-track errors [m] of the true position from the reference point.
+
+    Along: the vehicle's offset along the path tangent (> 0: ahead of the reference); cross:
+    across it (> 0: to starboard of the path direction).
+
+    Examples
+    --------
+    >>> from auvtrack.guidance.trajectory import Trajectory
+    >>> traj = Trajectory.circle(4.8, (0.0, 4.8), 1.4, 0.2, -90.0, True, 1)
+    >>> r = SimulationResult(np.array([0.0]), np.array([[0.0, 0.5]]), ("x_n", "y_e"), ("m", "m"))
+    >>> [round(float(e[0]), 6) + 0.0 for e in track_errors(r, traj)]  # heading north at (0, 0)
+    [0.0, 0.5]
+    """
+    samples = [traj.at(float(tk)) for tk in res.time]
+    h = np.array([d.heading for d in samples])
+    dn = res["x_n"] - np.array([d.north for d in samples])
+    de = res["y_e"] - np.array([d.east for d in samples])
+    return dn * np.cos(h) + de * np.sin(h), -dn * np.sin(h) + de * np.cos(h)
+
+
+def track_error_figure(res: SimulationResult, traj: Trajectory, path: Path, sub: str = "",
+                       ) -> Path:
+    """``track_errors.png``: along-track and cross-track errors against time."""
+    t = res.time
+    along, cross = track_errors(res, traj)
+    fig, axs = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
+    for ax, e, lab in ((axs[0], along, "along-track error [m]\n(> 0: ahead)"),
+                       (axs[1], cross, "cross-track error [m]\n(> 0: starboard)")):
+        ax.axvspan(traj.profile.accel_time, traj.profile.accel_time + traj.profile.cruise_time,
+                   color="0.92", label="cruise phase")
+        ax.plot(t, e, "r-", lw=1)
+        ax.axhline(1.0, color="k", ls=":", lw=0.8)
+        ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="±1 m")
+        ax.set_ylabel(lab)
+        ax.grid(True)
+    axs[0].legend(loc="upper right", fontsize=8)
+    axs[1].set_xlabel("time [s]")
+    axs[0].set_title("Along- and cross-track errors" + sub)
+    return _save(fig, Path(path))
+
+
+#: Error metrics of the compare bar charts: (metrics key, label).
+COMPARE_METRICS = (("max_abs_error_x_m", "max |e_x| over the lap [m]"),
+                   ("max_abs_error_y_m", "max |e_y| over the lap [m]"),
+                   ("max_position_error_m", "max position error [m]"),
+                   ("rms_position_error_cruise_m", "cruise RMS position error [m]"))
+
+
+def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out: Path,
+                    metrics: dict[str, dict] | None = None) -> list[Path]:
+    """Figures of several controllers on the same seed.
+
+    ``compare_metrics.png`` ranks the controllers (one bar chart per error metric, best at the
+    top); ``compare_errors.png`` and ``compare_actuators.png`` give each controller its own
+    panel (shared axes), so near-identical runs are not drawn over each other;
+    ``compare_path.png`` overlays the paths. ``metrics`` (``ScenarioOutcome.metrics``) is
+    computed from the results if not given.
+    """
+    from auvtrack.analysis.metrics import compute_metrics
+
     out = Path(out)
+    names = list(results)
+    colors = {n: f"C{i}" for i, n in enumerate(names)}
+    if metrics is None:
+        metrics = {n: compute_metrics(r, traj) for n, r in results.items()}
     paths = []
+
     fig, ax = plt.subplots(figsize=(6, 6))
     full = np.linspace(0, traj.duration, 400)
     pn, pe = desired_positions(traj, full)
     ax.plot(pe, pn, "k-", lw=2, label="ideal path")
     for name, res in results.items():
-        ax.plot(res["y_e"], res["x_n"], lw=1, label=name)
+        ax.plot(res["y_e"], res["x_n"], lw=1, color=colors[name], label=name)
     ax.set_xlabel("y, east [m]")
     ax.set_ylabel("x, north [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -210,19 +305,63 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
     ax.legend(fontsize=8)
     ax.set_title("Paths of all controllers (same seed)")
     paths.append(_save(fig, out / "compare_path.png"))
-    fig, axs = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True)
-    for name, res in results.items():
-        xd, yd = desired_positions(traj, res.time)
-        axs[0].plot(res.time, np.hypot(res["x_n"] - xd, res["y_e"] - yd), lw=1, label=name)
-        axs[1].plot(res.time, np.degrees(res["rudder_angle"]), lw=0.8, label=name)
-        axs[2].plot(res.time, res["shaft_speed"] * 60 / (2 * math.pi), lw=0.8, label=name)
-    axs[0].set_ylabel("position error [m]")
-    axs[0].legend(fontsize=8)
-    axs[1].set_ylabel("rudder [deg]")
-    axs[2].set_ylabel("shaft speed [rpm]")
-    axs[2].set_xlabel("time [s]")
-    for ax in axs:
+
+    fig, axs = plt.subplots(2, 2, figsize=(9, 6))
+    for ax, (key, label) in zip(axs.flat, COMPARE_METRICS, strict=True):
+        vals = {n: float(metrics[n].get(key, float("nan"))) for n in names}
+        order = sorted(names, key=lambda n: (not math.isfinite(vals[n]), vals[n]))
+        y = np.arange(len(order))[::-1]  # the best at the top
+        v = [vals[n] for n in order]
+        ax.barh(y, np.nan_to_num(v), color=[colors[n] for n in order])
+        ax.set_yticks(y, order, fontsize=8)
+        for yi, vi in zip(y, v, strict=True):
+            ax.text(vi if math.isfinite(vi) else 0.0, yi, f" {vi:.3f}", va="center", fontsize=8)
+        ax.set_xlim(0, 1.25 * max([x for x in v if math.isfinite(x)], default=1.0))
+        ax.set_xlabel(label)
+        ax.grid(True, axis="x", alpha=0.4)
+    fig.suptitle("Controllers ranked by tracking error (same seed; best at the top)")
+    paths.append(_save(fig, out / "compare_metrics.png"))
+
+    n = len(names)
+    fig, axs = plt.subplots(n, 1, figsize=(7, 1.7 * n + 1.2), sharex=True, sharey=True,
+                            squeeze=False)
+    for ax, name in zip(axs[:, 0], names, strict=True):
+        res = results[name]
+        along, cross = track_errors(res, traj)
+        ax.plot(res.time, np.hypot(along, cross), "k-", lw=1, label="position error")
+        ax.plot(res.time, along, color="C0", lw=0.8, label="along-track")
+        ax.plot(res.time, cross, color="C3", lw=0.8, label="cross-track")
+        ax.axhline(1.0, color="0.5", ls=":", lw=0.8)
+        ax.axhline(-1.0, color="0.5", ls=":", lw=0.8)
+        ax.set_ylabel("error [m]")
+        ax.set_title(f"{name}: max {metrics[name]['max_position_error_m']:.2f} m, cruise RMS "
+                     f"{metrics[name]['rms_position_error_cruise_m']:.3f} m", fontsize=9,
+                     loc="left")
         ax.grid(True)
-    axs[0].set_title("Tracking error and actuators of all controllers (same seed)")
+    axs[0, 0].legend(fontsize=7, ncol=3, loc="upper right")
+    axs[-1, 0].set_xlabel("time [s]")
+    fig.suptitle("Tracking errors, one panel per controller (same seed)")
     paths.append(_save(fig, out / "compare_errors.png"))
+
+    rudder_lim, shaft_lim = actuator_limits(next(iter(results.values())))
+    fig, axs = plt.subplots(n, 2, figsize=(10, 1.7 * n + 1.2), sharex=True, sharey="col",
+                            squeeze=False)
+    rpm = 60.0 / (2 * math.pi)
+    for k, name in enumerate(names):
+        res = results[name]
+        a, b = axs[k, 0], axs[k, 1]
+        a.plot(res.time, np.degrees(res["rudder_angle"]), color=colors[name], lw=0.8)
+        b.plot(res.time, res["shaft_speed"] * rpm, color=colors[name], lw=0.8)
+        _limit_lines(a, rudder_lim, "limit")
+        _limit_lines(b, shaft_lim, "limit")
+        a.set_ylabel(f"{name}\nrudder [deg]", fontsize=8)
+        b.set_ylabel("shaft [rpm]", fontsize=8)
+        a.grid(True)
+        b.grid(True)
+    for ax in axs[-1]:
+        ax.set_xlabel("time [s]")
+    axs[0, 0].set_title("rudder angle (dashed: limit)", fontsize=9)
+    axs[0, 1].set_title("propeller shaft speed (dashed: limit)", fontsize=9)
+    fig.suptitle("Actuators, one row per controller (same seed)")
+    paths.append(_save(fig, out / "compare_actuators.png"))
     return paths

@@ -91,7 +91,7 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
         if figures:
             from auvtrack.analysis.figures import compare_figures, run_figures
 
-            written += compare_figures(outcome.results, traj, out)
+            written += compare_figures(outcome.results, traj, out, outcome.metrics)
             if "adaptive-lssvm" in outcome.results:
                 written += run_figures(outcome.results["adaptive-lssvm"], traj,
                                        out / "adaptive-lssvm", outcome.training,

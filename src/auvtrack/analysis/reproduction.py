@@ -60,19 +60,20 @@ READINGS = {
 CLAIMS: tuple[dict[str, Any], ...] = (
     {"id": "max_error", "paper": "\"The errors do not exceed 1m\" (figures 7 and 8: tracking "
      "error in x and y)", "measure": "max |e_x| and max |e_y| over the lap, adaptive LSSVM",
-     "bound": 1.0, "readings": ("vehicle", "current", "waves", "depth", "model_errors",
+     "bound": 1.0, "about": False,
+     "readings": ("vehicle", "current", "waves", "depth", "model_errors",
                                 "reference", "law")},
     {"id": "speed_distance", "paper": "\"achieved a desired speed 1.4m/s about less than 5 "
      "meters\" (figure 3)", "measure": "distance flown until the speed is reached, adaptive "
-     "LSSVM", "bound": 5.0, "readings": ("vehicle", "current", "speed")},
+     "LSSVM", "bound": 5.0, "about": True, "readings": ("vehicle", "current", "speed")},
     {"id": "heading_360", "paper": "\"The yaw angle is to the 360 degree at about 25s\" "
      "(figure 6; \"in ideal the all round is about 21s\")", "measure": "time at which the "
-     "heading change reaches 360°, adaptive LSSVM", "bound": 25.0,
+     "heading change reaches 360°, adaptive LSSVM", "bound": 25.0, "about": True,
      "readings": ("vehicle", "current", "heading")},
     {"id": "robustness", "paper": "\"good tracking performance and a certain robustness "
      "against modelling errors\" (abstract, conclusions)", "measure": "max position error and "
      "cruise RMS error with the model errors beside the same seeds with a perfect nominal "
-     "model", "bound": 1.0, "readings": ("model_errors", "vehicle", "current", "waves",
+     "model", "bound": 1.0, "about": False, "readings": ("model_errors", "vehicle", "current", "waves",
                                           "law")},
 )
 
@@ -195,7 +196,8 @@ def measure_reproduction(seeds: tuple[int, ...], scenario: str = "paper", progre
         claims.append({**{k: v for k, v in c.items() if k != "readings"},
                        "readings": [READINGS[r] for r in c["readings"]],
                        "holds_on": int(sum(v <= c["bound"] for v in holds[c["id"]])),
-                       "holds_on_about": int(sum(v <= c["bound"] * tol for v in holds[c["id"]])),
+                       "holds_on_about": int(sum(v <= c["bound"] * tol for v in holds[c["id"]]))
+                       if c["about"] else None,
                        "of": len(seeds)})
     return {
         "format": 1, "scenario": scenario, "seeds": list(seeds), "engine": engine,
@@ -216,7 +218,9 @@ def _range(s: dict[str, float], fmt: str = ".2f", unit: str = "") -> str:
 
 
 def _holds(c: dict[str, Any]) -> str:
-    return f"{c['holds_on']} of {c['of']} seeds | {c['holds_on_about']} of {c['of']} seeds"
+    about = "— (no \"about\" in the claim)" if c["holds_on_about"] is None else \
+        f"{c['holds_on_about']} of {c['of']} seeds"
+    return f"{c['holds_on']} of {c['of']} seeds | {about}"
 
 
 def reproduction_markdown(doc: dict[str, Any], command: str) -> str:
@@ -258,7 +262,8 @@ def reproduction_markdown(doc: dict[str, Any], command: str) -> str:
     w("")
     w("## Claims")
     w("")
-    w("| paper's claim | measured | at most the paper's number on | within 10 % of it on |")
+    w("| paper's claim | measured | at most the paper's number on | \"about\": within 10 % "
+      "of it on |")
     w("|---|---|---|---|")
     c = claims["max_error"]
     w(f"| {c['paper']} | max \\|e_x\\| {_range(a['max_abs_error_x_m'], '.3f', 'm')}; "
@@ -279,7 +284,8 @@ def reproduction_markdown(doc: dict[str, Any], command: str) -> str:
     w("")
     w("A claim \"holds\" on a seed when the measured value is at most the paper's number "
       "(1 m, 5 m, 25 s; for robustness: the maximum position error with the model errors below "
-      "1 m); the last column reads the paper's \"about\" as within 10 % of its number.")
+      "1 m); for the claims the paper words with \"about\", the last column reads it as at "
+      "most 10 % above its number.")
     w("")
     w("## All measured values")
     w("")

@@ -44,7 +44,8 @@ def _save(fig, path: Path) -> Path:
 
 
 def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
-    """Write ``ecdf.png``, ``error_vs_<parameter>.png`` and ``worst_runs.png`` into ``out``."""
+    """Write ``ecdf.png``, ``error_vs_<parameter>.png``, ``per_run.png`` and ``worst_runs.png``
+    into ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -69,7 +70,8 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
         ax.set_ylabel("fraction of runs [-]")
         ax.set_ylim(0, 1.02)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8, loc="lower right")
     fig.suptitle(f"{spec.name}: ECDF of the tracking errors over {spec.runs} runs")
     fig.tight_layout()
     files.append(_save(fig, out / "ecdf.png"))
@@ -90,6 +92,8 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
         safe = key.replace(".", "_")
         files.append(_save(fig, out / f"error_vs_{safe}.png"))
         plt.close(fig)
+
+    files.append(per_run_figure(df, spec, out / "per_run.png"))
 
     n_show = 10
     fig, axes = plt.subplots(1, len(ctrls), figsize=(5 * len(ctrls), 0.45 * n_show + 2.2),
@@ -113,3 +117,61 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
     files.append(_save(fig, out / "worst_runs.png"))
     plt.close(fig)
     return files
+
+
+def per_run_figure(df, spec: CampaignSpec, path: Path) -> Path:
+    """``per_run.png``: every successful run as a dot per controller and error metric, the same
+    run joined across controllers (the paired comparison), and the mean as a bar.
+
+    Examples
+    --------
+    >>> import pandas as pd, tempfile
+    >>> from auvtrack.campaigns.spec import load_campaign
+    >>> rows = [{"run": k, "controller": c, "status": "ok", **{m: 0.1 * k + (c == "di-pd")
+    ...          for m in ERROR_METRICS}} for k in range(3) for c in ("di-pd", "adaptive-lssvm")]
+    >>> per_run_figure(pd.DataFrame(rows), load_campaign("paper-mc"),
+    ...                Path(tempfile.mkdtemp()) / "per_run.png").name
+    'per_run.png'
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = df[df["status"] == "ok"]
+    ctrls = spec.controllers
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    for ax, m in zip(axes.flat, ERROR_METRICS, strict=True):
+        wide = ok.pivot_table(index="run", columns="controller", values=m, aggfunc="first")
+        cols = [c for c in ctrls if c in wide.columns]
+        x = np.arange(len(cols), dtype=float)
+        pos = {}  # per controller: run -> x position of its dot
+        for i, c in enumerate(cols):
+            col = wide[c].dropna()
+            v = col.to_numpy(dtype=float)
+            # spread the dots by rank (deterministic) so that equal values stay visible
+            off = (np.argsort(np.argsort(v)) / max(len(v) - 1, 1) - 0.5) * 0.16
+            pos[c] = dict(zip(col.index, x[i] + off, strict=True))
+        if len(cols) > 1:  # one grey line per run present for every controller
+            for run, row in wide[cols].dropna().iterrows():
+                ax.plot([pos[c][run] for c in cols], row.to_numpy(dtype=float), color="0.75",
+                        lw=0.6, zorder=1)
+        for i, c in enumerate(cols):
+            v = wide[c].dropna().to_numpy(dtype=float)
+            if not len(v):
+                continue
+            ax.scatter(list(pos[c].values()), v, s=16, color=f"C{ctrls.index(c)}", zorder=2,
+                       label=f"{c} ({len(v)} ok)" if ax is axes.flat[0] else None)
+            ax.hlines(v.mean(), x[i] - 0.25, x[i] + 0.25, color="k", lw=2, zorder=3)
+        ax.set_xticks(x, cols, fontsize=8)
+        ax.set_xlim(-0.6, len(cols) - 0.4)
+        ax.set_ylabel(METRIC_LABELS[m])
+        ax.grid(True, axis="y", alpha=0.3)
+    axes.flat[0].plot([], [], color="k", lw=2, label="mean")
+    axes.flat[0].plot([], [], color="0.75", lw=0.6, label="same run")
+    fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=8)
+    fig.suptitle(f"{spec.name}: every successful run (grey lines join the same run)")
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    path = _save(fig, Path(path))
+    plt.close(fig)
+    return path

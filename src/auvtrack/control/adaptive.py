@@ -4,7 +4,7 @@ v_ad = W^T beta(x_bar), beta = [1, K(x_1, x_bar), ..., K(x_N, x_bar)], W = [b, a
 initialised from the offline LSSVM solution, the centres x_i the (scaled) training inputs.
 x_bar = [x, x', e, e', v_bar] with v_bar the saturated pseudo-control before v_ad is added.
 
-Sign convention (``shared/reference/adaptive-law.md``): e = x - x_m, E = [e, e'],
+Sign convention (``docs/theory.md``, sec. 5): e = x - x_m, E = [e, e'],
 E' = A E + B (v_ad + Delta); the offline target is -Delta; the paper's law in this convention is
 
     W' = -gamma * beta * (E^T P B)   if ||E|| > e_0,   W' = 0 otherwise        (eq. 23)

@@ -56,7 +56,7 @@ def lyapunov_p(gains: ChannelGains, q: np.ndarray | None = None) -> np.ndarray:
 
     SciPy's ``solve_continuous_lyapunov(a, q)`` solves a X + X a^H = q, so it is called with
     a = A^T and q = -Q. (The paper's closed form, eq. 12, is misprinted; see
-    ``shared/reference/adaptive-law.md``.)
+    ``docs/theory.md``, sec. 6.)
 
     Examples
     --------
@@ -72,7 +72,7 @@ def lyapunov_p(gains: ChannelGains, q: np.ndarray | None = None) -> np.ndarray:
 
 
 def lyapunov_p_closed_form(gains: ChannelGains) -> np.ndarray:
-    """The corrected closed form of P for Q = I (adaptive-law.md)."""
+    """The corrected closed form of P for Q = I (docs/theory.md, sec. 5)."""
     kp, kd = gains.k_p, gains.k_d
     return np.array([[kd / (2 * kp) + (kp + 1) / (2 * kd), 1 / (2 * kp)],
                      [1 / (2 * kp), (1 + 1 / kp) / (2 * kd)]])

@@ -1,4 +1,4 @@
-"""Robust variants of the adaptation law (``shared/reference/adaptive-law.md``, last section).
+"""Robust variants of the adaptation law (``docs/theory.md``, sec. 5, "Robust variants").
 
 All laws share the interface of :class:`auvtrack.control.adaptive.PaperLaw`::
 

@@ -4,7 +4,7 @@ The inversion error is estimated from measurements only: for each channel,
 Delta_k = (measured acceleration over [t_k, t_k+1]) - v_ach,k, where the acceleration is the
 forward difference of the measured rate (along-track ground speed, or gyro yaw rate) smoothed
 with a Savitzky-Golay filter, and v_ach is the pseudo-control the (modified) inversion delivered
-in the nominal model.  The target that cancels it is y = -Delta (adaptive-law.md).  500 samples
+in the nominal model.  The target that cancels it is y = -Delta (docs/theory.md, sec. 5).  500 samples
 are drawn evenly from the run, split at random (the run's generator) into 300 for training and
 200 for testing; (C, sigma) come from ``auvtrack.learning.tune`` (exact leave-one-out) on the
 standardised training inputs.

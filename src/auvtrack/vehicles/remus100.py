@@ -2,7 +2,7 @@
 
 The coefficients are those of T. Prestero, *Verification of a six-degree of freedom simulation
 model for the REMUS autonomous underwater vehicle*, MIT/WHOI S.M. thesis, 2001 (Tables 4.x and
-C.x; restated in ``shared/reference/remus100.md``).  The body frame is at the centre of buoyancy,
+C.x; restated in ``docs/theory.md``, sec. 2).  The body frame is at the centre of buoyancy,
 x forward, y to starboard; the earth frame is NED (x north, y east, heading clockwise from north).
 
 The model is written on the velocity relative to the water, nu_r = nu - nu_c (Fossen 2021,
