@@ -71,10 +71,8 @@ def test_compare_figures_written_and_readable(tmp_path):
     for p in paths:
         img = mpimg.imread(io.BytesIO(p.read_bytes()), format="png")
         assert img.shape[0] > 300 and img.shape[1] > 300
-    # one panel per controller: the errors figure grows with the number of controllers
-    tall = mpimg.imread(str(tmp_path / "compare_errors.png")).shape[0]
-    two = compare_figures(dict(list(results.items())[:2]), traj, tmp_path / "two", metrics)
-    assert mpimg.imread(str(two[2])).shape[0] < tall
+    # one panel per controller: (1.7 n + 1.2) in high at 110 dpi, n = 3
+    assert mpimg.imread(str(tmp_path / "compare_errors.png")).shape[0] == round(6.3 * 110)
 
 
 @pytest.mark.parametrize("name", ["auvtrack._optional", "auvtrack.simulation.io",
