@@ -3,9 +3,9 @@
     python examples/gym_policies.py                 # the paper scenario, seeds 1-3, full episodes
     python examples/gym_policies.py --max-steps 200 --episodes 1
 
-The PD policy steers toward the reference point (its bearing in the body frame, damped by the
-yaw rate) and sets the shaft speed from the reference speed plus a term on the along-track
-distance to the reference point. It is a baseline to beat, not a tuned controller.
+The PD policy steers toward a point just ahead of the reference point (its bearing in the body
+frame, damped by the yaw-rate error) and sets the shaft speed from the reference speed plus a
+term on the along-track distance. It is a baseline to beat, not a tuned controller.
 Needs the ``gym`` extra: ``pip install "auvtrack[gym]"``.
 """
 
@@ -19,12 +19,18 @@ import sys
 import numpy as np
 
 
-def pd_policy(obs: np.ndarray, cruise_fraction: float) -> np.ndarray:
-    """(shaft, rudder) in [-1, 1] from one observation of ``auvtrack/Tracking-v0``."""
-    ahead, starboard, _, u, _, r, u_ref = obs[0], obs[1], obs[2], obs[3], obs[4], obs[5], obs[6]
-    bearing = math.atan2(starboard, max(ahead, 0.5))  # > 0: the reference is to starboard
-    rudder = -(1.5 * bearing - 0.6 * r)  # a positive rudder turns to port
-    shaft = cruise_fraction * (u_ref + 0.8 * ahead) / 1.4 + 0.3 * (u_ref - u)
+def pd_policy(obs: np.ndarray, cruise_fraction: float, lead_s: float = 1.0) -> np.ndarray:
+    """(shaft, rudder) in [-1, 1] from one observation of ``auvtrack/Tracking-v0``.
+
+    Steers toward the reference point moved ``lead_s`` ahead along its velocity (its bearing in
+    the body frame, damped by the yaw-rate error); the shaft follows the reference speed plus a
+    term on the along-track distance. Gains set by hand on seeds 1-2, not optimised.
+    """
+    ahead, starboard, u, r = obs[0], obs[1], obs[3], obs[5]
+    u_ref, v_ref, r_ref = obs[6], obs[7], obs[8]
+    bearing = math.atan2(starboard + lead_s * v_ref, max(ahead + lead_s * u_ref, 0.5))
+    rudder = -(3.0 * bearing - 0.6 * (r - r_ref))  # a positive rudder turns to port
+    shaft = cruise_fraction * (u_ref + 2.0 * ahead) / 1.4 + 0.3 * (u_ref - u)
     return np.clip(np.array([shaft, rudder], dtype=np.float32), -1.0, 1.0)
 
 
