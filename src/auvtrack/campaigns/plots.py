@@ -66,6 +66,7 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
                 y = np.arange(1, len(v) + 1) / n_all  # failed runs keep the curve below 1
                 ax.step(np.r_[v[0], v], np.r_[0.0, y], where="post", color=colors[c],
                         label=f"{c} ({len(v)}/{n_all} ok)")
+                ax.plot(v, y, "o", ms=3, color=colors[c])  # one dot per run
         ax.set_xlabel(METRIC_LABELS[m])
         ax.set_ylabel("fraction of runs [-]")
         ax.set_ylim(0, 1.02)
