@@ -34,12 +34,12 @@ validation:
   omitted_files: warn
   absolute_links: warn
   unrecognized_links: warn
-# theory.md and reproduction.md (written on another branch) go into the nav at merge time,
-# under exactly those names: "Theory: theory.md", "Reproducing the paper: reproduction.md"
 nav:
   - Getting started: index.md
   - Paths and guidance: paths.md
   - Controllers: controllers.md
   - Vehicles: vehicles.md
   - LSSVM estimator: lssvm.md
+  - Theory: theory.md
+  - Reproducing the paper: reproduction.md
   - API reference: api.md

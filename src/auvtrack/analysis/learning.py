@@ -9,7 +9,6 @@ and whether the error falls lap after lap on a path that repeats.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,8 +17,7 @@ from auvtrack.analysis.metrics import desired_positions
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.result import SimulationResult
 
-__all__ = ["lap_of_samples", "per_lap_cruise_rms", "learning_metrics",
-           "learning_curve_figure"]
+__all__ = ["lap_of_samples", "per_lap_cruise_rms", "learning_metrics"]
 
 
 def n_laps(traj: Trajectory) -> int | None:
@@ -104,32 +102,3 @@ def learning_metrics(res: SimulationResult, traj: Trajectory, scenario=None) -> 
     dt = float(t[1] - t[0]) if t.shape[0] > 1 else 1.0
     m["rms_shaft_accel_rad_s2"] = _rms(np.diff(res["shaft_speed"]) / dt)
     return m
-
-
-def learning_curve_figure(metrics: dict[str, dict[str, Any]], out: Path, title: str = ""
-                          ) -> Path | None:
-    """``learning_curve.png``: per-lap cruise RMS of every controller; bounds (the ideal
-    compensator) drawn dashed as a floor. None if no controller has per-lap values."""
-    rows = {n: m.get("per_lap_cruise_rms_m") for n, m in metrics.items()}
-    rows = {n: v for n, v in rows.items() if v}
-    if not rows:
-        return None
-    import matplotlib.pyplot as plt
-
-    from auvtrack.analysis.figures import _save
-
-    fig, ax = plt.subplots(figsize=(7.2, 4.4))
-    for name, vals in rows.items():
-        laps = np.arange(1, len(vals) + 1)
-        y = np.array([np.nan if v is None else v for v in vals], dtype=float)
-        bound = bool(metrics[name].get("is_bound"))
-        ax.plot(laps, y, "k--" if bound else "o-", lw=1.2 if bound else 1.5, ms=4,
-                label=f"{name} (bound)" if bound else name)
-    ax.set_xlabel("lap")
-    ax.set_ylabel("cruise RMS position error [m]")
-    ax.set_xticks(np.arange(1, max(len(v) for v in rows.values()) + 1))
-    ax.set_ylim(bottom=0)
-    ax.grid(True)
-    ax.legend(fontsize=8, ncol=2)
-    ax.set_title("Learning curve: error per lap" + (f" — {title}" if title else ""), fontsize=10)
-    return _save(fig, Path(out) / "learning_curve.png")

@@ -3,37 +3,13 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
+
+from auvtrack.simulation.io import atomic_write_text  # noqa: F401  (re-exported)
 
 #: The error metrics that the summary and the figures report.
 ERROR_METRICS = ("max_abs_error_x_m", "max_abs_error_y_m", "rms_position_error_cruise_m",
                  "max_position_error_m")
-
-
-def atomic_write_text(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file and ``os.replace``.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     atomic_write_text(Path(d) / "a.txt", "hello").read_text()
-    'hello'
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def read_results(out: Path):

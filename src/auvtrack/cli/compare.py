@@ -7,7 +7,7 @@ from auvtrack.cli.run import _out_dir, _progress, add_scenario_args
 
 def register(sub) -> None:
     p = sub.add_parser("compare", help="run every controller on the same seed and compare")
-    add_scenario_args(p)
+    add_scenario_args(p, out_suffix="-compare")
     p.add_argument("--controllers", default=None, metavar="NAME[,NAME...]",
                    help="the controllers to compare (default: every built-in controller): "
                    "built-in names and your own, 'package.module:ClassName' or "

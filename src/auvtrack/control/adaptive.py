@@ -11,7 +11,7 @@ v_ad collapses to the bias b. cos psi and sin psi repeat every lap, and the othe
 rates and errors that stay bounded, so a stationary element keeps seeing the inputs it was
 trained on.
 
-Sign convention (``shared/reference/adaptive-law.md``): e = x - x_m, E = [e, e'],
+Sign convention (``docs/theory.md``, sec. 5): e = x - x_m, E = [e, e'],
 E' = A E + B (v_ad + Delta); the offline target is -Delta; the paper's law in this convention is
 
     W' = -gamma * beta * (E^T P B)   if ||E|| > e_0,   W' = 0 otherwise        (eq. 23)
