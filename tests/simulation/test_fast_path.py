@@ -385,3 +385,61 @@ def test_every_fault_kind_matches_reference(paper):
     # the bursts come from the hooks' generator: another seed gives other draws
     other = simulate_fast(*args, hooks=FaultHooks(faults, np.random.default_rng(12)))
     assert np.abs(other["meas_r"] - fast["meas_r"]).max() > 1e-3
+
+
+# ----- every path kind and guidance mode (issue 13) ----------------------------------------
+_PAPER_FINS = ["vehicle.fin_lift_scale=2.0", "vehicle.rudder_limit_deg=25.0"]
+_PATHS = {
+    "line": ['trajectory={kind="line", heading_deg=30.0, length_m=25.0}'],
+    "waypoints": ['trajectory={kind="waypoints", waypoints=[[0.0, 0.0], [6.0, 0.0], '
+                  '[10.0, 8.0], [4.0, 16.0]], fillet_radius_m=4.0}'],
+    "lawnmower": ['trajectory={kind="lawnmower", lanes=3, lane_length_m=6.0, '
+                  'lane_spacing_m=9.0, turn_radius_m=4.0, first_turn="port"}'],
+    "figure-eight": ['trajectory={kind="figure-eight", size_m=26.0, laps=2}'],
+    "csv-points": ['trajectory={kind="csv", file="POINTS"}'],
+    "csv-timed": ['trajectory={kind="csv", file="TIMED"}'],
+}
+
+
+def _path_scenario(kind, mode, tmp_path_factory):
+    d = tmp_path_factory.mktemp("paths")
+    pts = d / "points.csv"
+    pts.write_text("north,east\n0,0\n5,0.5\n10,3\n13,8\n14,14\n")
+    timed = d / "timed.csv"
+    timed.write_text("t,north,east\n0,0,0\n4,1.6,0\n8,6.4,0.3\n12,12,2\n16,16.5,5.5\n20,19,10\n")
+    over = [o.replace("POINTS", str(pts)).replace("TIMED", str(timed)) for o in _PATHS[kind]]
+    over += _PAPER_FINS + [f'controller.guidance.mode="{mode}"', 'controller.name="di-pd"']
+    return load_scenario("paper", over)
+
+
+@pytest.mark.parametrize("kind, mode, name", [
+    ("line", "tracking", "adaptive-lssvm"), ("waypoints", "tracking", "di-pd"),
+    ("lawnmower", "tracking", "pid"), ("figure-eight", "tracking", "di-pd"),
+    ("csv-points", "tracking", "pid"), ("csv-timed", "tracking", "adaptive-lssvm"),
+    ("waypoints", "los", "pid"), ("figure-eight", "ilos", "adaptive-lssvm"),
+    ("lawnmower", "ilos", "di-pd"), ("line", "los", "di-pd"),
+])
+def test_every_path_kind_and_mode_matches_reference(paper, tmp_path_factory, kind, mode, name):
+    """The compiled loop flies every path kind and guidance mode as the reference does (the
+    LSSVM elements are the paper's: the equivalence does not need them trained here)."""
+    _, _, elements, _ = paper
+    sc = _path_scenario(kind, mode, tmp_path_factory)
+    st = S.rngs(sc.seed)
+    duration = min(S.duration_of(sc), 22.0)
+    plant = S.make_plant(sc, st["current"], st["waves"], duration)
+    ctrl = S.make_controller(sc, name, elements)
+    assert unsupported_reason(plant, ctrl) == ""
+    ref, fast = _run_both(sc, plant, ctrl, duration)
+    assert ref.status == "ok", ref.message
+    assert_same(ref, fast)
+    if mode != "tracking":  # path following: no along-track error by construction
+        assert np.all(fast["e_along"] == 0.0)
+
+
+def test_circle_in_los_and_ilos_matches_reference(paper):
+    sc0, plant, elements, duration = paper
+    for mode in ("los", "ilos"):
+        sc = load_scenario("paper", [f'controller.guidance.mode="{mode}"'])
+        ctrl = S.make_controller(sc, "adaptive-lssvm", elements)
+        ref, fast = _run_both(sc, plant, ctrl, duration)
+        assert_same(ref, fast)

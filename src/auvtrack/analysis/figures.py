@@ -41,10 +41,20 @@ def _travelled(res: SimulationResult) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(res["x_n"]), np.diff(res["y_e"])))])
 
 
+def planned_path(traj: Trajectory, n: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """North and east [m] of the whole planned path (every lap), sampled by arc length."""
+    from auvtrack.guidance.paths import sample_path
+
+    total = traj.profile.length
+    _, pn, pe, _ = sample_path(traj.path, total, max(total / n, 1e-3))
+    return pn, pe
+
+
 def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=None,
-                title: str = "") -> list[Path]:
+                title: str = "", paper_bound: bool = False) -> list[Path]:
     """Write the figures of one run to ``out``
-    returns the paths."""
+    returns the paths. ``paper_bound`` draws the paper's +/-1 m bound on the error figures
+    (the ``paper`` scenario's claim; not a bound of any other path)."""
     out = Path(out)
     t = res.time
     xd, yd = desired_positions(traj, t)
@@ -104,8 +114,9 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
                                           ("fig8_error_y.png", res["y_e"] - yd, "y (east)"))):
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
         ax.plot(t, err, "r-")
-        ax.axhline(1.0, color="k", ls=":", lw=0.8)
-        ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
+        if paper_bound:
+            ax.axhline(1.0, color="k", ls=":", lw=0.8)
+            ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
         ax.axvspan(traj.profile.accel_time, traj.profile.accel_time + traj.profile.cruise_time,
                    color="0.92", label="cruise phase")
         ax.set_xlabel("time [s]")
@@ -116,15 +127,14 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
         paths.append(_save(fig, out / name))
 
     fig, ax = plt.subplots(figsize=(5.6, 5.6))
-    full = np.linspace(0, traj.duration, 400)
-    pn, pe = desired_positions(traj, full)
-    ax.plot(pe, pn, "b-", label="ideal path")
-    ax.plot(res["y_e"], res["x_n"], "r--", label="actual path")
+    pn, pe = planned_path(traj)
+    ax.plot(pe, pn, "b-", label="planned path")
+    ax.plot(res["y_e"], res["x_n"], "r--", label="flown path")
     ax.plot(res["y_e"][0], res["x_n"][0], "ko", label="start")
     ax.set_xlabel("y, east [m]")
     ax.set_ylabel("x, north [m]")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title("Fig. 9: ideal vs actual path" + sub)
+    ax.set_title("Fig. 9: planned vs flown path" + sub)
     ax.legend()
     ax.grid(True)
     paths.append(_save(fig, out / "fig9_path.png"))
@@ -198,9 +208,8 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
     out = Path(out)
     paths = []
     fig, ax = plt.subplots(figsize=(6, 6))
-    full = np.linspace(0, traj.duration, 400)
-    pn, pe = desired_positions(traj, full)
-    ax.plot(pe, pn, "k-", lw=2, label="ideal path")
+    pn, pe = planned_path(traj)
+    ax.plot(pe, pn, "k-", lw=2, label="planned path")
     for name, res in results.items():
         ax.plot(res["y_e"], res["x_n"], lw=1, label=name)
     ax.set_xlabel("y, east [m]")

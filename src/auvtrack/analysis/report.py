@@ -59,7 +59,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
         if figures:
             from auvtrack.analysis.figures import run_figures
 
-            written += run_figures(res, traj, out, outcome.training, title=name)
+            written += run_figures(res, traj, out, outcome.training, title=name,
+                                   paper_bound=outcome.scenario.name == "paper")
     else:
         m = {"seed": outcome.seed, "envelope": outcome.envelope,
              "vehicle_note": outcome.scenario.vehicle.note,
@@ -76,7 +77,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
             if "adaptive-lssvm" in outcome.results:
                 written += run_figures(outcome.results["adaptive-lssvm"], traj,
                                        out / "adaptive-lssvm", outcome.training,
-                                       title="adaptive-lssvm")
+                                       title="adaptive-lssvm",
+                                       paper_bound=outcome.scenario.name == "paper")
     return written
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 
 def _positive(name: str, value: float) -> None:
     if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) \
@@ -126,9 +128,11 @@ class CirclePath:
     def length(self) -> float:
         return 2.0 * math.pi * self.radius
 
-    @property
-    def curvature(self) -> float:
-        """Signed curvature [1/m]: positive for a starboard (clockwise) turn."""
+    closed = True
+
+    def curvature(self, s: float = 0.0) -> float:
+        """Signed curvature [1/m] (the same at every ``s``): positive for a starboard
+        (clockwise) turn."""
         return (1.0 if self.clockwise else -1.0) / self.radius
 
     def point(self, s: float) -> tuple[float, float, float]:
@@ -139,6 +143,87 @@ class CirclePath:
         east = self.centre[1] + self.radius * math.sin(phi)
         heading = phi + sign * 0.5 * math.pi
         return north, east, heading
+
+
+@dataclass(frozen=True, eq=False)
+class TimedProfile:
+    """Arc length as a function of time read from data (a path given with times): s(t), its
+    rate and acceleration sampled every ``dt`` [s] from t = 0 and interpolated linearly.
+
+    ``phase`` calls "cruise" the span from the first to the last time the speed is within 2 %
+    of its largest value (``accel_time`` and ``cruise_time`` delimit it).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 10.0, 11)
+    >>> p = TimedProfile.from_samples(t, 1.5 * t, np.full(11, 1.5), np.zeros(11))
+    >>> p.evaluate(4.5), p.duration, p.phase(5.0)
+    ((6.75, 1.5, 0.0), 10.0, 'cruise')
+    """
+
+    dt: float
+    table: np.ndarray  # (n, 3): s [m], ds/dt [m/s], d2s/dt2 [m/s^2] at t_j = j dt
+
+    @classmethod
+    def from_samples(cls, t, s, speed, accel) -> TimedProfile:
+        """From samples at equally spaced times ``t`` starting at 0."""
+        t = np.asarray(t, dtype=float)
+        dt = float(t[1] - t[0])
+        return cls(dt, np.ascontiguousarray(np.column_stack([s, speed, accel]), dtype=float))
+
+    @property
+    def length(self) -> float:
+        return float(self.table[-1, 0])
+
+    @property
+    def duration(self) -> float:
+        return self.dt * (self.table.shape[0] - 1)
+
+    @property
+    def peak_speed(self) -> float:
+        return float(np.max(self.table[:, 1]))
+
+    def _cruise_span(self) -> tuple[float, float]:
+        v = self.table[:, 1]
+        fast = np.flatnonzero(v >= 0.98 * self.peak_speed)
+        return float(fast[0] * self.dt), float(fast[-1] * self.dt)
+
+    @property
+    def accel_time(self) -> float:
+        return self._cruise_span()[0]
+
+    @property
+    def cruise_time(self) -> float:
+        a, b = self._cruise_span()
+        return b - a
+
+    def phase(self, t: float) -> str:
+        """``"accelerate"``, ``"cruise"``, ``"decelerate"`` or ``"rest"`` (see the class)."""
+        if t < 0 or t > self.duration:
+            return "rest"
+        a, b = self._cruise_span()
+        if t < a:
+            return "accelerate"
+        if t <= b:
+            return "cruise"
+        return "decelerate"
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        """Arc length s [m], speed [m/s] and acceleration [m/s^2] at time t [s]; at rest at
+        the ends outside the data's span."""
+        tab = self.table
+        n = tab.shape[0]
+        if t <= 0.0:
+            return float(tab[0, 0]), 0.0, 0.0
+        if t >= self.duration:
+            return float(tab[n - 1, 0]), 0.0, 0.0
+        x = t / self.dt
+        i = min(int(x), n - 2)
+        f = x - i
+        return (float(tab[i, 0] + f * (tab[i + 1, 0] - tab[i, 0])),
+                float(tab[i, 1] + f * (tab[i + 1, 1] - tab[i, 1])),
+                float(tab[i, 2] + f * (tab[i + 1, 2] - tab[i, 2])))
 
 
 @dataclass(frozen=True)
@@ -155,9 +240,13 @@ class TrajectorySample:
     yaw_accel: float  # [rad/s^2]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Trajectory:
     """A path flown with a speed profile: p_d(t).
+
+    ``path`` is a :class:`CirclePath` or any path of :mod:`auvtrack.guidance.paths`;
+    ``profile`` a :class:`TrapezoidalSpeedProfile` along ``laps`` x ``path.length`` (laps only
+    for closed paths) or a :class:`TimedProfile` read from data.
 
     Examples
     --------
@@ -166,8 +255,8 @@ class Trajectory:
     28.54
     """
 
-    path: CirclePath
-    profile: TrapezoidalSpeedProfile
+    path: object
+    profile: TrapezoidalSpeedProfile | TimedProfile
 
     @classmethod
     def circle(cls, radius: float, centre: tuple[float, float], cruise_speed: float, accel: float,
@@ -178,6 +267,55 @@ class Trajectory:
         path = CirclePath(radius, tuple(centre), start_angle_deg, clockwise)
         return cls(path, TrapezoidalSpeedProfile(laps * path.length, cruise_speed, accel))
 
+    @classmethod
+    def along(cls, path, cruise_speed: float, accel: float, laps: int = 1) -> Trajectory:
+        """``path`` flown from rest to rest with a trapezoidal profile; ``laps`` > 1 only for a
+        closed path.
+
+        Examples
+        --------
+        >>> from auvtrack.guidance.paths import LinePath
+        >>> traj = Trajectory.along(LinePath((0.0, 0.0), 0.0, 30.0), 1.4, 0.2)
+        >>> round(traj.duration, 3), traj.at(traj.duration).north
+        (28.429, 30.0)
+        """
+        if not isinstance(laps, int) or isinstance(laps, bool) or laps < 1:
+            raise ValueError(f"laps must be an integer >= 1, got {laps!r}")
+        if laps > 1 and not path.closed:
+            raise ValueError(f"laps={laps}: only a closed path can be flown more than once")
+        return cls(path, TrapezoidalSpeedProfile(laps * path.length, cruise_speed, accel))
+
+    @classmethod
+    def timed(cls, points, times, dt: float = 0.01) -> Trajectory:
+        """A path given as points (north, east) [m] at ``times`` [s], flown as given: the path
+        is the spline through the points (:class:`auvtrack.guidance.paths.PointsPath`), the
+        profile the points' arc lengths against their times, interpolated monotonically
+        (:class:`scipy.interpolate.PchipInterpolator`: no backing up between points) and
+        sampled every ``dt`` [s] (:class:`TimedProfile`), time shifted to start at 0.
+
+        Examples
+        --------
+        >>> traj = Trajectory.timed([(0.0, 0.0), (5.0, 0.0), (10.0, 0.0), (15.0, 0.0)],
+        ...                         [0.0, 5.0, 10.0, 15.0])
+        >>> [round(v, 9) + 0.0 for v in traj.profile.evaluate(7.5)]
+        [7.5, 1.0, 0.0]
+        """
+        from scipy.interpolate import PchipInterpolator
+
+        from auvtrack.guidance.paths import PointsPath
+
+        tt = np.asarray(times, dtype=float)
+        pts = np.asarray(points, dtype=float)
+        if tt.ndim != 1 or tt.shape[0] != pts.shape[0] or tt.shape[0] < 2 \
+                or not np.all(np.diff(tt) > 0):
+            raise ValueError("times must increase strictly, one per point")
+        path = PointsPath(tuple(map(tuple, pts)))
+        prof = PchipInterpolator(tt - tt[0], path.arc_length_of_points)
+        n = max(2, int(math.ceil((tt[-1] - tt[0]) / dt)) + 1)
+        grid = np.linspace(0.0, tt[-1] - tt[0], n)
+        s = np.minimum(prof(grid), path.length)
+        return cls(path, TimedProfile.from_samples(grid, s, prof(grid, 1), prof(grid, 2)))
+
     @property
     def duration(self) -> float:
         return self.profile.duration
@@ -185,7 +323,7 @@ class Trajectory:
     def at(self, t: float) -> TrajectorySample:
         s, ds, dds = self.profile.evaluate(t)
         n, e, h = self.path.point(s)
-        k = self.path.curvature
+        k = self.path.curvature(s)
         return TrajectorySample(n, e, h, s, ds, dds, k * ds, k * dds)
 
     def position(self, t: float) -> tuple[float, float]:

@@ -38,16 +38,104 @@ class VehicleConfig(_Section):
     note: str = ""
 
 
+PATH_KINDS = ("circle", "line", "waypoints", "lawnmower", "figure-eight", "csv")
+CLOSED_KINDS = ("circle", "figure-eight")
+# the keys of each path kind (beyond kind, cruise_speed_m_s, accel_m_s2, laps)
+_KIND_KEYS = {
+    "circle": ("radius_m", "centre_north_m", "centre_east_m", "start_angle_deg", "clockwise"),
+    "line": ("start_north_m", "start_east_m", "heading_deg", "length_m"),
+    "waypoints": ("waypoints", "fillet_radius_m"),
+    "lawnmower": ("start_north_m", "start_east_m", "heading_deg", "lanes", "lane_spacing_m",
+                  "lane_length_m", "turn_radius_m", "first_turn"),
+    "figure-eight": ("centre_north_m", "centre_east_m", "size_m", "heading_deg", "first_turn"),
+    "csv": ("file",),
+}
+_KIND_NEEDS = {"line": ("length_m",), "waypoints": ("waypoints", "fillet_radius_m"),
+               "lawnmower": ("lane_length_m", "lane_spacing_m", "turn_radius_m"),
+               "figure-eight": ("size_m",), "csv": ("file",)}
+_COMMON_KEYS = ("kind", "cruise_speed_m_s", "accel_m_s2", "laps")
+_KIND_DEFAULTS: dict[str, dict[str, Any]] = {
+    "circle": {"radius_m": 4.8, "centre_north_m": 0.0, "centre_east_m": 4.8,
+               "start_angle_deg": -90.0, "clockwise": True},
+    "line": {"start_north_m": 0.0, "start_east_m": 0.0, "heading_deg": 0.0},
+    "lawnmower": {"start_north_m": 0.0, "start_east_m": 0.0, "heading_deg": 0.0, "lanes": 4,
+                  "first_turn": "starboard"},
+    "figure-eight": {"centre_north_m": 0.0, "centre_east_m": 0.0, "heading_deg": 0.0,
+                     "first_turn": "starboard"},
+}
+
+
 class TrajectoryConfig(_Section):
-    kind: Literal["circle"] = "circle"
-    radius_m: float = Field(4.8, gt=0, le=1e4, allow_inf_nan=False)
-    centre_north_m: float = Field(0.0, allow_inf_nan=False)
-    centre_east_m: float = Field(4.8, allow_inf_nan=False)
-    start_angle_deg: float = Field(-90.0, allow_inf_nan=False)
-    clockwise: bool = True
+    """The path and its speed profile (``kind``: circle, line, waypoints, lawnmower,
+    figure-eight or csv; see :mod:`auvtrack.guidance.paths`). Each kind takes its own keys;
+    a key of another kind is an error. Lengths [m], angles [deg] clockwise from north."""
+
+    kind: Literal["circle", "line", "waypoints", "lawnmower", "figure-eight", "csv"] = "circle"
+    radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
+    centre_north_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
+    centre_east_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
+    start_angle_deg: float | None = Field(None, allow_inf_nan=False)
+    clockwise: bool | None = None
     cruise_speed_m_s: float = Field(1.4, gt=0, le=2.6, allow_inf_nan=False)
     accel_m_s2: float = Field(0.2, gt=0, le=5, allow_inf_nan=False)
     laps: int = Field(1, ge=1, le=1000)
+    # line, lawnmower: start point and heading of the (first) line
+    start_north_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
+    start_east_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
+    heading_deg: float | None = Field(None, ge=-360, le=360, allow_inf_nan=False)
+    length_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
+    # waypoints: [[north, east], ...] joined by fillets of fillet_radius_m
+    waypoints: tuple[tuple[float, float], ...] | None = Field(None, min_length=2,
+                                                                max_length=10000)
+    fillet_radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
+    # lawnmower
+    lanes: int | None = Field(None, ge=1, le=1000)
+    lane_spacing_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
+    lane_length_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
+    turn_radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
+    first_turn: Literal["starboard", "port"] | None = None
+    # figure-eight (lemniscate of Bernoulli): tip-to-tip size along the axis heading_deg
+    size_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
+    # csv: a file of t,north,east or north,east rows with a header line; a relative path is
+    # relative to the scenario file
+    file: str | None = Field(None, min_length=1, max_length=4096)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _kind_defaults(cls, data):
+        if isinstance(data, dict):
+            kind = data.get("kind", "circle")
+            defaults = _KIND_DEFAULTS.get(kind, {}) if isinstance(kind, str) else {}
+            data = {**{k: v for k, v in defaults.items() if data.get(k) is None},
+                    **{k: v for k, v in data.items() if v is not None or k not in defaults}}
+        return data
+
+    @field_validator("waypoints")
+    @classmethod
+    def _finite_points(cls, v):
+        if v is not None and not all(math.isfinite(c) for p in v for c in p):
+            raise ValueError("waypoints must be finite [north, east] pairs")
+        return v
+
+    @model_validator(mode="after")
+    def _keys_of_kind(self):
+        own = _KIND_KEYS[self.kind]
+        for key in type(self).model_fields:
+            if key not in own and key not in _COMMON_KEYS and getattr(self, key) is not None:
+                raise ValueError(f"trajectory.{key} does not apply to kind {self.kind!r} (its "
+                                 f"keys: {', '.join(own)})")
+        for key in _KIND_NEEDS.get(self.kind, ()):
+            if getattr(self, key) is None:
+                raise ValueError(f"trajectory kind {self.kind!r} needs trajectory.{key}")
+        if self.laps > 1 and self.kind not in CLOSED_KINDS:
+            raise ValueError(f"trajectory.laps={self.laps}: only closed paths "
+                             f"({', '.join(CLOSED_KINDS)}) take laps")
+        return self
+
+    @property
+    def closed(self) -> bool:
+        """Whether the path is closed (laps apply)."""
+        return self.kind in CLOSED_KINDS
 
 
 class _Directional(_Section):
@@ -132,6 +220,10 @@ class ModelErrorsConfig(_Section):
 
 
 class GuidanceConfig(_Section):
+    # "tracking": follow p_d(t) (time-constrained); "los" / "ilos": path following, the speed
+    # from the profile at the vehicle's own progress along the path, no time constraint
+    mode: Literal["tracking", "los", "ilos"] = "tracking"
+    ilos_kappa: float = Field(0.3, gt=0, le=100, allow_inf_nan=False)  # ILOS integral gain
     lookahead_m: float = Field(4.0, gt=0, le=1000, allow_inf_nan=False)
     max_crab_deg: float = Field(30.0, gt=0, lt=90, allow_inf_nan=False)
     fade_start_m_s: float = Field(0.3, gt=0, allow_inf_nan=False)
@@ -402,24 +494,23 @@ def _cross_checks(sc: Scenario) -> None:
         if f.kind == "rudder-jam" and abs(f.angle_deg) > sc.vehicle.rudder_limit_deg:
             raise ScenarioError(f"faults.{i}.angle_deg={f.angle_deg}: expected within the rudder "
                                 f"limit +/-{sc.vehicle.rudder_limit_deg:g} deg")
-    from auvtrack.guidance.trajectory import Trajectory  # issue 7: bound the run length
+    from auvtrack.scenarios.trajectory import build_trajectory  # issue 7: bound the run length
 
-    t = sc.trajectory
-    run_s = Trajectory.circle(t.radius_m, (t.centre_north_m, t.centre_east_m), t.cruise_speed_m_s,
-                              t.accel_m_s2, t.start_angle_deg, t.clockwise, t.laps).duration \
-        + sim.settle_s
+    try:
+        traj = build_trajectory(sc.trajectory)
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    if g.mode != "tracking" and traj.profile.__class__.__name__ == "TimedProfile":
+        raise ScenarioError(f"controller.guidance.mode={g.mode!r} needs a speed profile; the "
+                            f"path of {sc.trajectory.file!r} has times and is flown as given "
+                            "(mode 'tracking')")
+    run_s = traj.duration + sim.settle_s
     if not run_s / sim.controller_period_s <= MAX_CONTROLLER_SAMPLES:
         raise ScenarioError(f"the run would last {run_s:.4g} s = {run_s / sim.controller_period_s:.4g}"
                             f" controller samples (trajectory length / cruise_speed_m_s, laps, "
                             f"settle_s); expected at most {MAX_CONTROLLER_SAMPLES:g}")
     ls = sc.controller.lssvm
     if sc.controller.name in ("adaptive-lssvm", "di-pd-lssvm-frozen"):
-        from auvtrack.guidance.trajectory import Trajectory
-
-        t = sc.trajectory
-        traj = Trajectory.circle(t.radius_m, (t.centre_north_m, t.centre_east_m),
-                                 t.cruise_speed_m_s, t.accel_m_s2, t.start_angle_deg, t.clockwise,
-                                 t.laps)
         n_samples = int((traj.duration + sim.settle_s) / sim.controller_period_s)
         if ls.n_train + ls.n_test > n_samples:
             raise ScenarioError(f"controller.lssvm.n_train + n_test = {ls.n_train + ls.n_test} "
@@ -435,5 +526,14 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
     >>> sc.current.speed_m_s
     0.3
     """
-    data, label = read_scenario_dict(name_or_path)
+    data, label, path = read_named_toml(name_or_path, resources.files("auvtrack.scenarios"),
+                                        shipped_scenarios(), "scenario", ScenarioError)
+    traj = data.get("trajectory")
+    if isinstance(traj, dict) and isinstance(traj.get("file"), str):
+        # a data file named in the scenario is relative to the scenario file (a shipped
+        # scenario's to the package's scenarios folder); one given by --set, to the cwd
+        root = Path(path).parent if path is not None else Path(
+            str(resources.files("auvtrack.scenarios")))
+        f = Path(traj["file"]).expanduser()
+        traj["file"] = str(f if f.is_absolute() else root / f)
     return scenario_from_dict(apply_overrides(data, overrides), label)

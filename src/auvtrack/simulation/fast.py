@@ -42,7 +42,9 @@ from auvtrack.control.controllers import DIController, PIDController
 from auvtrack.control.robust_laws import RobustLaw
 from auvtrack.environment.current import CurrentRealisation
 from auvtrack.environment.waves import REMUS_AXIAL_ADDED_MASS_COEFFICIENT, WATER_DENSITY, WaveField
-from auvtrack.guidance.trajectory import Trajectory
+from auvtrack.guidance.outer_loop import GUIDANCE_MODES
+from auvtrack.guidance.paths import _TablePath
+from auvtrack.guidance.trajectory import CirclePath, TimedProfile, Trajectory, TrapezoidalSpeedProfile
 from auvtrack.simulation import fast_kernels as K
 from auvtrack.simulation.faults import FaultHooks, SteppedCurrent
 from auvtrack.simulation.loop import (
@@ -114,6 +116,11 @@ def unsupported_reason(plant, controller, hooks=None) -> str:
 def _trajectory_reason(traj) -> str:
     if type(traj) is not Trajectory:
         return f"trajectory {type(traj).__name__} is not supported"
+    path, prof = traj.path, traj.profile
+    if type(path) is not CirclePath and not isinstance(path, _TablePath):
+        return f"path {type(path).__name__} is not supported"
+    if type(prof) not in (TrapezoidalSpeedProfile, TimedProfile):
+        return f"speed profile {type(prof).__name__} is not supported"
     return ""
 
 
@@ -143,15 +150,33 @@ def _vehicle_vector(p) -> np.ndarray:
 
 
 def _trajectory_vector(traj: Trajectory) -> np.ndarray:
+    """The trajectory as the kernels' ``tp``: header slots, then a path table (any path but
+    the circle), then a timed profile's table."""
     pr, path = traj.profile, traj.path
-    t = np.empty(K.N_TRAJ)
-    t[K.T_A], t[K.T_D], t[K.T_VP] = pr.accel, pr._dec, pr.peak_speed
-    t[K.T_TA], t[K.T_TC], t[K.T_DUR] = pr.accel_time, pr.cruise_time, pr.duration
-    t[K.T_ACCD], t[K.T_LEN] = pr.accel_distance, pr.length
-    t[K.T_PHI0] = math.radians(path.start_angle_deg)
-    t[K.T_SIGN] = 1.0 if path.clockwise else -1.0
-    t[K.T_R], t[K.T_CN], t[K.T_CE] = path.radius, path.centre[0], path.centre[1]
-    t[K.T_K] = path.curvature
+    circle = type(path) is CirclePath
+    n_path = 0 if circle else path.table.shape[0]
+    timed = type(pr) is TimedProfile
+    n_prof = pr.table.shape[0] if timed else 0
+    t = np.zeros(K.N_TRAJ + 4 * n_path + 3 * n_prof)
+    if timed:
+        t[K.T_PMODE], t[K.T_PDT], t[K.T_PNROW] = 1.0, pr.dt, n_prof
+        t[K.T_POFF] = K.N_TRAJ + 4 * n_path
+        t[K.N_TRAJ + 4 * n_path:] = pr.table.ravel()
+        t[K.T_VP], t[K.T_TA], t[K.T_TC] = pr.peak_speed, pr.accel_time, pr.cruise_time
+        t[K.T_DUR], t[K.T_LEN] = pr.duration, pr.length
+    else:
+        t[K.T_A], t[K.T_D], t[K.T_VP] = pr.accel, pr._dec, pr.peak_speed
+        t[K.T_TA], t[K.T_TC], t[K.T_DUR] = pr.accel_time, pr.cruise_time, pr.duration
+        t[K.T_ACCD], t[K.T_LEN] = pr.accel_distance, pr.length
+    if circle:
+        t[K.T_PHI0] = math.radians(path.start_angle_deg)
+        t[K.T_SIGN] = 1.0 if path.clockwise else -1.0
+        t[K.T_R], t[K.T_CN], t[K.T_CE] = path.radius, path.centre[0], path.centre[1]
+        t[K.T_K] = path.curvature(0.0)
+    else:
+        t[K.T_KIND], t[K.T_PLEN], t[K.T_CLOSED] = 1.0, path.length, float(path.closed)
+        t[K.T_DH], t[K.T_DS], t[K.T_NROW] = path.lap_heading, path.ds, n_path
+        t[K.N_TRAJ:K.N_TRAJ + 4 * n_path] = path.table.ravel()
     return t
 
 
@@ -164,6 +189,8 @@ def _guidance_vector(g, period: float) -> np.ndarray:
     v[K.G_ADRIFT] = min(1.0, period / g.drift_filter_s)
     v[K.G_CURCOMP] = float(bool(g.current_compensation))
     v[K.G_DRIFTCOMP] = float(bool(g.drift_compensation))
+    v[K.G_MODE] = float(GUIDANCE_MODES.index(g.mode))
+    v[K.G_KAPPA] = g.ilos_kappa
     return v
 
 
@@ -246,6 +273,7 @@ def _controller_state(controller, cstate):
     gs = cstate.guidance
     cs[K.S_CN], cs[K.S_CE], cs[K.S_DRIFT] = gs.current_north, gs.current_east, gs.drift
     cs[K.S_INIT] = float(bool(gs.initialised))
+    cs[K.S_SPATH], cs[K.S_YINT] = gs.s_path, gs.y_int
     cs[K.S_PSI] = cstate.psi
     if type(controller) is PIDController:
         cs[K.S_INTPSI], cs[K.S_INTU] = cstate.int_psi, cstate.int_u

@@ -57,11 +57,17 @@ def _jit(fn):
  V_TRUDDER, V_RATE, N_VEHICLE) = range(28)
 
 # ----- trajectory slots (guidance/trajectory.py) --------------------------------------------------
+# header; a tabulated path (T_KIND 1) follows it: T_NROW rows of north, east, heading,
+# curvature at s_i = i T_DS; a timed profile (T_PMODE 1) then T_PNROW rows of s, ds/dt,
+# d2s/dt2 at t_j = j T_PDT from offset T_POFF (guidance/paths.py, TimedProfile)
 (T_A, T_D, T_VP, T_TA, T_TC, T_DUR, T_ACCD, T_LEN, T_PHI0, T_SIGN, T_R, T_CN, T_CE, T_K,
- N_TRAJ) = range(15)
+ T_KIND, T_PLEN, T_CLOSED, T_DH, T_DS, T_NROW, T_PMODE, T_PDT, T_PNROW, T_POFF,
+ N_TRAJ) = range(25)
 
 # ----- guidance slots (guidance/outer_loop.py) ----------------------------------------------------
-(G_LOOK, G_SMAX, G_FSTART, G_FSPEED, G_ACUR, G_ADRIFT, G_CURCOMP, G_DRIFTCOMP, N_GUID) = range(9)
+# G_MODE: 0 tracking, 1 LOS, 2 ILOS; G_KAPPA the ILOS gain
+(G_LOOK, G_SMAX, G_FSTART, G_FSPEED, G_ACUR, G_ADRIFT, G_CURCOMP, G_DRIFTCOMP, G_MODE, G_KAPPA,
+ N_GUID) = range(11)
 
 # ----- controller slots (control/*.py) ------------------------------------------------------------
 # per channel (offset 0 speed, C_CH heading): reference model, saturation, element, law
@@ -75,8 +81,9 @@ _C0 = 2 * C_CH
  C_PID_LIM, C_PID_ULIM, C_TC_MARGIN, C_TC_LEAD, C_VPEAK, N_CTRL) = range(_C0, _C0 + 27)
 
 # controller state slots: guidance estimator, reference models, unwrapped heading, PID integrals
+# path following: S_SPATH the projection's arc length, S_YINT the ILOS integral
 (S_CN, S_CE, S_DRIFT, S_INIT, S_XMS0, S_XMS1, S_XMP0, S_XMP1, S_PSI, S_INTPSI, S_INTU,
- N_CSTATE) = range(12)
+ S_SPATH, S_YINT, N_CSTATE) = range(14)
 
 N_DI_OUT = 31
 N_PID_OUT = 9
@@ -378,8 +385,25 @@ def derivative(t, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps, ha
 
 
 @_jit
-def trajectory_at(t, tp, out):
-    """Trajectory.at: north, east, heading, s, speed, accel, yaw_rate, yaw_accel."""
+def profile_at(t, tp, out):
+    """TrapezoidalSpeedProfile.evaluate or TimedProfile.evaluate: out[0:3] = s, ds/dt, d2s/dt2."""
+    if tp[T_PMODE] != 0.0:
+        o = int(tp[T_POFF])
+        n = int(tp[T_PNROW])
+        if t <= 0.0:
+            out[0], out[1], out[2] = tp[o], 0.0, 0.0
+            return
+        if t >= tp[T_PDT] * (n - 1):
+            out[0], out[1], out[2] = tp[o + 3 * (n - 1)], 0.0, 0.0
+            return
+        x = t / tp[T_PDT]
+        i = min(int(x), n - 2)
+        f = x - i
+        j = o + 3 * i
+        out[0] = tp[j] + f * (tp[j + 3] - tp[j])
+        out[1] = tp[j + 1] + f * (tp[j + 4] - tp[j + 1])
+        out[2] = tp[j + 2] + f * (tp[j + 5] - tp[j + 2])
+        return
     a, d, vp = tp[T_A], tp[T_D], tp[T_VP]
     ta, tc = tp[T_TA], tp[T_TC]
     if t <= 0:
@@ -395,16 +419,85 @@ def trajectory_at(t, tp, out):
         dds = -d
     else:
         s, ds, dds = tp[T_LEN], 0.0, 0.0
-    sign = tp[T_SIGN]
-    phi = tp[T_PHI0] + sign * s / tp[T_R]
-    out[0] = tp[T_CN] + tp[T_R] * math.cos(phi)
-    out[1] = tp[T_CE] + tp[T_R] * math.sin(phi)
-    out[2] = phi + sign * 0.5 * math.pi
+    out[0] = s
+    out[1] = ds
+    out[2] = dds
+
+
+@_jit
+def path_at(s, tp, out):
+    """CirclePath.point / paths.table_point: out[0:4] = north, east, heading, curvature."""
+    if tp[T_KIND] == 0.0:
+        sign = tp[T_SIGN]
+        phi = tp[T_PHI0] + sign * s / tp[T_R]
+        out[0] = tp[T_CN] + tp[T_R] * math.cos(phi)
+        out[1] = tp[T_CE] + tp[T_R] * math.sin(phi)
+        out[2] = phi + sign * 0.5 * math.pi
+        out[3] = tp[T_K]
+        return
+    length = tp[T_PLEN]
+    n = int(tp[T_NROW])
+    q = 0.0
+    if tp[T_CLOSED] != 0.0:
+        q = math.floor(s / length)
+        s = s - q * length
+    s = min(max(s, 0.0), length)
+    x = s / tp[T_DS]
+    i = min(int(x), n - 2)
+    f = x - i
+    j = N_TRAJ + 4 * i
+    out[0] = tp[j] + f * (tp[j + 4] - tp[j])
+    out[1] = tp[j + 1] + f * (tp[j + 5] - tp[j + 1])
+    out[2] = tp[j + 2] + f * (tp[j + 6] - tp[j + 2]) + q * tp[T_DH]
+    out[3] = tp[j + 3] + f * (tp[j + 7] - tp[j + 3])
+
+
+@_jit
+def trajectory_at(t, tp, out):
+    """Trajectory.at: north, east, heading, s, speed, accel, yaw_rate, yaw_accel."""
+    profile_at(t, tp, out[3:6])
+    s, ds, dds = out[3], out[4], out[5]
+    path_at(s, tp, out)
+    k = out[3]
     out[3] = s
     out[4] = ds
     out[5] = dds
-    out[6] = tp[T_K] * ds
-    out[7] = tp[T_K] * dds
+    out[6] = k * ds
+    out[7] = k * dds
+
+
+@_jit
+def project_on_path(xn, ye, tp, s, total, pbuf):
+    """outer_loop.project_on_path (``pbuf`` scratch of 4)."""
+    for _ in range(3):
+        path_at(s, tp, pbuf)
+        ch, sh = math.cos(pbuf[2]), math.sin(pbuf[2])
+        dn, de = xn - pbuf[0], ye - pbuf[1]
+        along = dn * ch + de * sh
+        cross = -dn * sh + de * ch
+        step = along / max(1.0 - pbuf[3] * cross, 0.5)
+        step = min(max(step, -2.0), 2.0)
+        s = min(max(s + step, 0.0), total)
+    return s
+
+
+@_jit
+def path_speed(t, s, tp):
+    """outer_loop.path_speed: (speed, its rate) of path following."""
+    a, d, vp = tp[T_A], tp[T_D], tp[T_VP]
+    if t <= 0.0:
+        u_t, a_t = 0.0, 0.0
+    elif t < tp[T_TA]:
+        u_t, a_t = a * t, a
+    else:
+        u_t, a_t = vp, 0.0
+    rem = tp[T_LEN] - s
+    if rem <= 0.0:
+        return 0.0, 0.0
+    u_e = math.sqrt(2.0 * d * rem)
+    if u_e < u_t:
+        return u_e, -d
+    return u_t, a_t
 
 
 @_jit
@@ -416,11 +509,33 @@ def guidance(t, y, tp, gp, period, cs, d, ref):
     """
     xn, ye, psi, u, v = y[0], y[1], y[2], y[3], y[4]
     vgn, vge = y[6], y[7]
-    trajectory_at(t, tp, d)
-    ch, sh = math.cos(d[2]), math.sin(d[2])
-    dn, de = xn - d[0], ye - d[1]
-    e_along = dn * ch + de * sh
-    e_cross = -dn * sh + de * ch
+    mode = gp[G_MODE]
+    if mode == 0.0:
+        trajectory_at(t, tp, d)
+        ch, sh = math.cos(d[2]), math.sin(d[2])
+        dn, de = xn - d[0], ye - d[1]
+        e_along = dn * ch + de * sh
+        e_cross = -dn * sh + de * ch
+        speed = d[4]
+        accel = d[5]
+        s_ref = d[3]
+        s_veh = d[3] + e_along
+        k_rate = d[6]
+        k_acc = d[7]
+        heading_path = d[2]
+    else:  # outer_loop._path_following
+        s_ref = project_on_path(xn, ye, tp, cs[S_SPATH], tp[T_LEN], d)
+        cs[S_SPATH] = s_ref
+        path_at(s_ref, tp, d)
+        ch, sh = math.cos(d[2]), math.sin(d[2])
+        dn, de = xn - d[0], ye - d[1]
+        e_cross = -dn * sh + de * ch
+        e_along = 0.0
+        speed, accel = path_speed(t, s_ref, tp)
+        s_veh = s_ref
+        k_rate = d[3] * speed
+        k_acc = d[3] * accel
+        heading_path = d[2]
     cpsi, spsi = math.cos(psi), math.sin(psi)
     cn = vgn - (cpsi * u - spsi * v)
     ce = vge - (spsi * u + cpsi * v)
@@ -436,24 +551,32 @@ def guidance(t, y, tp, gp, period, cs, d, ref):
         cs[S_DRIFT] += b * (beta - cs[S_DRIFT])
     c_par = cs[S_CN] * ch + cs[S_CE] * sh
     c_perp = -cs[S_CN] * sh + cs[S_CE] * ch
-    speed = d[4]
     water_speed = speed - c_par
     fade = min(1.0, max(0.0, (speed - gp[G_FSTART]) / (gp[G_FSPEED] - gp[G_FSTART])))
-    heading = d[2] - fade * math.atan(e_cross / gp[G_LOOK])
+    look = gp[G_LOOK]
+    kappa = gp[G_KAPPA] if mode == 2.0 else 0.0
+    y_int = cs[S_YINT]
+    if mode == 0.0:
+        heading = heading_path - fade * math.atan(e_cross / look)
+    else:
+        heading = heading_path - fade * math.atan((e_cross + kappa * y_int) / look)
     if gp[G_CURCOMP] != 0.0:
         smax = gp[G_SMAX]
         ratio = -c_perp / max(water_speed, gp[G_FSPEED])
         heading += fade * math.asin(min(max(ratio, -smax), smax))
     if gp[G_DRIFTCOMP] != 0.0:
         heading -= fade * cs[S_DRIFT]
-    ref[0] = d[3] + e_along
+    if mode == 2.0:
+        q = e_cross + kappa * y_int
+        cs[S_YINT] = y_int + period * look * e_cross / (look * look + q * q)
+    ref[0] = s_veh
     ref[1] = vgn * ch + vge * sh
-    ref[2] = d[3]
+    ref[2] = s_ref
     ref[3] = speed
-    ref[4] = d[5]
+    ref[4] = accel
     ref[5] = heading
-    ref[6] = d[6]
-    ref[7] = d[7]
+    ref[6] = k_rate
+    ref[7] = k_acc
     ref[8] = e_along
     ref[9] = e_cross
     ref[10] = water_speed

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -53,9 +54,32 @@ def vehicle_of(sc: Scenario) -> Remus100Params:
 
 
 def trajectory_of(sc: Scenario) -> Trajectory:
+    """The scenario's trajectory (any path kind of ``auvtrack.guidance.paths``).
+
+    A waypoint fillet or a lawnmower turn tighter than the vehicle's smallest steady turn at
+    the cruise speed (``vehicles.envelope.min_feasible_radius``) is refused with a ValueError.
+    """
+    from auvtrack.scenarios.trajectory import build_trajectory, turn_radii
+
     t = sc.trajectory
-    return Trajectory.circle(t.radius_m, (t.centre_north_m, t.centre_east_m), t.cruise_speed_m_s,
-                             t.accel_m_s2, t.start_angle_deg, t.clockwise, t.laps)
+    for r in turn_radii(t):
+        r_min = _min_turn_radius(vehicle_of(sc), t.cruise_speed_m_s)
+        key = "fillet_radius_m" if t.kind == "waypoints" else "turn_radius_m"
+        if r_min is None or r < r_min:
+            have = "no steady turn" if r_min is None else f"{r_min:.3g} m"
+            raise ValueError(f"trajectory.{key}={r:g}: the vehicle's smallest steady turn at "
+                             f"{t.cruise_speed_m_s:g} m/s is {have} (rudder +/-"
+                             f"{sc.vehicle.rudder_limit_deg:g} deg, fin-lift scale "
+                             f"{sc.vehicle.fin_lift_scale:g})")
+    return build_trajectory(t)
+
+
+@lru_cache(maxsize=64)
+def _min_turn_radius(p: Remus100Params, speed: float) -> float | None:
+    from auvtrack.vehicles.envelope import min_feasible_radius
+
+    radii = [min_feasible_radius(p, speed, starboard=side) for side in (True, False)]
+    return None if None in radii else max(radii)
 
 
 def duration_of(sc: Scenario) -> float:
@@ -135,7 +159,7 @@ def _base_parts(sc: Scenario):
     g = c.guidance
     guidance = GuidanceParams(g.lookahead_m, g.max_crab_deg, g.fade_start_m_s, g.fade_speed_m_s,
                               g.current_filter_s, g.drift_filter_s, g.current_compensation,
-                              g.drift_compensation)
+                              g.drift_compensation, mode=g.mode, ilos_kappa=g.ilos_kappa)
     gs = ChannelGains.from_frequency(c.speed_natural_frequency, c.damping_ratio)
     gp = ChannelGains.from_frequency(c.heading_natural_frequency, c.damping_ratio)
     return nominal, guidance, gs, gp
@@ -207,20 +231,34 @@ class ScenarioOutcome:
 
 
 def envelope_check(sc: Scenario) -> dict[str, Any]:
-    """Steady-turn envelope of the scenario's circle, from the steady-state equations."""
+    """Steady-turn envelope at the path's worst point (largest curvature; the circle's radius
+    for a circle), from the steady-state equations, at the path's top speed."""
+    from auvtrack.guidance.paths import max_abs_curvature
     from auvtrack.vehicles.envelope import envelope
 
     t = sc.trajectory
-    radius = t.radius_m if t.clockwise else -t.radius_m
+    traj = trajectory_of(sc)
+    speed = traj.profile.peak_speed if t.kind == "csv" else t.cruise_speed_m_s
+    if t.kind == "circle":
+        radius = t.radius_m if t.clockwise else -t.radius_m
+        worst = {"s_m": 0.0, "curvature_1_m": 1.0 / radius}
+    else:
+        k, s_worst = max_abs_curvature(traj.path)
+        k_signed = traj.path.curvature(s_worst)
+        # a straight path: the envelope's 10 km circle stands for it
+        radius = math.copysign(min(1.0 / k, 1.0e4), k_signed or 1.0) if k > 0 else 1.0e4
+        n, e, _ = traj.path.point(s_worst)
+        worst = {"s_m": s_worst, "north_m": n, "east_m": e, "curvature_1_m": k_signed}
     try:
-        res = envelope(vehicle_of(sc), radius, t.cruise_speed_m_s).to_dict()
+        res = envelope(vehicle_of(sc), radius, speed).to_dict()
     except ValueError as exc:
         res = {"feasible": False, "reasons": [str(exc)]}
+    res["worst_point"] = worst
     if sc.current.speed_m_s > 0:
         # water-relative speed varies around the lap; the slowest part of the lap is hardest
-        slow = t.cruise_speed_m_s - sc.current.speed_m_s
+        slow = speed - sc.current.speed_m_s
         if slow > 0.25:
-            r_w = radius * slow / t.cruise_speed_m_s  # same yaw rate at the lower speed
+            r_w = radius * slow / speed  # same yaw rate at the lower speed
             try:
                 res_w = envelope(vehicle_of(sc), r_w, slow).to_dict()
                 res["with_current_worst_case"] = {
