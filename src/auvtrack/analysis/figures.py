@@ -42,7 +42,14 @@ def _travelled(res: SimulationResult) -> np.ndarray:
 
 
 def planned_path(traj: Trajectory, n: int = 2000) -> tuple[np.ndarray, np.ndarray]:
-    """North and east [m] of the whole planned path (every lap), sampled by arc length."""
+    """North and east [m] of the whole planned path (every lap), sampled by arc length.
+
+    Examples
+    --------
+    >>> pn, pe = planned_path(Trajectory.circle(5.0, (0.0, 5.0), 1.0, 0.2, laps=2), n=8)
+    >>> len(pn), round(float(pe.max()), 6)
+    (9, 10.0)
+    """
     from auvtrack.guidance.paths import sample_path
 
     total = traj.profile.length

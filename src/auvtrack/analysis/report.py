@@ -15,6 +15,7 @@ SUMMARY_KEYS = (
     ("max_abs_error_x_m", "max |e_x| over the lap [m]"),
     ("max_abs_error_y_m", "max |e_y| over the lap [m]"),
     ("rms_position_error_cruise_m", "cruise RMS position error [m]"),
+    ("rms_cross_track_error_cruise_m", "cruise RMS cross-track error [m]"),
     ("distance_to_reach_speed_m", "distance to reach cruise speed [m]"),
     ("heading_change_deg", "heading change over the lap [deg]"),
     ("max_abs_rudder_deg", "max |rudder| [deg]"),

@@ -217,8 +217,8 @@ def project_on_path(xn: float, ye: float, path, s: float, total: float) -> float
 
     Examples
     --------
-    >>> from auvtrack.guidance.trajectory import CirclePath
-    >>> round(project_on_path(5.0, 5.0, CirclePath(5.0, (0.0, 0.0), 0.0), 0.0, 100.0), 6)
+    >>> from auvtrack.guidance.trajectory import CirclePath  # exact: 5 pi / 4
+    >>> round(project_on_path(5.0, 5.0, CirclePath(5.0, (0.0, 0.0), 0.0), 3.5, 100.0), 6)
     3.926991
     """
     for _ in range(PROJECTION_STEPS):

@@ -190,7 +190,7 @@ class LinePath(_TablePath):
         self._set_table(c.s, lambda s: _pieces_eval(c.pieces, s))
 
 
-def fillet_chain(points: Sequence[tuple[float, float]], radius: float) -> _Chain:
+def _fillet_chain(points: Sequence[tuple[float, float]], radius: float) -> _Chain:
     """Straight legs between ``points`` (north, east) [m] joined by circular fillets of
     ``radius`` [m] tangent to both legs; raises ValueError if two fillets overlap on a leg."""
     pts = np.asarray(points, dtype=float)
@@ -246,7 +246,7 @@ class WaypointPath(_TablePath):
 
     def __post_init__(self) -> None:
         r = _positive("trajectory.fillet_radius_m", self.fillet_radius_m)
-        c = fillet_chain(self.waypoints, r)
+        c = _fillet_chain(self.waypoints, r)
         self._set_table(c.s, lambda s: _pieces_eval(c.pieces, s))
 
     @property
@@ -443,7 +443,14 @@ def max_abs_curvature(path, n: int | None = None) -> tuple[float, float]:
 
 
 def sample_path(path, total_length: float, ds: float = TABLE_SPACING_M):
-    """(s, north, east, heading) at arc lengths 0..``total_length`` spaced <= ``ds`` [m]."""
+    """(s, north, east, heading) at arc lengths 0..``total_length`` spaced <= ``ds`` [m].
+
+    Examples
+    --------
+    >>> s, n, e, h = sample_path(LinePath((0.0, 0.0), 90.0, 1.0), 1.0, 0.5)
+    >>> s.tolist(), np.round(e, 9).tolist()
+    ([0.0, 0.5, 1.0], [0.0, 0.5, 1.0])
+    """
     n = max(2, int(math.ceil(total_length / ds)) + 1)
     s = np.linspace(0.0, total_length, n)
     pts = np.array([path.point(float(v)) for v in s]).reshape(-1, 3)

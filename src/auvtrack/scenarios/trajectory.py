@@ -131,7 +131,15 @@ def _build(tc, stamp) -> Trajectory:
 
 def turn_radii(tc) -> list[float]:
     """The radii [m] the path's own parameters declare as turns (waypoint fillets, lawnmower
-    turns); empty for the other kinds."""
+    turns); empty for the other kinds.
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import TrajectoryConfig
+    >>> turn_radii(TrajectoryConfig(kind="waypoints", waypoints=[[0, 0], [9, 0], [9, 9]],
+    ...                             fillet_radius_m=4.0))
+    [4.0]
+    """
     if tc.kind == "waypoints":
         return [tc.fillet_radius_m]
     if tc.kind == "lawnmower" and tc.lanes > 1:

@@ -194,7 +194,8 @@ def fault_metrics(result, trajectory, faults) -> dict[str, Any]:
     """How the run coped: position errors during the faults and after the last one ended.
 
     Position error is the distance to the reference point at the same time; the path distance is
-    the distance to the circle, | ||p - centre|| - R |. Windows with no samples give NaN.
+    the distance to the circle, | ||p - centre|| - R | (to any other path, by projection).
+    Windows with no samples give NaN.
     """
     faults = tuple(faults)
     if not faults:
@@ -204,8 +205,13 @@ def fault_metrics(result, trajectory, faults) -> dict[str, Any]:
     ref = np.array([trajectory.position(ti) for ti in t]).reshape(-1, 2)
     err = np.hypot(pn - ref[:, 0], pe - ref[:, 1])
     path = trajectory.path
-    c = path.centre
-    dist = np.abs(np.hypot(pn - c[0], pe - c[1]) - path.radius)
+    if hasattr(path, "radius"):
+        c = path.centre
+        dist = np.abs(np.hypot(pn - c[0], pe - c[1]) - path.radius)
+    else:  # issue 13: any path, by projection onto it
+        from auvtrack.guidance.paths import project_track
+
+        dist = np.abs(project_track(path, trajectory.profile.length, pn, pe)[1])
     during = np.zeros(t.size, dtype=bool)
     for f in faults:
         during |= (t >= f.start_s) & (t < f.end_s)
