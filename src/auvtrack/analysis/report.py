@@ -15,6 +15,7 @@ SUMMARY_KEYS = (
     ("max_abs_error_x_m", "max |e_x| over the lap [m]"),
     ("max_abs_error_y_m", "max |e_y| over the lap [m]"),
     ("rms_position_error_cruise_m", "cruise RMS position error [m]"),
+    ("rms_cross_track_error_cruise_m", "cruise RMS cross-track error [m]"),
     ("distance_to_reach_speed_m", "distance to reach cruise speed [m]"),
     ("heading_change_deg", "heading change over the lap [deg]"),
     ("max_abs_rudder_deg", "max |rudder| [deg]"),
@@ -107,7 +108,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
         if figures:
             from auvtrack.analysis.figures import run_figures
 
-            written += run_figures(res, traj, out, outcome.training, title=name)
+            written += run_figures(res, traj, out, outcome.training, title=name,
+                                   paper_bound=outcome.scenario.name == "paper")
     else:
         m = {"seed": outcome.seed, "envelope": outcome.envelope,
              "vehicle_note": outcome.scenario.vehicle.note,
@@ -128,7 +130,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
             if "adaptive-lssvm" in outcome.results:
                 written += run_figures(outcome.results["adaptive-lssvm"], traj,
                                        out / "adaptive-lssvm", outcome.training,
-                                       title="adaptive-lssvm")
+                                       title="adaptive-lssvm",
+                                       paper_bound=outcome.scenario.name == "paper")
     return written
 
 

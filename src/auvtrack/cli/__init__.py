@@ -24,7 +24,20 @@ class UserError(Exception):
     """An error in what the user asked for; reported as one line, exit status 2."""
 
 
+class _Formatter(argparse.HelpFormatter):
+    """Help lines wrapped at spaces only: names like ``paper-faults`` stay whole."""
+
+    def _split_lines(self, text, width):
+        import textwrap
+
+        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _Formatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str):  # one line, status 2 (argparse's own convention)
         self.exit(2, f"error: {message}\n")
 
