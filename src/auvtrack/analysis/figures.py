@@ -336,7 +336,8 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
         y = np.arange(len(order))[::-1]  # the best at the top
         v = [vals[n] for n in order]
         ax.barh(y, np.nan_to_num(v), color=[colors[n] for n in order])
-        ax.set_yticks(y, order, fontsize=8)
+        ax.set_yticks(y, [f"{n} (bound)" if metrics[n].get("is_bound") else n for n in order],
+                      fontsize=8)
         for yi, vi in zip(y, v, strict=True):
             ax.text(vi if math.isfinite(vi) else 0.0, yi, f" {vi:.3f}", va="center", fontsize=8)
         ax.set_xlim(0, 1.25 * max([x for x in v if math.isfinite(x)], default=1.0))

@@ -132,7 +132,7 @@ class AdaptationContext:
     """What a law may look at besides W, beta and E.
 
     ``saturated``: the inversion could not deliver the pseudo-control this period; ``ramp``:
-    the plan is still in its start-up acceleration.
+    the plan is outside its constant-speed part (start-up acceleration, final stop).
     """
 
     dt: float
@@ -143,7 +143,7 @@ class AdaptationContext:
 
 
 def law_held(law, ctx: AdaptationContext) -> bool:
-    """True where the law's options hold W this period (saturation, start-up ramp)."""
+    """True where the law's options hold W this period (saturation, the plan's ramps)."""
     return bool((law.freeze_when_saturated and ctx.saturated)
                 or (not law.adapt_during_ramp and ctx.ramp))
 
@@ -191,9 +191,12 @@ class PaperLaw:
         stops the law from learning the actuator limit as an inversion error. V can grow on a
         held stretch by at most what the bounded error dynamics allow over its length.
     adapt_during_ramp : bool
-        False: hold W during the plan's start-up acceleration, when the vehicle crosses from
-        rest to cruise speed through states it meets only once (and the inversion saturates).
-        A finite hold: the Lyapunov argument resumes from wherever V stands at its end.
+        False: hold W outside the plan's constant-speed part: during the start-up acceleration,
+        when the vehicle crosses from rest to cruise speed through states it meets only once
+        (and the inversion saturates), and during the final deceleration and the stop, which
+        would otherwise leave the weights fitted to the stop (on `learning` the weights an
+        adaptive run ended with flew seed 3 at 0.135 m instead of 0.064 m when the stop was
+        learned). Finite holds: the Lyapunov argument resumes from wherever V stands.
 
     With every option at its default the law is eq. 23 exactly.
 

@@ -243,7 +243,8 @@ class DIController:
         rudder_cmd, vach_p = self.nominal.invert_heading(u, v, r, vp)
         sat_s = abs(vs - vach_s) > 1e-9
         sat_p = abs(vp - vach_p) > 1e-9
-        ramp = t < self.trajectory.profile.accel_time
+        pr = self.trajectory.profile  # outside the constant-speed part: the ramps, the stop
+        ramp = t < pr.accel_time or t >= pr.accel_time + pr.cruise_time
         _, learned_s = learned_part(self.speed, st.w_s, beta_s)
         _, learned_p = learned_part(self.heading, st.w_psi, beta_p)
         w_s, act_s = adapt_channel(self.speed, st.w_s, beta_s, es, eds, self.period, sat_s, ramp)

@@ -296,7 +296,7 @@ class AdaptationConfig(_Section):
     heading_dead_zone: DeadZone = 0.02
     # --- options of every law (auvtrack.control.adaptive.PaperLaw says what each does) ---
     normalise: bool = False  # gain gamma / (1 + beta^T beta)
-    adapt_during_ramp: bool = True  # false: hold W during the start-up acceleration
+    adapt_during_ramp: bool = True  # false: hold W outside the constant-speed part (ramps, stop)
     # --- robust laws (auvtrack.control.robust_laws); ignored by law = "paper" ---
     robust_base: Literal["none", "sigma", "emod"] = "sigma"  # leakage used by law = "robust"
     sigma: float = Field(0.01, ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]

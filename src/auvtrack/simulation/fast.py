@@ -261,7 +261,8 @@ def _controller_vectors(controller):
     cp[K.C_TC_MARGIN] = controller.loop.thrust_critical_margin
     cp[K.C_TC_LEAD] = controller.loop.thrust_critical_lead_m
     cp[K.C_VPEAK] = controller.trajectory.profile.peak_speed
-    cp[K.C_TRAMP] = controller.trajectory.profile.accel_time
+    pr = controller.trajectory.profile
+    cp[K.C_TRAMP], cp[K.C_TSTOP] = pr.accel_time, pr.accel_time + pr.cruise_time
     cp[K.C_WFILT] = controller.wave_filter_s
     if controller.wave_filter_s > 0:
         cp[K.C_WFA] = min(1.0, controller.period / controller.wave_filter_s)

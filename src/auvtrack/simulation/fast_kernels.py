@@ -78,7 +78,8 @@ C_HEAD = C_CH
 _C0 = 2 * C_CH
 (C_M11, C_XUU, C_KT, C_NMAX, C_IZZ, C_NRR, C_NUR, C_NUV, C_RGAIN, C_RLIM, C_MINU, C_HEDGE,
  C_WFILT, C_WFA, C_PERIOD, C_PID_KP, C_PID_KI, C_PID_KD, C_PID_KPU, C_PID_KIU, C_PID_KALONG,
- C_PID_LIM, C_PID_ULIM, C_TC_MARGIN, C_TC_LEAD, C_VPEAK, C_TRAMP, N_CTRL) = range(_C0, _C0 + 28)
+ C_PID_LIM, C_PID_ULIM, C_TC_MARGIN, C_TC_LEAD, C_VPEAK, C_TRAMP, C_TSTOP, N_CTRL) = range(_C0,
+                                                                              _C0 + 29)
 
 # controller state slots: guidance estimator, reference models, unwrapped heading, PID integrals
 # path following: S_SPATH the projection's arc length, S_YINT the ILOS integral
@@ -854,7 +855,7 @@ def di_update(t, y, cs, yf, cp, tp, gp, w_s, w_p, w0_s, w0_p, cen_s, mean_s, sca
     vach_p = (nrr * r * abs(r) + nur * u * r + nuv * u * v + rgain * u * u * delta) / izz
     sat_s = abs(vs - vach_s) > 1e-9
     sat_p = abs(vp - vach_p) > 1e-9
-    ramp = t < cp[C_TRAMP]
+    ramp = t < cp[C_TRAMP] or t >= cp[C_TSTOP]  # controllers.DIController.update
     has_s, has_p = cp[CH_HAS_EL] != 0.0, cp[h + CH_HAS_EL] != 0.0
     learned_s = learned_part(w_s, w0_s, beta_s, has_s)[1]
     learned_p = learned_part(w_p, w0_p, beta_p, has_p)[1]
