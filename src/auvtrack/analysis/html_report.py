@@ -202,6 +202,10 @@ def _results_table(path: Path, limit: int = 2000) -> str:
     more = f"<p>(first {limit} of {len(rows) - 1} rows)</p>" if len(rows) - 1 > limit else ""
 
     def cell(x: str) -> Any:
+        try:  # integers (seeds) whole: a reviewer replays a run from its seed
+            return int(x)
+        except ValueError:
+            pass
         try:
             return float(x)
         except ValueError:
@@ -223,6 +227,7 @@ figcaption{font-family:monospace;font-size:.8em;text-align:center}
 img{max-width:100%;border:1px solid #ddd}
 pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:.8em}
 .runs{font-size:.75em}
+.runs td{white-space:nowrap;max-width:24em;overflow:hidden;text-overflow:ellipsis}
 """
 
 
