@@ -218,7 +218,7 @@ def _results_table(path: Path, limit: int = 2000) -> str:
 _CSS = """
 body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1100px;color:#222;padding:0 1em}
 h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
-table{border-collapse:collapse;margin:.5em 0 1.5em;font-size:.85em;display:block;overflow-x:auto;max-width:100%}
+table{border-collapse:collapse;margin:.5em 0 1.5em;font-size:.85em;display:block;overflow-x:auto}
 td,th{border:1px solid #ccc;padding:.2em .5em;text-align:right}
 tbody th{text-align:left;font-weight:normal;font-family:monospace}
 thead th{background:#eee}
