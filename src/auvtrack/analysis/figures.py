@@ -133,7 +133,7 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(True)
         paths.append(_save(fig, out / name))
-    paths.append(track_error_figure(res, traj, out / "track_errors.png", sub))
+    paths.append(track_error_figure(res, traj, out / "track_errors.png", sub, paper_bound))
 
     fig, ax = plt.subplots(figsize=(5.6, 5.6))
     pn, pe = planned_path(traj)
@@ -270,8 +270,9 @@ def track_errors(res: SimulationResult, traj: Trajectory) -> tuple[np.ndarray, n
 
 
 def track_error_figure(res: SimulationResult, traj: Trajectory, path: Path, sub: str = "",
-                       ) -> Path:
-    """``track_errors.png``: along-track and cross-track errors against time."""
+                       paper_bound: bool = False) -> Path:
+    """``track_errors.png``: along-track and cross-track errors against time (with the paper's
+    +/-1 m bound when ``paper_bound``)."""
     t = res.time
     along, cross = track_errors(res, traj)
     fig, axs = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
@@ -280,8 +281,9 @@ def track_error_figure(res: SimulationResult, traj: Trajectory, path: Path, sub:
         ax.axvspan(traj.profile.accel_time, traj.profile.accel_time + traj.profile.cruise_time,
                    color="0.92", label="cruise phase")
         ax.plot(t, e, "r-", lw=1)
-        ax.axhline(1.0, color="k", ls=":", lw=0.8)
-        ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="±1 m")
+        if paper_bound:
+            ax.axhline(1.0, color="k", ls=":", lw=0.8)
+            ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
         ax.set_ylabel(lab)
         ax.grid(True)
     axs[0].legend(loc="upper right", fontsize=8)
@@ -298,14 +300,15 @@ COMPARE_METRICS = (("max_abs_error_x_m", "max |e_x| over the lap [m]"),
 
 
 def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out: Path,
-                    metrics: dict[str, dict] | None = None) -> list[Path]:
+                    metrics: dict[str, dict] | None = None, paper_bound: bool = False
+                    ) -> list[Path]:
     """Figures of several controllers on the same seed.
 
     ``compare_metrics.png`` ranks the controllers (one bar chart per error metric, best at the
     top); ``compare_errors.png`` and ``compare_actuators.png`` give each controller its own
     panel (shared axes), so near-identical runs are not drawn over each other;
     ``compare_path.png`` overlays the paths. ``metrics`` (``ScenarioOutcome.metrics``) is
-    computed from the results if not given.
+    computed from the results if not given; ``paper_bound`` draws the paper's +/-1 m bound.
     """
     from auvtrack.analysis.metrics import compute_metrics
 
@@ -355,8 +358,9 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
         ax.plot(res.time, np.hypot(along, cross), "k-", lw=1, label="position error")
         ax.plot(res.time, along, color="C0", lw=0.8, label="along-track")
         ax.plot(res.time, cross, color="C3", lw=0.8, label="cross-track")
-        ax.axhline(1.0, color="0.5", ls=":", lw=0.8)
-        ax.axhline(-1.0, color="0.5", ls=":", lw=0.8)
+        if paper_bound:
+            ax.axhline(1.0, color="0.5", ls=":", lw=0.8)
+            ax.axhline(-1.0, color="0.5", ls=":", lw=0.8)
         ax.set_ylabel("error [m]")
         ax.set_title(f"{name}: max {metrics[name]['max_position_error_m']:.2f} m, cruise RMS "
                      f"{metrics[name]['rms_position_error_cruise_m']:.3f} m", fontsize=9,

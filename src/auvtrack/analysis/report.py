@@ -123,7 +123,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
         if figures:
             from auvtrack.analysis.figures import compare_figures, learning_curve_figure, run_figures
 
-            written += compare_figures(outcome.results, traj, out, outcome.metrics)
+            written += compare_figures(outcome.results, traj, out, outcome.metrics,
+                                       paper_bound=outcome.scenario.name == "paper")
             curve = learning_curve_figure(outcome.metrics, out, outcome.scenario.name)
             if curve is not None:
                 written.append(curve)
