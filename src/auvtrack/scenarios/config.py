@@ -15,6 +15,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
+
 
 class ScenarioError(ValueError):
     """A scenario file or override that does not validate."""
@@ -493,33 +495,6 @@ def shipped_scenarios() -> list[str]:
     """Names of the scenario files shipped in the package."""
     return sorted(p.name[:-5] for p in resources.files("auvtrack.scenarios").iterdir()
                   if p.name.endswith(".toml"))
-
-
-def read_named_toml(name_or_path: str, root, names: list[str], kind: str,
-                    error: type[ValueError]) -> tuple[dict[str, Any], str, Path | None]:
-    """A TOML table by shipped name (a file ``NAME.toml`` under the resource folder ``root``) or
-    by path, with one-line errors of type ``error``; returns (table, label, path or None)."""
-    path = None
-    if name_or_path in names:
-        text = root.joinpath(name_or_path + ".toml").read_text()
-        label = name_or_path
-    else:
-        path = Path(name_or_path)
-        if not path.is_file():
-            raise error(f"{kind} {name_or_path!r} is neither a shipped {kind} "
-                        f"({', '.join(names)}) nor a file")
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise error(f"cannot read {kind} file {str(path)!r}: {exc}") from None
-        label = str(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{kind} {label!r} is not valid TOML: {exc}") from None
-    except RecursionError:  # issue 7: tomllib recurses on deeply nested arrays/tables
-        raise error(f"{kind} {label!r} is nested too deeply to be a {kind}") from None
-    return data, label, path
 
 
 def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:

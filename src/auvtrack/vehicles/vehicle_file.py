@@ -12,11 +12,11 @@ value.
 from __future__ import annotations
 
 import math
-import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from auvtrack._toml import read_named_toml
 from auvtrack.vehicles.hull import MyringHull, TableHull
 
 
@@ -193,26 +193,8 @@ def read_vehicle_file(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
     >>> label, fields["n_uudr"]
     ('remus100', -6.15)
     """
-    name_or_path = str(name_or_path)
-    if name_or_path in shipped_vehicles():
-        text = resources.files(_ROOT).joinpath(name_or_path + ".toml").read_text(encoding="utf-8")
-        label = name_or_path
-    else:
-        path = Path(name_or_path)
-        if not path.is_file():
-            raise VehicleFileError(f"vehicle {name_or_path!r} is neither a shipped vehicle "
-                                   f"({', '.join(shipped_vehicles())}) nor a file")
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise VehicleFileError(f"cannot read vehicle file {str(path)!r}: {exc}") from None
-        label = str(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise VehicleFileError(f"vehicle file {label!r} is not valid TOML: {exc}") from None
-    except RecursionError:
-        raise VehicleFileError(f"vehicle file {label!r} is nested too deeply") from None
+    data, label, _ = read_named_toml(str(name_or_path), resources.files(_ROOT),
+                                     shipped_vehicles(), "vehicle", VehicleFileError)
     return vehicle_fields(data, label), label
 
 
