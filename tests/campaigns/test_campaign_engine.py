@@ -2,10 +2,10 @@
 
 import json
 
+from auvtrack._jit import jit_mode
 from auvtrack.campaigns.executors import SerialExecutor
 from auvtrack.campaigns.runner import read_results, run_campaign
 from auvtrack.campaigns.spec import load_campaign
-from auvtrack.simulation.fast import jit_mode
 
 
 def test_campaign_rows_record_the_compiled_engine(tiny_campaign, tmp_path):

@@ -13,7 +13,7 @@ def paper_run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "paper"
     old = os.umask(0o022)
     try:
-        rc = main(["run", "paper", "--set", "controller.name=di-pd", "--engine", "fast",
+        rc = main(["run", "paper", "--set", "controller.name=di-pd",
                    "--out", str(out), "--quiet"])
     finally:
         os.umask(old)

@@ -142,7 +142,7 @@ def test_compare_report(tmp_path, capsys):
     from auvtrack.simulation.scenario import run_scenario
 
     out = run_scenario(load_scenario("paper", ["trajectory.radius_m=6"]), 2,
-                       controllers=("di-pd", "pid"), engine="fast")
+                       controllers=("di-pd", "pid"))
     folder = tmp_path / "cmp"
     write_run(out, folder)
     page = _report(folder, capsys)

@@ -201,7 +201,7 @@ def test_thrust_critical_ramp_rule():
     out = {}
     for margin in (0.2, 0.0):
         sc = load_scenario("paper", [f"controller.loop.thrust_critical_margin={margin}"])
-        o = run_scenario(sc, controllers=("di-pd",), engine="auto")
+        o = run_scenario(sc, controllers=("di-pd",))
         out[margin] = (o.results["di-pd"], o.metrics["di-pd"])
     for margin, (res, _) in out.items():
         t = res.time

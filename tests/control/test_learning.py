@@ -120,7 +120,7 @@ def _kernel_activity(el: LSSVMElement, X: np.ndarray) -> np.ndarray:
                                     pytest.param("paper", marks=pytest.mark.slow)])
 def test_inputs_stay_in_the_training_range_over_20_laps(inputs):
     sc = load_scenario("learning", ["trajectory.laps=20", f"controller.lssvm.inputs={inputs!r}"])
-    out = S.run_scenario(sc, 3, ("adaptive-lssvm",), engine="fast")
+    out = S.run_scenario(sc, 3, ("adaptive-lssvm",))
     res = out.results["adaptive-lssvm"]
     assert res.status == "ok"
     traj = S.trajectory_of(sc)
@@ -199,21 +199,26 @@ def test_plant_change_applies_from_its_start_only():
         p.changed(drag_factor=0.0)
 
 
-def test_compiled_loop_flies_the_new_options_as_the_reference_does():
-    from auvtrack.simulation.fast import simulate_fast, unsupported_reason
+def test_compiled_loop_flies_the_new_options_as_the_python_driver_does():
     from auvtrack.simulation.loop import simulate
+
+    class PythonWrapped:  # the controller called from Python: the Python driver
+        def __init__(self, inner):
+            self.inner = inner
+            self.output_labels, self.output_units = inner.output_labels, inner.output_units
+            self.initial_state, self.update = inner.initial_state, inner.update
 
     sc = load_scenario("learning-fin-loss", ["trajectory.laps=1", "plant_change.start_s=12.0",
                                              "plant_change.drag_factor=1.3"])
     st = S.rngs(2)
-    _, elements, _, _ = S.collect_and_train(sc, st, engine="fast")
+    _, elements, _, _ = S.collect_and_train(sc, st)
     plant = S.make_plant(sc, st["current"], st["waves"], S.duration_of(sc), changed=True)
     assert plant.changed is not None
     for name in ("adaptive-lssvm", "di-pd-i"):
         ctrl = S.make_controller(sc, name, elements)
-        assert unsupported_reason(plant, ctrl) == ""
-        a = simulate(plant, ctrl, S.initial_state(sc), 30.0)
-        b = simulate_fast(plant, ctrl, S.initial_state(sc), 30.0)
+        a = simulate(plant, PythonWrapped(ctrl), S.initial_state(sc), 30.0)
+        b = simulate(plant, ctrl, S.initial_state(sc), 30.0)
+        assert (a.engine, b.engine) == ("python", "compiled")
         np.testing.assert_allclose(b.data, a.data, rtol=1e-9, atol=1e-9)
         for ch in ("speed", "heading"):
             np.testing.assert_allclose(b.final_weights[ch], a.final_weights[ch], atol=1e-9)
@@ -222,8 +227,7 @@ def test_compiled_loop_flies_the_new_options_as_the_reference_does():
 
 def test_learned_frozen_flies_the_adaptive_runs_final_weights():
     sc = load_scenario("learning", ["trajectory.laps=1"])
-    out = S.run_scenario(sc, 4, ("lssvm-learned-frozen", "di-pd-i", "adaptive-lssvm"),
-                         engine="fast")
+    out = S.run_scenario(sc, 4, ("lssvm-learned-frozen", "di-pd-i", "adaptive-lssvm"))
     assert list(out.results) == ["lssvm-learned-frozen", "di-pd-i", "adaptive-lssvm"]
     lf = out.results["lssvm-learned-frozen"]
     assert np.all(lf["w_change_s"] == 0) and np.all(lf["adapt_s"] == 0)

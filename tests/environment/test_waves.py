@@ -18,7 +18,6 @@ from auvtrack.environment import (
     encounter_frequency,
     realise_waves,
 )
-from auvtrack.environment.waves import _wave_loads
 
 REMUS_LENGTH_M = 1.33  # Prestero 2001 (remus100.md)
 REMUS_DIAMETER_M = 0.191
@@ -304,14 +303,29 @@ def test_remus_sway_force_is_tens_of_newtons_at_hs_0_5_m_and_2_m_depth():
     assert -regular.loads(0.0, 0, 0, 0, 2.0, sx, sv)[1] == pytest.approx(by_hand, rel=1e-3)
 
 
-def test_numba_can_compile_the_loads_kernel_unchanged():
-    numba = pytest.importorskip("numba")
+def test_loads_kernel_equals_the_strip_sum_written_out():
+    """The compiled kernel (rotation recurrence along uniform strips, series sin/cos) against
+    the strip sum evaluated term by term with NumPy's sin, here in the test."""
     field = realise_waves(PAPER_SEA, np.random.default_rng(0))
     sx, sv = cylinder_strips(REMUS_LENGTH_M, REMUS_DIAMETER_M, 20)
-    args = (1.3, 2.0, -1.0, 0.4, 2.0, field.omega, field._acc_amplitude, field.wavenumber,
-            field._kx, field._ky, field.phase, field.cos_direction, field.sin_direction, sx, sv,
-            WATER_DENSITY * 1.03, WATER_DENSITY * 2.0)  # fmt: skip
-    np.testing.assert_allclose(numba.njit(_wave_loads)(*args), _wave_loads(*args), rtol=1e-12)
+    t, xn, ye, psi, depth = 1.3, 2.0, -1.0, 0.4, 2.0
+    k = field.omega**2 / GRAVITY
+    g = -(field.omega**2) * field.amplitude * np.exp(-k * depth)
+    beta = field.direction_rad
+    kx, ky = k * np.cos(beta), k * np.sin(beta)
+    # strip j at NED (xn + x_j cos psi, ye + x_j sin psi)
+    pn = xn + sx[None, :] * math.cos(psi)
+    pe = ye + sx[None, :] * math.sin(psi)
+    sin_t = np.sin(field.omega[:, None] * t - kx[:, None] * pn - ky[:, None] * pe
+                   + field.phase[:, None])
+    acc_n = (g[:, None] * np.cos(beta)[:, None] * sin_t) @ sv  # sum_j V_j a_north,j
+    acc_e = (g[:, None] * np.sin(beta)[:, None] * sin_t) @ sv
+    ax = acc_n.sum() * math.cos(psi) + acc_e.sum() * math.sin(psi)
+    ay_j = ((g[:, None] * np.sin(beta - psi)[:, None]) * sin_t) * sv[None, :]
+    expect = [WATER_DENSITY * 1.03 * ax, WATER_DENSITY * 2.0 * ay_j.sum(),
+              WATER_DENSITY * 2.0 * (ay_j * sx[None, :]).sum()]
+    got = field.loads(t, xn, ye, psi, depth, sx, sv, 1.0, 0.03)
+    np.testing.assert_allclose(got, expect, rtol=1e-10, atol=1e-9 * np.abs(expect).max())
 
 
 # --------------------------------------------------------------------------------------------

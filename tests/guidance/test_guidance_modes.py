@@ -21,7 +21,7 @@ def _side_current_run(mode: str, name: str = "di-pd"):
     sc = load_scenario("line", [f'controller.guidance.mode="{mode}"', 'waves.spectrum="none"',
                                 "controller.guidance.current_compensation=false",
                                 "trajectory.length_m=100.0"])
-    out = S.run_scenario(sc, controllers=(name,), engine="fast")
+    out = S.run_scenario(sc, controllers=(name,))
     res, traj = out.results[name], S.trajectory_of(sc)
     s, e = project_track(traj.path, traj.profile.length, res["x_n"], res["y_e"])
     steady = (s > 60.0) & (s < 85.0)  # cruise, after the transients

@@ -76,12 +76,10 @@ def test_noise_burst_statistics_and_determinism():
 
 
 def test_current_step_rotates_and_adds_speed():
-    class Const:
-        def velocity_ned(self, t):
-            return (0.2, 0.0)
+    from auvtrack.environment.current import CurrentRealisation
 
-    c = SteppedCurrent(Const(), (Fault("current-step", 5.0, 5.0, delta_speed_m_s=0.1,
-                                       delta_direction_deg=90.0),))
+    step = Fault("current-step", 5.0, 5.0, delta_speed_m_s=0.1, delta_direction_deg=90.0)
+    c = SteppedCurrent(CurrentRealisation.constant(0.2, 0.0), (step,))
     assert c.velocity_ned(4.0) == (0.2, 0.0)
     np.testing.assert_allclose(c.velocity_ned(6.0), (0.0, 0.3), atol=1e-15)
     assert c.velocity_ned(10.0) == (0.2, 0.0)

@@ -83,7 +83,7 @@ def test_open_paths_have_no_heading_change_and_report_path_metrics():
 
     sc = load_scenario("line", ['waves.spectrum="none"', "trajectory.length_m=20.0",
                                 'controller.name="di-pd"'])
-    m = run_scenario(sc, controllers=("di-pd",), engine="fast").metrics["di-pd"]
+    m = run_scenario(sc, controllers=("di-pd",)).metrics["di-pd"]
     assert m["heading_change_deg"] is None
     assert m["path_length_m"] == pytest.approx(20.0)
     assert m["completion_time_s"] is not None and m["rms_along_track_error_m"] is not None
@@ -98,7 +98,7 @@ def test_fault_metrics_on_a_path_other_than_a_circle():
                                 'controller.name="di-pd"',
                                 'faults=[{kind="rudder-jam", start_s=10.0, duration_s=3.0, '
                                 'angle_deg=5.0}]'])
-    m = run_scenario(sc, controllers=("di-pd",), engine="fast").metrics["di-pd"]
+    m = run_scenario(sc, controllers=("di-pd",)).metrics["di-pd"]
     # a jammed rudder pushes the vehicle off the line: the path distance sees it
     assert m["max_path_distance_during_fault_m"] > 0.05
     assert m["max_path_distance_after_fault_m"] >= 0.0

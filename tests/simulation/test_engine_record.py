@@ -4,12 +4,11 @@ metrics.json and in a campaign's rows; the compiled loop is the default everywhe
 import json
 
 import numpy as np
-import pytest
 
+from auvtrack._jit import jit_mode
 from auvtrack.cli import main
 from auvtrack.scenarios.config import CONTROLLER_NAMES, load_scenario
 from auvtrack.simulation import scenario as S
-from auvtrack.simulation.fast import jit_mode, simulate_fast
 from auvtrack.simulation.loop import OpenLoop, simulate
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
@@ -18,18 +17,35 @@ from auvtrack.vehicles import Remus100Params
 COMPILED = "compiled" if jit_mode().startswith("numba") else "python"
 
 
-def test_each_loop_names_itself_and_a_fallback_says_python():
+class PythonWrapped:
+    """A built-in controller called from Python (no ``record``): the Python driver's case."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.output_labels, self.output_units = inner.output_labels, inner.output_units
+
+    def initial_state(self, t0, y0):
+        return self.inner.initial_state(t0, y0)
+
+    def update(self, t, y, st):
+        return self.inner.update(t, y, st)
+
+
+def test_each_loop_names_itself_and_both_drivers_agree():
     sc = load_scenario("paper")
     st = S.rngs(1)
-    plant = S.make_plant(sc, st["current"], st["waves"], 2.0)
-    ctrl = S.make_controller(sc, "di-pd")
-    assert simulate_fast(plant, ctrl, S.initial_state(sc), 2.0).engine == COMPILED
-    assert simulate(plant, ctrl, S.initial_state(sc), 2.0).engine == "python"
-    # an unsupported controller: simulate_fast runs the reference loop, and says so
-    notes = []
-    res = simulate_fast(Plant(Remus100Params()), OpenLoop(lambda t: (100.0, 0.0)), np.zeros(8),
-                        1.0, notice=notes.append)
-    assert res.engine == "python" and len(notes) == 1 and "OpenLoop" in notes[0]
+    plant = S.make_plant(sc, st["current"], st["waves"], 4.0)
+    for name in ("di-pd", "pid"):
+        ctrl = S.make_controller(sc, name)
+        a = simulate(plant, ctrl, S.initial_state(sc), 4.0, sensors=S.sensors_of(sc),
+                     rng=np.random.default_rng(5))
+        b = simulate(plant, PythonWrapped(ctrl), S.initial_state(sc), 4.0,
+                     sensors=S.sensors_of(sc), rng=np.random.default_rng(5))
+        assert a.engine == COMPILED and b.engine == "python"
+        # the same kernels, driven from the compiled loop and from Python
+        np.testing.assert_allclose(b.data, a.data, rtol=1e-12, atol=1e-12)
+    res = simulate(Plant(Remus100Params()), OpenLoop(lambda t: (100.0, 0.0)), np.zeros(8), 1.0)
+    assert res.engine == "python"
 
 
 def test_engine_survives_save_and_load(tmp_path):
@@ -43,11 +59,6 @@ def test_run_scenario_defaults_to_the_compiled_loop():
     for name in ("di-pd", "pid"):
         assert out.results[name].engine == COMPILED
         assert out.metrics[name]["engine"] == COMPILED
-    ref = S.run_scenario(sc, 1, ("di-pd",), engine="reference")
-    assert ref.metrics["di-pd"]["engine"] == "python"
-    # same run either way (the equivalence itself is tests/simulation/test_fast_path.py's)
-    assert ref.metrics["di-pd"]["max_position_error_m"] == pytest.approx(
-        out.metrics["di-pd"]["max_position_error_m"], abs=1e-9)
 
 
 def test_ideal_compensator_runs_python():

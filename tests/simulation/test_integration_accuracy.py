@@ -60,12 +60,10 @@ def test_energy_of_unforced_undamped_body_is_conserved():
     assert drifts[1] < drifts[0] / 8, drifts
 
 
-class ConstantCurrent:
-    def __init__(self, north, east):
-        self.v = (north, east)
+def ConstantCurrent(north, east):  # noqa: N802
+    from auvtrack.environment.current import CurrentRealisation
 
-    def velocity_ned(self, t):
-        return self.v
+    return CurrentRealisation.constant(north, east)
 
 
 def test_still_vehicle_drifts_exactly_with_the_current():

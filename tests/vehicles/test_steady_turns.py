@@ -271,12 +271,10 @@ def test_turning_circle_is_mirror_symmetric():
     assert a["tactical_diameter_m"] == pytest.approx(2 * a["steady_radius_m"], rel=0.05)
 
 
-class _ConstantCurrent:
-    def __init__(self, vn, ve):
-        self.v = (vn, ve)
+def _ConstantCurrent(vn, ve):  # noqa: N802 - a constant current as a realisation
+    from auvtrack.environment.current import CurrentRealisation
 
-    def velocity_ned(self, t):
-        return self.v
+    return CurrentRealisation.constant(vn, ve)
 
 
 def test_turning_circle_in_a_current_measures_the_water_relative_circle():

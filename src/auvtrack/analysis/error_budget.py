@@ -96,7 +96,6 @@ def check_authority(authority: tuple[float, float]) -> tuple[float, float]:
 def error_budget(sc, seeds: Sequence[int] = tuple(range(1, 11)),
                  authority: tuple[float, float] = (40.0, 1.5),
                  progress: Callable[[str], None] | None = None,
-                 engine: str = "auto",
                  on_seed: Callable[[list[BudgetRow]], None] | None = None) -> list[BudgetRow]:
     """The rows described in the module docstring, for scenario ``sc`` on ``seeds``.
 
@@ -137,7 +136,7 @@ def error_budget(sc, seeds: Sequence[int] = tuple(range(1, 11)),
             names = (only,) if only else (("di-pd", "di-pd-lssvm-frozen", "adaptive-lssvm")
                                           if label == "as configured"
                                           else ("di-pd", "adaptive-lssvm"))
-            out = run_scenario(variant, seed=seed, controllers=names, engine=engine)
+            out = run_scenario(variant, seed=seed, controllers=names)
             for name in names:
                 groups.setdefault((label, name), []).append(out.metrics[name])
             if label == "perfect nominal model":

@@ -124,7 +124,7 @@ def _run_metrics(outcome, name: str) -> dict[str, float]:
 
 
 def measure_reproduction(seeds: tuple[int, ...], scenario: str = "paper", progress=None,
-                         engine: str = "fast") -> dict[str, Any]:
+                         ) -> dict[str, Any]:
     """Fly ``scenario`` (with and without model errors) on every seed; the numbers of the page.
 
     Parameters
@@ -135,8 +135,6 @@ def measure_reproduction(seeds: tuple[int, ...], scenario: str = "paper", progre
         A shipped scenario name or a TOML file (default ``"paper"``).
     progress : callable, optional
         Called with one line per finished seed.
-    engine : str
-        ``"fast"`` (default: the compiled loop), ``"auto"`` or ``"reference"``.
 
     Returns
     -------
@@ -164,7 +162,7 @@ def measure_reproduction(seeds: tuple[int, ...], scenario: str = "paper", progre
         sc = load_scenario(scenario, overrides)
         runs[label] = {c: {} for c in CONTROLLERS}
         for seed in seeds:
-            out = run_scenario(sc, seed, controllers=CONTROLLERS, engine=engine)
+            out = run_scenario(sc, seed, controllers=CONTROLLERS)
             for c in CONTROLLERS:
                 runs[label][c][str(seed)] = _run_metrics(out, c)
             if progress:
@@ -200,7 +198,7 @@ def measure_reproduction(seeds: tuple[int, ...], scenario: str = "paper", progre
                        if c["about"] else None,
                        "of": len(seeds)})
     return {
-        "format": 1, "scenario": scenario, "seeds": list(seeds), "engine": engine,
+        "format": 1, "scenario": scenario, "seeds": list(seeds), "engine": "compiled",
         "controllers": list(CONTROLLERS), "variants": {k: v for k, v in variants.items()},
         "runs": runs, "summary": summary, "plan": plan, "claims": claims,
         "perfect_model_max_position_error_m": _stats([r["max_position_error_m"]

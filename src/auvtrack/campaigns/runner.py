@@ -81,7 +81,7 @@ def _run_scenario(sc, seed: int, controllers: tuple[str, ...]):
     from auvtrack.simulation.scenario import run_scenario
 
     with threadpool_limits(1):
-        return run_scenario(sc, seed, controllers, engine="auto")
+        return run_scenario(sc, seed, controllers)
 
 
 def _one_line(text: str) -> str:

@@ -53,8 +53,7 @@ def main(args) -> int:
     controllers = controllers_option(args.controllers)
     sc = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, sc, "-compare")
-    outcome = run_scenario(sc, args.seed, controllers=controllers, progress=_progress(args),
-                           engine=args.engine)
+    outcome = run_scenario(sc, args.seed, controllers=controllers, progress=_progress(args))
     write_run(outcome, out, figures=not args.no_figures)
     print(f"auvtrack compare {sc.name}: seed {outcome.seed}")
     print(summary_table(outcome.metrics))

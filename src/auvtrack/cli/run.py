@@ -18,11 +18,6 @@ def add_scenario_args(p, out_suffix: str = "") -> None:
                    help="override a scenario field by its dotted path, e.g. "
                    "--set current.speed_m_s=0.3 (repeatable)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.add_argument("--engine", choices=("auto", "fast", "reference"), default="auto",
-                   help="closed-loop engine, a debugging switch: auto (default) runs the compiled "
-                   "loop where it supports the configuration and the NumPy loop otherwise; fast "
-                   "the same with a notice when it falls back; reference always the NumPy loop. "
-                   "metrics.json records the one that ran as \"engine\"")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
 
 
@@ -55,7 +50,7 @@ def main(args) -> int:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     sc = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, sc)
-    outcome = run_scenario(sc, args.seed, progress=_progress(args), engine=args.engine)
+    outcome = run_scenario(sc, args.seed, progress=_progress(args))
     write_run(outcome, out, figures=not args.no_figures)
     name = sc.controller.name
     print(f"auvtrack run {sc.name}: controller {name}, seed {outcome.seed}")

@@ -23,9 +23,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
+from auvtrack._jit import jit
 from auvtrack.control.reference_model import ChannelGains, lyapunov_p
 
 INPUT_KINDS = ("paper", "stationary")
@@ -112,18 +115,118 @@ class LSSVMElement:
         >>> el.features(30.0, 1.4, 0.1, 0.0, 0.2, 0.0).tolist()
         [1.0, 0.0, 1.4, 0.1, 0.0, 0.2]
         """
-        if self.inputs == "paper":
-            return np.array([x, xd, e, ed, vbar])
-        return np.array([math.cos(psi), math.sin(psi), xd, e, ed, vbar])
+        out = np.empty(6)
+        element_input(self.record, x, xd, e, ed, vbar, psi, out)
+        return out[:N_FEATURES[self.inputs]]
 
     def beta(self, x_bar: np.ndarray) -> np.ndarray:
         """beta(x_bar) = [1, K(x_1, x_bar), ..., K(x_N, x_bar)] for one raw input (d,)."""
-        z = (np.asarray(x_bar, dtype=float) - self.feature_mean) / self.feature_scale
-        d2 = np.sum((self.centres - z) ** 2, axis=1)
-        out = np.empty(self.n_centres + 1)
-        out[0] = 1.0
-        np.exp(-d2 * self._inv2s2, out=out[1:])
+        rec = self.record
+        n = self.n_centres
+        out = np.empty(n + 1)
+        xb = np.zeros(6)
+        xb[:rec.centres_t.shape[0]] = x_bar
+        element_beta(xb, rec, out, np.empty(6), np.empty(max(n, 1)),
+                     np.empty(max(n, 1), dtype=np.int64))
         return out
+
+    @cached_property
+    def record(self) -> ElementRecord:
+        """The kernels' typed record of this element (:class:`ElementRecord`)."""
+        return ElementRecord(True, INPUT_KINDS.index(self.inputs), float(self._inv2s2),
+                             np.ascontiguousarray(self.centres.T, dtype=np.float64),
+                             np.ascontiguousarray(self.feature_mean, dtype=np.float64),
+                             np.ascontiguousarray(self.feature_scale, dtype=np.float64),
+                             np.ascontiguousarray(self.weights0, dtype=np.float64))
+
+
+class ElementRecord(NamedTuple):
+    """An LSSVM element as the kernels read it: ``has`` (false: no element), the input kind
+    (0 paper, 1 stationary), 1 / (2 sigma^2), the centres transposed (dim, N) so that the
+    distance loops run over the centres (SIMD), the feature scaling and W0."""
+
+    has: bool
+    inputs: int
+    inv2s2: float
+    centres_t: np.ndarray
+    mean: np.ndarray
+    scale: np.ndarray
+    w0: np.ndarray
+
+
+NO_ELEMENT = ElementRecord(False, 0, 0.0, np.zeros((6, 1)), np.zeros(6), np.ones(6), np.zeros(1))
+
+# exp on a vector of non-positive arguments (the Gaussian kernel's), in a form LLVM vectorises
+# (libm's exp is a call per element: no SIMD). exp(a) = 2^k exp(r), k = round(a / ln 2),
+# r = a - k ln 2 in two parts (Cody-Waite: k ln2_hi is exact), |r| <= ln 2 / 2, exp(r) by its
+# Taylor series to degree 13 (truncation < 4e-18 relative), 2^k built in the exponent bits.
+# Within 1 ulp of libm (tests/control/test_learning.py); arguments below -708 give 0
+# (libm: a subnormal < 3.3e-308 or 0), so that no subnormal reaches the W.beta sums, where
+# subnormal arithmetic costs ~100 cycles an operation.
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.0 / math.log(2.0)
+_EXP_C = tuple(1.0 / math.factorial(q) for q in range(13, -1, -1))  # 1/13!, ..., 1/1!, 1
+
+
+@jit
+def exp_nonpositive(a, out, kbits):
+    """out[i] = exp(a[i]) for a[i] <= 0, i < a.shape[0]; ``kbits`` int64 scratch (>= a.size)."""
+    n = a.shape[0]
+    kf = kbits.view(np.float64)
+    for i in range(n):  # vectorisable: no calls
+        x = max(a[i], -708.0)
+        k = math.floor(x * _INV_LN2 + 0.5)
+        r = (x - k * _LN2_HI) - k * _LN2_LO
+        p = _EXP_C[0]  # Horner written out: see _sincos_small for why not a loop
+        p = p * r + _EXP_C[1]
+        p = p * r + _EXP_C[2]
+        p = p * r + _EXP_C[3]
+        p = p * r + _EXP_C[4]
+        p = p * r + _EXP_C[5]
+        p = p * r + _EXP_C[6]
+        p = p * r + _EXP_C[7]
+        p = p * r + _EXP_C[8]
+        p = p * r + _EXP_C[9]
+        p = p * r + _EXP_C[10]
+        p = p * r + _EXP_C[11]
+        p = p * r + _EXP_C[12]
+        p = p * r + _EXP_C[13]
+        out[i] = p if a[i] >= -708.0 else 0.0
+        kbits[i] = (np.int64(k) + 1023) << 52
+    for i in range(n):
+        out[i] *= kf[i]
+
+
+@jit
+def element_input(el, x, xd, e, ed, vbar, psi, xb):
+    """The raw input x_bar of ``el``'s kind into ``xb`` (6,): [x, x', e, e', v_bar] or
+    [cos psi, sin psi, x', e, e', v_bar]."""
+    if el.inputs == 0:
+        xb[0], xb[1], xb[2], xb[3], xb[4] = x, xd, e, ed, vbar
+    else:
+        xb[0], xb[1], xb[2], xb[3], xb[4], xb[5] = math.cos(psi), math.sin(psi), xd, e, ed, vbar
+
+
+@jit
+def element_beta(xb, el, beta, z, d2, kbits):
+    """beta = [1, exp(-|c_i - z|^2 / (2 sigma^2))] into ``beta``, z the scaled input (scratch
+    (6,)); ``d2`` float scratch (>= N), ``kbits`` int64 scratch (>= N)."""
+    centres_t = el.centres_t
+    dim, n = centres_t.shape
+    for q in range(dim):
+        z[q] = (xb[q] - el.mean[q]) / el.scale[q]
+    for i in range(n):
+        d2[i] = 0.0
+    for q in range(dim):
+        zq = z[q]
+        for i in range(n):
+            diff = centres_t[q, i] - zq
+            d2[i] += diff * diff
+    for i in range(n):
+        d2[i] = -d2[i] * el.inv2s2
+    beta[0] = 1.0
+    exp_nonpositive(d2[:n], beta[1:n + 1], kbits)
 
 
 # ----- adaptation laws -------------------------------------------------------------------------
@@ -142,18 +245,140 @@ class AdaptationContext:
 
 
 
-def law_held(law, ctx: AdaptationContext) -> bool:
-    """True where the law's options hold W this period (saturation, the plan's ramps)."""
-    return bool((law.freeze_when_saturated and ctx.saturated)
-                or (not law.adapt_during_ramp and ctx.ramp))
+class LawRecord(NamedTuple):
+    """An adaptation law as the kernels read it (:func:`adapt_kernel`); ``has`` false: no law
+    (frozen). ``base`` 0 none / 1 sigma / 2 emod leakage toward W0; ``radius`` of the
+    projection (inf: none) with ``inv_scale`` the ellipsoid's D^-1 (empty: a ball);
+    ``dz_delta`` the smooth dead zone's delta (< 0: the paper's hard one)."""
+
+    has: bool
+    gamma: float
+    dead_zone: float
+    p12: float
+    p22: float
+    base: int
+    sigma: float
+    kappa: float
+    radius: float
+    eps: float
+    dz_delta: float
+    freeze: bool
+    normalise: bool
+    ramp_hold: bool
+    inv_scale: np.ndarray
 
 
-def law_gain(law, beta: np.ndarray, dt: float) -> float:
-    """gamma dt, or gamma dt / (1 + beta^T beta) with ``normalise``."""
+NO_LAW = LawRecord(False, 1.0, 0.0, 0.0, 0.0, 0, 0.0, 0.0, math.inf, 0.1, -1.0, False, False,
+                   False, np.zeros(0))
+
+
+def law_record(law) -> LawRecord:
+    """The record of ``law``: None, a :class:`PaperLaw` or anything with a ``record``."""
+    if law is None:
+        return NO_LAW
+    rec = getattr(law, "record", None)
+    if not isinstance(rec, LawRecord):
+        raise TypeError(f"adaptation law {type(law).__name__} has no kernel record (a "
+                        f"LawRecord)")
+    return rec
+
+
+@jit
+def dead_zone_activity(norm_e, e0, delta):
+    """The dead zone's activity mu in [0, 1] at ||E|| = ``norm_e``: the paper's hard zone
+    (``delta`` < 0: 1 above e_0, else 0) or the smooth one, 0 below delta e_0, 1 above e_0,
+    linear between."""
+    if delta < 0.0:
+        return 1.0 if norm_e > e0 else 0.0
+    if e0 <= 0.0:
+        return 1.0 if norm_e > 0.0 else 0.0
+    return min(max((norm_e - delta * e0) / ((1.0 - delta) * e0), 0.0), 1.0)
+
+
+@jit
+def adapt_kernel(law, w, w0, beta, e, ed, dt, saturated, ramp, dw):
+    """One period of ``law`` on W in place; returns the activity mu in [0, 1].
+
+    dW = -gamma dt mu (E^T P B) beta (gamma over 1 + beta^T beta with ``normalise``), plus
+    the leakage, then the smooth projection's correction (Ioannou & Sun) and a radial pull
+    back onto the boundary after an Euler overshoot. ``dw`` scratch (>= W.size).
+    """
+    if not law.has:
+        return 0.0
+    if (law.freeze and saturated) or (law.ramp_hold and ramp):
+        return 0.0
+    mu = dead_zone_activity(math.hypot(e, ed), law.dead_zone, law.dz_delta)
+    if mu == 0.0:
+        return 0.0
+    s = e * law.p12 + ed * law.p22
     g = law.gamma * dt
+    n = w.shape[0]
     if law.normalise:
-        g = g / (1.0 + float(beta @ beta))
-    return g
+        bb = 0.0
+        for i in range(n):
+            bb += beta[i] * beta[i]
+        g = g / (1.0 + bb)
+    a = g * s if mu == 1.0 else g * mu * s
+    for i in range(n):
+        dw[i] = a * beta[i]
+    if law.base == 1 and law.sigma > 0.0:
+        c = g * mu * law.sigma
+        for i in range(n):
+            dw[i] = dw[i] + c * (w[i] - w0[i])
+    elif law.base == 2 and law.kappa > 0.0:
+        c = g * mu * law.kappa * abs(s)
+        for i in range(n):
+            dw[i] = dw[i] + c * (w[i] - w0[i])
+    radius = law.radius
+    if not math.isfinite(radius):
+        for i in range(n):
+            w[i] = w[i] - dw[i]
+        return mu
+    r2 = radius * radius
+    eps = law.eps
+    d = law.inv_scale
+    ball = d.shape[0] == 0
+    t2 = 0.0  # ||theta||^2, theta = D^-1 (W - W0)
+    for i in range(n):
+        th = (w[i] - w0[i]) if ball else (w[i] - w0[i]) * d[i]
+        t2 += th * th
+    f = ((1.0 + eps) * t2 - r2) / (eps * r2)
+    if f > 0.0:
+        outward = 0.0  # -grad f . dw, grad f ~ D^-1 theta
+        gg = 0.0
+        for i in range(n):
+            gr = (w[i] - w0[i]) if ball else (w[i] - w0[i]) * d[i] * d[i]
+            outward -= gr * dw[i]
+            gg += gr * gr
+        if outward > 0.0:
+            k = outward * min(f, 1.0) / (t2 if ball else gg)
+            for i in range(n):
+                gr = (w[i] - w0[i]) if ball else (w[i] - w0[i]) * d[i] * d[i]
+                dw[i] = dw[i] + gr * k
+    for i in range(n):
+        w[i] = w[i] - dw[i]
+    nn = 0.0
+    for i in range(n):
+        th = (w[i] - w0[i]) if ball else (w[i] - w0[i]) * d[i]
+        nn += th * th
+    nn = math.sqrt(nn)
+    if nn > radius:  # Euler overshoot: back onto the boundary, radially
+        q = radius / nn
+        for i in range(n):
+            w[i] = w0[i] + (w[i] - w0[i]) * q
+    return mu
+
+
+def law_step(law, w, beta, e: float, ed: float, ctx: AdaptationContext, w0
+             ) -> tuple[np.ndarray, float]:
+    """One period of ``law`` (its record) on a copy of W: (new W, activity)."""
+    w_new = np.array(w, dtype=np.float64)
+    beta = np.ascontiguousarray(beta, dtype=np.float64)
+    mu = adapt_kernel(law_record(law), w_new, np.ascontiguousarray(w0, dtype=np.float64), beta,
+                      float(e), float(ed), float(ctx.dt), bool(getattr(ctx, "saturated", False)),
+                      bool(getattr(ctx, "ramp", False)),
+                      np.empty(w_new.shape[0]))
+    return w_new, float(mu)
 
 
 def check_law_options(law) -> None:
@@ -239,8 +464,11 @@ class PaperLaw:
     def step(self, w: np.ndarray, beta: np.ndarray, e: float, ed: float, w0: np.ndarray,
              ctx: AdaptationContext) -> tuple[np.ndarray, float]:
         """One period of adaptation. Returns (new W, activity in [0, 1])."""
-        if law_held(self, ctx) or math.hypot(e, ed) <= self.dead_zone:
-            return w, 0.0
-        p12, p22 = self._pb
-        s = e * p12 + ed * p22  # E^T P B
-        return w - (law_gain(self, beta, ctx.dt) * s) * beta, 1.0
+        return law_step(self, w, beta, e, ed, ctx, w0)
+
+    @cached_property
+    def record(self) -> LawRecord:
+        """The kernels' typed record: eq. 23 with every robust option off."""
+        return NO_LAW._replace(has=True, gamma=float(self.gamma), dead_zone=float(self.dead_zone),
+                               p12=self._pb[0], p22=self._pb[1], freeze=self.freeze_when_saturated,
+                               normalise=self.normalise, ramp_hold=not self.adapt_during_ramp)

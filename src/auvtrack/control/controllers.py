@@ -14,15 +14,43 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from functools import cached_property
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from auvtrack.control.adaptive import AdaptationContext, LSSVMElement
-from auvtrack.control.nominal import NominalModel
-from auvtrack.control.reference_model import ChannelGains, ReferenceModel
-from auvtrack.guidance.outer_loop import GuidanceParams, GuidanceState, guidance_references
-from auvtrack.guidance.trajectory import Trajectory
+from auvtrack._jit import jit
+from auvtrack.control.adaptive import (
+    NO_ELEMENT,
+    AdaptationContext,
+    ElementRecord,
+    LawRecord,
+    LSSVMElement,
+    adapt_kernel,
+    element_beta,
+    element_input,
+    law_record,
+    law_step,
+)
+from auvtrack.control.nominal import NominalModel, NominalRecord, invert_heading, invert_speed
+from auvtrack.control.nominal import speed_accel as nominal_speed_accel
+from auvtrack.control.reference_model import (
+    ChannelGains,
+    ReferenceModel,
+    RefModelRecord,
+    ref_accel,
+    ref_shaped_input,
+    ref_step,
+)
+from auvtrack.guidance.outer_loop import (
+    GuidanceParams,
+    GuidanceRecord,
+    GuidanceState,
+    guidance_kernel,
+    guidance_record,
+    guidance_references,
+)
+from auvtrack.guidance.trajectory import Trajectory, TrajectoryRecord, trajectory_kernel
 
 CHANNELS = ("speed", "heading")
 
@@ -44,8 +72,15 @@ DI_OUTPUT_UNITS = (
 )
 
 
-def wrap_pi(a: float) -> float:
-    """Wrap an angle to [-pi, pi)."""
+@jit
+def wrap_pi(a):
+    """Wrap an angle to [-pi, pi) (Numba's float % has Python's semantics).
+
+    Examples
+    --------
+    >>> round(wrap_pi(3.5 * math.pi), 12)
+    -1.570796326795
+    """
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -106,6 +141,70 @@ class ChannelDesign:
     v_saturation: float = 1.0  # |v_bar| limit used for the element's input
 
 
+class ChannelRecord(NamedTuple):
+    """One channel as the kernels read it: reference model, |v_bar| limit, element, law."""
+
+    rm: RefModelRecord
+    v_sat: float
+    element: ElementRecord
+    law: LawRecord
+
+
+def channel_record(design: ChannelDesign, ref_model: ReferenceModel) -> ChannelRecord:
+    el = NO_ELEMENT if design.element is None else design.element.record
+    law = law_record(design.law) if design.element is not None else law_record(None)
+    return ChannelRecord(ref_model.record, float(design.v_saturation), el, law)
+
+
+@jit
+def channel_kernel(ch, xm0, xm1, x, xd, r_in, w, beta, xb, z, d2, kbits, res, psi):
+    """The pseudo-control of one channel (paper eq. 8-9, e = x - x_m) into ``res``: v, v_bar,
+    v_ad, e, e'. v = x_m'' - K_p e - K_D e' + v_ad, v_ad = W^T beta(x_bar), v_bar the
+    saturated pseudo-control before v_ad is added; ``beta`` is written when there is an
+    element; the rest scratch."""
+    e, ed = x - xm0, xd - xm1
+    kp, kd = ch.rm.kp, ch.rm.kd
+    v_base = ref_accel(ch.rm, xm0, xm1, r_in, 0.0) - kp * e - kd * ed
+    vbar = min(max(v_base, -ch.v_sat), ch.v_sat)
+    v_ad = 0.0
+    if ch.element.has:
+        element_input(ch.element, x, xd, e, ed, vbar, psi, xb)
+        element_beta(xb, ch.element, beta, z, d2, kbits)
+        acc = 0.0
+        for i in range(w.shape[0]):
+            acc += w[i] * beta[i]
+        v_ad = acc
+    res[0] = v_base + v_ad
+    res[1] = vbar
+    res[2] = v_ad
+    res[3] = e
+    res[4] = ed
+
+
+@jit
+def learned_kernel(w, w0, beta, has):
+    """(||W - W0||, (W - W0)^T beta)."""
+    if not has:
+        return 0.0, 0.0
+    n2 = 0.0
+    dot = 0.0
+    for i in range(w.shape[0]):
+        d = w[i] - w0[i]
+        n2 += d * d
+        dot += d * beta[i]
+    return math.sqrt(n2), dot
+
+
+@jit
+def _norm(w, has):
+    if not has:
+        return 0.0
+    acc = 0.0
+    for i in range(w.shape[0]):
+        acc += w[i] * w[i]
+    return math.sqrt(acc)
+
+
 def channel_pseudo_control(design: ChannelDesign, ref_model: ReferenceModel, xm, x: float,
                            xd: float, r_in: float, w, psi: float = 0.0):
     """Pseudo-control of one channel (paper eq. 8-9 with the sign convention e = x - x_m).
@@ -116,16 +215,18 @@ def channel_pseudo_control(design: ChannelDesign, ref_model: ReferenceModel, xm,
 
     Returns (v, v_bar, v_ad, e, e', beta or None).
     """
-    e, ed = x - xm[0], xd - xm[1]
-    v_m = ref_model.accel(xm, r_in)
-    g = design.gains
-    v_base = v_m - g.k_p * e - g.k_d * ed
-    vbar = min(max(v_base, -design.v_saturation), design.v_saturation)
-    v_ad, beta = 0.0, None
-    if design.element is not None and w is not None:
-        beta = design.element.beta(design.element.features(x, xd, e, ed, vbar, psi))
-        v_ad = float(w @ beta)
-    return v_base + v_ad, vbar, v_ad, e, ed, beta
+    ch = channel_record(design, ref_model)
+    if w is None:
+        ch = ch._replace(element=NO_ELEMENT)
+    n = 1 if not ch.element.has else ch.element.w0.shape[0]
+    beta = np.empty(n)
+    res = np.empty(5)
+    w_arr = np.zeros(1) if w is None else np.ascontiguousarray(w, dtype=np.float64)
+    channel_kernel(ch, float(xm[0]), float(xm[1]), float(x), float(xd), float(r_in), w_arr,
+                   beta, np.zeros(6), np.empty(6), np.empty(n), np.empty(n, dtype=np.int64), res,
+                   float(psi))
+    v, vbar, v_ad, e, ed = (float(q) for q in res)
+    return v, vbar, v_ad, e, ed, beta if ch.element.has else None
 
 
 def adapt_channel(design: ChannelDesign, w, beta, e: float, ed: float, dt: float,
@@ -133,8 +234,9 @@ def adapt_channel(design: ChannelDesign, w, beta, e: float, ed: float, dt: float
     """One period of the channel's adaptation law; (W, activity). No law: W unchanged."""
     if design.law is None or w is None or beta is None:
         return w, 0.0
-    return design.law.step(w, beta, e, ed, design.element.weights0,
-                           AdaptationContext(dt=dt, saturated=saturated, ramp=ramp))
+    return law_step(design.law, w, beta, e, ed,
+                    AdaptationContext(dt=dt, saturated=saturated, ramp=ramp),
+                    design.element.weights0)
 
 
 def learned_part(design: ChannelDesign, w, beta) -> tuple[float, float]:
@@ -142,8 +244,194 @@ def learned_part(design: ChannelDesign, w, beta) -> tuple[float, float]:
     to v_ad now (the offline weights' own output excluded)."""
     if w is None or design.element is None:
         return 0.0, 0.0
-    dw = w - design.element.weights0
-    return float(np.sqrt(dw @ dw)), float(dw @ beta) if beta is not None else 0.0
+    b = np.zeros_like(w) if beta is None else np.ascontiguousarray(beta, dtype=np.float64)
+    n, dot = learned_kernel(np.ascontiguousarray(w, dtype=np.float64), design.element.weights0,
+                            b, True)
+    return float(n), float(dot)
+
+
+class PIDRecord(NamedTuple):
+    kp: float
+    ki: float
+    kd: float
+    kp_u: float
+    ki_u: float
+    k_along: float
+    int_limit: float  # |int e| limit [rad s]
+    int_u_limit: float
+
+
+NO_PID = PIDRecord(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+class ControllerRecord(NamedTuple):
+    """A built-in controller as the kernels read it (``kind`` 1: DI, 2: PID)."""
+
+    kind: int
+    nominal: NominalRecord
+    guidance: GuidanceRecord
+    trajectory: TrajectoryRecord
+    speed: ChannelRecord
+    heading: ChannelRecord
+    period: float
+    hedging: bool
+    wave_filter_s: float
+    wave_a: float
+    tc_margin: float
+    tc_lead: float
+    v_peak: float
+    t_ramp: float
+    t_stop: float
+    pid: PIDRecord
+
+
+# the controller's own state as the kernels hold it: reference models, unwrapped heading, PID
+CS_XMS0, CS_XMS1, CS_XMP0, CS_XMP1, CS_PSI, CS_INTPSI, CS_INTU = range(7)
+
+
+@jit
+def di_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work, cmd, out):
+    """One sample of :class:`DIController`: guidance, reference models, pseudo-controls,
+    inversion (with the thrust-critical rule), adaptation; ``cmd`` (2,) and ``out``
+    (``DI_OUTPUT_LABELS``) written, the state ``cs``, ``gs``, ``yf``, ``w_s``, ``w_p`` updated in
+    place; ``work`` (>= 48), ``ebuf``, ``kbits`` scratch."""
+    d = work[0:8]
+    ref = work[8:21]
+    res = work[21:26]
+    xb = work[26:32]
+    ym = work[32:42]
+    z = work[42:48]
+    nm = c.nominal
+    st_psi = cs[CS_PSI]
+    psi = st_psi + wrap_pi(y[2] - st_psi)
+    for q in range(10):
+        ym[q] = y[q]
+    if c.wave_filter_s > 0.0:
+        a = c.wave_a
+        for q in range(10):
+            yu = psi if q == 2 else y[q]
+            yf[q] = yf[q] + a * (yu - yf[q])
+            ym[q] = yf[q]
+        psi = yf[2]
+    guidance_kernel(t, ym, c.trajectory, c.guidance, c.period, gs, d, ref)
+    u, v, r = ym[3], ym[4], ym[5]
+    sp, hd = c.speed, c.heading
+    # speed channel
+    rs = ref_shaped_input(sp.rm, ref[2], ref[3], ref[4])
+    xms0, xms1 = cs[CS_XMS0], cs[CS_XMS1]
+    channel_kernel(sp, xms0, xms1, ref[0], ref[1], rs, w_s, beta_s, xb, z, ebuf, kbits, res, psi)
+    vs, vbar_s, vad_s, es, eds = res[0], res[1], res[2], res[3], res[4]
+    n, _ = invert_speed(nm, u, vs)
+    if c.tc_margin > 0.0 and ref[4] > 0.0:  # the thrust-critical ramp rule (LoopOptions)
+        m11, xuu, kt, nmax = nm.m11, nm.x_uu, nm.thrust_coefficient, nm.max_shaft_speed
+        u_end = c.v_peak + math.hypot(ref[11], ref[12])
+        need = m11 * ref[4] - xuu * u_end * u_end
+        if need > (1.0 - c.tc_margin) * (kt * nmax * nmax):
+            if ref[8] < c.tc_lead:
+                n = nmax
+            else:
+                uw = max(0.0, ref[10])
+                t_plan = m11 * ref[4] - xuu * uw * uw
+                n = max(n, math.copysign(math.sqrt(abs(t_plan) / kt), t_plan))
+    shaft_cmd = n
+    vach_s = nominal_speed_accel(nm, u, n)
+    # heading channel
+    rp = ref_shaped_input(hd.rm, ref[5], ref[6], ref[7])
+    xmp0, xmp1 = cs[CS_XMP0], cs[CS_XMP1]
+    channel_kernel(hd, xmp0, xmp1, psi, r, rp, w_p, beta_p, xb, z, ebuf, kbits, res, psi)
+    vp, vbar_p, vad_p, ep, edp = res[0], res[1], res[2], res[3], res[4]
+    rudder_cmd, vach_p = invert_heading(nm, u, v, r, vp)
+    sat_s = abs(vs - vach_s) > 1e-9
+    sat_p = abs(vp - vach_p) > 1e-9
+    ramp = t < c.t_ramp or t >= c.t_stop  # outside the constant-speed part
+    has_s, has_p = sp.element.has, hd.element.has
+    learned_s = learned_kernel(w_s, sp.element.w0, beta_s, has_s)[1]
+    learned_p = learned_kernel(w_p, hd.element.w0, beta_p, has_p)[1]
+    act_s = adapt_kernel(sp.law, w_s, sp.element.w0, beta_s, es, eds, c.period, sat_s, ramp,
+                         ebuf) if has_s else 0.0
+    act_p = adapt_kernel(hd.law, w_p, hd.element.w0, beta_p, ep, edp, c.period, sat_p, ramp,
+                         ebuf) if has_p else 0.0
+    hs = (vs - vach_s) if c.hedging else 0.0
+    hp = (vp - vach_p) if c.hedging else 0.0
+    cs[CS_XMS0], cs[CS_XMS1] = ref_step(sp.rm, xms0, xms1, rs, hs)
+    cs[CS_XMP0], cs[CS_XMP1] = ref_step(hd.rm, xmp0, xmp1, rp, hp)
+    if c.wave_filter_s <= 0.0:
+        cs[CS_PSI] = st_psi + wrap_pi(y[2] - st_psi)
+    else:
+        cs[CS_PSI] = psi
+    trajectory_kernel(t, c.trajectory, d)
+    cmd[0] = shaft_cmd
+    cmd[1] = rudder_cmd
+    vals = (ref[0], ref[1], ref[2], xms0, xms1, es, eds, vs, vbar_s, vad_s, vach_s,
+            psi, ref[5], xmp0, xmp1, ep, edp, vp, vbar_p, vad_p, vach_p)
+    for q in range(21):
+        out[q] = vals[q]
+    out[21] = _norm(w_s, has_s)
+    out[22] = _norm(w_p, has_p)
+    out[23] = act_s
+    out[24] = act_p
+    out[25] = ref[8]
+    out[26] = ref[9]
+    out[27] = d[0]
+    out[28] = d[1]
+    out[29] = ref[11]
+    out[30] = ref[12]
+    out[31] = learned_kernel(w_s, sp.element.w0, beta_s, has_s)[0]
+    out[32] = learned_kernel(w_p, hd.element.w0, beta_p, has_p)[0]
+    out[33] = learned_s
+    out[34] = learned_p
+
+
+@jit
+def pid_update(t, y, c, cs, gs, work, cmd, out):
+    """One sample of :class:`PIDController` (see there); state ``cs``, ``gs`` in place."""
+    d = work[0:8]
+    ref = work[8:21]
+    period = c.period
+    g = c.pid
+    nm = c.nominal
+    guidance_kernel(t, y, c.trajectory, c.guidance, period, gs, d, ref)
+    psi = cs[CS_PSI] + wrap_pi(y[2] - cs[CS_PSI])
+    e = ref[5] - psi
+    ed = ref[6] - y[5]
+    lim = g.int_limit
+    int_psi = min(max(cs[CS_INTPSI] + e * period, -lim), lim)
+    rudder = -(g.kp * e + g.ki * int_psi + g.kd * ed)
+    rlim = nm.rudder_limit
+    rudder = min(max(rudder, -rlim), rlim)
+    u_ref = max(0.0, ref[10] - g.k_along * ref[8])
+    eu = u_ref - y[3]
+    n_trim = math.sqrt(max(0.0, -nm.x_uu * u_ref * u_ref) / nm.thrust_coefficient)
+    ulim = g.int_u_limit
+    int_u = min(max(cs[CS_INTU] + eu * period, -ulim), ulim)
+    shaft = n_trim + g.kp_u * eu + g.ki_u * int_u
+    nmax = nm.max_shaft_speed
+    shaft = min(max(shaft, -nmax), nmax)
+    trajectory_kernel(t, c.trajectory, d)
+    cmd[0] = shaft
+    cmd[1] = rudder
+    out[0] = psi
+    out[1] = ref[5]
+    out[2] = e
+    out[3] = u_ref
+    out[4] = eu
+    out[5] = ref[8]
+    out[6] = ref[9]
+    out[7] = d[0]
+    out[8] = d[1]
+    cs[CS_PSI] = psi
+    cs[CS_INTPSI] = int_psi
+    cs[CS_INTU] = int_u
+
+
+@jit
+def controller_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work, cmd,
+                      out):
+    """:func:`di_update` or :func:`pid_update` by ``c.kind``."""
+    if c.kind == 1:
+        di_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work, cmd, out)
+    else:
+        pid_update(t, y, c, cs, gs, work, cmd, out)
 
 
 @dataclass(frozen=True)
@@ -188,23 +476,19 @@ class DIController:
         object.__setattr__(self, "_ref_s", ReferenceModel(self.speed.gains, self.period))
         object.__setattr__(self, "_ref_psi", ReferenceModel(self.heading.gains, self.period))
 
-    def _thrust_critical(self, ref, u: float, shaft_cmd: float, vach_s: float):
-        """The thrust-critical ramp rule (see ``LoopOptions``): (shaft command, v_ach)."""
-        nm, lo = self.nominal, self.loop
-        u_end = self.trajectory.profile.peak_speed + math.hypot(ref.current_north,
-                                                                ref.current_east)
-        t_max = nm.thrust_coefficient * nm.max_shaft_speed * nm.max_shaft_speed
-        need = nm.m11 * ref.s_accel_ref - nm.x_uu * u_end * u_end
-        if need <= (1.0 - lo.thrust_critical_margin) * t_max:
-            return shaft_cmd, vach_s
-        if ref.e_along < lo.thrust_critical_lead_m:
-            shaft_cmd = nm.max_shaft_speed
-        else:
-            uw = max(0.0, ref.water_speed_ref)
-            t_plan = nm.m11 * ref.s_accel_ref - nm.x_uu * uw * uw
-            shaft_cmd = max(shaft_cmd, math.copysign(
-                math.sqrt(abs(t_plan) / nm.thrust_coefficient), t_plan))
-        return shaft_cmd, nm.speed_accel(u, shaft_cmd)
+    @cached_property
+    def record(self) -> ControllerRecord:
+        """The kernels' typed record of this controller (:class:`ControllerRecord`)."""
+        pr = self.trajectory.profile
+        wf = float(self.wave_filter_s)
+        return ControllerRecord(
+            1, self.nominal.record, guidance_record(self.guidance, float(self.period)),
+            self.trajectory.record, channel_record(self.speed, self._ref_s),
+            channel_record(self.heading, self._ref_psi), float(self.period),
+            bool(self.hedging), wf, min(1.0, self.period / wf) if wf > 0 else 0.0,
+            float(self.loop.thrust_critical_margin), float(self.loop.thrust_critical_lead_m),
+            float(pr.peak_speed), float(pr.accel_time), float(pr.accel_time + pr.cruise_time),
+            NO_PID)
 
     def initial_state(self, t0: float, y0: np.ndarray) -> DIState:
         d = self.trajectory.at(t0)
@@ -219,57 +503,30 @@ class DIController:
                        psi=psi0, w_s=w_s, w_psi=w_psi, y_filtered=yf)
 
     def update(self, t: float, y: np.ndarray, st: DIState):
-        psi = st.psi + wrap_pi(y[2] - st.psi)
-        yf = st.y_filtered
-        if self.wave_filter_s > 0 and yf is not None:
-            yu = np.array(y, dtype=float)
-            yu[2] = psi
-            yf = yf + min(1.0, self.period / self.wave_filter_s) * (yu - yf)
-            y = yf
-            psi = float(yf[2])
-        ref = guidance_references(t, y, self.trajectory, self.guidance, st.guidance, self.period)
-        u, v, r = y[3], y[4], y[5]
-        # speed channel
-        rs = self._ref_s.shaped_input(ref.s_ref, ref.s_rate_ref, ref.s_accel_ref)
-        vs, vbar_s, vad_s, es, eds, beta_s = channel_pseudo_control(
-            self.speed, self._ref_s, st.xm_s, ref.s_vehicle, ref.s_rate_vehicle, rs, st.w_s, psi)
-        shaft_cmd, vach_s = self.nominal.invert_speed(u, vs)
-        if self.loop.thrust_critical_margin > 0 and ref.s_accel_ref > 0:
-            shaft_cmd, vach_s = self._thrust_critical(ref, u, shaft_cmd, vach_s)
-        # heading channel
-        rp = self._ref_psi.shaped_input(ref.heading_ref, ref.heading_rate_ff, ref.heading_accel_ff)
-        vp, vbar_p, vad_p, ep, edp, beta_p = channel_pseudo_control(
-            self.heading, self._ref_psi, st.xm_psi, psi, r, rp, st.w_psi, psi)
-        rudder_cmd, vach_p = self.nominal.invert_heading(u, v, r, vp)
-        sat_s = abs(vs - vach_s) > 1e-9
-        sat_p = abs(vp - vach_p) > 1e-9
-        pr = self.trajectory.profile  # outside the constant-speed part: the ramps, the stop
-        ramp = t < pr.accel_time or t >= pr.accel_time + pr.cruise_time
-        _, learned_s = learned_part(self.speed, st.w_s, beta_s)
-        _, learned_p = learned_part(self.heading, st.w_psi, beta_p)
-        w_s, act_s = adapt_channel(self.speed, st.w_s, beta_s, es, eds, self.period, sat_s, ramp)
-        w_psi, act_p = adapt_channel(self.heading, st.w_psi, beta_p, ep, edp, self.period,
-                                     sat_p, ramp)
-        hs = (vs - vach_s) if self.hedging else 0.0
-        hp = (vp - vach_p) if self.hedging else 0.0
-        new = DIState(guidance=st.guidance, xm_s=self._ref_s.step(st.xm_s, rs, hs),
-                      xm_psi=self._ref_psi.step(st.xm_psi, rp, hp), psi=st.psi + wrap_pi(
-                           float(y[2]) - st.psi) if self.wave_filter_s <= 0 else psi,
-                       w_s=w_s, w_psi=w_psi, y_filtered=yf)
-        d = self.trajectory.at(t)
-        out = np.array([
-            ref.s_vehicle, ref.s_rate_vehicle, ref.s_ref, st.xm_s[0], st.xm_s[1], es, eds, vs,
-            vbar_s, vad_s, vach_s,
-            psi, ref.heading_ref, st.xm_psi[0], st.xm_psi[1], ep, edp, vp, vbar_p, vad_p, vach_p,
-            _norm(w_s), _norm(w_psi), act_s, act_p,
-            ref.e_along, ref.e_cross, d.north, d.east, ref.current_north, ref.current_east,
-            learned_part(self.speed, w_s, None)[0], learned_part(self.heading, w_psi, None)[0],
-            learned_s, learned_p])
-        return np.array([shaft_cmd, rudder_cmd]), new, out
+        """One sample (one kernel call, :func:`di_update`): (command, new state, outputs)."""
+        rec = self.record
+        cs = np.zeros(7)
+        cs[CS_XMS0], cs[CS_XMS1] = st.xm_s
+        cs[CS_XMP0], cs[CS_XMP1] = st.xm_psi
+        cs[CS_PSI] = st.psi
+        gs = st.guidance.to_array()
+        yf = np.zeros(10) if st.y_filtered is None else np.array(st.y_filtered, dtype=float)
+        w_s = np.zeros(1) if st.w_s is None else np.array(st.w_s, dtype=float)
+        w_p = np.zeros(1) if st.w_psi is None else np.array(st.w_psi, dtype=float)
+        nmax = max(w_s.shape[0], w_p.shape[0])
+        cmd, out = np.empty(2), np.empty(len(DI_OUTPUT_LABELS))
+        di_update(float(t), np.ascontiguousarray(y, dtype=np.float64), rec, cs, gs, yf, w_s,
+                  w_p, np.empty(w_s.shape[0]), np.empty(w_p.shape[0]), np.empty(nmax),
+                  np.empty(nmax, dtype=np.int64), np.empty(48), cmd, out)
+        st.guidance.set_from(gs)  # the guidance state is shared, as the loop expects
+        new = DIState(guidance=st.guidance, xm_s=(float(cs[CS_XMS0]), float(cs[CS_XMS1])),
+                      xm_psi=(float(cs[CS_XMP0]), float(cs[CS_XMP1])), psi=float(cs[CS_PSI]),
+                      w_s=None if st.w_s is None else w_s,
+                      w_psi=None if st.w_psi is None else w_p,
+                      y_filtered=None if st.y_filtered is None else yf)
+        return cmd, new, out
 
 
-def _norm(w) -> float:
-    return float(np.sqrt(w @ w)) if w is not None else 0.0
 
 
 # ----- PID baseline ----------------------------------------------------------------------------
@@ -318,25 +575,28 @@ class PIDController:
         d = self.trajectory.at(t0)
         return PIDState(GuidanceState(), d.heading + wrap_pi(y0[2] - d.heading), 0.0, 0.0)
 
-    def update(self, t, y, st: PIDState):
-        ref = guidance_references(t, y, self.trajectory, self.guidance, st.guidance, self.period)
+    @cached_property
+    def record(self) -> ControllerRecord:
+        """The kernels' typed record of this controller (:class:`ControllerRecord`)."""
         g = self.gains
-        psi = st.psi + wrap_pi(y[2] - st.psi)
-        e = ref.heading_ref - psi
-        ed = ref.heading_rate_ff - y[5]
-        lim = g.integral_limit / g.ki if g.ki > 0 else 0.0
-        int_psi = min(max(st.int_psi + e * self.period, -lim), lim)
-        rudder = -(g.kp * e + g.ki * int_psi + g.kd * ed)
-        rudder = min(max(rudder, -self.nominal.rudder_limit), self.nominal.rudder_limit)
-        u_ref = max(0.0, ref.water_speed_ref - g.k_along * ref.e_along)
-        eu = u_ref - y[3]
-        n_trim = math.sqrt(max(0.0, -self.nominal.x_uu * u_ref * u_ref)
-                           / self.nominal.thrust_coefficient)
-        ulim = 100.0 / g.ki_u if g.ki_u > 0 else 0.0
-        int_u = min(max(st.int_u + eu * self.period, -ulim), ulim)
-        shaft = n_trim + g.kp_u * eu + g.ki_u * int_u
-        shaft = min(max(shaft, -self.nominal.max_shaft_speed), self.nominal.max_shaft_speed)
-        d = self.trajectory.at(t)
-        out = np.array([psi, ref.heading_ref, e, u_ref, eu, ref.e_along, ref.e_cross, d.north,
-                        d.east])
-        return np.array([shaft, rudder]), PIDState(st.guidance, psi, int_psi, int_u), out
+        rm = ReferenceModel(ChannelGains(1.0, 1.0), self.period)
+        dummy = ChannelDesign(ChannelGains(1.0, 1.0))
+        return ControllerRecord(
+            2, self.nominal.record, guidance_record(self.guidance, float(self.period)),
+            self.trajectory.record, channel_record(dummy, rm), channel_record(dummy, rm),
+            float(self.period), False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            PIDRecord(float(g.kp), float(g.ki), float(g.kd), float(g.kp_u), float(g.ki_u),
+                      float(g.k_along), g.integral_limit / g.ki if g.ki > 0 else 0.0,
+                      100.0 / g.ki_u if g.ki_u > 0 else 0.0))
+
+    def update(self, t, y, st: PIDState):
+        """One sample (one kernel call, :func:`pid_update`)."""
+        cs = np.zeros(7)
+        cs[CS_PSI], cs[CS_INTPSI], cs[CS_INTU] = st.psi, st.int_psi, st.int_u
+        gs = st.guidance.to_array()
+        cmd, out = np.empty(2), np.empty(len(PID_OUTPUT_LABELS))
+        pid_update(float(t), np.ascontiguousarray(y, dtype=np.float64), self.record, cs, gs,
+                   np.empty(48), cmd, out)
+        st.guidance.set_from(gs)
+        return cmd, PIDState(st.guidance, float(cs[CS_PSI]), float(cs[CS_INTPSI]),
+                             float(cs[CS_INTU])), out

@@ -17,7 +17,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
 
+from auvtrack._jit import jit
 from auvtrack.vehicles.remus100 import Remus100Params
 
 
@@ -74,27 +77,74 @@ class NominalModel:
             rudder_gain=kr * p.fin_lift_scale * p.n_uudr, rudder_limit=p.rudder_limit,
             min_inversion_speed=min_inversion_speed)
 
+    @cached_property
+    def record(self) -> NominalRecord:
+        """The kernels' typed record of this model."""
+        return NominalRecord(*(float(getattr(self, f)) for f in NominalRecord._fields))
+
     # speed channel ------------------------------------------------------------------------
     def speed_accel(self, u: float, shaft: float) -> float:
-        return (self.x_uu * u * abs(u) + self.thrust_coefficient * shaft * abs(shaft)) / self.m11
+        return float(speed_accel(self.record, float(u), float(shaft)))
 
     def invert_speed(self, u: float, v_pseudo: float) -> tuple[float, float]:
         """Shaft-speed command [rad/s] for pseudo-control v [m/s^2], and the v it achieves."""
-        thrust = self.m11 * v_pseudo - self.x_uu * u * abs(u)
-        n = math.copysign(math.sqrt(abs(thrust) / self.thrust_coefficient), thrust)
-        n = min(max(n, -self.max_shaft_speed), self.max_shaft_speed)
-        return n, self.speed_accel(u, n)
+        n, a = invert_speed(self.record, float(u), float(v_pseudo))
+        return float(n), float(a)
 
     # heading channel ----------------------------------------------------------------------
     def yaw_accel(self, u: float, v: float, r: float, delta: float) -> float:
-        return (self.n_rr * r * abs(r) + self.n_ur * u * r + self.n_uv * u * v
-                + self.rudder_gain * u * u * delta) / self.i_zz
+        return float(yaw_accel(self.record, float(u), float(v), float(r), float(delta)))
 
     def invert_heading(self, u: float, v: float, r: float, v_pseudo: float
                        ) -> tuple[float, float]:
         """Rudder command [rad] for pseudo-control v [rad/s^2], and the v it achieves."""
-        u_eff = max(abs(u), self.min_inversion_speed)
-        need = self.i_zz * v_pseudo - self.n_rr * r * abs(r) - self.n_ur * u * r - self.n_uv * u * v
-        delta = need / (self.rudder_gain * u_eff * u_eff)
-        delta = min(max(delta, -self.rudder_limit), self.rudder_limit)
-        return delta, self.yaw_accel(u, v, r, delta)
+        d, a = invert_heading(self.record, float(u), float(v), float(r), float(v_pseudo))
+        return float(d), float(a)
+
+
+class NominalRecord(NamedTuple):
+    """The nominal model as the kernels read it (the fields of :class:`NominalModel`)."""
+
+    m11: float
+    x_uu: float
+    thrust_coefficient: float
+    max_shaft_speed: float
+    i_zz: float
+    n_rr: float
+    n_ur: float
+    n_uv: float
+    rudder_gain: float
+    rudder_limit: float
+    min_inversion_speed: float
+
+
+@jit
+def speed_accel(nm, u, n):
+    """Surge acceleration f_bar + b n|n| of the nominal model at shaft speed ``n``."""
+    return (nm.x_uu * u * abs(u) + nm.thrust_coefficient * n * abs(n)) / nm.m11
+
+
+@jit
+def invert_speed(nm, u, v):
+    """(shaft command, the acceleration it achieves) for pseudo-control ``v``."""
+    thrust = nm.m11 * v - nm.x_uu * u * abs(u)
+    n = math.copysign(math.sqrt(abs(thrust) / nm.thrust_coefficient), thrust)
+    n = min(max(n, -nm.max_shaft_speed), nm.max_shaft_speed)
+    return n, speed_accel(nm, u, n)
+
+
+@jit
+def yaw_accel(nm, u, v, r, delta):
+    """Yaw acceleration of the nominal model at rudder angle ``delta``."""
+    return (nm.n_rr * r * abs(r) + nm.n_ur * u * r + nm.n_uv * u * v
+            + nm.rudder_gain * u * u * delta) / nm.i_zz
+
+
+@jit
+def invert_heading(nm, u, v, r, vp):
+    """(rudder command, the yaw acceleration it achieves) for pseudo-control ``vp``."""
+    u_eff = max(abs(u), nm.min_inversion_speed)
+    need = nm.i_zz * vp - nm.n_rr * r * abs(r) - nm.n_ur * u * r - nm.n_uv * u * v
+    delta = need / (nm.rudder_gain * u_eff * u_eff)
+    delta = min(max(delta, -nm.rudder_limit), nm.rudder_limit)
+    return delta, yaw_accel(nm, u, v, r, delta)

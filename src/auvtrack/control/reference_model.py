@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
+
+from auvtrack._jit import jit
 
 
 def _gain(name: str, value: float) -> float:
@@ -104,18 +108,58 @@ class ReferenceModel:
         object.__setattr__(self, "_phi", e[:2, :2].copy())
         object.__setattr__(self, "_gam", e[:2, 2].copy())
 
+    @cached_property
+    def record(self) -> RefModelRecord:
+        """The kernels' typed record: the gains and the discretisation Phi, Gamma."""
+        p, g = self._phi, self._gam
+        return RefModelRecord(float(self.gains.k_p), float(self.gains.k_d), float(p[0, 0]),
+                              float(p[0, 1]), float(p[1, 0]), float(p[1, 1]), float(g[0]),
+                              float(g[1]))
+
     def step(self, xm: tuple[float, float], r: float, hedge: float = 0.0) -> tuple[float, float]:
         """x_m at the next sample for input r (and hedge) held over the period."""
-        acc_in = self.gains.k_p * r - hedge
-        p, g = self._phi, self._gam
-        return (p[0, 0] * xm[0] + p[0, 1] * xm[1] + g[0] * acc_in,
-                p[1, 0] * xm[0] + p[1, 1] * xm[1] + g[1] * acc_in)
+        a, b = ref_step(self.record, float(xm[0]), float(xm[1]), float(r), float(hedge))
+        return float(a), float(b)
 
     def accel(self, xm: tuple[float, float], r: float, hedge: float = 0.0) -> float:
         """x_m'' at a sample (the feedforward v_m of eq. 9)."""
-        return -self.gains.k_p * xm[0] - self.gains.k_d * xm[1] + self.gains.k_p * r - hedge
+        return float(ref_accel(self.record, float(xm[0]), float(xm[1]), float(r), float(hedge)))
 
     def shaped_input(self, y: float, yd: float, ydd: float) -> float:
         """The input r that makes x_m follow a smooth planned y(t) exactly:
         r = y + (K_m2 / K_m1) y' + y'' / K_m1."""
-        return y + (self.gains.k_d * yd + ydd) / self.gains.k_p
+        return float(ref_shaped_input(self.record, float(y), float(yd), float(ydd)))
+
+
+class RefModelRecord(NamedTuple):
+    """A reference model as the kernels read it: K_m1 = ``kp``, K_m2 = ``kd`` and the exact
+    discretisation x_m+ = Phi x_m + Gamma (K_m1 r - hedge)."""
+
+    kp: float
+    kd: float
+    p00: float
+    p01: float
+    p10: float
+    p11: float
+    g0: float
+    g1: float
+
+
+@jit
+def ref_step(rm, x0, x1, r, hedge):
+    """x_m at the next sample for input ``r`` and ``hedge`` held over the period."""
+    acc_in = rm.kp * r - hedge
+    return (rm.p00 * x0 + rm.p01 * x1 + rm.g0 * acc_in,
+            rm.p10 * x0 + rm.p11 * x1 + rm.g1 * acc_in)
+
+
+@jit
+def ref_accel(rm, x0, x1, r, hedge):
+    """x_m'' at a sample (the feedforward v_m of eq. 9)."""
+    return -rm.kp * x0 - rm.kd * x1 + rm.kp * r - hedge
+
+
+@jit
+def ref_shaped_input(rm, y, yd, ydd):
+    """r = y + (K_m2 y' + y'') / K_m1: x_m then follows a smooth y(t) exactly."""
+    return y + (rm.kd * yd + ydd) / rm.kp

@@ -34,16 +34,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
 
 from auvtrack.control.adaptive import (
     AdaptationContext,
+    LawRecord,
     PaperLaw,
     check_law_options,
-    law_gain,
-    law_held,
+    dead_zone_activity,
+    law_step,
 )
 from auvtrack.control.reference_model import ChannelGains, lyapunov_p
 
@@ -75,12 +77,8 @@ def dead_zone_mu(norm_e: float, e0: float, delta: float | None) -> float:
     >>> dead_zone_mu(0.15, 0.2, None)
     0.0
     """
-    if delta is None:
-        return 1.0 if norm_e > e0 else 0.0
-    if e0 <= 0.0:
-        return 1.0 if norm_e > 0.0 else 0.0
-    mu = (norm_e - delta * e0) / ((1.0 - delta) * e0)
-    return min(max(mu, 0.0), 1.0)
+    return float(dead_zone_activity(float(norm_e), float(e0), -1.0 if delta is None
+                                    else float(delta)))
 
 
 @dataclass(frozen=True)
@@ -182,46 +180,18 @@ class RobustLaw:
     def step(self, w: np.ndarray, beta: np.ndarray, e: float, ed: float, w0: np.ndarray,
              ctx: AdaptationContext) -> tuple[np.ndarray, float]:
         """One period of adaptation. Returns (new W, activity mu in [0, 1])."""
-        if law_held(self, ctx):
-            return w, 0.0
-        mu = dead_zone_mu(math.hypot(e, ed), self.dead_zone, self.smooth_dead_zone_delta)
-        if mu == 0.0:
-            return w, 0.0
-        return self._update(w, beta, e, ed, w0, ctx.dt, mu), mu
+        return law_step(self, w, beta, e, ed, ctx, w0)
 
-    def _update(self, w, beta, e, ed, w0, dt: float, mu: float) -> np.ndarray:
-        p12, p22 = self._pb
-        s = e * p12 + ed * p22  # E^T P B
-        g = law_gain(self, beta, dt)
-        # dw = -W' dt; the first line is PaperLaw's expression, so options off is bit-identical
-        dw = (g * s) * beta if mu == 1.0 else (g * mu * s) * beta
-        if self.base == "sigma" and self.sigma > 0:
-            dw = dw + (g * mu * self.sigma) * (w - w0)
-        elif self.base == "emod" and self.kappa > 0:
-            dw = dw + (g * mu * self.kappa * abs(s)) * (w - w0)
-        if not self.projects:
-            return w - dw
-        return self._project(w, dw, w0)
-
-    def _project(self, w, dw, w0) -> np.ndarray:
-        r2 = self.projection_radius ** 2
-        eps = self.projection_epsilon
-        d = self._inv_scale
-        theta = (w - w0) if d is None else (w - w0) * d
-        t2 = float(theta @ theta)
-        f = ((1.0 + eps) * t2 - r2) / (eps * r2)
-        if f > 0.0:
-            grad = theta if d is None else theta * d  # grad_W f, up to the factor 2(1+eps)/(eps R^2)
-            outward = -float(grad @ dw)  # y^T grad f with y = -dw
-            if outward > 0.0:
-                gg = float(grad @ grad)
-                dw = dw + grad * (outward * min(f, 1.0) / gg)
-        w_new = w - dw
-        theta = (w_new - w0) if d is None else (w_new - w0) * d
-        n = math.sqrt(float(theta @ theta))
-        if n > self.projection_radius:  # Euler overshoot: back onto the boundary, radially
-            w_new = w0 + (w_new - w0) * (self.projection_radius / n)
-        return w_new
+    @cached_property
+    def record(self) -> LawRecord:
+        """The kernels' typed record of this law (:class:`LawRecord`)."""
+        return LawRecord(
+            True, float(self.gamma), float(self.dead_zone), self._pb[0], self._pb[1],
+            BASES.index(self.base), float(self.sigma), float(self.kappa),
+            float(self.projection_radius), float(self.projection_epsilon),
+            -1.0 if self.smooth_dead_zone_delta is None else float(self.smooth_dead_zone_delta),
+            self.freeze_when_saturated, self.normalise, not self.adapt_during_ramp,
+            np.zeros(0) if self._inv_scale is None else np.ascontiguousarray(self._inv_scale))
 
 
 @dataclass(frozen=True)
@@ -313,13 +283,12 @@ class SmoothDeadZone:
                              f"{type(self.law).__name__}")
 
     def step(self, w, beta, e, ed, w0, ctx: AdaptationContext):
-        inner = self.law
-        if law_held(inner, ctx):
-            return w, 0.0
-        mu = dead_zone_mu(math.hypot(e, ed), inner.dead_zone, self.delta)
-        if mu == 0.0:
-            return w, 0.0
-        return inner._update(w, beta, e, ed, w0, ctx.dt, mu), mu
+        return law_step(self, w, beta, e, ed, ctx, w0)
+
+    @cached_property
+    def record(self) -> LawRecord:
+        """The wrapped law's record with this smooth dead zone."""
+        return self.law.record._replace(dz_delta=float(self.delta))
 
 
 LAW_NAMES = ("paper", "sigma", "emod", "projection", "robust")

@@ -46,6 +46,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from auvtrack._jit import jit
+
 __all__ = [
     "CurrentParams",
     "CurrentRealisation",
@@ -225,6 +227,18 @@ class CurrentRealisation:
         object.__setattr__(self, "direction_to_rad", direction)
         object.__setattr__(self, "dt_s", dt)
 
+    @classmethod
+    def constant(cls, north: float, east: float) -> CurrentRealisation:
+        """A current constant in time, (north, east) [m/s].
+
+        Examples
+        --------
+        >>> CurrentRealisation.constant(0.2, 0.0).velocity_ned(7.0)
+        (0.2, 0.0)
+        """
+        speed, direction = math.hypot(north, east), math.atan2(east, north)
+        return cls(np.array([0.0, 1.0]), np.full(2, speed), np.full(2, direction))
+
     @property
     def duration_s(self) -> float:
         """Last grid time [s]."""
@@ -233,22 +247,6 @@ class CurrentRealisation:
     def _interp(self, t):
         """Speed, direction and their time derivatives at t (scalar or array)."""
         n = self.times.size
-        if np.ndim(t) == 0:
-            t = float(t)
-            s = t / self.dt_s
-            if s <= 0.0 or s >= n - 1:
-                k = 0 if s <= 0.0 else n - 1
-                return float(self.speed[k]), float(self.direction_to_rad[k]), 0.0, 0.0
-            k = min(int(s), n - 2)
-            f = s - k
-            v0, v1 = float(self.speed[k]), float(self.speed[k + 1])
-            b0, b1 = float(self.direction_to_rad[k]), float(self.direction_to_rad[k + 1])
-            return (
-                v0 + f * (v1 - v0),
-                b0 + f * (b1 - b0),
-                (v1 - v0) / self.dt_s,
-                (b1 - b0) / self.dt_s,
-            )
         t = np.asarray(t, dtype=np.float64)
         s = t / self.dt_s
         inside = (s > 0.0) & (s < n - 1)
@@ -277,11 +275,12 @@ class CurrentRealisation:
         >>> c.at([0.0, 2.5]).v_north
         array([0.5, 0.5])
         """
+        scalar = np.ndim(t) == 0
         speed, direction, dspeed, ddirection = self._interp(t)
-        if np.ndim(speed) == 0:
-            c, s = math.cos(direction), math.sin(direction)
-        else:
-            c, s = np.cos(direction), np.sin(direction)
+        c, s = np.cos(direction), np.sin(direction)
+        if scalar:
+            speed, direction, dspeed, ddirection, c, s = (
+                float(v) for v in (speed, direction, dspeed, ddirection, c, s))
         return CurrentSample(
             speed * c,
             speed * s,
@@ -301,8 +300,17 @@ class CurrentRealisation:
         >>> round(vn, 12)
         -1.0
         """
+        if np.ndim(t) == 0:
+            return current_velocity(float(t), self.record)
         sample = self.at(t)
         return sample.v_north, sample.v_east
+
+    @property
+    def record(self) -> CurrentRecord:
+        """The kernels' typed record of this realisation (:class:`CurrentRecord`)."""
+        return CurrentRecord(True, np.ascontiguousarray(self.speed),
+                             np.ascontiguousarray(self.direction_to_rad), float(self.dt_s),
+                             NO_STEPS)
 
     def acceleration_ned(self, t):
         """Current acceleration ``(a_north, a_east)`` [m/s^2] at time ``t`` [s].
@@ -318,6 +326,81 @@ class CurrentRealisation:
         """
         sample = self.at(t)
         return sample.a_north, sample.a_east
+
+
+NO_STEPS = np.zeros((0, 5))
+
+
+class CurrentRecord(NamedTuple):
+    """A current as the kernels read it: the realisation's grid (``has`` false: no current)
+    and step changes, rows (start [s], end [s], delta speed [m/s], delta direction [rad],
+    direction [rad] where the base current is zero), applied while start <= t < end."""
+
+    has: bool
+    speed: np.ndarray
+    direction: np.ndarray
+    dt: float
+    steps: np.ndarray
+
+
+NO_CURRENT = CurrentRecord(False, np.zeros(2), np.zeros(2), 1.0, NO_STEPS)
+
+
+def current_record(current) -> CurrentRecord:
+    """The record of ``current`` (None, :class:`CurrentRealisation` or any object with a
+    ``record`` of this type)."""
+    if current is None:
+        return NO_CURRENT
+    if not isinstance(getattr(current, "record", None), CurrentRecord):
+        raise TypeError(f"current {type(current).__name__} has no kernel record (a "
+                        f"CurrentRecord); use a CurrentRealisation")
+    return current.record
+
+
+@jit
+def current_kernel(t, c, out):
+    """The current's velocity (north, east) [m/s] at ``t`` into ``out`` (2,)."""
+    vn = 0.0
+    ve = 0.0
+    if c.has:
+        n = c.speed.shape[0]
+        s = t / c.dt
+        if s <= 0.0 or s >= n - 1:
+            k = 0 if s <= 0.0 else n - 1
+            sp = c.speed[k]
+            di = c.direction[k]
+        else:
+            k = min(int(s), n - 2)
+            f = s - k
+            v0, v1 = c.speed[k], c.speed[k + 1]
+            b0, b1 = c.direction[k], c.direction[k + 1]
+            sp = v0 + f * (v1 - v0)
+            di = b0 + f * (b1 - b0)
+        vn = sp * math.cos(di)
+        ve = sp * math.sin(di)
+    steps = c.steps
+    active = False
+    for i in range(steps.shape[0]):
+        if steps[i, 0] <= t < steps[i, 1]:
+            active = True
+    if active:
+        speed = math.hypot(vn, ve)
+        direction = math.atan2(ve, vn) if speed > 1e-12 else steps[0, 4]
+        for i in range(steps.shape[0]):
+            if steps[i, 0] <= t < steps[i, 1]:
+                speed = max(0.0, speed + steps[i, 2])
+                direction += steps[i, 3]
+        vn = speed * math.cos(direction)
+        ve = speed * math.sin(direction)
+    out[0] = vn
+    out[1] = ve
+
+
+def current_velocity(t: float, c: CurrentRecord) -> tuple[float, float]:
+    """(north, east) [m/s] of record ``c`` at ``t`` [s] (one kernel call)."""
+    out = np.empty(2)
+    current_kernel(float(t), c, out)
+    return float(out[0]), float(out[1])
 
 
 def realise_current(

@@ -34,8 +34,11 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from numbers import Integral, Real
+from typing import NamedTuple
 
 import numpy as np
+
+from auvtrack._jit import inline, jit
 
 __all__ = [
     "GRAVITY",
@@ -559,51 +562,219 @@ class WaveField:
         >>> round(float(Y), 1), bool(abs(X) < 1e-9 and abs(N) < 1e-9)
         (-34.3, True)
         """
-        if depth < 0:
-            raise ValueError(f"depth must be >= 0 (positive down), got {depth!r}")
-        strip_x = np.asarray(strip_x, dtype=np.float64)
-        strip_volume = np.asarray(strip_volume, dtype=np.float64)
-        if strip_x.ndim != 1 or strip_x.shape != strip_volume.shape:
-            raise ValueError(
-                "strip_x and strip_volume must be 1-D of the same length, got shapes "
-                f"{strip_x.shape} and {strip_volume.shape}"
-            )
-        return _wave_loads(
-            float(t), float(x_n), float(y_e), float(psi), float(depth),
-            self.omega, self._acc_amplitude, self.wavenumber, self._kx, self._ky, self.phase,
-            self.cos_direction, self.sin_direction, strip_x, strip_volume,
-            rho * (1.0 + axial_added_mass_coefficient), rho * (1.0 + added_mass_coefficient),
-        )  # fmt: skip
+        w = wave_record(self, depth, strip_x, strip_volume, added_mass_coefficient,
+                        axial_added_mass_coefficient, rho)
+        out = np.zeros(3)
+        if w.has:
+            wave_kernel(float(t), float(x_n), float(y_e), float(psi), w, True,
+                        np.empty((9, w.wv.shape[1])), np.zeros(3), out)
+        return out
 
 
-def _wave_loads(
-    t, x_n, y_e, psi, depth,
-    omega, acc_amplitude, k, kx, ky, phase, cos_dir, sin_dir,
-    strip_x, strip_volume, coef_axial, coef_lateral,
-):  # fmt: skip
-    """Kernel of :meth:`WaveField.loads` over plain arrays (N components x M strips).
 
-    ``coef_axial = rho (1 + C_ax)``, ``coef_lateral = rho (1 + C_a)``; ``acc_amplitude`` is
-    ``omega^2 A``. Kept free of Python objects so that it can be compiled with Numba as is.
+class WaveRecord(NamedTuple):
+    """A wave field on a hull as the kernels read it (:meth:`WaveField.record`).
+
+    ``wv`` (7, N) rows: omega, -omega^2 A e^{-k z} (the acceleration amplitude at the hull's
+    depth z), k_x, k_y, phase, cos(beta), sin(beta); the strips' x, volume and volume * x;
+    ``uniform`` whether the strips are equally spaced (by ``strip_dx``); ``coef_axial`` =
+    rho (1 + C_ax), ``coef_lateral`` = rho (1 + C_a). ``has`` false: no waves.
     """
+
+    has: bool
+    wv: np.ndarray
+    strip_x: np.ndarray
+    strip_vol: np.ndarray
+    strip_volx: np.ndarray
+    uniform: bool
+    strip_dx: float
+    coef_axial: float
+    coef_lateral: float
+
+
+def wave_record(field_, depth: float, strip_x, strip_volume, added_mass_coefficient: float = 1.0,
+                axial_added_mass_coefficient: float = REMUS_AXIAL_ADDED_MASS_COEFFICIENT,
+                rho: float = WATER_DENSITY) -> WaveRecord:
+    """The record of wave field ``field_`` (None: no waves) acting at ``depth`` [m] on the
+    strips (see :meth:`WaveField.loads` for the arguments)."""
+    if depth < 0:
+        raise ValueError(f"depth must be >= 0 (positive down), got {depth!r}")
+    sx = np.ascontiguousarray(strip_x, dtype=np.float64)
+    sv = np.ascontiguousarray(strip_volume, dtype=np.float64)
+    if sx.ndim != 1 or sx.shape != sv.shape:
+        raise ValueError("strip_x and strip_volume must be 1-D of the same length, got shapes "
+                         f"{sx.shape} and {sv.shape}")
+    dx = float(sx[1] - sx[0]) if sx.size > 1 else 0.0
+    # the rotation recurrence needs equal spacing (hull_strips makes it so)
+    uniform = bool(sx.size > 1 and np.allclose(np.diff(sx), dx, rtol=1e-12, atol=0.0))
+    coefs = (rho * (1.0 + axial_added_mass_coefficient), rho * (1.0 + added_mass_coefficient))
+    if field_ is None or field_.n_components == 0:
+        return WaveRecord(False, np.zeros((7, 0)), sx, sv, sv * sx, uniform, dx, *coefs)
+    f = field_
+    wv = np.empty((7, f.n_components))
+    wv[0] = f.omega
+    wv[1] = -f._acc_amplitude * np.exp(-f.wavenumber * float(depth))
+    wv[2], wv[3], wv[4] = f._kx, f._ky, f.phase
+    wv[5], wv[6] = f.cos_direction, f.sin_direction
+    return WaveRecord(True, wv, sx, sv, sv * sx, uniform, dx, *coefs)
+
+
+# 1/((2m)(2m+1)) and 1/((2m-1)(2m)), m = 11..1: Horner form of the sine and cosine series
+_SIN_C = tuple(1.0 / ((2 * m) * (2 * m + 1)) for m in range(11, 0, -1))
+_COS_C = tuple(1.0 / ((2 * m - 1) * (2 * m)) for m in range(11, 0, -1))
+SMALL_ANGLE = 1.5  # [rad] the series to degree 22/23 is exact to < 1e-19 below this
+
+
+def _sincos_small(b):
+    """(sin b, cos b) by the series to degree 23/22, for |b| <= SMALL_ANGLE.
+
+    Written out with constant indices: a loop over the coefficient tuple is not unrolled by
+    Numba and runs about five times slower (the loops calling this vectorise).
+    """
+    b2 = b * b
+    sn = 1.0 - b2 * _SIN_C[0]
+    cs = 1.0 - b2 * _COS_C[0]
+    sn = 1.0 - b2 * _SIN_C[1] * sn
+    cs = 1.0 - b2 * _COS_C[1] * cs
+    sn = 1.0 - b2 * _SIN_C[2] * sn
+    cs = 1.0 - b2 * _COS_C[2] * cs
+    sn = 1.0 - b2 * _SIN_C[3] * sn
+    cs = 1.0 - b2 * _COS_C[3] * cs
+    sn = 1.0 - b2 * _SIN_C[4] * sn
+    cs = 1.0 - b2 * _COS_C[4] * cs
+    sn = 1.0 - b2 * _SIN_C[5] * sn
+    cs = 1.0 - b2 * _COS_C[5] * cs
+    sn = 1.0 - b2 * _SIN_C[6] * sn
+    cs = 1.0 - b2 * _COS_C[6] * cs
+    sn = 1.0 - b2 * _SIN_C[7] * sn
+    cs = 1.0 - b2 * _COS_C[7] * cs
+    sn = 1.0 - b2 * _SIN_C[8] * sn
+    cs = 1.0 - b2 * _COS_C[8] * cs
+    sn = 1.0 - b2 * _SIN_C[9] * sn
+    cs = 1.0 - b2 * _COS_C[9] * cs
+    sn = 1.0 - b2 * _SIN_C[10] * sn
+    cs = 1.0 - b2 * _COS_C[10] * cs
+    return b * sn, cs
+
+
+_sincos_small = inline(_sincos_small)  # inlined into its callers (cached with them)
+
+
+@jit
+def wave_kernel(t, x_n, y_e, psi, w, anchor, wbuf, wa, out):
+    """The wave load (X, Y, N) on the hull into ``out`` (3,), record ``w`` (:class:`WaveRecord`).
+
+    Strip j feels rho (1 + C) V_j a_w(x_j, t), C the lateral or axial added-mass coefficient
+    (``coef_lateral``, ``coef_axial``) on the component of the water acceleration a_w; each
+    harmonic's phase along the hull is theta_i - k_ax,i x_j, k_ax,i = k_i cos(beta_i - psi).
+
+    ``w.wv`` rows: omega, g = -omega^2 A e^{-k z}, kx, ky, phase, cos(beta), sin(beta); ``wbuf``
+    is scratch (9, N), ``wa`` (3,) the anchor's (t, x_n, y_e). With uniformly spaced strips
+    (``hull_strips`` makes them so) sin(theta_i - k_ax,i x_j) is advanced strip to strip by a
+    rotation (angle addition), the rotation's sin/cos of the small step angle by its Taylor
+    series, and the strip loop runs over all components at once (SIMD).
+
+    Anchoring: with ``anchor`` true the strip-0 phases theta_a,i are evaluated with libm and kept
+    (rows 6-8 of ``wbuf``, the point in ``wa``); a later call with ``anchor`` false (the other
+    RK4 stages of the same step) rotates them by the small phase change
+    d_i = omega_i (t - t_a) - kx_i (x - x_a) - ky_i (y - y_a) - (k_ax,i - k_ax,a,i) x_0, again
+    by the series (no libm call), or falls back to libm if some |d_i| exceeds SMALL_ANGLE. Two
+    libm calls per component and RK4 step instead of per component and stage. The rounding
+    differs from the reference by ~1e-13 relative.
+    """
+    wv, strip_x, strip_vol, strip_volx = w.wv, w.strip_x, w.strip_vol, w.strip_volx
+    uniform, strip_dx = w.uniform, w.strip_dx
     c = math.cos(psi)
     s = math.sin(psi)
-    # -omega^2 A e^{-kz}: the acceleration amplitude at the hull's depth, sign of a = -..sin()
-    g = -acc_amplitude * np.exp(-k * depth)
-    theta0 = omega * t - kx * x_n - ky * y_e + phase
-    # along the hull the phase advances by k cos(beta - psi) per metre of body x
-    k_axial = kx * c + ky * s
-    sin_theta = np.sin(theta0[:, None] - k_axial[:, None] * strip_x[None, :])  # (N, M)
-    sv = sin_theta @ strip_volume  # sum_j V_j sin(theta_ij)
-    svx = sin_theta @ (strip_volume * strip_x)  # sum_j x_j V_j sin(theta_ij)
-    cos_rel = cos_dir * c + sin_dir * s  # cos(beta - psi): axial share
-    sin_rel = sin_dir * c - cos_dir * s  # sin(beta - psi): lateral share (starboard +)
-    g_lat = g * sin_rel
-    out = np.empty(3)
-    out[0] = coef_axial * np.dot(g * cos_rel, sv)
-    out[1] = coef_lateral * np.dot(g_lat, sv)
-    out[2] = coef_lateral * np.dot(g_lat, svx)
-    return out
+    n_comp = wv.shape[1]
+    m = strip_x.shape[0]
+    fx = 0.0
+    fy = 0.0
+    fn = 0.0
+    sa, ca, sb, cb, sv, svx = wbuf[0], wbuf[1], wbuf[2], wbuf[3], wbuf[4], wbuf[5]
+    s_an, c_an, k_an = wbuf[6], wbuf[7], wbuf[8]
+    if uniform:
+        x0 = strip_x[0]
+        bmax = 0.0
+        dmax = 0.0
+        dt = t - wa[0]
+        dxn = x_n - wa[1]
+        dye = y_e - wa[2]
+        for i in range(n_comp):
+            k_axial = wv[2, i] * c + wv[3, i] * s
+            if anchor:
+                sa[i] = wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i] - k_axial * x0
+                k_an[i] = k_axial
+            else:  # phase change since the anchor
+                d = wv[0, i] * dt - wv[2, i] * dxn - wv[3, i] * dye - (k_axial - k_an[i]) * x0
+                sa[i] = d
+                dmax = max(dmax, abs(d))
+            sb[i] = k_axial * strip_dx  # theta_{j+1} = theta_j - b
+            bmax = max(bmax, abs(sb[i]))
+        if bmax <= SMALL_ANGLE:
+            for i in range(n_comp):  # vectorisable: no calls
+                sb[i], cb[i] = _sincos_small(sb[i])
+        else:
+            for i in range(n_comp):
+                b = sb[i]
+                sb[i] = math.sin(b)
+                cb[i] = math.cos(b)
+        if anchor or dmax > SMALL_ANGLE:
+            for i in range(n_comp):
+                if not anchor:  # fallback: the phase itself
+                    sa[i] = (wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i]
+                             - (wv[2, i] * c + wv[3, i] * s) * x0)
+                a = sa[i]
+                sa[i] = math.sin(a)
+                ca[i] = math.cos(a)
+            if anchor:
+                for i in range(n_comp):
+                    s_an[i] = sa[i]
+                    c_an[i] = ca[i]
+                wa[0] = t
+                wa[1] = x_n
+                wa[2] = y_e
+        else:
+            for i in range(n_comp):  # vectorisable: rotate the anchor by d
+                sn, cs = _sincos_small(sa[i])
+                sa[i] = s_an[i] * cs + c_an[i] * sn
+                ca[i] = c_an[i] * cs - s_an[i] * sn
+        for i in range(n_comp):
+            sv[i] = 0.0
+            svx[i] = 0.0
+        for j in range(m):
+            vol = strip_vol[j]
+            volx = strip_volx[j]
+            for i in range(n_comp):  # vectorisable over components
+                si, ci = sa[i], ca[i]
+                sv[i] += si * vol
+                svx[i] += si * volx
+                sa[i] = si * cb[i] - ci * sb[i]
+                ca[i] = ci * cb[i] + si * sb[i]
+    else:
+        for i in range(n_comp):
+            theta0 = wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i]
+            k_axial = wv[2, i] * c + wv[3, i] * s
+            acc = 0.0
+            accx = 0.0
+            for j in range(m):
+                st = math.sin(theta0 - k_axial * strip_x[j])
+                acc += st * strip_vol[j]
+                accx += st * strip_volx[j]
+            sv[i] = acc
+            svx[i] = accx
+    for i in range(n_comp):
+        g = wv[1, i]
+        cos_rel = wv[5, i] * c + wv[6, i] * s
+        sin_rel = wv[6, i] * c - wv[5, i] * s
+        g_lat = g * sin_rel
+        fx += g * cos_rel * sv[i]
+        fy += g_lat * sv[i]
+        fn += g_lat * svx[i]
+    out[0] = w.coef_axial * fx
+    out[1] = w.coef_lateral * fy
+    out[2] = w.coef_lateral * fn
+
 
 
 def _cos2_offsets(u: np.ndarray) -> np.ndarray:

@@ -3,12 +3,11 @@
 An episode is one run of a scenario (its trajectory, current, waves, sensors, actuator limits
 and faults; the length of ``auvtrack run``'s closed loop), stepped at the scenario's controller
 period. The agent takes the place of the controller: every step it sets the shaft-speed and
-rudder commands, which are held for one period while the compiled plant of the fast path
-(:func:`auvtrack.simulation.fast_kernels.derivative`, the same RK4 substeps as
-:func:`auvtrack.simulation.fast_kernels.closed_loop`) integrates the REMUS 100 in the current
-and the waves. The actuators then follow the commands with their own lags, rate and angle
-limits, and the scenario's faults (rudder jam, thrust loss, sensor dropouts, noise bursts)
-act as in ``auvtrack run``.
+rudder commands, which are held for one period while the compiled plant
+(:func:`auvtrack.simulation.plant.plant_steps`, the RK4 substeps of the closed loop)
+integrates the REMUS 100 in the current and the waves. The actuators then follow the
+commands with their own lags, rate and angle limits, and the scenario's faults (rudder
+jam, thrust loss, sensor dropouts, noise bursts) act as in ``auvtrack run``.
 
 Action (``Box(-1, 1, (2,), float32)``)
     ``a[0]``: shaft-speed command as a fraction of the maximum shaft speed (``a[0] = 1``:
@@ -59,44 +58,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from auvtrack.simulation import fast_kernels as K
+from auvtrack.environment.current import current_kernel
+from auvtrack.simulation.faults import command_faults, measurement_faults
+from auvtrack.simulation.plant import PlantStepper
+from auvtrack.simulation.sensors import measure_kernel
 
-__all__ = ["TrackingEnv", "plant_steps"]
-
-
-@K._jit
-def plant_steps(x, cmd, t, h, substeps, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
-                has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                coef_lateral, wbuf, wa, cbuf, tau, k1, k2, k3, k4, xs):
-    """``substeps`` RK4 steps of ``h`` from ``t`` of the compiled plant, ``x`` updated in place.
-
-    The inner loop of :func:`auvtrack.simulation.fast_kernels.closed_loop` (same stages, same
-    order of operations), with the command ``cmd`` held.
-    """
-    for i in range(substeps):
-        ti = t + i * h
-        hh = 0.5 * h
-        K.derivative(ti, x, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps, has_waves,
-                     wv, strip_x, strip_vol, strip_volx, uniform, strip_dx, coef_axial,
-                     coef_lateral, True, wbuf, wa, cbuf, tau, k1)
-        for q in range(8):
-            xs[q] = x[q] + hh * k1[q]
-        K.derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
-                     has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
-                     coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k2)
-        for q in range(8):
-            xs[q] = x[q] + hh * k2[q]
-        K.derivative(ti + hh, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
-                     has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
-                     coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k3)
-        for q in range(8):
-            xs[q] = x[q] + h * k3[q]
-        K.derivative(ti + h, xs, cmd, vp, cur_speed, cur_dir, cur_dt, has_current, steps,
-                     has_waves, wv, strip_x, strip_vol, strip_volx, uniform, strip_dx,
-                     coef_axial, coef_lateral, False, wbuf, wa, cbuf, tau, k4)
-        h6 = h / 6.0
-        for q in range(8):
-            x[q] = x[q] + h6 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
+__all__ = ["TrackingEnv"]
 
 
 # observation bounds (far outside any run that has not diverged); observations are clipped to them
@@ -167,7 +134,6 @@ class TrackingEnv(gymnasium.Env):
 
     # ----- the run's realisation ---------------------------------------------------------------
     def _setup(self, run_seed: int) -> None:
-        from auvtrack.simulation import fast as F
         from auvtrack.simulation.loop import check_run_inputs
         from auvtrack.simulation.scenario import (
             fault_hooks,
@@ -192,19 +158,16 @@ class TrackingEnv(gymnasium.Env):
             for k in range(n + 1):
                 self._noise[k] = rng.standard_normal(10)
         self._std, self._bias = std, bias
-        self._faults, self._fnoise = F._fault_arrays(hooks, n, self.period)
+        if hooks is None:
+            self._faults, self._fnoise = np.zeros((0, 5)), np.zeros(1)
+        else:  # the noise bursts' draws in the loop's order (sample by sample, fault by fault)
+            self._faults = hooks.rows
+            self._fnoise = np.array([v for k in range(n + 1) for v in hooks.draws(k * self.period)]
+                                    + [0.0])
         self._fstate = np.zeros((5, max(10, self._faults.shape[0])))
         self._fptr = 0
-        self._vp = F._vehicle_vector(plant.vehicle)
-        (self._has_waves, self._wv, self._sx, self._sv, self._svx, self._uniform, self._dx,
-         self._cax, self._clat) = F._wave_arrays(plant)
-        (self._has_current, self._cur_speed, self._cur_dir, self._cur_dt,
-         self._steps) = F._current_arrays(plant)
-        self._wbuf = np.empty((9, max(self._wv.shape[1], 1)))
-        self._wa = np.zeros(3)
+        self._plant = PlantStepper(plant.record)
         self._cbuf = np.empty(2)
-        self._tau = np.empty(3)
-        self._k = [np.empty(8) for _ in range(5)]
         self._y = np.empty(10)
         self._cmd = np.empty(2)
         self._x = np.array(x, dtype=np.float64)
@@ -213,14 +176,13 @@ class TrackingEnv(gymnasium.Env):
 
     def _measure(self) -> np.ndarray:
         t = self._step * self.period
-        K.current_ned(t, self._cur_speed, self._cur_dir, self._cur_dt, self._has_current,
-                      self._steps, self._cbuf)
+        current_kernel(t, self._plant.record.current, self._cbuf)
         row = self._noise[self._step if self._noisy else 0]
-        K.measure(self._x, self._cbuf[0], self._cbuf[1], self._bias, self._std, self._noisy, row,
+        measure_kernel(self._x, self._cbuf[0], self._cbuf[1], self._bias, self._std, self._noisy, row,
                   self._y)
         if self._faults.shape[0]:
-            self._fptr = K.measurement_faults(t, self._y, self._faults, self._fstate, self._fnoise,
-                                              self._fptr)
+            self._fptr = measurement_faults(t, self._y, self._faults, self._fstate,
+                                            self._fnoise, self._fptr)
         return self._y
 
     def _observation(self, y: np.ndarray) -> np.ndarray:
@@ -267,13 +229,8 @@ class TrackingEnv(gymnasium.Env):
         self._cmd[0] = a[0] * self.max_shaft_speed
         self._cmd[1] = a[1] * self.rudder_limit
         if self._faults.shape[0]:
-            K.command_faults(t, self._cmd, self._faults)
-        k1, k2, k3, k4, xs = self._k
-        plant_steps(self._x, self._cmd, t, self.period / self.substeps, self.substeps, self._vp,
-                    self._cur_speed, self._cur_dir, self._cur_dt, self._has_current, self._steps,
-                    self._has_waves, self._wv, self._sx, self._sv, self._svx, self._uniform,
-                    self._dx, self._cax, self._clat, self._wbuf, self._wa, self._cbuf, self._tau,
-                    k1, k2, k3, k4, xs)
+            command_faults(t, self._cmd, self._faults)
+        self._plant.step(t, self._x, self._cmd, self.period / self.substeps, self.substeps)
         self._step += 1
         finite = bool(np.all(np.isfinite(self._x)))
         err = self._position_error() if finite else math.inf

@@ -36,8 +36,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
-from auvtrack.guidance.trajectory import Trajectory, TrapezoidalSpeedProfile
+import numpy as np
+
+from auvtrack._jit import jit
+from auvtrack.guidance.trajectory import (
+    Trajectory,
+    TrapezoidalSpeedProfile,
+    path_kernel,
+    trajectory_kernel,
+)
 
 GUIDANCE_MODES = ("tracking", "los", "ilos")
 PROJECTION_STEPS = 3  # Newton steps on the arc length per sample (path following)
@@ -106,6 +115,17 @@ class GuidanceState:
     s_path: float = 0.0  # path following: arc length of the vehicle's projection [m]
     y_int: float = 0.0  # ILOS integral state [m]
 
+    def to_array(self) -> np.ndarray:
+        """The state as the kernels hold it (float64 (6,), ``GS_*`` order)."""
+        return np.array([self.current_north, self.current_east, self.drift,
+                         float(self.initialised), self.s_path, self.y_int])
+
+    def set_from(self, gs: np.ndarray) -> None:
+        """Take the values of a kernel state array (in place)."""
+        self.current_north, self.current_east, self.drift = (float(v) for v in gs[:3])
+        self.initialised = bool(gs[GS_INIT] != 0.0)
+        self.s_path, self.y_int = float(gs[GS_SPATH]), float(gs[GS_YINT])
+
 
 @dataclass(frozen=True)
 class ChannelReferences:
@@ -126,61 +146,165 @@ class ChannelReferences:
     current_east: float
 
 
+class GuidanceRecord(NamedTuple):
+    """The guidance as the kernels read it (:func:`guidance_record`): the parameters with the
+    filters' gains for the controller period and the mode (0 tracking, 1 LOS, 2 ILOS)."""
+
+    lookahead: float
+    smax: float
+    fade_start: float
+    fade_speed: float
+    a_current: float
+    a_drift: float
+    current_compensation: bool
+    drift_compensation: bool
+    mode: int
+    kappa: float
+
+
+def guidance_record(params: GuidanceParams, dt: float) -> GuidanceRecord:
+    """The record of ``params`` for controller period ``dt`` [s]."""
+    return GuidanceRecord(float(params.lookahead_m), math.sin(math.radians(params.max_crab_deg)),
+                          float(params.fade_start_m_s), float(params.fade_speed_m_s),
+                          min(1.0, dt / params.current_filter_s),
+                          min(1.0, dt / params.drift_filter_s),
+                          bool(params.current_compensation), bool(params.drift_compensation),
+                          GUIDANCE_MODES.index(params.mode), float(params.ilos_kappa))
+
+
+# the estimator state as the kernels hold it, a float64 array (GuidanceState's fields in order)
+GS_CN, GS_CE, GS_DRIFT, GS_INIT, GS_SPATH, GS_YINT = range(6)
+
+
+@jit
+def project_kernel(xn, ye, pa, s, total, pbuf):
+    """:func:`project_on_path` on path record ``pa`` (``pbuf`` scratch of 4)."""
+    for _ in range(PROJECTION_STEPS):
+        path_kernel(s, pa, pbuf)
+        ch, sh = math.cos(pbuf[2]), math.sin(pbuf[2])
+        dn, de = xn - pbuf[0], ye - pbuf[1]
+        along = dn * ch + de * sh
+        cross = -dn * sh + de * ch
+        step = along / max(1.0 - pbuf[3] * cross, 0.5)
+        step = min(max(step, -MAX_PROJECTION_STEP_M), MAX_PROJECTION_STEP_M)
+        s = min(max(s + step, 0.0), total)
+    return s
+
+
+@jit
+def path_speed_kernel(t, s, pr):
+    """:func:`path_speed` on profile record ``pr``."""
+    a, d, vp = pr.a, pr.d, pr.vp
+    if t <= 0.0:
+        u_t, a_t = 0.0, 0.0
+    elif t < pr.ta:
+        u_t, a_t = a * t, a
+    else:
+        u_t, a_t = vp, 0.0
+    rem = pr.length - s
+    if rem <= 0.0:
+        return 0.0, 0.0
+    u_e = math.sqrt(2.0 * d * rem)
+    if u_e < u_t:
+        return u_e, -d
+    return u_t, a_t
+
+
+@jit
+def guidance_kernel(t, y, tr, g, period, gs, d, ref):
+    """The channel references (see :func:`guidance_references`) into ``ref`` (13,), in the
+    order of :class:`ChannelReferences`' fields; the estimator state ``gs`` (6,) is updated in
+    place; ``d`` scratch (8,), trajectory record ``tr``, guidance record ``g``."""
+    xn, ye, psi, u, v = y[0], y[1], y[2], y[3], y[4]
+    vgn, vge = y[6], y[7]
+    mode = g.mode
+    if mode == 0:
+        trajectory_kernel(t, tr, d)
+        ch, sh = math.cos(d[2]), math.sin(d[2])
+        dn, de = xn - d[0], ye - d[1]
+        e_along = dn * ch + de * sh
+        e_cross = -dn * sh + de * ch
+        speed = d[4]
+        accel = d[5]
+        s_ref = d[3]
+        s_veh = d[3] + e_along
+        k_rate = d[6]
+        k_acc = d[7]
+        heading_path = d[2]
+    else:  # path following
+        s_ref = project_kernel(xn, ye, tr.path, gs[GS_SPATH], tr.profile.length, d)
+        gs[GS_SPATH] = s_ref
+        path_kernel(s_ref, tr.path, d)
+        ch, sh = math.cos(d[2]), math.sin(d[2])
+        dn, de = xn - d[0], ye - d[1]
+        e_cross = -dn * sh + de * ch
+        e_along = 0.0
+        speed, accel = path_speed_kernel(t, s_ref, tr.profile)
+        s_veh = s_ref
+        k_rate = d[3] * speed
+        k_acc = d[3] * accel
+        heading_path = d[2]
+    # current = ground velocity - water-relative velocity in NED, low-pass filtered
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    cn = vgn - (cpsi * u - spsi * v)
+    ce = vge - (spsi * u + cpsi * v)
+    beta = math.atan2(v, u) if u > 0.2 else 0.0
+    if gs[GS_INIT] == 0.0:
+        gs[GS_CN], gs[GS_CE], gs[GS_DRIFT] = cn, ce, beta
+        gs[GS_INIT] = 1.0
+    else:
+        a = g.a_current
+        gs[GS_CN] += a * (cn - gs[GS_CN])
+        gs[GS_CE] += a * (ce - gs[GS_CE])
+        b = g.a_drift
+        gs[GS_DRIFT] += b * (beta - gs[GS_DRIFT])
+    c_par = gs[GS_CN] * ch + gs[GS_CE] * sh
+    c_perp = -gs[GS_CN] * sh + gs[GS_CE] * ch
+    water_speed = speed - c_par
+    fade = min(1.0, max(0.0, (speed - g.fade_start) / (g.fade_speed - g.fade_start)))
+    look = g.lookahead
+    kappa = g.kappa if mode == 2 else 0.0
+    y_int = gs[GS_YINT]
+    if mode == 0:
+        heading = heading_path - fade * math.atan(e_cross / look)
+    else:
+        heading = heading_path - fade * math.atan((e_cross + kappa * y_int) / look)
+    if g.current_compensation:
+        smax = g.smax
+        ratio = -c_perp / max(water_speed, g.fade_speed)
+        heading += fade * math.asin(min(max(ratio, -smax), smax))
+    if g.drift_compensation:
+        heading -= fade * gs[GS_DRIFT]
+    if mode == 2:
+        q = e_cross + kappa * y_int
+        gs[GS_YINT] = y_int + period * look * e_cross / (look * look + q * q)
+    ref[0] = s_veh
+    ref[1] = vgn * ch + vge * sh
+    ref[2] = s_ref
+    ref[3] = speed
+    ref[4] = accel
+    ref[5] = heading
+    ref[6] = k_rate
+    ref[7] = k_acc
+    ref[8] = e_along
+    ref[9] = e_cross
+    ref[10] = water_speed
+    ref[11] = gs[GS_CN]
+    ref[12] = gs[GS_CE]
+
+
 def guidance_references(t: float, y, traj: Trajectory, params: GuidanceParams,
                         state: GuidanceState, dt: float) -> ChannelReferences:
     """Compute the channel references from measurement ``y`` (``MEASUREMENT_LABELS`` order).
 
     Updates the estimator ``state`` in place (it belongs to the controller's state).
     """
-    xn, ye = y[0], y[1]
-    vgn, vge = y[6], y[7]
-    if params.mode != "tracking":
-        return _path_following(t, y, traj, params, state, dt)
-    d = traj.at(t)
-    ch, sh = math.cos(d.heading), math.sin(d.heading)
-    dn, de = xn - d.north, ye - d.east
-    e_along = dn * ch + de * sh
-    e_cross = -dn * sh + de * ch
-    # current = ground velocity - water-relative velocity in NED
-    _estimate(y, params, state, dt)
-    c_par = state.current_north * ch + state.current_east * sh
-    c_perp = -state.current_north * sh + state.current_east * ch
-    water_speed = d.speed - c_par
-    fade = min(1.0, max(0.0, (d.speed - params.fade_start_m_s)
-                        / (params.fade_speed_m_s - params.fade_start_m_s)))
-    heading = d.heading - fade * math.atan(e_cross / params.lookahead_m)
-    if params.current_compensation:
-        smax = math.sin(math.radians(params.max_crab_deg))
-        ratio = -c_perp / max(water_speed, params.fade_speed_m_s)
-        heading += fade * math.asin(min(max(ratio, -smax), smax))
-    if params.drift_compensation:
-        heading -= fade * state.drift
-    s_rate = vgn * ch + vge * sh
-    return ChannelReferences(
-        s_vehicle=d.s + e_along, s_rate_vehicle=s_rate, s_ref=d.s, s_rate_ref=d.speed,
-        s_accel_ref=d.accel, heading_ref=heading, heading_rate_ff=d.yaw_rate,
-        heading_accel_ff=d.yaw_accel, e_along=e_along, e_cross=e_cross,
-        water_speed_ref=water_speed, current_north=state.current_north,
-        current_east=state.current_east)
-
-
-def _estimate(y, params: GuidanceParams, state: GuidanceState, dt: float) -> None:
-    """The current and drift-angle estimators (low-pass filters), in place on ``state``."""
-    psi, u, v = y[2], y[3], y[4]
-    vgn, vge = y[6], y[7]
-    cpsi, spsi = math.cos(psi), math.sin(psi)
-    cn = vgn - (cpsi * u - spsi * v)
-    ce = vge - (spsi * u + cpsi * v)
-    beta = math.atan2(v, u) if u > 0.2 else 0.0
-    if not state.initialised:
-        state.current_north, state.current_east, state.drift = cn, ce, beta
-        state.initialised = True
-    else:
-        a = min(1.0, dt / params.current_filter_s)
-        state.current_north += a * (cn - state.current_north)
-        state.current_east += a * (ce - state.current_east)
-        b = min(1.0, dt / params.drift_filter_s)
-        state.drift += b * (beta - state.drift)
+    gs = state.to_array()
+    ref = np.empty(13)
+    guidance_kernel(float(t), np.ascontiguousarray(y, dtype=np.float64), traj.record,
+                    guidance_record(params, dt), float(dt), gs, np.empty(8), ref)
+    state.set_from(gs)
+    return ChannelReferences(*(float(v) for v in ref))
 
 
 def path_speed(t: float, s: float, profile: TrapezoidalSpeedProfile) -> tuple[float, float]:
@@ -194,20 +318,8 @@ def path_speed(t: float, s: float, profile: TrapezoidalSpeedProfile) -> tuple[fl
     >>> path_speed(2.0, 0.4, p), path_speed(50.0, 40.0, p), path_speed(90.0, 100.0, p)
     ((0.4, 0.2), (1.4, 0.0), (0.0, 0.0))
     """
-    a, d, vp = profile.accel, profile._dec, profile.peak_speed
-    if t <= 0.0:
-        u_t, a_t = 0.0, 0.0
-    elif t < profile.accel_time:
-        u_t, a_t = a * t, a
-    else:
-        u_t, a_t = vp, 0.0
-    rem = profile.length - s
-    if rem <= 0.0:
-        return 0.0, 0.0
-    u_e = math.sqrt(2.0 * d * rem)
-    if u_e < u_t:
-        return u_e, -d
-    return u_t, a_t
+    u, a = path_speed_kernel(float(t), float(s), profile.record)
+    return float(u), float(a)
 
 
 def project_on_path(xn: float, ye: float, path, s: float, total: float) -> float:
@@ -221,55 +333,5 @@ def project_on_path(xn: float, ye: float, path, s: float, total: float) -> float
     >>> round(project_on_path(5.0, 5.0, CirclePath(5.0, (0.0, 0.0), 0.0), 3.5, 100.0), 6)
     3.926991
     """
-    for _ in range(PROJECTION_STEPS):
-        pn, pe, ph = path.point(s)
-        k = path.curvature(s)
-        ch, sh = math.cos(ph), math.sin(ph)
-        dn, de = xn - pn, ye - pe
-        along = dn * ch + de * sh
-        cross = -dn * sh + de * ch
-        step = along / max(1.0 - k * cross, 0.5)
-        step = min(max(step, -MAX_PROJECTION_STEP_M), MAX_PROJECTION_STEP_M)
-        s = min(max(s + step, 0.0), total)
-    return s
-
-
-def _path_following(t: float, y, traj: Trajectory, params: GuidanceParams,
-                    state: GuidanceState, dt: float) -> ChannelReferences:
-    """LOS / ILOS guidance (see the module docstring); updates ``state`` in place."""
-    xn, ye = y[0], y[1]
-    vgn, vge = y[6], y[7]
-    path, profile = traj.path, traj.profile
-    s = project_on_path(xn, ye, path, state.s_path, profile.length)
-    state.s_path = s
-    pn, pe, ph = path.point(s)
-    k = path.curvature(s)
-    ch, sh = math.cos(ph), math.sin(ph)
-    dn, de = xn - pn, ye - pe
-    e_cross = -dn * sh + de * ch
-    speed, accel = path_speed(t, s, profile)
-    _estimate(y, params, state, dt)
-    c_par = state.current_north * ch + state.current_east * sh
-    c_perp = -state.current_north * sh + state.current_east * ch
-    water_speed = speed - c_par
-    fade = min(1.0, max(0.0, (speed - params.fade_start_m_s)
-                        / (params.fade_speed_m_s - params.fade_start_m_s)))
-    look = params.lookahead_m
-    kappa = params.ilos_kappa if params.mode == "ilos" else 0.0
-    y_int = state.y_int
-    heading = ph - fade * math.atan((e_cross + kappa * y_int) / look)
-    if params.current_compensation:
-        smax = math.sin(math.radians(params.max_crab_deg))
-        ratio = -c_perp / max(water_speed, params.fade_speed_m_s)
-        heading += fade * math.asin(min(max(ratio, -smax), smax))
-    if params.drift_compensation:
-        heading -= fade * state.drift
-    if kappa > 0.0:
-        q = e_cross + kappa * y_int
-        state.y_int = y_int + dt * look * e_cross / (look * look + q * q)
-    return ChannelReferences(
-        s_vehicle=s, s_rate_vehicle=vgn * ch + vge * sh, s_ref=s, s_rate_ref=speed,
-        s_accel_ref=accel, heading_ref=heading, heading_rate_ff=k * speed,
-        heading_accel_ff=k * accel, e_along=0.0, e_cross=e_cross,
-        water_speed_ref=water_speed, current_north=state.current_north,
-        current_east=state.current_east)
+    return float(project_kernel(float(xn), float(ye), path.record, float(s), float(total),
+                                np.empty(4)))

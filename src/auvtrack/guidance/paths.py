@@ -12,8 +12,8 @@ is sampled once, at construction, at equally spaced arc lengths s_i = i ds (``ds
 north, east, unwrapped heading and curvature, each from the exact geometry (lines and arcs in
 closed form; the lemniscate and the spline through data points on a fine parameter grid,
 re-parametrised by arc length). ``point`` and ``curvature`` interpolate linearly in that table,
-and the compiled loop does the same arithmetic on the same numbers
-(:func:`auvtrack.simulation.fast_kernels.path_at`), so both loops fly the same path. The
+through one kernel (:func:`path_kernel`) that the compiled loop
+calls too. The
 interpolation error is below k ds^2 / 8 in position (8e-5 m on a 4 m radius) and zero in
 heading on lines and arcs. A closed path adds its heading change per lap (2 pi n) for each lap.
 """
@@ -23,8 +23,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
+
+from auvtrack._jit import jit
 
 TABLE_SPACING_M = 0.05  # target arc-length spacing of the path tables [m]
 MAX_TABLE_ROWS = 400_000
@@ -43,32 +46,75 @@ def _positive(name: str, value) -> float:
     return v
 
 
-def table_point(s: float, ds: float, length: float, closed: bool, lap_heading: float,
-                tab: np.ndarray) -> tuple[float, float, float, float]:
-    """North, east, heading and curvature at arc length ``s`` from a path table.
-
-    ``tab`` is (n, 4): north, east, heading, curvature at s_i = i ds, (n - 1) ds = ``length``.
-    The compiled loop's ``fast_kernels.path_at`` is the same arithmetic.
+class PathRecord(NamedTuple):
+    """A path as the kernels read it: the circle in closed form (``tabulated`` false) or a
+    table (n, 4) of north, east, heading, curvature at s_i = i ``ds``.
 
     Examples
     --------
-    >>> tab = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])
-    >>> table_point(0.25, 1.0, 1.0, False, 0.0, tab)
-    (0.25, 0.0, 0.0, 0.0)
+    >>> rec = LinePath((0.0, 0.0), 0.0, 10.0).record
+    >>> rec.tabulated, rec.length, path_at(LinePath((0.0, 0.0), 0.0, 10.0), 2.5)[0]
+    (True, 10.0, 2.5)
     """
+
+    tabulated: bool
+    phi0: float
+    sign: float
+    radius: float
+    cn: float
+    ce: float
+    curvature: float
+    length: float
+    closed: bool
+    lap_heading: float
+    ds: float
+    table: np.ndarray
+
+
+_NO_TABLE = np.zeros((2, 4))
+
+
+@jit
+def path_kernel(s, pa, out):
+    """North, east, heading (unwrapped), curvature of path record ``pa`` at arc length ``s``
+    into out[0:4]: the circle in closed form, a table by linear interpolation (a closed path
+    adds its heading change per lap for each lap)."""
+    if not pa.tabulated:
+        sign = pa.sign
+        phi = pa.phi0 + sign * s / pa.radius
+        out[0] = pa.cn + pa.radius * math.cos(phi)
+        out[1] = pa.ce + pa.radius * math.sin(phi)
+        out[2] = phi + sign * 0.5 * math.pi
+        out[3] = pa.curvature
+        return
+    tab = pa.table
+    length = pa.length
     n = tab.shape[0]
     q = 0.0
-    if closed:
+    if pa.closed:
         q = math.floor(s / length)
         s = s - q * length
     s = min(max(s, 0.0), length)
-    x = s / ds
+    x = s / pa.ds
     i = min(int(x), n - 2)
     f = x - i
-    n0, e0, h0, k0 = tab[i, 0], tab[i, 1], tab[i, 2], tab[i, 3]
-    n1, e1, h1, k1 = tab[i + 1, 0], tab[i + 1, 1], tab[i + 1, 2], tab[i + 1, 3]
-    return (float(n0 + f * (n1 - n0)), float(e0 + f * (e1 - e0)),
-            float(h0 + f * (h1 - h0) + q * lap_heading), float(k0 + f * (k1 - k0)))
+    out[0] = tab[i, 0] + f * (tab[i + 1, 0] - tab[i, 0])
+    out[1] = tab[i, 1] + f * (tab[i + 1, 1] - tab[i, 1])
+    out[2] = tab[i, 2] + f * (tab[i + 1, 2] - tab[i, 2]) + q * pa.lap_heading
+    out[3] = tab[i, 3] + f * (tab[i + 1, 3] - tab[i, 3])
+
+
+def path_at(path, s: float) -> tuple[float, float, float, float]:
+    """(north, east, heading, curvature) of ``path`` (any path with a ``record``) at ``s``.
+
+    Examples
+    --------
+    >>> path_at(LinePath((0.0, 0.0), 90.0, 10.0), 4.0)[1]
+    4.0
+    """
+    out = np.empty(4)
+    path_kernel(float(s), path.record, out)
+    return float(out[0]), float(out[1]), float(out[2]), float(out[3])
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,14 +134,21 @@ class _TablePath:
 
     def point(self, s: float) -> tuple[float, float, float]:
         """North, east [m] and path heading [rad, unwrapped] at arc length ``s`` [m]."""
-        n, e, h, _ = table_point(float(s), self.ds, self.length, self.closed, self.lap_heading,
-                                 self.table)
-        return n, e, h
+        return path_at(self, s)[:3]
 
     def curvature(self, s: float = 0.0) -> float:
         """Signed curvature [1/m] at arc length ``s`` (> 0: turning to starboard)."""
-        return table_point(float(s), self.ds, self.length, self.closed, self.lap_heading,
-                           self.table)[3]
+        return path_at(self, s)[3]
+
+    @property
+    def record(self) -> PathRecord:
+        """The kernels' typed record of this path (the table, interpolated linearly)."""
+        rec = self.__dict__.get("_record")
+        if rec is None:
+            rec = PathRecord(True, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, self.length, bool(self.closed),
+                             float(self.lap_heading), float(self.ds), self.table)
+            self.__dict__["_record"] = rec
+        return rec
 
     def _set_table(self, length: float, fn) -> None:
         """Sample ``fn(s_array) -> (north, east, heading, curvature)`` on the table grid."""

@@ -4,8 +4,104 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
+
+from auvtrack._jit import jit
+from auvtrack.guidance.paths import _NO_TABLE, PathRecord, path_at, path_kernel
+
+
+class ProfileRecord(NamedTuple):
+    """A speed profile as the kernels read it: a trapezoid (``timed`` false; accel ``a``,
+    decel ``d``, peak speed ``vp``, accel and cruise times, duration, accel distance, length)
+    or a table ``table`` (m, 3) of s, ds/dt, d2s/dt2 every ``dt`` [s] (``timed`` true)."""
+
+    timed: bool
+    a: float
+    d: float
+    vp: float
+    ta: float
+    tc: float
+    dur: float
+    accd: float
+    length: float
+    dt: float
+    table: np.ndarray
+
+
+class TrajectoryRecord(NamedTuple):
+    path: PathRecord
+    profile: ProfileRecord
+
+
+
+
+@jit
+def profile_kernel(t, pr, out):
+    """s [m], ds/dt [m/s], d2s/dt2 [m/s^2] of profile record ``pr`` at ``t`` into out[0:3]."""
+    if pr.timed:
+        tab = pr.table
+        n = tab.shape[0]
+        if t <= 0.0:
+            out[0], out[1], out[2] = tab[0, 0], 0.0, 0.0
+            return
+        if t >= pr.dt * (n - 1):
+            out[0], out[1], out[2] = tab[n - 1, 0], 0.0, 0.0
+            return
+        x = t / pr.dt
+        i = min(int(x), n - 2)
+        f = x - i
+        out[0] = tab[i, 0] + f * (tab[i + 1, 0] - tab[i, 0])
+        out[1] = tab[i, 1] + f * (tab[i + 1, 1] - tab[i, 1])
+        out[2] = tab[i, 2] + f * (tab[i + 1, 2] - tab[i, 2])
+        return
+    a, d, vp = pr.a, pr.d, pr.vp
+    ta, tc = pr.ta, pr.tc
+    if t <= 0:
+        s, ds, dds = 0.0, 0.0, 0.0
+    elif t < ta:
+        s, ds, dds = 0.5 * a * t * t, a * t, a
+    elif t < ta + tc:
+        s, ds, dds = pr.accd + vp * (t - ta), vp, 0.0
+    elif t < pr.dur:
+        tau = t - ta - tc
+        s = pr.accd + vp * tc + vp * tau - 0.5 * d * tau * tau
+        ds = vp - d * tau
+        dds = -d
+    else:
+        s, ds, dds = pr.length, 0.0, 0.0
+    out[0] = s
+    out[1] = ds
+    out[2] = dds
+
+
+@jit
+def trajectory_kernel(t, tr, out):
+    """north, east, heading, s, speed, accel, yaw_rate, yaw_accel at ``t`` into out[0:8]."""
+    profile_kernel(t, tr.profile, out[3:6])
+    s, ds, dds = out[3], out[4], out[5]
+    path_kernel(s, tr.path, out)
+    k = out[3]
+    out[3] = s
+    out[4] = ds
+    out[5] = dds
+    out[6] = k * ds
+    out[7] = k * dds
+
+
+@jit
+def trajectory_many(times, tr, out):
+    """:func:`trajectory_kernel` at every time of ``times`` into the rows of ``out`` (n, 8)."""
+    for k in range(times.shape[0]):
+        trajectory_kernel(times[k], tr, out[k])
+
+
+def _profile_at(profile, t: float) -> tuple[float, float, float]:
+    out = np.empty(3)
+    profile_kernel(float(t), profile.record, out)
+    return float(out[0]), float(out[1]), float(out[2])
 
 
 def _positive(name: str, value: float) -> None:
@@ -87,19 +183,15 @@ class TrapezoidalSpeedProfile:
 
     def evaluate(self, t: float) -> tuple[float, float, float]:
         """Arc length s [m], speed ds/dt [m/s] and acceleration [m/s^2] at time t [s]."""
-        a, d, vp = self.accel, self._dec, self.peak_speed
-        ta, tc = self.accel_time, self.cruise_time
-        if t <= 0:
-            return 0.0, 0.0, 0.0
-        if t < ta:
-            return 0.5 * a * t * t, a * t, a
-        if t < ta + tc:
-            return self.accel_distance + vp * (t - ta), vp, 0.0
-        if t < self.duration:
-            tau = t - ta - tc
-            return (self.accel_distance + vp * tc + vp * tau - 0.5 * d * tau * tau,
-                    vp - d * tau, -d)
-        return self.length, 0.0, 0.0
+        return _profile_at(self, t)
+
+    @cached_property
+    def record(self) -> ProfileRecord:
+        """The kernels' typed record of this profile."""
+        return ProfileRecord(False, float(self.accel), float(self._dec), float(self.peak_speed),
+                             float(self.accel_time), float(self.cruise_time), float(self.duration),
+                             float(self.accel_distance), float(self.length), 0.0,
+                             np.zeros((2, 3)))
 
 
 @dataclass(frozen=True)
@@ -137,12 +229,15 @@ class CirclePath:
 
     def point(self, s: float) -> tuple[float, float, float]:
         """North, east [m] and path heading [rad, unwrapped] at arc length s [m]."""
-        sign = 1.0 if self.clockwise else -1.0
-        phi = math.radians(self.start_angle_deg) + sign * s / self.radius
-        north = self.centre[0] + self.radius * math.cos(phi)
-        east = self.centre[1] + self.radius * math.sin(phi)
-        heading = phi + sign * 0.5 * math.pi
-        return north, east, heading
+        return path_at(self, s)[:3]
+
+    @cached_property
+    def record(self) -> PathRecord:
+        """The kernels' typed record of this path."""
+        return PathRecord(False, math.radians(self.start_angle_deg),
+                          1.0 if self.clockwise else -1.0, float(self.radius),
+                          float(self.centre[0]), float(self.centre[1]), self.curvature(0.0),
+                          self.length, True, 0.0, 0.0, _NO_TABLE)
 
 
 @dataclass(frozen=True, eq=False)
@@ -212,18 +307,14 @@ class TimedProfile:
     def evaluate(self, t: float) -> tuple[float, float, float]:
         """Arc length s [m], speed [m/s] and acceleration [m/s^2] at time t [s]; at rest at
         the ends outside the data's span."""
-        tab = self.table
-        n = tab.shape[0]
-        if t <= 0.0:
-            return float(tab[0, 0]), 0.0, 0.0
-        if t >= self.duration:
-            return float(tab[n - 1, 0]), 0.0, 0.0
-        x = t / self.dt
-        i = min(int(x), n - 2)
-        f = x - i
-        return (float(tab[i, 0] + f * (tab[i + 1, 0] - tab[i, 0])),
-                float(tab[i, 1] + f * (tab[i + 1, 1] - tab[i, 1])),
-                float(tab[i, 2] + f * (tab[i + 1, 2] - tab[i, 2])))
+        return _profile_at(self, t)
+
+    @cached_property
+    def record(self) -> ProfileRecord:
+        """The kernels' typed record of this profile."""
+        return ProfileRecord(True, 0.0, 0.0, self.peak_speed, self.accel_time, self.cruise_time,
+                             self.duration, 0.0, self.length, float(self.dt),
+                             np.ascontiguousarray(self.table, dtype=np.float64))
 
 
 @dataclass(frozen=True)
@@ -320,11 +411,38 @@ class Trajectory:
     def duration(self) -> float:
         return self.profile.duration
 
+    @cached_property
+    def record(self) -> TrajectoryRecord:
+        """The kernels' typed record: the path's and the profile's (a path or profile without a
+        ``record`` cannot be flown by the kernels, and this says so)."""
+        for what, obj in (("path", self.path), ("speed profile", self.profile)):
+            if not hasattr(obj, "record"):
+                raise TypeError(f"{what} {type(obj).__name__} has no kernel record; give it a "
+                                f"`record` (auvtrack.guidance.trajectory.PathRecord / "
+                                f"ProfileRecord) to fly it")
+        return TrajectoryRecord(self.path.record, self.profile.record)
+
     def at(self, t: float) -> TrajectorySample:
-        s, ds, dds = self.profile.evaluate(t)
-        n, e, h = self.path.point(s)
-        k = self.path.curvature(s)
-        return TrajectorySample(n, e, h, s, ds, dds, k * ds, k * dds)
+        """The desired motion at time ``t`` [s]."""
+        out = np.empty(8)
+        trajectory_kernel(float(t), self.record, out)
+        return TrajectorySample(*(float(v) for v in out))
+
+    def sample(self, times) -> np.ndarray:
+        """The desired motion at every time of ``times``: (n, 8) rows of north, east, heading,
+        s, speed, accel, yaw_rate, yaw_accel (the fields of :class:`TrajectorySample`).
+
+        Examples
+        --------
+        >>> traj = Trajectory.circle(4.8, (0.0, 4.8), 1.4, 0.2)
+        >>> rows = traj.sample([0.0, traj.duration])
+        >>> rows.shape, [round(float(v), 9) + 0.0 for v in rows[0, :2]]
+        ((2, 8), [0.0, 0.0])
+        """
+        t = np.ascontiguousarray(times, dtype=np.float64).reshape(-1)
+        out = np.empty((t.shape[0], 8))
+        trajectory_many(t, self.record, out)
+        return out
 
     def position(self, t: float) -> tuple[float, float]:
         smp = self.at(t)

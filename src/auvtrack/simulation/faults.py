@@ -24,10 +24,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
+from auvtrack._jit import jit
+from auvtrack.environment.current import CurrentRecord, current_record, current_velocity
 from auvtrack.simulation.sensors import MEASUREMENT_LABELS
 
 FAULT_KINDS = ("rudder-jam", "thrust-loss", "sensor-dropout", "noise-burst", "current-step")
@@ -93,6 +96,63 @@ class Fault:
         return self.start_s <= t < self.end_s
 
 
+# fault kinds in the ``faults`` rows (kind, start, end, value, signal index): FaultHooks
+F_JAM, F_THRUST, F_DROPOUT, F_NOISE = 1.0, 2.0, 3.0, 4.0
+
+
+@jit
+def measurement_faults(t, y, faults, fstate, fnoise, ptr):
+    """Dropouts and noise bursts in place on ``y``; returns the advanced pointer into
+    ``fnoise``.
+
+    ``fstate`` rows: 0 the raw measurement of the previous sample (``_last``), 1 the held
+    values per fault, 2 whether a value is held, 3[0] whether there is a previous sample, 4 a
+    copy of this sample's raw measurement. ``fnoise``: the noise bursts' standard normal draws,
+    in the order the reference draws them (sample by sample, fault by fault).
+    """
+    raw = fstate[4]
+    for q in range(10):
+        raw[q] = y[q]
+    for i in range(faults.shape[0]):
+        kind = faults[i, 0]
+        if kind != F_DROPOUT and kind != F_NOISE:
+            continue
+        j = int(faults[i, 4])
+        if not (faults[i, 1] <= t < faults[i, 2]):
+            fstate[2, i] = 0.0
+            continue
+        if kind == F_DROPOUT:
+            if fstate[2, i] == 0.0:  # the last good value, from the previous sample
+                fstate[1, i] = fstate[0, j] if fstate[3, 0] != 0.0 else raw[j]
+                fstate[2, i] = 1.0
+            y[j] = fstate[1, i]
+        elif faults[i, 3] > 0.0:
+            y[j] += faults[i, 3] * fnoise[ptr]
+            ptr += 1
+    for q in range(10):
+        fstate[0, q] = raw[q]
+    fstate[3, 0] = 1.0
+    return ptr
+
+
+@jit
+def command_faults(t, cmd, faults):
+    """Command faults in place: a jam replaces the rudder command, a thrust loss scales the
+    shaft command by sqrt(1 - fraction) (``value``)."""
+    for i in range(faults.shape[0]):
+        if not (faults[i, 1] <= t < faults[i, 2]):
+            continue
+        if faults[i, 0] == F_JAM:
+            cmd[1] = faults[i, 3]
+        elif faults[i, 0] == F_THRUST:
+            cmd[0] *= faults[i, 3]
+
+
+
+FAULT_CODES = {"rudder-jam": F_JAM, "thrust-loss": F_THRUST, "sensor-dropout": F_DROPOUT,
+               "noise-burst": F_NOISE}
+
+
 @dataclass
 class FaultHooks:
     """The loop's fault hooks for one run (stateful: the dropout hold values).
@@ -113,8 +173,7 @@ class FaultHooks:
 
     faults: tuple[Fault, ...]
     rng: np.random.Generator | None = None
-    _held: dict[int, float] = field(default_factory=dict, repr=False)
-    _last: np.ndarray | None = field(default=None, repr=False)
+    _state: np.ndarray | None = field(default=None, repr=False)  # measurement_faults' state
 
     def __post_init__(self) -> None:
         self.faults = tuple(self.faults)
@@ -124,37 +183,38 @@ class FaultHooks:
         if self.rng is None and any(f.kind == "noise-burst" and f.std > 0 for f in self.faults):
             raise ValueError("a noise-burst fault needs a random generator (rng)")
 
+    @property
+    def rows(self) -> np.ndarray:
+        """The faults as the kernels read them: rows (kind code, start, end, value, signal
+        index); value the jam angle [rad], sqrt(1 - thrust fraction) or the burst's std."""
+        rows = []
+        for f in self.faults:
+            j = MEASUREMENT_LABELS.index(f.signal) if f.kind in ("sensor-dropout",
+                                                                  "noise-burst") else 0
+            value = {"rudder-jam": f.angle_rad, "thrust-loss": math.sqrt(1.0 - f.fraction),
+                     "sensor-dropout": 0.0, "noise-burst": f.std}.get(f.kind, 0.0)
+            if f.kind in FAULT_CODES:
+                rows.append([FAULT_CODES[f.kind], f.start_s, f.end_s, value, j])
+        return np.array(rows, dtype=float).reshape(-1, 5)
+
+    def draws(self, t: float) -> list[float]:
+        """The noise bursts' standard normal draws of one sample at ``t``, fault by fault."""
+        return [float(self.rng.standard_normal()) for f in self.faults
+                if f.kind == "noise-burst" and f.std > 0 and f.active(t)]
+
     def measurement(self, t: float, y: np.ndarray) -> np.ndarray:
-        out = y
-        for i, f in enumerate(self.faults):
-            if f.kind not in ("sensor-dropout", "noise-burst"):
-                continue
-            j = MEASUREMENT_LABELS.index(f.signal)
-            if not f.active(t):
-                self._held.pop(i, None)
-                continue
-            if out is y:
-                out = np.array(y, dtype=float)
-            if f.kind == "sensor-dropout":
-                if i not in self._held:  # the last good value, from the previous sample
-                    self._held[i] = float(self._last[j]) if self._last is not None else float(y[j])
-                out[j] = self._held[i]
-            elif f.std > 0:
-                out[j] += f.std * self.rng.standard_normal()
-        self._last = np.array(y, dtype=float)
+        """The measurement with this sample's dropouts and noise bursts (a new array)."""
+        if self._state is None:
+            self._state = np.zeros((5, max(10, len(self.faults))))
+        out = np.array(y, dtype=np.float64)
+        measurement_faults(float(t), out, self.rows, self._state,
+                           np.array(self.draws(t) + [0.0]), 0)
         return out
 
     def command(self, t: float, cmd: np.ndarray, x: Any) -> np.ndarray:
-        out = cmd
-        for f in self.faults:
-            if f.kind not in ("rudder-jam", "thrust-loss") or not f.active(t):
-                continue
-            if out is cmd:
-                out = np.array(cmd, dtype=float)
-            if f.kind == "rudder-jam":
-                out[1] = f.angle_rad
-            else:
-                out[0] *= math.sqrt(1.0 - f.fraction)
+        """The command with this sample's rudder jam or thrust loss (a new array)."""
+        out = np.array(cmd, dtype=np.float64)
+        command_faults(float(t), out, self.rows)
         return out
 
 
@@ -177,17 +237,17 @@ class SteppedCurrent:
     steps: tuple[Fault, ...]
     direction_to_deg: float = 0.0
 
+    @cached_property
+    def record(self) -> CurrentRecord:
+        """The base current's record with the steps as its step rows."""
+        base = current_record(self.base)
+        rows = [[f.start_s, f.end_s, f.delta_speed_m_s, math.radians(f.delta_direction_deg),
+                 math.radians(self.direction_to_deg)]
+                for f in self.steps if f.kind == "current-step"]
+        return base._replace(steps=np.array(rows, dtype=float).reshape(-1, 5))
+
     def velocity_ned(self, t: float) -> tuple[float, float]:
-        vn, ve = (0.0, 0.0) if self.base is None else (float(v) for v in self.base.velocity_ned(t))
-        active = [f for f in self.steps if f.kind == "current-step" and f.active(t)]
-        if not active:
-            return vn, ve
-        speed = math.hypot(vn, ve)
-        direction = math.atan2(ve, vn) if speed > 1e-12 else math.radians(self.direction_to_deg)
-        for f in active:
-            speed = max(0.0, speed + f.delta_speed_m_s)
-            direction += math.radians(f.delta_direction_deg)
-        return speed * math.cos(direction), speed * math.sin(direction)
+        return current_velocity(t, self.record)
 
 
 def fault_metrics(result, trajectory, faults) -> dict[str, Any]:

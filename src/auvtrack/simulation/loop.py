@@ -4,6 +4,13 @@ Timing (fixed and documented): the controller is a zero-order hold at its own pe
 each sample t_k = k T_c the sensors measure the plant, the controller computes a command, and the
 plant is integrated with ``substeps`` fixed RK4 steps to t_{k+1} with the command held; current
 and waves are evaluated at every RK4 stage.  Logs are preallocated, one row per sample.
+
+One implementation, two drivers. Every block's numerics are kernels of its own module; a
+built-in controller (one with a ``record``, :class:`~auvtrack.control.controllers.DIController`
+or :class:`~auvtrack.control.controllers.PIDController`) runs the whole loop in one compiled
+function (:func:`closed_loop`). A controller written in Python (a user's, the ideal
+compensator) is called from a Python loop that measures, injects faults and steps the plant
+with the same kernels (``engine`` ``"python"``); so does a plant with a Python ``extra_load``.
 """
 
 from __future__ import annotations
@@ -13,10 +20,31 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from auvtrack._jit import engine_name, jit
+from auvtrack.control.controllers import (
+    CS_INTPSI,
+    CS_INTU,
+    CS_PSI,
+    CS_XMP0,
+    CS_XMP1,
+    CS_XMS0,
+    CS_XMS1,
+    ControllerRecord,
+    PIDState,
+    controller_update,
+)
+from auvtrack.environment.current import current_kernel
+from auvtrack.guidance.trajectory import Trajectory, trajectory_kernel
+from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
 from auvtrack.simulation.integrators import rk4_step
-from auvtrack.simulation.plant import Plant
+from auvtrack.simulation.plant import Plant, PlantStepper, plant_steps
 from auvtrack.simulation.result import SimulationResult
-from auvtrack.simulation.sensors import MEASUREMENT_LABELS, MEASUREMENT_UNITS, SensorParams, measure
+from auvtrack.simulation.sensors import (
+    MEASUREMENT_LABELS,
+    MEASUREMENT_UNITS,
+    SensorParams,
+    measure_kernel,
+)
 from auvtrack.vehicles.remus100 import INPUT_LABELS, INPUT_UNITS, STATE_LABELS, STATE_UNITS
 
 
@@ -77,18 +105,89 @@ def check_timing(duration_s: float, controller_period_s: float, substeps: int) -
     return n
 
 
+@jit
+def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fnoise, c, cs, gs,
+                yf, w_s, w_p, div_mode, div_bound, div_tr, div_ref, log):
+    """The whole loop compiled: ``n`` + 1 samples of sensors, faults, controller record ``c``
+    (:func:`~auvtrack.control.controllers.controller_update`) and the plant record ``p``
+    (:func:`~auvtrack.simulation.plant.plant_steps`), one ``log`` row per sample.
+
+    ``noise`` (n + 1, 10) the sensor draws (if ``noisy``), ``faults`` / ``fnoise`` the fault
+    rows and the noise bursts' draws (``faults.measurement_faults``); the controller state
+    ``cs``, ``gs``, ``yf``, ``w_s``, ``w_p`` is updated in place. ``div_mode``: 0 none, 1 the
+    trajectory record ``div_tr``, 2 positions ``div_ref`` (n + 1, 2). Returns (last index,
+    status: 0 ok, 1 nonfinite, 2 diverged, error).
+    """
+    x = x0.copy()
+    y = np.empty(10)
+    cmd = np.empty(2)
+    cur = np.empty(2)
+    work = np.empty(48)
+    pwork = np.empty(45)
+    dpos = np.empty(8)
+    wbuf = np.empty((9, max(p.waves.wv.shape[1], 1)))
+    wa = np.zeros(3)
+    n_out = log.shape[1] - 20
+    out = np.empty(n_out)
+    beta_s = np.empty(w_s.shape[0])
+    beta_p = np.empty(w_p.shape[0])
+    ebuf = np.empty(max(w_s.shape[0], w_p.shape[0]))
+    kbits = np.empty(ebuf.shape[0], dtype=np.int64)
+    h = period / substeps
+    has_faults = faults.shape[0] > 0
+    fstate = np.zeros((5, max(10, faults.shape[0])))
+    ptr = 0
+    for k in range(n + 1):
+        t = k * period
+        current_kernel(t, p.current, cur)
+        measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[k if noisy else 0], y)
+        if has_faults:
+            ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
+        controller_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work,
+                          cmd, out)
+        if has_faults:
+            command_faults(t, cmd, faults)
+        row = log[k]
+        for q in range(8):
+            row[q] = x[q]
+        row[8] = cmd[0]
+        row[9] = cmd[1]
+        for q in range(10):
+            row[10 + q] = y[q]
+        for q in range(n_out):
+            row[20 + q] = out[q]
+        for q in range(20 + n_out):
+            if not math.isfinite(row[q]):
+                return k, 1, 0.0
+        if div_mode != 0:
+            if div_mode == 1:
+                trajectory_kernel(t, div_tr, dpos)
+                xr, yr = dpos[0], dpos[1]
+            else:
+                xr, yr = div_ref[k, 0], div_ref[k, 1]
+            err = math.hypot(x[0] - xr, x[1] - yr)
+            if err > div_bound:
+                return k, 2, err
+        if k == n:
+            break
+        plant_steps(t, x, cmd, h, substeps, p, wbuf, wa, pwork)
+    return n, 0, 0.0
+
+
 def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: float,
              controller_period_s: float = 0.05, substeps: int = 2,
              sensors: SensorParams | None = None, rng: np.random.Generator | None = None,
              divergence_bound_m: float | None = None, reference=None,
              config: dict | None = None, seed: int | None = None,
-             hooks: Any = None) -> SimulationResult:
+             hooks: FaultHooks | None = None) -> SimulationResult:
     """Run the closed loop and return the labelled logs.
 
     Parameters
     ----------
     plant : Plant
     controller : Controller
+        A built-in controller runs compiled; any other object with the protocol runs in the
+        Python loop on the same compiled plant, sensors and faults.
     x0 : ndarray (8,)
         Initial plant state (see ``auvtrack.vehicles.STATE_LABELS``).
     duration_s, controller_period_s : float
@@ -96,78 +195,170 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     sensors : SensorParams, optional
         Noise and bias; noiseless by default.
     rng : numpy.random.Generator, optional
-        The run's generator (sensor noise). Required if the sensors are noisy.
+        The run's generator (sensor noise). Required if the sensors are noisy; drawn
+        ``standard_normal(10)`` once per sample, in order, before the loop (a run that stops
+        early has consumed the remaining samples' draws too).
     divergence_bound_m : float, optional
         With ``reference(t) -> (x_n, y_e)``, end the run as ``"diverged"`` when the position
         error exceeds this bound.
-    hooks : object, optional
-        Fault injection with ``measurement(t, y)``, ``command(t, cmd, x)`` methods.
+    hooks : FaultHooks or object, optional
+        Fault injection: :class:`~auvtrack.simulation.faults.FaultHooks` (every fault kind runs
+        compiled; the noise bursts are drawn from the hooks' generator, sample by sample, fault
+        by fault, before the loop), or any object with ``measurement(t, y)`` and
+        ``command(t, cmd, x)`` methods, called from the Python loop.
 
     Returns
     -------
     SimulationResult
         Signals: plant state, commands, measurements (prefixed ``meas_``) and controller outputs.
         A run that meets a NaN/inf or diverges keeps every sample up to that point, with
-        ``status`` and ``message`` saying which signal and when.
+        ``status`` and ``message`` saying which signal and when. ``engine`` is ``"compiled"``
+        or ``"python"`` (which driver ran the loop).
 
     Examples
     --------
     >>> import numpy as np
     >>> from auvtrack.vehicles import Remus100Params
     >>> res = simulate(Plant(Remus100Params()), OpenLoop(lambda t: (150.0, 0.0)), np.zeros(8), 1.0)
-    >>> float(res.time[-1]), res.status
-    (1.0, 'ok')
+    >>> float(res.time[-1]), res.status, res.engine
+    (1.0, 'ok', 'python')
     """
     n, sensors, std, bias, x = check_run_inputs(duration_s, controller_period_s, substeps, x0,
                                                 sensors, rng)
+    py_hooks = hooks if hooks is not None and not isinstance(hooks, FaultHooks) else None
+    period = float(controller_period_s)
+    noisy = bool(rng is not None and np.any(std > 0))
+    noise = np.zeros((1, 10))
+    if noisy:
+        noise = np.empty((n + 1, 10))
+        for k in range(n + 1):  # one call per sample, in order
+            noise[k] = rng.standard_normal(10)
+    faults, fnoise = np.zeros((0, 5)), np.zeros(1)
+    if hooks is not None and py_hooks is None:
+        faults = hooks.rows
+        fnoise = np.array([v for k in range(n + 1) for v in hooks.draws(k * period)] + [0.0])
+    prec = plant.record
     n_out = len(controller.output_labels)
-    n_x, n_u, n_y = len(STATE_LABELS), len(INPUT_LABELS), len(MEASUREMENT_LABELS)
-    width = n_x + n_u + n_y + n_out
-    log = np.full((n + 1, width), np.nan)
-    time = np.arange(n + 1) * controller_period_s
-    h = controller_period_s / substeps
-    f = plant.derivative
+    log = np.full((n + 1, 20 + n_out), np.nan)
+    time = np.arange(n + 1) * period
+    # sample 0, measured for initial_state (the compiled loop redoes it identically)
+    y0 = np.empty(10)
+    cur = np.empty(2)
+    current_kernel(0.0, prec.current, cur)
+    measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[0], y0)
+    if faults.shape[0]:
+        measurement_faults(0.0, y0, faults, np.zeros((5, max(10, faults.shape[0]))), fnoise, 0)
+    if py_hooks is not None:
+        y0 = np.array(py_hooks.measurement(0.0, y0.copy()), dtype=np.float64)
+    cstate = controller.initial_state(0.0, y0)
+    crec = getattr(controller, "record", None)
+    compiled = (isinstance(crec, ControllerRecord) and plant.extra_load is None
+                and py_hooks is None)
+    div_mode, div_tr, div_ref = 0, None, np.zeros((1, 2))
+    if divergence_bound_m is not None and reference is not None:
+        owner = getattr(reference, "__self__", None)
+        if isinstance(owner, Trajectory) and getattr(reference, "__func__", None) is \
+                Trajectory.position:
+            div_mode, div_tr = 1, owner.record
+        else:
+            div_mode = 2
+            div_ref = np.array([reference(t) for t in time], dtype=float).reshape(n + 1, 2)
+    if div_mode == 1 and not compiled:
+        div_mode, div_ref = 2, np.ascontiguousarray(owner.sample(time)[:, :2])
+    weights = None
+    if compiled:
+        cs, gs, yf, w_s, w_p = _state_arrays(controller, cstate)
+        last, code, err = closed_loop(
+            n, period, substeps, x, prec, bias, std, noisy, noise, faults, fnoise, crec, cs, gs,
+            yf, w_s, w_p, div_mode, float(divergence_bound_m or 0.0),
+            div_tr if div_tr is not None else crec.trajectory, div_ref, log)
+        if crec.kind == 1:
+            weights = {"speed": w_s if controller.speed.element is not None else None,
+                       "heading": w_p if controller.heading.element is not None else None}
+        engine = engine_name()
+    else:
+        last, code, err, cstate = _python_loop(plant, controller, cstate, x, n, period, substeps,
+                                               bias, std, noisy, noise, faults, fnoise,
+                                               div_mode, divergence_bound_m, div_ref, log,
+                                               py_hooks)
+        if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
+            weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
+        engine = "python"
     status, message = "ok", ""
-    y = measure(0.0, x, plant.current_ned(0.0), sensors, rng, std, bias)
-    if hooks is not None:
-        y = hooks.measurement(0.0, y)
-    cstate = controller.initial_state(0.0, y)
-    last = n
+    if code == 1:
+        row = log[last]
+        bad = _first_nonfinite(row, row[:8], row[8:10], row[10:20], row[20:],
+                               controller.output_labels)
+        status, message = "nonfinite", f"non-finite {bad} at t = {time[last]:.3f} s"
+    elif code == 2:
+        status = "diverged"
+        message = divergence_message(err, divergence_bound_m, time[last])
+    return make_result(time, log, last, controller, config, controller_period_s, substeps,
+                       duration_s, seed, status, message, engine, final_weights=weights)
+
+
+def _state_arrays(controller, st):
+    """A built-in controller's initial state as the kernels' arrays (cs, gs, yf, w_s, w_p)."""
+    cs = np.zeros(7)
+    cs[CS_PSI] = st.psi
+    gs = st.guidance.to_array()
+    if isinstance(st, PIDState):
+        cs[CS_INTPSI], cs[CS_INTU] = st.int_psi, st.int_u
+        return cs, gs, np.zeros(10), np.zeros(1), np.zeros(1)
+    cs[CS_XMS0], cs[CS_XMS1] = st.xm_s
+    cs[CS_XMP0], cs[CS_XMP1] = st.xm_psi
+    yf = np.zeros(10) if st.y_filtered is None else np.array(st.y_filtered, dtype=float)
+    w_s = np.zeros(1) if st.w_s is None else np.array(st.w_s, dtype=float)
+    w_p = np.zeros(1) if st.w_psi is None else np.array(st.w_psi, dtype=float)
+    return cs, gs, yf, w_s, w_p
+
+
+def _python_loop(plant, controller, cstate, x, n, period, substeps, bias, std, noisy, noise,
+                 faults, fnoise, div_mode, bound, div_ref, log, hooks=None):
+    """The loop with a controller (or plant load, or hooks) in Python, on the compiled plant;
+    ``hooks`` other than FaultHooks have ``measurement(t, y)`` and ``command(t, cmd, x)``."""
+    prec = plant.record
+    stepper = PlantStepper(prec)
+    y = np.empty(10)
+    cur = np.empty(2)
+    fstate = np.zeros((5, max(10, faults.shape[0])))
+    ptr = 0
+    h = period / substeps
+    f = plant.derivative
     for k in range(n + 1):
-        t = time[k]
-        if k > 0:
-            y = measure(t, x, plant.current_ned(t), sensors, rng, std, bias)
-            if hooks is not None:
-                y = hooks.measurement(t, y)
-        cmd, cstate, out = controller.update(t, y, cstate)
+        t = k * period
+        current_kernel(t, prec.current, cur)
+        measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[k if noisy else 0], y)
+        if faults.shape[0]:
+            ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
+        if hooks is not None and k > 0:
+            y[:] = hooks.measurement(t, y.copy())
+        cmd, cstate, out = controller.update(t, y.copy(), cstate)
+        cmd = np.array(cmd, dtype=np.float64)
+        if faults.shape[0]:
+            command_faults(t, cmd, faults)
         if hooks is not None:
-            cmd = hooks.command(t, cmd, x)
+            cmd = np.array(hooks.command(t, cmd, x), dtype=np.float64)
         row = log[k]
-        row[:n_x] = x
-        row[n_x:n_x + n_u] = cmd
-        row[n_x + n_u:n_x + n_u + n_y] = y
-        row[n_x + n_u + n_y:] = out
-        bad = _first_nonfinite(row, x, cmd, y, out, controller.output_labels)
-        if bad:
-            status, message, last = "nonfinite", f"non-finite {bad} at t = {t:.3f} s", k
-            break
-        if divergence_bound_m is not None and reference is not None:
-            xr, yr = reference(t)
+        row[:8] = x
+        row[8:10] = cmd
+        row[10:20] = y
+        row[20:] = out
+        if not np.all(np.isfinite(row)):
+            return k, 1, 0.0, cstate
+        if div_mode:
+            xr, yr = div_ref[k]
             err = math.hypot(x[0] - xr, x[1] - yr)
-            if err > divergence_bound_m:
-                status = "diverged"
-                message = divergence_message(err, divergence_bound_m, t)
-                last = k
-                break
+            if err > bound:
+                return k, 2, err, cstate
         if k == n:
             break
-        for i in range(substeps):
-            x = rk4_step(f, t + i * h, x, cmd, h)
-    weights = None
-    if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
-        weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
-    return make_result(time, log, last, controller, config, controller_period_s, substeps,
-                       duration_s, seed, status, message, "python", final_weights=weights)
+        if plant.extra_load is None:
+            stepper.step(t, x, cmd, h, substeps)
+        else:
+            for i in range(substeps):
+                x = rk4_step(f, t + i * h, x, cmd, h)
+    return n, 0, 0.0, cstate
 
 
 def check_run_inputs(duration_s, controller_period_s, substeps, x0, sensors, rng):

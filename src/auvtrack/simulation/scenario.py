@@ -388,20 +388,6 @@ def acceleration_margin(sc: Scenario) -> dict[str, Any]:
     return out
 
 
-def _engine(engine: str, progress=None):
-    """The loop for ``engine``: "reference" (loop.simulate) or "fast"/"auto" (simulation.fast,
-    which itself runs the reference loop for what it does not support; "fast" says so)."""
-    if engine == "reference":
-        return simulate
-    if engine not in ("fast", "auto"):
-        raise ValueError(f"engine must be 'reference', 'fast' or 'auto', got {engine!r}")
-    from functools import partial
-
-    from auvtrack.simulation.fast import simulate_fast
-
-    return partial(simulate_fast, notice=progress if engine == "fast" else None)
-
-
 def collection_scenario(sc: Scenario) -> Scenario:
     """The scenario of the data-collection run: a closed path flown ``training.laps`` times."""
     if sc.training.laps == sc.trajectory.laps or not sc.trajectory.closed:
@@ -410,7 +396,7 @@ def collection_scenario(sc: Scenario) -> Scenario:
         update={"laps": sc.training.laps})})
 
 
-def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = "auto"):
+def collect_and_train(sc: Scenario, streams: dict, progress=None):
     """The data-collection run (DI + PD) and the offline fit of both channels.
 
     The run flies ``training.laps`` laps of the path with the unchanged vehicle (no
@@ -426,7 +412,7 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = 
     duration = duration_of(csc)
     plant = make_plant(csc, streams["collect_current"], streams["collect_waves"], duration)
     ls = sc.controller.lssvm
-    sim = _engine(engine, progress)
+    sim = simulate
     sensor_rngs = [streams["collect_sensors"]]
     if sc.training.with_compensator:
         seed_seq = streams["collect_sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
@@ -492,15 +478,13 @@ def learned_elements(elements: dict, res: SimulationResult) -> dict:
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, ...] | None = None,
-                 progress=None, engine: str = "auto") -> ScenarioOutcome:
+                 progress=None) -> ScenarioOutcome:
     """Run a scenario for one or several controllers on the same seed.
 
-    ``engine``: "auto" (default: the compiled loop of ``auvtrack.simulation.fast`` where it
-    supports the configuration, the NumPy reference loop otherwise), "fast" (the same, with a
-    ``progress`` notice when it falls back) or "reference" (the NumPy loop; for debugging).
-    Each controller's metrics record the loop that actually ran as ``"engine"``:
-    ``"compiled"`` or ``"python"``. The ideal compensator (a bound, ``BOUNDS``) always runs
-    the Python loop.
+    Every built-in controller runs the compiled loop; a user's controller and the ideal
+    compensator (a bound, ``BOUNDS``) the Python loop on the same compiled plant. Each
+    controller's metrics record the loop that ran as ``"engine"``: ``"compiled"`` or
+    ``"python"``.
 
     ``lssvm-learned-frozen`` flies the weights the ``adaptive-lssvm`` run of the same seed
     ended with, frozen: the adaptive run is flown first (and reported only if asked for).
@@ -516,7 +500,6 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     controllers = tuple(controllers or (sc.controller.name,))
     for name in controllers:
         check_controller_name(name)  # a built-in or a user controller (issue 13)
-    sim = _engine(engine, progress)
     streams = rngs(seed)
     env = envelope_check(sc)
     if progress and not env.get("feasible", False):
@@ -526,7 +509,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
                        changed=True)
     collection, elements, reports, models = None, None, {}, {}
     if any(n in LSSVM_CONTROLLERS for n in controllers):
-        collection, elements, reports, models = collect_and_train(sc, streams, progress, engine)
+        collection, elements, reports, models = collect_and_train(sc, streams, progress)
     order = list(controllers)
     if "lssvm-learned-frozen" in order:  # the adaptive run's weights are needed first
         if "adaptive-lssvm" in order:
@@ -541,8 +524,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
                                else name, els)
         if name == "lssvm-learned-frozen":
             ctrl = dataclasses.replace(ctrl, name=name)
-        runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant,
-                                         simulate if name in BOUNDS else sim)
+        runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant)
     results, metrics = {}, {}
     for name in controllers:
         res, m = runs[name]

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from auvtrack._jit import jit
+
 # the layout lives with the vehicle (below the scenario schema, which checks signal names)
 from auvtrack.vehicles.measurements import MEASUREMENT_LABELS, MEASUREMENT_UNITS  # noqa: F401
 
@@ -56,21 +58,50 @@ class SensorParams:
         return std, bias
 
 
+@jit
+def measure_kernel(x, cn, ce, bias, std, noisy, noise_row, y):
+    """The measurement of state ``x`` into ``y`` (10,): position, heading, water-relative
+    velocities and yaw rate, ground velocity (with the current (cn, ce)), shaft speed, rudder
+    angle; plus ``bias`` and, if ``noisy``, ``std`` times the standard normal ``noise_row``."""
+    psi, u, v = x[2], x[3], x[4]
+    c, s = math.cos(psi), math.sin(psi)
+    y[0] = x[0]
+    y[1] = x[1]
+    y[2] = psi
+    y[3] = u
+    y[4] = v
+    y[5] = x[5]
+    y[6] = c * u - s * v + cn
+    y[7] = s * u + c * v + ce
+    y[8] = x[6]
+    y[9] = x[7]
+    for q in range(10):
+        y[q] += bias[q]
+    if noisy:
+        for q in range(10):
+            y[q] += std[q] * noise_row[q]
+
+
 def measure(t: float, x: np.ndarray, current_ned: tuple[float, float], params: SensorParams,
             rng: np.random.Generator | None, std: np.ndarray | None = None,
             bias: np.ndarray | None = None) -> np.ndarray:
-    """Measurement of plant state ``x`` at time ``t``.
+    """Measurement of plant state ``x`` at time ``t`` (:func:`measure_kernel`).
 
-    Noise is drawn from ``rng`` only if some standard deviation is non-zero, so a noiseless run
-    consumes no random numbers.
+    Noise is drawn from ``rng`` (``standard_normal(10)``) only if some standard deviation is
+    non-zero, so a noiseless run consumes no random numbers.
+
+    Examples
+    --------
+    >>> y = measure(0.0, np.array([1.0, 2.0, 0.0, 1.5, 0.0, 0.0, 100.0, 0.0]), (0.1, 0.0),
+    ...             SensorParams(), None)
+    >>> y[6], y[8]
+    (np.float64(1.6), np.float64(100.0))
     """
-    psi, u, v = x[2], x[3], x[4]
-    c, s = math.cos(psi), math.sin(psi)
-    y = np.array([x[0], x[1], psi, u, v, x[5], c * u - s * v + current_ned[0],
-                  s * u + c * v + current_ned[1], x[6], x[7]])
     if std is None or bias is None:
         std, bias = params.vectors()
-    y += bias
-    if rng is not None and np.any(std > 0):
-        y += std * rng.standard_normal(y.shape[0])
+    noisy = bool(rng is not None and np.any(std > 0))
+    row = rng.standard_normal(10) if noisy else np.zeros(10)
+    y = np.empty(10)
+    measure_kernel(np.asarray(x, dtype=np.float64), float(current_ned[0]), float(current_ned[1]),
+                   bias, std, noisy, row, y)
     return y

@@ -13,13 +13,12 @@ from auvtrack.vehicles.remus100 import (
     hull_strips,
     hydrodynamic_forces,
     kinetic_energy,
-    thrust,
 )
 
 __all__ = [
     "INPUT_LABELS", "INPUT_UNITS", "STATE_LABELS", "STATE_UNITS", "VEHICLES", "HullStrips",
     "Remus100Params", "dynamics", "get_vehicle", "hull_strips", "hydrodynamic_forces",
-    "kinetic_energy", "thrust",
+    "kinetic_energy",
 ]
 
 from auvtrack.vehicles.envelope import EnvelopeResult, envelope, steady_turn  # noqa: E402

@@ -27,9 +27,12 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field, fields, replace
+from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
+from auvtrack._jit import jit
 from auvtrack.vehicles.hull import MyringHull, TableHull
 from auvtrack.vehicles.vehicle_file import (
     _FIELD_TO_KEY,
@@ -169,6 +172,11 @@ class Remus100Params:
                 [0.0, -self.n_vdot, self.izz - self.n_rdot],
             ]
         )
+
+    @cached_property
+    def record(self) -> VehicleRecord:
+        """The kernels' typed record of this vehicle (:class:`VehicleRecord`)."""
+        return vehicle_record(self)
 
     @property
     def max_shaft_speed(self) -> float:
@@ -353,21 +361,86 @@ def hull_strips(params: Remus100Params, n_strips: int = 12) -> HullStrips:
     return HullStrips(x=x_cb_from_nose - centres, volume=volume)
 
 
-# ----- dynamics --------------------------------------------------------------------------------
-def actuator_rates(x: np.ndarray, cmd: np.ndarray, p: Remus100Params) -> tuple[float, float]:
-    """Shaft acceleration [rad/s^2] and rudder rate [rad/s] of the actuator models.
+# ----- dynamics: one compiled kernel, called here and by the compiled loop ---------------------
+class VehicleRecord(NamedTuple):
+    """The vehicle as the kernels read it (:attr:`Remus100Params.record`): the coefficients,
+    the mass matrix's blocks and the actuator limits, all float64 in SI units."""
 
-    Shaft: first-order lag toward the command clipped to +/- the maximum shaft speed.
-    Rudder: first-order servo toward the command clipped to the angle limit, rate-limited.
-    """
-    n_max = p.max_shaft_speed
-    n_cmd = min(max(cmd[0], -n_max), n_max)
-    n_dot = (n_cmd - x[SHAFT]) / p.shaft_time_constant_s
-    lim = p.rudder_limit
-    d_cmd = min(max(cmd[1], -lim), lim)
-    rate = p.rudder_rate_limit
-    d_dot = min(max((d_cmd - x[RUDDER]) / p.rudder_time_constant_s, -rate), rate)
-    return n_dot, d_dot
+    m: float
+    x_uu: float
+    x_vr: float
+    x_rr: float
+    y_vv: float
+    y_rr: float
+    y_uv: float
+    y_ur: float
+    y_uudr: float
+    n_vv: float
+    n_rr: float
+    n_uv: float
+    n_ur: float
+    n_uudr: float
+    fin_scale: float
+    kt: float
+    m11: float
+    m22: float
+    m23: float
+    m32: float
+    m33: float
+    det: float
+    n_max: float
+    t_shaft: float
+    rudder_limit: float
+    t_rudder: float
+    rudder_rate: float
+
+
+def vehicle_record(p: Remus100Params) -> VehicleRecord:
+    """The kernels' record of ``p``."""
+    m = p.mass
+    m22, m23 = m - p.y_vdot, -p.y_rdot
+    m32, m33 = -p.n_vdot, p.izz - p.n_rdot
+    return VehicleRecord(
+        float(m), p.x_uu, p.x_vr, p.x_rr, p.y_vv, p.y_rr, p.y_uv, p.y_ur, p.y_uudr, p.n_vv,
+        p.n_rr, p.n_uv, p.n_ur, p.n_uudr, p.fin_lift_scale, p.thrust_coefficient,
+        m - p.x_udot, m22, m23, m32, m33, m22 * m33 - m23 * m32, p.max_shaft_speed,
+        p.shaft_time_constant_s, p.rudder_limit, p.rudder_time_constant_s, p.rudder_rate_limit)
+
+
+@jit
+def forces_kernel(u, v, r, delta, p):
+    """Rigid-body Coriolis plus hydrodynamic forces (X, Y, N) of record ``p``."""
+    m = p.m
+    sc = p.fin_scale
+    fx = m * v * r + p.x_uu * u * abs(u) + p.x_vr * v * r + p.x_rr * r * r
+    fy = (-m * u * r + p.y_vv * v * abs(v) + p.y_rr * r * abs(r) + p.y_uv * u * v
+          + p.y_ur * u * r + sc * p.y_uudr * u * u * delta)
+    fn = (p.n_vv * v * abs(v) + p.n_rr * r * abs(r) + p.n_uv * u * v
+          + p.n_ur * u * r + sc * p.n_uudr * u * u * delta)
+    return fx, fy, fn
+
+
+@jit
+def dynamics_kernel(x, cmd, p, cn, ce, tx, ty, tn, out):
+    """x' of the plant into ``out`` (8,): record ``p``, current (cn, ce), external load
+    (tx, ty, tn) in the body frame."""
+    psi, u, v, r, delta = x[2], x[3], x[4], x[5], x[7]
+    cpsi, spsi = math.cos(psi), math.sin(psi)
+    fx, fy, fn = forces_kernel(u, v, r, delta, p)
+    fx += p.kt * x[6] * abs(x[6]) + tx
+    fy += ty
+    fn += tn
+    out[0] = cpsi * u - spsi * v + cn
+    out[1] = spsi * u + cpsi * v + ce
+    out[2] = r
+    out[3] = fx / p.m11
+    out[4] = (p.m33 * fy - p.m23 * fn) / p.det
+    out[5] = (p.m22 * fn - p.m32 * fy) / p.det
+    n_cmd = min(max(cmd[0], -p.n_max), p.n_max)
+    out[6] = (n_cmd - x[6]) / p.t_shaft
+    d_cmd = min(max(cmd[1], -p.rudder_limit), p.rudder_limit)
+    rate = p.rudder_rate
+    out[7] = min(max((d_cmd - x[7]) / p.t_rudder, -rate), rate)
 
 
 def hydrodynamic_forces(u: float, v: float, r: float, delta: float, p: Remus100Params
@@ -379,26 +452,40 @@ def hydrodynamic_forces(u: float, v: float, r: float, delta: float, p: Remus100P
     Y = -m u r + Y_v|v| v|v| + Y_r|r| r|r| + Y_uv u v + Y_ur u r + s Y_uudr u^2 delta
     N = N_v|v| v|v| + N_r|r| r|r| + N_uv u v + N_ur u r + s N_uudr u^2 delta
     (s the fin-lift scale; the Munk moment is inside N_uv).
+
+    Examples
+    --------
+    >>> p = Remus100Params()
+    >>> fx, fy, fn = hydrodynamic_forces(1.0, 0.0, 0.0, 0.0, p)
+    >>> fx == p.x_uu, fy == 0.0, fn == 0.0
+    (True, True, True)
     """
-    m = p.mass
-    s = p.fin_lift_scale
-    fx = m * v * r + p.x_uu * u * abs(u) + p.x_vr * v * r + p.x_rr * r * r
-    fy = (-m * u * r + p.y_vv * v * abs(v) + p.y_rr * r * abs(r) + p.y_uv * u * v
-          + p.y_ur * u * r + s * p.y_uudr * u * u * delta)
-    fn = (p.n_vv * v * abs(v) + p.n_rr * r * abs(r) + p.n_uv * u * v + p.n_ur * u * r
-          + s * p.n_uudr * u * u * delta)
-    return fx, fy, fn
+    if all(np.ndim(a) == 0 for a in (u, v, r, delta)):
+        fx, fy, fn = forces_kernel(float(u), float(v), float(r), float(delta), p.record)
+        return float(fx), float(fy), float(fn)
+    b = [np.ascontiguousarray(a, dtype=np.float64).ravel()
+         for a in np.broadcast_arrays(u, v, r, delta)]
+    out = np.empty((3, b[0].shape[0]))
+    _forces_many(b[0], b[1], b[2], b[3], p.record, out)
+    shape = np.broadcast_shapes(*(np.shape(a) for a in (u, v, r, delta)))
+    return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
 
 
-def thrust(shaft_speed: float, p: Remus100Params) -> float:
-    """Propeller thrust T = k_T n|n| [N] for shaft speed n [rad/s]."""
-    return p.thrust_coefficient * shaft_speed * abs(shaft_speed)
+@jit
+def _forces_many(u, v, r, delta, p, out):
+    for i in range(u.shape[0]):
+        out[0, i], out[1, i], out[2, i] = forces_kernel(u[i], v[i], r[i], delta[i], p)
 
 
 def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
              current_ned: tuple[float, float] = (0.0, 0.0),
              tau_ext: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> np.ndarray:
     """State derivative of the REMUS 100 horizontal-plane plant, ``f(t, x, u, params)``.
+
+    Rigid body and hydrodynamics (:func:`hydrodynamic_forces`), thrust k_T n|n|, the mass
+    matrix solved (surge decoupled, a 2x2 sway-yaw block), and the actuators: a first-order
+    shaft lag toward the command clipped to the maximum shaft speed, a rate-limited
+    first-order rudder servo toward the command clipped to the angle limit.
 
     Parameters
     ----------
@@ -426,26 +513,10 @@ def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
     >>> float(xdot[0])  # a vehicle at rest in the water drifts with the current
     0.2
     """
-    psi, u, v, r = x[PSI], x[U], x[V], x[R]
-    cpsi, spsi = math.cos(psi), math.sin(psi)
-    fx, fy, fn = hydrodynamic_forces(u, v, r, x[RUDDER], p)
-    fx += thrust(x[SHAFT], p) + tau_ext[0]
-    fy += tau_ext[1]
-    fn += tau_ext[2]
-    # Solve M nu_r' = f: surge is decoupled; sway-yaw is a 2x2 block.
-    m = p.mass
-    m11 = m - p.x_udot
-    m22, m23 = m - p.y_vdot, -p.y_rdot
-    m32, m33 = -p.n_vdot, p.izz - p.n_rdot
-    det = m22 * m33 - m23 * m32
     out = np.empty(8)
-    out[X_N] = cpsi * u - spsi * v + current_ned[0]
-    out[Y_E] = spsi * u + cpsi * v + current_ned[1]
-    out[PSI] = r
-    out[U] = fx / m11
-    out[V] = (m33 * fy - m23 * fn) / det
-    out[R] = (m22 * fn - m32 * fy) / det
-    out[SHAFT], out[RUDDER] = actuator_rates(x, cmd, p)
+    dynamics_kernel(np.asarray(x, dtype=np.float64), np.asarray(cmd, dtype=np.float64),
+                    p.record, float(current_ned[0]), float(current_ned[1]), float(tau_ext[0]),
+                    float(tau_ext[1]), float(tau_ext[2]), out)
     return out
 
 
