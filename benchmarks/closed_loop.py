@@ -98,7 +98,7 @@ _CLI_FAST = (
     "import sys\n"
     "from auvtrack.analysis.report import summary_table, write_run\n"
     "from auvtrack.scenarios.config import load_scenario\n"
-    "from auvtrack.simulation.scenario import run_scenario\n"
+    "from auvtrack.analysis.runs import run_scenario\n"
     "sc = load_scenario('paper')\n"
     "out = run_scenario(sc, engine='fast')\n"
     "write_run(out, sys.argv[1], figures=False)\n"

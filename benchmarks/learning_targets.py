@@ -20,8 +20,8 @@ import sys
 
 import numpy as np
 
+from auvtrack.analysis.runs import run_scenario
 from auvtrack.scenarios.config import CONTROLLER_NAMES, load_scenario
-from auvtrack.simulation.scenario import run_scenario
 
 
 def seeds_of(text: str) -> list[int]:

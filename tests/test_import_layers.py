@@ -14,15 +14,13 @@ LAYER = {"vehicles": 0, "environment": 0, "guidance": 0, "learning": 0, "data": 
          "control": 1, "scenarios": 2, "simulation": 3, "analysis": 4, "campaigns": 5,
          "envs": 5, "cli": 6}
 
-#: Upward imports still in files this change could not touch (simulation/scenario.py and
-#: control/training.py are being reworked elsewhere). The test requires this set to be exactly
-#: the remaining violations, so fixing one forces its removal here.
+#: Upward imports still in files this change could not touch (control/training.py is being
+#: reworked elsewhere). The test requires this set to be exactly the remaining violations, so
+#: fixing one forces its removal here.
 KNOWN_VIOLATIONS = {
-    # the offline training reads the logged collection run (a SimulationResult)
+    # the offline training reads the logged collection run (a SimulationResult); only its
+    # type annotation needs the import: channel_dataset reads result.time and result[label]
     ("auvtrack.control.training", "auvtrack.simulation.result"),
-    # the scenario runner computes each evaluation run's metrics (function-local import)
-    ("auvtrack.simulation.scenario", "auvtrack.analysis.metrics"),
-    ("auvtrack.simulation.scenario", "auvtrack.analysis.learning"),  # likewise, per-lap metrics
 }
 
 

@@ -138,8 +138,8 @@ def test_run_report(paper_run_dir, tmp_path, capsys):
 
 def test_compare_report(tmp_path, capsys):
     from auvtrack.analysis.report import write_run
+    from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
-    from auvtrack.simulation.scenario import run_scenario
 
     out = run_scenario(load_scenario("paper", ["trajectory.radius_m=6"]), 2,
                        controllers=("di-pd", "pid"), engine="fast")

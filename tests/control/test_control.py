@@ -193,9 +193,10 @@ def test_thrust_critical_ramp_rule():
     """On `paper` the ramp needs > 80 % of the thrust: with the rule the speed channel never
     throttles back below full thrust while behind the plan on the ramp, and the cruise error
     falls; with margin 0 it is the pure PD (which does throttle back)."""
+    from auvtrack.analysis.runs import run_scenario
     from auvtrack.control.controllers import LoopOptions
     from auvtrack.scenarios.config import load_scenario
-    from auvtrack.simulation.scenario import run_scenario, vehicle_of
+    from auvtrack.simulation.scenario import vehicle_of
 
     n_max = vehicle_of(load_scenario("paper")).max_shaft_speed
     out = {}

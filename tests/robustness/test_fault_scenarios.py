@@ -80,8 +80,8 @@ def test_each_fault_runs_to_the_end_without_nan():
 @pytest.mark.slow
 @pytest.mark.parametrize("law", ["paper", "sigma", "emod", "projection", "robust"])
 def test_each_law_flies_the_paper_scenario(law):
+    from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
-    from auvtrack.simulation.scenario import run_scenario
 
     sc = load_scenario("paper", [f'controller.adaptation.law="{law}"'])
     out = run_scenario(sc)

@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
+from auvtrack.analysis.runs import run_scenario
 from auvtrack.scenarios.config import ScenarioError, load_scenario, scenario_from_dict
 from auvtrack.simulation import MEASUREMENT_LABELS, OpenLoop, Plant, simulate
 from auvtrack.simulation.faults import Fault, FaultHooks, SteppedCurrent
-from auvtrack.simulation.scenario import STREAMS, faults_of, rngs, run_scenario
+from auvtrack.simulation.scenario import STREAMS, faults_of, rngs
 from auvtrack.vehicles import Remus100Params
 
 P = Remus100Params()

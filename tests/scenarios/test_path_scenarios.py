@@ -79,7 +79,7 @@ def test_a_fillet_tighter_than_the_vehicle_turns_is_refused(capsys, tmp_path):
 
 
 def test_open_paths_have_no_heading_change_and_report_path_metrics():
-    from auvtrack.simulation.scenario import run_scenario
+    from auvtrack.analysis.runs import run_scenario
 
     sc = load_scenario("line", ['waves.spectrum="none"', "trajectory.length_m=20.0",
                                 'controller.name="di-pd"'])
@@ -92,7 +92,7 @@ def test_open_paths_have_no_heading_change_and_report_path_metrics():
 
 
 def test_fault_metrics_on_a_path_other_than_a_circle():
-    from auvtrack.simulation.scenario import run_scenario
+    from auvtrack.analysis.runs import run_scenario
 
     sc = load_scenario("line", ['waves.spectrum="none"', "trajectory.length_m=30.0",
                                 'controller.name="di-pd"',

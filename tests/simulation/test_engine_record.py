@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from auvtrack.analysis.runs import run_scenario
 from auvtrack.cli import main
 from auvtrack.scenarios.config import CONTROLLER_NAMES, load_scenario
 from auvtrack.simulation import scenario as S
@@ -39,11 +40,11 @@ def test_engine_survives_save_and_load(tmp_path):
 
 def test_run_scenario_defaults_to_the_compiled_loop():
     sc = load_scenario("paper")
-    out = S.run_scenario(sc, 1, ("di-pd", "pid"))
+    out = run_scenario(sc, 1, ("di-pd", "pid"))
     for name in ("di-pd", "pid"):
         assert out.results[name].engine == COMPILED
         assert out.metrics[name]["engine"] == COMPILED
-    ref = S.run_scenario(sc, 1, ("di-pd",), engine="reference")
+    ref = run_scenario(sc, 1, ("di-pd",), engine="reference")
     assert ref.metrics["di-pd"]["engine"] == "python"
     # same run either way (the equivalence itself is tests/simulation/test_fast_path.py's)
     assert ref.metrics["di-pd"]["max_position_error_m"] == pytest.approx(

@@ -23,6 +23,7 @@ import sys
 import numpy as np
 import pytest
 
+from auvtrack.analysis.runs import run_scenario
 from auvtrack.scenarios.config import load_scenario
 from auvtrack.simulation import scenario as S
 from auvtrack.simulation.fast import jit_mode, simulate_fast, unsupported_reason
@@ -327,10 +328,10 @@ def test_shipped_fault_scenario_matches_reference():
     """paper-faults (robust law, a rudder jam and a thrust loss) runs compiled, and agrees."""
     sc = load_scenario("paper-faults")
     notes = []
-    fast = S.run_scenario(sc, controllers=("adaptive-lssvm", "di-pd"), engine="fast",
+    fast = run_scenario(sc, controllers=("adaptive-lssvm", "di-pd"), engine="fast",
                           progress=notes.append)
     assert not [n for n in notes if "fast path not used" in n]
-    ref = S.run_scenario(sc, controllers=("adaptive-lssvm", "di-pd"), engine="reference")
+    ref = run_scenario(sc, controllers=("adaptive-lssvm", "di-pd"), engine="reference")
     for name in ("adaptive-lssvm", "di-pd"):
         assert_same(ref.results[name], fast.results[name])
         # each records the loop that ran; everything else agrees

@@ -131,7 +131,8 @@ def test_user_controller_errors_are_one_line(user_dir, tmp_path, capsys):
 
 def test_module_spec_and_public_parts(user_dir, monkeypatch):
     """A ``package.module:Class`` spelling, and the parts a controller is built from."""
-    from auvtrack.simulation.scenario import controller_parts, make_controller, run_scenario
+    from auvtrack.analysis.runs import run_scenario
+    from auvtrack.simulation.scenario import controller_parts, make_controller
 
     sc = load_scenario("paper", CHEAP)
     parts = controller_parts(sc)

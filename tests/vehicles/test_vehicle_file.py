@@ -93,7 +93,7 @@ def test_the_file_holds_every_parameter_of_the_plant():
 
 def test_vehicle_file_run_is_bit_identical_to_the_built_in_vehicle(tmp_path):
     from auvtrack.analysis.report import write_run
-    from auvtrack.simulation.scenario import run_scenario
+    from auvtrack.analysis.runs import run_scenario
 
     (tmp_path / "auv").mkdir()
     (tmp_path / "auv" / "mine.toml").write_text(SHIPPED.read_text())

@@ -72,12 +72,13 @@ CALM = ("current.speed_m_s=0", 'waves.spectrum="none"')
 
 def _run_ideal(sc, seed: int) -> dict[str, Any]:
     """``run_scenario``'s evaluation run for the ideal compensator (reference engine)."""
+    from auvtrack.analysis.runs import evaluate_controller
     from auvtrack.simulation import scenario as S
 
     streams = S.rngs(seed)
     plant = S.make_plant(sc, streams["current"], streams["waves"], S.duration_of(sc),
                          S.faults_of(sc), changed=True)
-    return S.evaluate_controller(sc, ideal_compensator(sc), seed, streams, plant)[1]
+    return evaluate_controller(sc, ideal_compensator(sc), seed, streams, plant)[1]
 
 
 def check_authority(authority: tuple[float, float]) -> tuple[float, float]:
@@ -104,7 +105,7 @@ def error_budget(sc, seeds: Sequence[int] = tuple(range(1, 11)),
     speed; the maximum thrust grows with its square) of the more-authority rows.
     ``on_seed`` is called with the rows so far after every seed (to save partial results).
     """
-    from auvtrack.simulation.scenario import run_scenario
+    from auvtrack.analysis.runs import run_scenario
 
     seeds = tuple(int(s) for s in seeds)
     if not seeds or min(seeds) < 0:

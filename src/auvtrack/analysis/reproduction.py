@@ -150,8 +150,9 @@ def measure_reproduction(seeds: tuple[int, ...], scenario: str = "paper", progre
     >>> doc = measure_reproduction((1,))  # doctest: +SKIP
     """
     from auvtrack import __version__
+    from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
-    from auvtrack.simulation.scenario import run_scenario, trajectory_of
+    from auvtrack.simulation.scenario import trajectory_of
 
     seeds = tuple(int(s) for s in seeds)
     if not seeds:

@@ -78,7 +78,7 @@ def _run_scenario(sc, seed: int, controllers: tuple[str, ...]):
     # the configuration (each controller's metrics record the engine that ran)
     from threadpoolctl import threadpool_limits
 
-    from auvtrack.simulation.scenario import run_scenario
+    from auvtrack.analysis.runs import run_scenario
 
     with threadpool_limits(1):
         return run_scenario(sc, seed, controllers, engine="auto")

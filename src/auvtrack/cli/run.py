@@ -48,8 +48,8 @@ def _progress(args):
 
 def main(args) -> int:
     from auvtrack.analysis.report import summary_table, write_run
+    from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
-    from auvtrack.simulation.scenario import run_scenario
 
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")

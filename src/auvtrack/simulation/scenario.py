@@ -454,14 +454,14 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None, engine: str = 
 
 
 def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Plant,
-                        sim=simulate) -> tuple[SimulationResult, dict[str, Any]]:
+                        sim=simulate, metrics=None) -> tuple[SimulationResult, dict[str, Any]]:
     """One evaluation run of ``ctrl`` on ``plant`` (the scenario's sensors, fault hooks and
-    divergence bound, the sensor draws of ``streams``) and its metrics (with the fault metrics
-    when the scenario has faults, and the learning metrics). ``sim`` is ``loop.simulate`` or a
-    compatible engine."""
-    from auvtrack.analysis.learning import learning_metrics
-    from auvtrack.analysis.metrics import compute_metrics
-
+    divergence bound, the sensor draws of ``streams``) and its metrics: ``metrics(res, traj,
+    sc) -> dict`` (none without it) followed by the run's seed, controller, engine and
+    is_bound. ``sim`` is ``loop.simulate`` or a compatible engine. The simulation layer does
+    not compute metrics itself (issue 12): the analysis layer passes
+    ``auvtrack.analysis.runs.run_metrics`` (or call ``auvtrack.analysis.runs
+    .evaluate_controller``)."""
     traj = trajectory_of(sc)
     name = getattr(ctrl, "name", type(ctrl).__name__)
     sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
@@ -470,12 +470,7 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
               sc.simulation.divergence_bound_m, traj.position,
               config={"scenario": sc.model_dump(mode="json"), "controller": name, "seed": seed},
               seed=seed, hooks=fault_hooks(sc, streams))
-    m = compute_metrics(res, traj, sc)
-    if sc.faults:  # issue 7: errors during and after the faults
-        from auvtrack.simulation.faults import fault_metrics
-
-        m.update(fault_metrics(res, traj, faults_of(sc)))
-    m.update(learning_metrics(res, traj, sc))
+    m = dict(metrics(res, traj, sc)) if metrics is not None else {}
     m["seed"] = seed
     m["controller"] = name
     m["engine"] = res.engine
@@ -492,8 +487,14 @@ def learned_elements(elements: dict, res: SimulationResult) -> dict:
 
 
 def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, ...] | None = None,
-                 progress=None, engine: str = "auto") -> ScenarioOutcome:
+                 progress=None, engine: str = "auto", metrics=None) -> ScenarioOutcome:
     """Run a scenario for one or several controllers on the same seed.
+
+    ``metrics``: ``metrics(res, traj, sc) -> dict``, each evaluation run's metrics, supplied by
+    the analysis layer (issue 12: the simulation layer does not import it); without it
+    ``ScenarioOutcome.metrics`` holds only each run's bookkeeping (seed, controller, engine,
+    is_bound, envelope, the offline fit's ``lssvm_*``). Callers that want the tracking metrics
+    call ``auvtrack.analysis.runs.run_scenario``, which passes them.
 
     ``engine``: "auto" (default: the compiled loop of ``auvtrack.simulation.fast`` where it
     supports the configuration, the NumPy reference loop otherwise), "fast" (the same, with a
@@ -542,8 +543,8 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         if name == "lssvm-learned-frozen":
             ctrl = dataclasses.replace(ctrl, name=name)
         runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant,
-                                         simulate if name in BOUNDS else sim)
-    results, metrics = {}, {}
+                                         simulate if name in BOUNDS else sim, metrics)
+    results, run_metrics = {}, {}
     for name in controllers:
         res, m = runs[name]
         results[name] = res
@@ -554,12 +555,14 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
             m[f"lssvm_target_std_{ch}"] = rep.target_std
             m[f"lssvm_C_{ch}"] = rep.C
             m[f"lssvm_sigma_{ch}"] = rep.sigma
-        metrics[name] = m
-        if progress:
+        run_metrics[name] = m
+        if progress and "max_abs_error_x_m" in m:
             progress(f"{name}: max|e_x|={m['max_abs_error_x_m']:.3f} m "
                      f"max|e_y|={m['max_abs_error_y_m']:.3f} m "
                      f"cruise RMS={m['rms_position_error_cruise_m']:.3f} m ({res.status})")
-    return ScenarioOutcome(sc, seed, results, metrics, reports, collection, env, models,
+        elif progress:
+            progress(f"{name}: {res.status}")
+    return ScenarioOutcome(sc, seed, results, run_metrics, reports, collection, env, models,
                            elements or {})
 
 

@@ -1,0 +1,44 @@
+"""Scenario runs with their metrics: ``run_scenario`` of ``auvtrack.simulation.scenario`` with
+each evaluation run's metrics computed here, in the analysis layer (the simulation layer does
+not import analysis; issue 12).
+
+``run_metrics`` is what every evaluation run reports: ``analysis.metrics.compute_metrics``,
+the fault metrics (``simulation.faults.fault_metrics``) when the scenario has faults, and
+``analysis.learning.learning_metrics``; ``run_scenario`` and ``evaluate_controller`` add the
+run's bookkeeping (seed, controller, engine, is_bound, envelope, ``lssvm_*``) after them.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from auvtrack.simulation import scenario as _S
+
+__all__ = ["run_metrics", "run_scenario", "evaluate_controller"]
+
+
+def run_metrics(res, traj, sc) -> dict[str, Any]:
+    """The metrics of one evaluation run ``res`` of scenario ``sc`` on trajectory ``traj``."""
+    from auvtrack.analysis.learning import learning_metrics
+    from auvtrack.analysis.metrics import compute_metrics
+
+    m = compute_metrics(res, traj, sc)
+    if sc.faults:  # issue 7: errors during and after the faults
+        from auvtrack.simulation.faults import fault_metrics
+
+        m.update(fault_metrics(res, traj, _S.faults_of(sc)))
+    m.update(learning_metrics(res, traj, sc))
+    return m
+
+
+def run_scenario(sc, seed: int | None = None, controllers: tuple[str, ...] | None = None,
+                 progress=None, engine: str = "auto") -> _S.ScenarioOutcome:
+    """``auvtrack.simulation.scenario.run_scenario`` with ``run_metrics`` for every
+    controller's run (``outcome.metrics[name]``)."""
+    return _S.run_scenario(sc, seed, controllers, progress, engine, metrics=run_metrics)
+
+
+def evaluate_controller(sc, ctrl, seed: int, streams: dict, plant, sim=None):
+    """``auvtrack.simulation.scenario.evaluate_controller`` with ``run_metrics``."""
+    return _S.evaluate_controller(sc, ctrl, seed, streams, plant,
+                                  _S.simulate if sim is None else sim, metrics=run_metrics)
