@@ -7,6 +7,7 @@ and what was expected.  Angles are degrees here (the user-facing edge), radians 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from importlib import resources
@@ -16,6 +17,8 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
+from auvtrack.environment.waves import WaveParams
+from auvtrack.guidance.outer_loop import GuidanceParams
 
 
 class ScenarioError(ValueError):
@@ -24,6 +27,16 @@ class ScenarioError(ValueError):
 
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+def _default_of(cls, name: str) -> Any:
+    """The default of field ``name`` of dataclass ``cls``: a schema field that a dataclass also
+    declares takes its default from there, so the two cannot drift apart (issue 12;
+    tests/scenarios/test_one_schema.py checks every pair)."""
+    (f,) = (f for f in dataclasses.fields(cls) if f.name == name)
+    if f.default is dataclasses.MISSING:
+        raise TypeError(f"{cls.__name__}.{name} has no plain default")
+    return f.default
 
 
 PositiveFloat = Field(gt=0, allow_inf_nan=False)
@@ -218,7 +231,7 @@ class WavesConfig(_Directional):
     significant_height_m: float = Field(0.0, ge=0, le=20, allow_inf_nan=False)
     peak_period_s: float = Field(0.0, ge=0, le=30, allow_inf_nan=False)
     gamma: float = Field(3.3, ge=1, le=7, allow_inf_nan=False)
-    n_components: int = Field(60, ge=1, le=2000)
+    n_components: int = Field(_default_of(WaveParams, "n_components"), ge=1, le=2000)
     spreading: Literal["none", "cos2"] = "none"
 
     @model_validator(mode="after")
@@ -258,7 +271,8 @@ class GuidanceConfig(_Section):
     # from the profile at the vehicle's own progress along the path, no time constraint
     mode: Literal["tracking", "los", "ilos"] = "tracking"
     ilos_kappa: float = Field(0.3, gt=0, le=100, allow_inf_nan=False)  # ILOS integral gain
-    lookahead_m: float = Field(4.0, gt=0, le=1000, allow_inf_nan=False)
+    lookahead_m: float = Field(_default_of(GuidanceParams, "lookahead_m"), gt=0, le=1000,
+                               allow_inf_nan=False)
     max_crab_deg: float = Field(30.0, gt=0, lt=90, allow_inf_nan=False)
     fade_start_m_s: float = Field(0.3, gt=0, allow_inf_nan=False)
     fade_speed_m_s: float = Field(1.0, gt=0, allow_inf_nan=False)
