@@ -12,6 +12,7 @@ import os
 import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from typing import Any
 
 
@@ -95,6 +96,11 @@ class DaskExecutor:
 
     ``local_workers=N`` starts ``LocalCluster(n_workers=N, threads_per_worker=1, processes=True,
     host="127.0.0.1", dashboard_address=None)``, so nothing listens beyond loopback.
+
+    Ctrl-C (issue 12): the runs not finished are cancelled in one message to the scheduler and
+    the client (and local cluster) closed within a few seconds; the runs already on disk stay,
+    so ``auvtrack campaign`` resumes. A local cluster's workers ignore SIGINT, as
+    :class:`LocalExecutor`'s do.
     """
 
     name = "dask"
@@ -112,9 +118,14 @@ class DaskExecutor:
         if local_workers is not None:
             if local_workers < 1:
                 raise ValueError(f"--local-workers must be >= 1, got {local_workers}")
-            self.cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1,
-                                        processes=True, host="127.0.0.1",
-                                        dashboard_address=None)
+            # the workers ignore SIGINT (as LocalExecutor's): Ctrl-C reaches the whole process
+            # group, and the parent alone decides (it cancels the runs and closes the cluster)
+            # instead of every worker process dying with a traceback. They are spawned with
+            # the parent's disposition, SIG_IGN, which Python then keeps.
+            with _sigint_ignored():
+                self.cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1,
+                                            processes=True, host="127.0.0.1",
+                                            dashboard_address=None)
             self.client = Client(self.cluster)
         else:
             try:
@@ -130,7 +141,9 @@ class DaskExecutor:
         if not tasks:
             return
         futures = [self.client.submit(fn, t, pure=False) for t in tasks]
+        self._outstanding = futures
         owner = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+        finished = False
         try:
             for fut in dask_completed(futures):
                 try:
@@ -138,16 +151,60 @@ class DaskExecutor:
                 except Exception as exc:  # noqa: BLE001 - recorded as a failed run
                     yield owner[fut.key], None, f"{type(exc).__name__}: {exc}"
                 fut.release()
-        finally:
-            for fut in futures:
-                fut.cancel()
+            finished = True
+        finally:  # interrupted (Ctrl-C, an error in the caller): cancel the rest now
+            self._interrupted = not finished
+            self._cancel_outstanding()
+
+    def _cancel_outstanding(self) -> None:
+        """Cancel every future not yet finished, in one message to the scheduler (one call per
+        future took seconds for a few thousand runs). Their runs are not recorded: a resumed
+        campaign redoes them."""
+        futures, self._outstanding = getattr(self, "_outstanding", []), []
+        left = [f for f in futures if not f.done()]
+        client = getattr(self, "client", None)
+        if left and client is not None:
+            try:
+                client.cancel(left, force=True)
+            except Exception:  # noqa: BLE001 - the scheduler is gone: nothing left to cancel
+                pass
 
     def close(self) -> None:
-        client = getattr(self, "client", None)
-        if client is not None:
-            client.close()
-        if self.cluster is not None:
-            self.cluster.close()
+        """Close the client, then the local cluster. After an interruption each may take at
+        most ``INTERRUPTED_CLOSE_S`` seconds (Ctrl-C returns within 5 s); a run still going on
+        a worker then is the scheduler's to drop (a local cluster's workers end with this
+        process)."""
+        interrupted = getattr(self, "_interrupted", False)
+        self._cancel_outstanding()
+        for part in (getattr(self, "client", None), self.cluster):
+            if part is None:
+                continue
+            try:
+                if interrupted:
+                    part.close(timeout=INTERRUPTED_CLOSE_S)
+                else:
+                    part.close()
+            except Exception:  # noqa: BLE001 - not closed in time after Ctrl-C: exiting anyway
+                if not interrupted:
+                    raise
+
+
+#: how long closing the Dask client, then the local cluster, may take after an interruption [s]
+INTERRUPTED_CLOSE_S = 1.5
+
+
+@contextmanager
+def _sigint_ignored():
+    """SIGINT ignored in this block (when this is the main thread; elsewhere as is)."""
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: signals are not ours to set
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def make_executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None,

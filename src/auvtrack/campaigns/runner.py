@@ -289,9 +289,10 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
     n_skipped = len(done)
     lost: list[str] = []
     bar = _progress_bar(spec.runs, len(done), quiet)
+    runs = executor.map_unordered(execute_run, tasks)
     try:
         with open(results, "a", encoding="utf-8", newline="") as f:
-            for task, rows, err in executor.map_unordered(execute_run, tasks):
+            for task, rows, err in runs:
                 if err is not None:  # the worker itself was lost (killed, out of memory):
                     lost.append(f"run {task.plan.index}: {_one_line(err)}")  # not a result:
                     continue  # a resumed campaign retries it
@@ -303,6 +304,11 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
                 done[task.plan.index] = lines
                 bar.update(1)
     finally:
+        # interrupted (Ctrl-C) or not, the executor's own clean-up runs now, before close():
+        # the local one stops its workers, Dask cancels the runs not yet finished
+        stop = getattr(runs, "close", None)
+        if stop is not None:
+            stop()
         bar.close()
         executor.close()
 
