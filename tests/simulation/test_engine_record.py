@@ -6,6 +6,7 @@ import json
 import numpy as np
 
 from auvtrack._jit import jit_mode
+from auvtrack.analysis.runs import run_scenario
 from auvtrack.cli import main
 from auvtrack.scenarios.config import CONTROLLER_NAMES, load_scenario
 from auvtrack.simulation import scenario as S
@@ -55,7 +56,7 @@ def test_engine_survives_save_and_load(tmp_path):
 
 def test_run_scenario_defaults_to_the_compiled_loop():
     sc = load_scenario("paper")
-    out = S.run_scenario(sc, 1, ("di-pd", "pid"))
+    out = run_scenario(sc, 1, ("di-pd", "pid"))
     for name in ("di-pd", "pid"):
         assert out.results[name].engine == COMPILED
         assert out.metrics[name]["engine"] == COMPILED
