@@ -14,14 +14,9 @@ LAYER = {"vehicles": 0, "environment": 0, "guidance": 0, "learning": 0, "data": 
          "control": 1, "scenarios": 2, "simulation": 3, "analysis": 4, "campaigns": 5,
          "envs": 5, "cli": 6}
 
-#: Upward imports still in files this change could not touch (control/training.py is being
-#: reworked elsewhere). The test requires this set to be exactly the remaining violations, so
-#: fixing one forces its removal here.
-KNOWN_VIOLATIONS = {
-    # the offline training reads the logged collection run (a SimulationResult); only its
-    # type annotation needs the import: channel_dataset reads result.time and result[label]
-    ("auvtrack.control.training", "auvtrack.simulation.result"),
-}
+#: Upward imports still to remove (none: issue 12 removed the last ones). The test requires this
+#: set to be exactly the remaining violations.
+KNOWN_VIOLATIONS: set[tuple[str, str]] = set()
 
 
 def _modules() -> dict[str, Path]:

@@ -13,6 +13,7 @@ standardised training inputs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from scipy.signal import savgol_filter
@@ -20,7 +21,6 @@ from scipy.signal import savgol_filter
 from auvtrack.control.adaptive import INPUT_KINDS, LSSVMElement
 from auvtrack.learning import tune
 from auvtrack.learning.tuning import default_sigmas
-from auvtrack.simulation.result import SimulationResult
 
 FEATURES = {
     "speed": ("s_vehicle", "s_rate_vehicle", "e_s", "ed_s", "vbar_s"),
@@ -32,7 +32,18 @@ RATE = {"speed": "s_rate_vehicle", "heading": "meas_r"}
 ACHIEVED = {"speed": "vach_s", "heading": "vach_psi"}
 
 
-def channel_dataset(result: SimulationResult, channel: str, inputs: str = "paper",
+class LoggedRun(Protocol):
+    """What ``channel_dataset`` reads of a logged run: its sample times and its signals by
+    label (``auvtrack.simulation.result.SimulationResult`` is one; the control layer does not
+    import the simulation layer)."""
+
+    @property
+    def time(self) -> np.ndarray: ...
+
+    def __getitem__(self, label: str) -> np.ndarray: ...
+
+
+def channel_dataset(result: LoggedRun, channel: str, inputs: str = "paper",
                     smoothing_window_s: float = 0.6) -> tuple[np.ndarray, np.ndarray]:
     """Inputs x_bar (n, 5 or 6, ``LSSVMElement.features``' order for ``inputs``) and targets
     -Delta (n,) of one channel from a logged run."""
