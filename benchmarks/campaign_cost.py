@@ -22,7 +22,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from auvtrack.simulation.fast import simulate_fast
 from threadpoolctl import threadpool_limits
 
 from auvtrack.analysis.metrics import compute_metrics
@@ -31,6 +30,7 @@ from auvtrack.campaigns.executors import LocalExecutor
 from auvtrack.campaigns.spec import load_campaign
 from auvtrack.scenarios.config import load_scenario
 from auvtrack.simulation import scenario as S
+from auvtrack.simulation.loop import simulate as simulate_fast
 
 
 def evaluation(sc, seed: int, with_metrics: bool) -> float:

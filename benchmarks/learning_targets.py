@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     sc = load_scenario(args.scenario, args.overrides)
     per_seed = {}
     for seed in seeds_of(args.seeds):
-        out = run_scenario(sc, seed, CONTROLLER_NAMES, engine="auto")
+        out = run_scenario(sc, seed, CONTROLLER_NAMES)
         per_seed[seed] = out.metrics
         row = "  ".join(f"{n}={last(m):.3f}" for n, m in out.metrics.items())
         laps = " ".join(f"{v:.3f}" for v in out.metrics["adaptive-lssvm"]["per_lap_cruise_rms_m"])

@@ -16,13 +16,13 @@ import statistics
 import time
 
 import numpy as np
-from auvtrack.simulation.fast import simulate_fast
 from threadpoolctl import threadpool_limits
 
 from auvtrack.control.training import channel_dataset
 from auvtrack.learning import tune
 from auvtrack.scenarios.config import load_scenario
 from auvtrack.simulation import scenario as S
+from auvtrack.simulation.loop import simulate as simulate_fast
 
 
 def datasets(sc, seed):
