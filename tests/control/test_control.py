@@ -116,7 +116,7 @@ def _element(n_centres=5, sat=2.0):
     centres = rng.normal(size=(n_centres, 5))
     return LSSVMElement(centres=centres, sigma=2.0, feature_mean=np.zeros(5),
                         feature_scale=np.ones(5), weights0=np.zeros(n_centres + 1),
-                        v_saturation=sat)
+                        v_saturation=sat, inputs="paper")
 
 
 def test_constant_delta_is_learned_and_error_vanishes():

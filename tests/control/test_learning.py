@@ -12,7 +12,7 @@ from scipy.linalg import solve_continuous_lyapunov
 from auvtrack.analysis.learning import learning_metrics, per_lap_cruise_rms
 from auvtrack.control.adaptive import AdaptationContext, LSSVMElement, PaperLaw
 from auvtrack.control.reference_model import ChannelGains
-from auvtrack.control.robust_laws import RobustLaw, build_law
+from auvtrack.control.robust_laws import PAPER_OPTIONS, RobustLaw, build_law
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.scenarios.config import load_scenario
 from auvtrack.simulation import scenario as S
@@ -58,7 +58,7 @@ def _synthetic(law, sign: float = 1.0, dt: float = 2e-4, t_end: float = 6.0):
 
 @pytest.mark.parametrize("make", [
     lambda g: PaperLaw(20.0, 0.0, g, normalise=True),
-    lambda g: RobustLaw(20.0, 0.0, g, normalise=True),
+    lambda g: RobustLaw(20.0, 0.0, g, normalise=True, **PAPER_OPTIONS),
 ])
 def test_normalised_law_lyapunov_function_is_non_increasing(make):
     # V = E^T P E + m^2 ||W~||^2 / gamma has V' = -E^T E + (dm^2/dt) ||W~||^2 / gamma along the

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from auvtrack.control.adaptive import AdaptationContext, PaperLaw
 from auvtrack.control.reference_model import ChannelGains
 from auvtrack.control.robust_laws import (
+    PAPER_OPTIONS,
     EModLaw,
     ProjectionLaw,
     RobustLaw,
@@ -36,7 +37,7 @@ def test_robust_law_with_options_off_is_bit_identical_to_paper_law(seed, e, ed, 
     rng = np.random.default_rng(seed)
     w, beta, w0 = rng.normal(size=7) * 50, rng.random(7), rng.normal(size=7)
     paper = PaperLaw(0.7, dz, G)
-    robust = RobustLaw(0.7, dz, G)
+    robust = RobustLaw(0.7, dz, G, **PAPER_OPTIONS)
     a, act_a = paper.step(w, beta, e, ed, w0, CTX)
     b, act_b = robust.step(w, beta, e, ed, w0, CTX)
     assert np.array_equal(a, b) and act_a == act_b
@@ -48,7 +49,7 @@ def test_paper_law_gradient_matches_closed_form_p():
     w, beta = np.zeros(3), np.array([1.0, 0.5, 0.25])
     p12, p22 = _pb(G)
     e, ed = 0.3, -0.1
-    w1, _ = RobustLaw(2.0, 0.0, G).step(w, beta, e, ed, w, CTX)
+    w1, _ = RobustLaw(2.0, 0.0, G, **PAPER_OPTIONS).step(w, beta, e, ed, w, CTX)
     np.testing.assert_allclose(w1, -2.0 * 0.05 * (p12 * e + p22 * ed) * beta, rtol=1e-12)
 
 
@@ -99,7 +100,7 @@ def test_projection_never_leaves_the_ball(seed, radius, eps, gamma, ellipsoid):
 
 def test_projection_inactive_inside_the_inner_ball():
     law = ProjectionLaw(1.0, 0.0, G, projection_radius=10.0, projection_epsilon=0.1)
-    free = RobustLaw(1.0, 0.0, G)
+    free = RobustLaw(1.0, 0.0, G, **PAPER_OPTIONS)
     w0, w, beta = np.zeros(3), np.array([1.0, 0, 0]), np.ones(3)
     assert np.array_equal(law.step(w, beta, 0.1, 0.1, w0, CTX)[0],
                           free.step(w, beta, 0.1, 0.1, w0, CTX)[0])
@@ -111,11 +112,11 @@ def test_projection_keeps_inward_updates_in_the_boundary_layer():
     w = np.array([0.95, 0.0])  # inside the layer: f > 0
     # e > 0 gives dW along -beta: beta = (1, 0) moves inward, untouched
     w1, _ = law.step(w, np.array([1.0, 0.0]), 0.5, 0.0, w0, CTX)
-    np.testing.assert_allclose(w1, RobustLaw(1.0, 0.0, G).step(w, np.array([1.0, 0.0]), 0.5,
-                                                                 0.0, w0, CTX)[0])
+    free = RobustLaw(1.0, 0.0, G, **PAPER_OPTIONS)
+    np.testing.assert_allclose(w1, free.step(w, np.array([1.0, 0.0]), 0.5, 0.0, w0, CTX)[0])
     # outward update: its radial component is reduced
     w2, _ = law.step(w, np.array([-1.0, 0.0]), 0.5, 0.0, w0, CTX)
-    free = RobustLaw(1.0, 0.0, G).step(w, np.array([-1.0, 0.0]), 0.5, 0.0, w0, CTX)[0]
+    free = free.step(w, np.array([-1.0, 0.0]), 0.5, 0.0, w0, CTX)[0]
     assert w[0] < w2[0] < free[0]
 
 
@@ -176,3 +177,20 @@ def test_build_law_names():
         assert type(law) is cls and law.name == name
     with pytest.raises(ValueError, match="law"):
         build_law("bogus", 1.0, 0.02, G)
+    with pytest.raises(TypeError, match="sigmaa"):
+        build_law("sigma", 1.0, 0.02, G, sigmaa=0.1)
+
+
+def test_each_law_defaults_to_its_own_parameters():
+    # a law not told otherwise: the paper's is eq. 23, the robust one the soak's combination,
+    # each single remedy only its own leakage or projection
+    assert not PaperLaw(1.0, 0.02, G).freeze_when_saturated
+    r = RobustLaw(1.0, 0.02, G)
+    assert (r.base, r.sigma, r.projection_radius, r.smooth_dead_zone_delta,
+            r.freeze_when_saturated) == ("sigma", 0.01, 10.0, 0.5, True)
+    assert not SigmaModLaw(1.0, 0.02, G).projects and not EModLaw(1.0, 0.02, G).projects
+    assert ProjectionLaw(1.0, 0.02, G).base == "none"
+    # the smooth dead zone wraps a PaperLaw as that law, not with the robust defaults
+    wrapped = SmoothDeadZone(PaperLaw(1.0, 0.02, G)).law
+    assert (wrapped.base, wrapped.projects, wrapped.freeze_when_saturated) == ("none", False,
+                                                                                False)

@@ -10,14 +10,19 @@ dataclass's default applies) declares nothing; nor does a field either side requ
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from pydantic import BaseModel
 
 from auvtrack.control.adaptive import LSSVMElement, PaperLaw
 from auvtrack.control.controllers import DIController, LoopOptions, PIDGains
 from auvtrack.control.nominal import ModelErrors
-from auvtrack.control.robust_laws import EModLaw, ProjectionLaw, RobustLaw, SigmaModLaw
+from auvtrack.control.robust_laws import (
+    LAW_OPTIONS,
+    EModLaw,
+    ProjectionLaw,
+    RobustLaw,
+    SigmaModLaw,
+)
 from auvtrack.environment.current import CurrentParams
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
@@ -56,11 +61,13 @@ PAIRS = [
     ("controller.loop", _section(C.LoopConfig), set(), LoopOptions),
     ("controller", _section(C.ControllerConfig), set(), DIController),
     ("controller.lssvm", _section(C.LSSVMConfig), set(), LSSVMElement),
-    ("controller.adaptation", _section(C.AdaptationConfig), set(), PaperLaw),
+    # the section naming each law is the one turned into it
+    ("controller.adaptation", _section(C.AdaptationConfig, law="paper"), set(), PaperLaw),
     ("controller.adaptation", _section(C.AdaptationConfig), set(), RobustLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig), set(), SigmaModLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig), set(), EModLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig), set(), ProjectionLaw),
+    ("controller.adaptation", _section(C.AdaptationConfig, law="sigma"), set(), SigmaModLaw),
+    ("controller.adaptation", _section(C.AdaptationConfig, law="emod"), set(), EModLaw),
+    ("controller.adaptation", _section(C.AdaptationConfig, law="projection"), set(),
+     ProjectionLaw),
     ("vehicle", _section(C.VehicleConfig), set(), Remus100Params),
     ("faults", _section(C.FaultConfig, kind="thrust-loss", start_s=0.0, duration_s=1.0,
                         fraction=0.5), {"kind", "start_s", "duration_s", "fraction"}, Fault),
@@ -71,38 +78,14 @@ PAIRS = [
     ("trajectory(waypoints)", *_path("waypoints"), WaypointPath),
 ]
 
-#: sections whose left-out ``None`` the loader drops, so the dataclass's own default applies
-NONE_LEFT_TO_DATACLASS = {C.FaultConfig}
+#: sections whose left-out ``None`` the loader drops or maps to the dataclass's own default
+#: (a fault's inapplicable parameters; ``current.speed_max_m_s``: no upper bound, inf)
+NONE_LEFT_TO_DATACLASS = {C.FaultConfig, C.CurrentConfig}
 
-#: Shared fields whose defaults still differ, in dataclasses this change could not edit (the
-#: numerics files are being reworked elsewhere); the scenario file's value is the one shipped
-#: scenarios fly, so the dataclass is to take it. The test requires this to be exactly the
-#: remaining mismatches: fixing one forces its removal here.
-#: {(dataclass, field): (config default, dataclass default)}
-KNOWN_MISMATCHES = {
-    ("CurrentParams", "speed_max_m_s"): (1.0, math.inf),
-    ("LSSVMElement", "inputs"): ("stationary", "paper"),
-    ("PaperLaw", "freeze_when_saturated"): (True, False),
-    ("RobustLaw", "freeze_when_saturated"): (True, False),
-    ("RobustLaw", "kappa"): (0.1, 0.0),
-    ("RobustLaw", "projection_radius"): (10.0, math.inf),
-    ("RobustLaw", "sigma"): (0.01, 0.0),
-    ("RobustLaw", "smooth_dead_zone_delta"): (0.5, None),
-    ("SigmaModLaw", "freeze_when_saturated"): (True, False),
-    ("SigmaModLaw", "kappa"): (0.1, 0.0),
-    ("SigmaModLaw", "projection_radius"): (10.0, math.inf),
-    ("SigmaModLaw", "sigma"): (0.01, 0.1),
-    ("SigmaModLaw", "smooth_dead_zone_delta"): (0.5, None),
-    ("EModLaw", "freeze_when_saturated"): (True, False),
-    ("EModLaw", "kappa"): (0.1, 1.0),
-    ("EModLaw", "projection_radius"): (10.0, math.inf),
-    ("EModLaw", "sigma"): (0.01, 0.0),
-    ("EModLaw", "smooth_dead_zone_delta"): (0.5, None),
-    ("ProjectionLaw", "freeze_when_saturated"): (True, False),
-    ("ProjectionLaw", "kappa"): (0.1, 0.0),
-    ("ProjectionLaw", "sigma"): (0.01, 0.0),
-    ("ProjectionLaw", "smooth_dead_zone_delta"): (0.5, None),
-}
+#: an option a law does not take (the config shows RobustLaw's value; build_law ignores it)
+NOT_TAKEN = {(cls.__name__, k) for _n, (cls, own) in LAW_OPTIONS.items()
+             for k in ("sigma", "kappa", "projection_radius", "projection_epsilon",
+                       "smooth_dead_zone_delta", "base") if k not in own}
 
 
 def _dataclass_default(f: dataclasses.Field):
@@ -130,11 +113,14 @@ def _shared_defaults(make, given, dc):
         if f.name not in model.model_fields or f.name in given or not f.init:
             continue
         a, b = _config_default(section, f.name), _dataclass_default(f)
-        if b is _REQUIRED or model.model_fields[f.name].is_required():
-            continue  # one side requires it: no second default
+        if b is _REQUIRED:
+            continue  # the dataclass requires it: no second default (a key the section had
+            # to be given is in ``given``; one its validator fills in is a default)
         if isinstance(a, BaseModel):
             continue  # a nested section: its own pair checks it
         if a is None and model in NONE_LEFT_TO_DATACLASS:
+            continue
+        if (dc.__name__, f.name) in NOT_TAKEN:
             continue
         out[f.name] = (a, b)
     return out
@@ -150,7 +136,7 @@ def _mismatches():
 
 
 def test_a_field_of_a_section_and_its_dataclass_has_one_default():
-    assert _mismatches() == KNOWN_MISMATCHES
+    assert _mismatches() == {}
 
 
 def test_the_check_sees_the_shared_fields():
@@ -164,6 +150,13 @@ def test_the_check_sees_the_shared_fields():
     assert shared["LawnmowerPath"]["lanes"] == (4, 4)  # a path kind's own default
     assert shared["CurrentParams"]["direction_to_deg"] == (0.0, 0.0)
     assert "angle_deg" not in shared["Fault"]  # None: left to the dataclass
+    # each law's section shows that law's defaults
+    assert shared["PaperLaw"]["freeze_when_saturated"] == (False, False)  # eq. 23 as published
+    assert shared["RobustLaw"]["projection_radius"] == (10.0, 10.0)
+    assert shared["SigmaModLaw"]["sigma"] == (0.01, 0.01)
+    assert shared["EModLaw"]["kappa"] == (0.1, 0.1)
+    assert "sigma" not in shared["EModLaw"]  # not an option e-modification takes
+    assert shared["LSSVMElement"]["inputs"] == ("stationary", "stationary")
 
 
 def test_shipped_scenarios_set_the_keys_whose_default_came_from_the_dataclass():

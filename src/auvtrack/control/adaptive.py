@@ -48,7 +48,7 @@ class LSSVMElement:
     feature_scale: np.ndarray  # (d,)
     weights0: np.ndarray  # (N + 1,) = [b, alpha]
     v_saturation: float  # |v_bar| limit [channel acceleration units]
-    inputs: str = "paper"  # "paper" or "stationary" (see the module docstring)
+    inputs: str = "stationary"  # "stationary" or "paper" (see the module docstring)
     _inv2s2: float = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -68,7 +68,7 @@ class LSSVMElement:
         object.__setattr__(self, "_inv2s2", 1.0 / (2.0 * self.sigma**2))
 
     @classmethod
-    def bias_only(cls, inputs: str = "paper", v_saturation: float = 1.0) -> LSSVMElement:
+    def bias_only(cls, inputs: str = "stationary", v_saturation: float = 1.0) -> LSSVMElement:
         """An element with no kernel centres: beta = [1], v_ad = W[0] starting from 0.
 
         Adapted by a law, W[0] integrates -gamma E^T P B: integral action on the filtered
@@ -87,7 +87,7 @@ class LSSVMElement:
 
     @classmethod
     def from_lssvr(cls, model, feature_mean, feature_scale, v_saturation: float,
-                   inputs: str = "paper") -> LSSVMElement:
+                   inputs: str = "stationary") -> LSSVMElement:
         """From a fitted ``auvtrack.learning.LSSVR`` trained on scaled features."""
         if getattr(model, "kernel", "rbf") != "rbf":
             raise ValueError(f"the adaptive element needs an RBF LSSVR, got kernel={model.kernel!r}")
@@ -290,9 +290,10 @@ def dead_zone_activity(norm_e, e0, delta):
     linear between."""
     if delta < 0.0:
         return 1.0 if norm_e > e0 else 0.0
-    if e0 <= 0.0:
-        return 1.0 if norm_e > 0.0 else 0.0
-    return min(max((norm_e - delta * e0) / ((1.0 - delta) * e0), 0.0), 1.0)
+    width = (1.0 - delta) * e0
+    if width <= 0.0:  # no zone (e_0 = 0), or one too thin to divide by (e_0 subnormal)
+        return 1.0 if norm_e > e0 else 0.0
+    return min(max((norm_e - delta * e0) / width, 0.0), 1.0)
 
 
 @jit

@@ -26,8 +26,12 @@ replaced by y - grad f (grad f^T y) f / ||grad f||^2 when f > 0 and y points out
 time this keeps ||theta|| <= R; forward Euler can overshoot by O(dt), so after the step theta is
 pulled back radially onto ||theta|| = R if it left the ball (a discrete-time safeguard).
 
-With every option off, :class:`RobustLaw` computes exactly the paper's law (bit-identical to
-``PaperLaw``).
+With every option off (``PAPER_OPTIONS``), :class:`RobustLaw` computes exactly the paper's law
+(bit-identical to ``PaperLaw``). The dataclasses' defaults are the defaults of a scenario file
+too (``auvtrack.scenarios.config.AdaptationConfig`` takes them from the law it names): ``RobustLaw``
+is the combination measured in the one-hour soak (sigma-modification 0.01 toward W0, projection
+onto ||W - W0|| <= 10, smooth dead zone delta 0.5, frozen while saturated); each single remedy
+keeps the shared options (smooth dead zone, freezing) and turns the other remedies off.
 """
 
 from __future__ import annotations
@@ -50,6 +54,9 @@ from auvtrack.control.adaptive import (
 from auvtrack.control.reference_model import ChannelGains, lyapunov_p
 
 BASES = ("none", "sigma", "emod")
+#: the options that turn a RobustLaw into the paper's law (eq. 23)
+PAPER_OPTIONS = dict(base="none", sigma=0.0, kappa=0.0, projection_radius=math.inf,
+                     smooth_dead_zone_delta=None, freeze_when_saturated=False)
 
 
 def _number(name: str, v, *, lo: float = 0.0, strict: bool = False, allow_inf: bool = False,
@@ -124,14 +131,14 @@ class RobustLaw:
     gamma: float
     dead_zone: float
     gains: ChannelGains
-    base: Literal["none", "sigma", "emod"] = "none"
-    sigma: float = 0.0
-    kappa: float = 0.0
-    projection_radius: float = math.inf
+    base: Literal["none", "sigma", "emod"] = "sigma"
+    sigma: float = 0.01
+    kappa: float = 0.1
+    projection_radius: float = 10.0
     projection_epsilon: float = 0.1
     projection_scale: tuple[float, ...] | None = None
-    smooth_dead_zone_delta: float | None = None
-    freeze_when_saturated: bool = False
+    smooth_dead_zone_delta: float | None = 0.5
+    freeze_when_saturated: bool = True
     name: str = "robust"
     normalise: bool = False
     adapt_during_ramp: bool = True
@@ -164,10 +171,10 @@ class RobustLaw:
 
     @classmethod
     def from_paper(cls, law: PaperLaw, **options) -> RobustLaw:
-        """The paper's law with robust options added."""
+        """The paper's law as a RobustLaw (``PAPER_OPTIONS``), with ``options`` added."""
         keep = {k: getattr(law, k) for k in ("normalise", "freeze_when_saturated",
                                              "adapt_during_ramp")}
-        return cls(law.gamma, law.dead_zone, law.gains, **(keep | options))
+        return cls(law.gamma, law.dead_zone, law.gains, **(PAPER_OPTIONS | keep | options))
 
     def pb(self) -> tuple[float, float]:
         """P B = (P_12, P_22), so that E^T P B = P_12 e + P_22 e'."""
@@ -205,7 +212,7 @@ class SigmaModLaw(RobustLaw):
     """
 
     base: Literal["none", "sigma", "emod"] = "sigma"
-    sigma: float = 0.1
+    projection_radius: float = math.inf
     name: str = "sigma"
 
     def __post_init__(self) -> None:
@@ -225,7 +232,7 @@ class EModLaw(RobustLaw):
     """
 
     base: Literal["none", "sigma", "emod"] = "emod"
-    kappa: float = 1.0
+    projection_radius: float = math.inf
     name: str = "emod"
 
     def __post_init__(self) -> None:
@@ -244,7 +251,7 @@ class ProjectionLaw(RobustLaw):
     True
     """
 
-    projection_radius: float = 10.0
+    base: Literal["none", "sigma", "emod"] = "none"
     name: str = "projection"
 
     def __post_init__(self) -> None:
@@ -291,16 +298,11 @@ class SmoothDeadZone:
         return self.law.record._replace(dz_delta=float(self.delta))
 
 
-LAW_NAMES = ("paper", "sigma", "emod", "projection", "robust")
 
-
-def build_law(law: str, gamma: float, dead_zone: float, gains: ChannelGains, *,
-              base: str = "sigma", sigma: float = 0.1, kappa: float = 1.0,
-              projection_radius: float = math.inf, projection_epsilon: float = 0.1,
-              smooth_dead_zone_delta: float | None = None,
-              freeze_when_saturated: bool = False, normalise: bool = False,
-              adapt_during_ramp: bool = True):
+def build_law(law: str, gamma: float, dead_zone: float, gains: ChannelGains, **options):
     """The law a scenario names, with its parameters (the scenario loader's one entry point).
+    An option not given is the law's own default (its dataclass's); one the law does not take
+    is ignored (``LAW_OPTIONS`` lists what each takes).
 
     ``paper`` is :class:`PaperLaw` (eq. 23; of the options it takes the ones every law has:
     ``normalise``, ``freeze_when_saturated``, ``adapt_during_ramp``). ``sigma``/``emod``/
@@ -311,21 +313,26 @@ def build_law(law: str, gamma: float, dead_zone: float, gains: ChannelGains, *,
     --------
     >>> build_law("paper", 1.0, 0.02, ChannelGains(9.0, 6.0), normalise=True).normalise
     True
+    >>> build_law("sigma", 1.0, 0.02, ChannelGains(9.0, 6.0), kappa=5.0).sigma  # kappa: not sigma's
+    0.01
     """
-    every = dict(freeze_when_saturated=freeze_when_saturated, normalise=normalise,
-                 adapt_during_ramp=adapt_during_ramp)
-    common = dict(smooth_dead_zone_delta=smooth_dead_zone_delta,
-                  projection_epsilon=projection_epsilon, **every)
-    if law == "paper":
-        return PaperLaw(gamma, dead_zone, gains, **every)
-    if law == "sigma":
-        return SigmaModLaw(gamma, dead_zone, gains, sigma=sigma, **common)
-    if law == "emod":
-        return EModLaw(gamma, dead_zone, gains, kappa=kappa, **common)
-    if law == "projection":
-        r = projection_radius if math.isfinite(projection_radius) else 10.0
-        return ProjectionLaw(gamma, dead_zone, gains, projection_radius=r, **common)
-    if law == "robust":
-        return RobustLaw(gamma, dead_zone, gains, base=base, sigma=sigma, kappa=kappa,
-                         projection_radius=projection_radius, **common)
-    raise ValueError(f"adaptation law must be one of {LAW_NAMES}, got {law!r}")
+    if law not in LAW_OPTIONS:
+        raise ValueError(f"adaptation law must be one of {LAW_NAMES}, got {law!r}")
+    unknown = sorted(set(options) - set(LAW_OPTIONS["robust"][1]))
+    if unknown:
+        raise TypeError(f"build_law: unknown option(s) {', '.join(unknown)}")
+    cls, own = LAW_OPTIONS[law]
+    return cls(gamma, dead_zone, gains, **{k: v for k, v in options.items() if k in own})
+
+
+_EVERY = ("freeze_when_saturated", "normalise", "adapt_during_ramp")
+_SHARED = (*_EVERY, "smooth_dead_zone_delta", "projection_epsilon")
+#: each law's class and the options it takes (the others are ignored)
+LAW_OPTIONS = {
+    "paper": (PaperLaw, _EVERY),
+    "sigma": (SigmaModLaw, (*_SHARED, "sigma")),
+    "emod": (EModLaw, (*_SHARED, "kappa")),
+    "projection": (ProjectionLaw, (*_SHARED, "projection_radius")),
+    "robust": (RobustLaw, (*_SHARED, "base", "sigma", "kappa", "projection_radius")),
+}
+LAW_NAMES = tuple(LAW_OPTIONS)

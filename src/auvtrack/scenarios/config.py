@@ -212,16 +212,17 @@ class CurrentConfig(_Directional):
     speed_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
     speed_noise_std: float = Field(0.0, ge=0, allow_inf_nan=False)
     speed_min_m_s: float = Field(0.0, ge=0, allow_inf_nan=False)
-    speed_max_m_s: float = Field(1.0, gt=0, allow_inf_nan=False)
+    speed_max_m_s: float | None = Field(None, gt=0, allow_inf_nan=False)  # None: no upper bound
     direction_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
     direction_noise_std_deg: float = Field(0.0, ge=0, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _one_direction(self):
         self._check_one_direction("current")
-        if not self.speed_min_m_s <= self.speed_m_s <= self.speed_max_m_s:
+        top = math.inf if self.speed_max_m_s is None else self.speed_max_m_s
+        if not self.speed_min_m_s <= self.speed_m_s <= top:
             raise ValueError(f"current.speed_m_s={self.speed_m_s} must lie in [speed_min_m_s, "
-                             f"speed_max_m_s] = [{self.speed_min_m_s}, {self.speed_max_m_s}]")
+                             f"speed_max_m_s] = [{self.speed_min_m_s}, {top}]")
         return self
 
 
@@ -299,10 +300,14 @@ class LSSVMConfig(_Section):
 
 
 class AdaptationConfig(_Section):
-    """Online adaptation. The default for a scenario that does not choose is the robust
-    combination measured in the one-hour soak (benchmarks/soak.py): sigma-modification toward the
-    offline weights, projection onto ||W - W0|| <= 10, a smooth dead zone (delta 0.5) and no
-    adaptation while the actuator saturates. ``law = "paper"`` is eq. 23 exactly as published."""
+    """Online adaptation. ``law = "paper"`` is eq. 23 exactly as published; ``"robust"`` (the
+    default for a scenario that does not choose) is the combination measured in the one-hour
+    soak (benchmarks/soak.py): sigma-modification toward the offline weights, projection onto
+    ||W - W0|| <= 10, a smooth dead zone (delta 0.5) and no adaptation while the actuator
+    saturates. An option left out is the named law's own default: the defaults live in the law's
+    dataclass (``auvtrack.control.robust_laws``), and validation fills them in, so
+    ``scenario.controller.adaptation.sigma`` is always the value flown (an option a law does not
+    take, e.g. ``sigma`` with ``law = "paper"``, is ignored)."""
 
     law: Literal["paper", "sigma", "emod", "projection", "robust"] = "robust"
     speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
@@ -311,16 +316,35 @@ class AdaptationConfig(_Section):
     speed_dead_zone: DeadZone = 0.02
     heading_dead_zone: DeadZone = 0.02
     # --- options of every law (auvtrack.control.adaptive.PaperLaw says what each does) ---
-    normalise: bool = False  # gain gamma / (1 + beta^T beta)
-    adapt_during_ramp: bool = True  # false: hold W outside the constant-speed part (ramps, stop)
+    normalise: bool  # gain gamma / (1 + beta^T beta)
+    adapt_during_ramp: bool  # false: hold W outside the constant-speed part (ramps, stop)
+    freeze_when_saturated: bool  # hold W while the inversion saturates
     # --- robust laws (auvtrack.control.robust_laws); ignored by law = "paper" ---
-    robust_base: Literal["none", "sigma", "emod"] = "sigma"  # leakage used by law = "robust"
-    sigma: float = Field(0.01, ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]
-    kappa: float = Field(0.1, ge=0, le=1e3, allow_inf_nan=False)
-    projection_radius: float = Field(10.0, gt=0, le=1e9, allow_inf_nan=False)  # ||W - W0|| <= R
-    projection_epsilon: float = Field(0.1, gt=0, le=10, allow_inf_nan=False)
-    smooth_dead_zone_delta: float | None = Field(0.5, ge=0, lt=1, allow_inf_nan=False)
-    freeze_when_saturated: bool = True  # every law: hold W while the inversion saturates
+    robust_base: Literal["none", "sigma", "emod"]  # leakage used by law = "robust"
+    sigma: float = Field(ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]
+    kappa: float = Field(ge=0, le=1e3, allow_inf_nan=False)
+    projection_radius: float = Field(gt=0, allow_inf_nan=False)  # ||W - W0|| <= R
+    projection_epsilon: float = Field(gt=0, le=10, allow_inf_nan=False)
+    smooth_dead_zone_delta: float | None = Field(ge=0, lt=1, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _defaults_from_law(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        from auvtrack.control.robust_laws import LAW_OPTIONS, RobustLaw
+
+        def defaults(law_cls, keys=None):
+            return {("robust_base" if f.name == "base" else f.name): f.default
+                    for f in dataclasses.fields(law_cls) if f.init and f.default is not
+                    dataclasses.MISSING and (keys is None or f.name in keys)}
+
+        law = data.get("law", "robust")
+        # the law's own defaults; an option it does not take shows RobustLaw's (and is ignored)
+        filled = defaults(RobustLaw)
+        if isinstance(law, str) and law in LAW_OPTIONS:
+            filled |= defaults(*LAW_OPTIONS[law])
+        return {**{k: v for k, v in filled.items() if k in cls.model_fields}, **data}
 
 
 class PIDConfig(_Section):

@@ -110,7 +110,7 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
     cp = CurrentParams(speed_m_s=c.speed_m_s, direction_to_deg=c.toward_deg, model=c.model,
                        speed_time_constant_s=c.speed_time_constant_s,
                        speed_noise_std=c.speed_noise_std, speed_min_m_s=c.speed_min_m_s,
-                       speed_max_m_s=c.speed_max_m_s,
+                       speed_max_m_s=math.inf if c.speed_max_m_s is None else c.speed_max_m_s,
                        direction_time_constant_s=c.direction_time_constant_s,
                        direction_noise_std_deg=c.direction_noise_std_deg)
     current = realise_current(cp, duration + 1.0, 0.5, rng_current) if c.speed_m_s > 0 or \
@@ -237,15 +237,13 @@ def controller_parts(sc: Scenario, name: str = "") -> ControllerParts:
 def make_law(sc: Scenario, channel: str, gains: ChannelGains):
     """The channel's adaptation law, from ``controller.adaptation`` (``"auto"`` dead zones
     resolved by :func:`noise_floor`)."""
-    from auvtrack.control.robust_laws import LAW_NAMES, build_law
+    from auvtrack.control.robust_laws import build_law
 
     a = sc.controller.adaptation
     gamma = a.speed_gamma if channel == "speed" else a.heading_gamma
     dz = a.speed_dead_zone if channel == "speed" else a.heading_dead_zone
     if dz == "auto":
         dz = noise_floor(sc, channel)
-    if a.law not in LAW_NAMES:
-        raise ValueError(f"controller.adaptation.law must be one of {LAW_NAMES}, got {a.law!r}")
     return build_law(a.law, gamma, dz, gains, base=a.robust_base, sigma=a.sigma, kappa=a.kappa,
                      projection_radius=a.projection_radius,
                      projection_epsilon=a.projection_epsilon,
@@ -304,7 +302,7 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
 def ideal_compensator(sc) -> IdealCompensator:
     """The scenario's DI + PD controller with the ideal compensator in both channels."""
     base = make_controller(sc, "di-pd")
-    unit = LSSVMElement.bias_only()
+    unit = LSSVMElement.bias_only("paper")  # no centres: beta = [1] whatever the inputs
     return IdealCompensator(dataclasses.replace(
         base, speed=dataclasses.replace(base.speed, element=unit),
         heading=dataclasses.replace(base.heading, element=unit), name="ideal-compensator"))
