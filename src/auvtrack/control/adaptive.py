@@ -101,10 +101,6 @@ class LSSVMElement:
     def n_centres(self) -> int:
         return self.centres.shape[0]
 
-    def saturate(self, v: float) -> float:
-        s = self.v_saturation
-        return min(max(v, -s), s)
-
     def features(self, x: float, xd: float, e: float, ed: float, vbar: float,
                  psi: float) -> np.ndarray:
         """The raw input x_bar of this element's ``inputs`` kind.

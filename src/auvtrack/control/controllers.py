@@ -239,17 +239,6 @@ def adapt_channel(design: ChannelDesign, w, beta, e: float, ed: float, dt: float
                     design.element.weights0)
 
 
-def learned_part(design: ChannelDesign, w, beta) -> tuple[float, float]:
-    """(||W - W0||, (W - W0)^T beta): how far adaptation moved the element and what that adds
-    to v_ad now (the offline weights' own output excluded)."""
-    if w is None or design.element is None:
-        return 0.0, 0.0
-    b = np.zeros_like(w) if beta is None else np.ascontiguousarray(beta, dtype=np.float64)
-    n, dot = learned_kernel(np.ascontiguousarray(w, dtype=np.float64), design.element.weights0,
-                            b, True)
-    return float(n), float(dot)
-
-
 class PIDRecord(NamedTuple):
     kp: float
     ki: float

@@ -166,15 +166,6 @@ class Plant:
         current_kernel(float(t), self.record.current, out)
         return (float(out[0]), float(out[1]))
 
-    def wave_load(self, t: float, x: np.ndarray) -> tuple[float, float, float]:
-        w = self.record.waves
-        if not w.has:
-            return (0.0, 0.0, 0.0)
-        out = np.empty(3)
-        wave_kernel(float(t), float(x[0]), float(x[1]), float(x[2]), w, True,
-                    np.empty((9, w.wv.shape[1])), np.zeros(3), out)
-        return (float(out[0]), float(out[1]), float(out[2]))
-
     def derivative(self, t: float, x: np.ndarray, cmd: np.ndarray) -> np.ndarray:
         """x' = f(t, x, u) with the environment evaluated at this stage."""
         e = (0.0, 0.0, 0.0) if self.extra_load is None else self.extra_load(t, x)

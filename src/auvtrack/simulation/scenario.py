@@ -545,6 +545,3 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     return ScenarioOutcome(sc, seed, results, run_metrics, reports, collection, env, models,
                            elements or {})
 
-
-def _isfinite(x) -> bool:
-    return isinstance(x, float) and math.isfinite(x)
