@@ -127,10 +127,14 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
             ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
         ax.axvspan(traj.profile.accel_time, traj.profile.accel_time + traj.profile.cruise_time,
                    color="0.92", label="cruise phase")
+        if paper_bound:  # both bound lines inside the axes, not on their edge
+            finite = err[np.isfinite(err)]
+            lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 0.0)
+            ax.set_ylim(min(-1.15, 1.05 * lo), max(1.15, 1.05 * hi))
         ax.set_xlabel("time [s]")
         ax.set_ylabel(f"tracking error in {lab} [m]")
         ax.set_title(f"Fig. {7 + k}: tracking error in {lab}" + sub)
-        ax.legend(loc="upper right", fontsize=8)
+        ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
         ax.grid(True)
         paths.append(_save(fig, out / name))
     paths.append(track_error_figure(res, traj, out / "track_errors.png", sub, paper_bound))
@@ -177,11 +181,14 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
         axs[0].legend(fontsize=8)
         axs[1].plot(t, res["vad_learned_s"], label="speed [m/s²]")
         axs[1].plot(t, res["vad_learned_psi"], label="heading [rad/s²]")
-        axs[1].set_ylabel("(W − W0)ᵀβ")
+        axs[1].set_ylabel("(W − W0)ᵀβ [m/s², rad/s²]")
         axs[1].legend(fontsize=8)
+        # the dead zone's activity mu in [0, 1], one strip per channel (heading drawn 1.5 up)
         axs[2].step(t, res["adapt_s"], where="post", label="speed")
-        axs[2].step(t, res["adapt_psi"] + 1.5, where="post", label="heading (+1.5)")
-        axs[2].set_ylabel("law active [0..1]")
+        axs[2].step(t, res["adapt_psi"] + 1.5, where="post", label="heading")
+        axs[2].set_yticks([0.0, 1.0, 1.5, 2.5], ["speed 0", "speed 1", "heading 0",
+                                                  "heading 1"], fontsize=8)
+        axs[2].set_ylabel("law activity μ")
         axs[2].set_xlabel("time [s]")
         axs[2].legend(fontsize=8)
         for ax in axs:
@@ -293,8 +300,8 @@ def track_error_figure(res: SimulationResult, traj: Trajectory, path: Path, sub:
 
 
 #: Error metrics of the compare bar charts: (metrics key, label).
-COMPARE_METRICS = (("max_abs_error_x_m", "max |e_x| over the lap [m]"),
-                   ("max_abs_error_y_m", "max |e_y| over the lap [m]"),
+COMPARE_METRICS = (("max_abs_error_x_m", "max |e_x| over the path [m]"),
+                   ("max_abs_error_y_m", "max |e_y| over the path [m]"),
                    ("max_position_error_m", "max position error [m]"),
                    ("rms_position_error_cruise_m", "cruise RMS position error [m]"))
 
@@ -338,15 +345,23 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
         order = sorted(names, key=lambda n: (not math.isfinite(vals[n]), vals[n]))
         y = np.arange(len(order))[::-1]  # the best at the top
         v = [vals[n] for n in order]
-        ax.barh(y, np.nan_to_num(v), color=[colors[n] for n in order])
-        ax.set_yticks(y, [f"{n} (bound)" if metrics[n].get("is_bound") else n for n in order],
+        bars = ax.barh(y, np.nan_to_num(v), color=[colors[n] for n in order])
+        # the ideal compensator bounds the cruise RMS only; elsewhere it is a reference
+        tag = " (bound)" if key == "rms_position_error_cruise_m" else " (ref.)"
+        for bar, n in zip(bars, order, strict=True):
+            if metrics[n].get("is_bound"):
+                bar.set_hatch("//")
+                bar.set_edgecolor("k")
+        ax.set_yticks(y, [n + tag if metrics[n].get("is_bound") else n for n in order],
                       fontsize=8)
         for yi, vi in zip(y, v, strict=True):
             ax.text(vi if math.isfinite(vi) else 0.0, yi, f" {vi:.3f}", va="center", fontsize=8)
         ax.set_xlim(0, 1.25 * max([x for x in v if math.isfinite(x)], default=1.0))
         ax.set_xlabel(label)
         ax.grid(True, axis="x", alpha=0.4)
-    fig.suptitle("Controllers ranked by tracking error (same seed; best at the top)")
+    fig.suptitle("Controllers ranked by tracking error (same seed; best at the top)"
+                 + ("\nhatched: the ideal compensator, a bound on the cruise RMS only"
+                    if any(metrics[n].get("is_bound") for n in names) else ""), fontsize=10)
     paths.append(_save(fig, out / "compare_metrics.png"))
 
     n = len(names)
@@ -398,23 +413,24 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
 def learning_curve_figure(metrics: dict[str, dict[str, Any]], out: Path, title: str = ""
                           ) -> Path | None:
     """``learning_curve.png``: per-lap cruise RMS of every controller; bounds (the ideal
-    compensator) drawn dashed as a floor. None if no controller has per-lap values."""
+    compensator) drawn dashed as a floor. None if no controller has values for two laps or
+    more (one lap is no curve: the comparison table has that number)."""
     rows = {n: m.get("per_lap_cruise_rms_m") for n, m in metrics.items()}
     rows = {n: v for n, v in rows.items() if v}
-    if not rows:
+    if not rows or max(len(v) for v in rows.values()) < 2:
         return None
-    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    fig, ax = plt.subplots(figsize=(8.4, 4.4))
     for name, vals in rows.items():
         laps = np.arange(1, len(vals) + 1)
         y = np.array([np.nan if v is None else v for v in vals], dtype=float)
         bound = bool(metrics[name].get("is_bound"))
-        ax.plot(laps, y, "k--" if bound else "o-", lw=1.2 if bound else 1.5, ms=4,
+        ax.plot(laps, y, "k--s" if bound else "o-", lw=1.2 if bound else 1.5, ms=4,
                 label=f"{name} (bound)" if bound else name)
     ax.set_xlabel("lap")
     ax.set_ylabel("cruise RMS position error [m]")
     ax.set_xticks(np.arange(1, max(len(v) for v in rows.values()) + 1))
     ax.set_ylim(bottom=0)
     ax.grid(True)
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the curves
     ax.set_title("Learning curve: error per lap" + (f" — {title}" if title else ""), fontsize=10)
     return _save(fig, Path(out) / "learning_curve.png")

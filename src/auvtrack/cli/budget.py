@@ -28,8 +28,8 @@ def _seeds(text: str) -> tuple[int, ...]:
                 raise ValueError
             seeds = tuple(range(1, n + 1))
     except ValueError:
-        raise ValueError(f"--seeds must be a count (10), a range (3-7) or a list (1,4,9) of "
-                         f"integers >= 0, got {text!r}") from None
+        raise ValueError(f"--seeds must be a count >= 1 (10), a range (3-7) or a list (1,4,9) "
+                         f"of seeds >= 0, got {text!r}") from None
     if not seeds or min(seeds) < 0 or len(seeds) > 1000:
         raise ValueError(f"--seeds must give 1 to 1000 seeds >= 0, got {text!r}")
     return seeds

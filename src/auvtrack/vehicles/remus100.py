@@ -83,7 +83,7 @@ class Remus100Params:
     """
 
     # The defaults are the shipped vehicle file ``vehicles/remus100.toml`` (its single source;
-    # the comments give the tables and units, see also ``shared/reference/remus100.md``).
+    # the comments give the tables and units, see also ``docs/vehicles.md``).
     # rigid body (Prestero Table 4.1 / 4.2)
     weight_n: float = _D["weight_n"]  # W [N]
     buoyancy_n: float = _D["buoyancy_n"]  # B [N]
