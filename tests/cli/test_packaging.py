@@ -112,3 +112,22 @@ def test_packaging_files_present():
     assert "cff-version:" in cff and "least squares support vector machine" in cff
     assert (REPO / "CHANGELOG.md").is_file()
     assert resources.files("auvtrack").joinpath("py.typed").is_file()
+
+
+def test_an_out_folder_that_cannot_be_made_fails_before_the_run(tmp_path, capsys, monkeypatch):
+    def never(*a, **k):
+        raise AssertionError("the run started")
+
+    monkeypatch.setattr("auvtrack.analysis.runs.run_scenario", never)
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    rc = main(["run", "paper", "--out", str(blocker / "sub"), "--no-figures", "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--out" in err[0] and "cannot create" in err[0]
+
+
+def test_a_value_where_a_section_belongs_names_the_section(capsys):
+    rc = main(["run", "paper", "--set", "current=1", "--no-figures", "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "[current] section" in err[0]
+    assert "CurrentConfig" not in err[0]

@@ -32,6 +32,10 @@ def _out_dir(args, sc, suffix: str = "") -> Path:
     out = args.out if args.out is not None else Path("auvtrack-out") / (sc.name + suffix)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} exists and is not a folder")
+    try:  # before the run, not after it
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out {out}: cannot create the folder ({exc.strerror})") from None
     return out
 
 

@@ -517,6 +517,8 @@ def _format_error(exc: ValidationError, source: str) -> str:
     for err in exc.errors()[:3]:
         loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
         msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "model_type":  # a value where a section belongs
+            msg = f"expected a table (the [{loc}] section), not a value"
         if err["type"] == "extra_forbidden":
             parts.append(f"unknown key {loc!r}")
         elif "input" in err and err["type"] not in ("missing",) and not isinstance(
