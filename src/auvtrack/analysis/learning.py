@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.analysis.metrics import desired_positions
+from auvtrack.analysis.metrics import desired_positions, planned_arc_length
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.result import SimulationResult
 
@@ -42,7 +42,7 @@ def lap_of_samples(traj: Trajectory, t: np.ndarray) -> np.ndarray | None:
     laps = n_laps(traj)
     if laps is None:
         return None
-    s = np.array([traj.profile.evaluate(float(tk))[0] for tk in t])
+    s = planned_arc_length(traj, t)
     return np.clip(np.floor(s / traj.path.length).astype(int), 0, laps - 1)
 
 
@@ -83,7 +83,7 @@ def learning_metrics(res: SimulationResult, traj: Trajectory, scenario=None) -> 
     xd, yd = desired_positions(traj, t)
     err = np.hypot(res["x_n"] - xd, res["y_e"] - yd)
     inside = t <= traj.duration + 1e-9
-    cruise = np.array([traj.profile.phase(float(tk)) == "cruise" for tk in t]) & inside
+    cruise = (traj.profile.phases(t) == "cruise") & inside
     lap = lap_of_samples(traj, t)
     m["per_lap_cruise_rms_m"] = None if lap is None else per_lap_cruise_rms(
         err, lap, cruise, n_laps(traj))

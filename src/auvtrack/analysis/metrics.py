@@ -12,8 +12,16 @@ from auvtrack.simulation.result import SimulationResult
 
 
 def desired_positions(traj: Trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    pts = np.array([traj.position(float(tk)) for tk in t])
-    return pts[:, 0], pts[:, 1]
+    """Planned north and east [m] at every time of ``t`` (``Trajectory.sample``: the compiled
+    kernel ``Trajectory.position`` evaluates one time at a time)."""
+    rows = traj.sample(t)
+    return rows[:, 0], rows[:, 1]
+
+
+def planned_arc_length(traj: Trajectory, t: np.ndarray) -> np.ndarray:
+    """The profile's arc length s_d(t) [m] at every time of ``t`` (``profile.evaluate(t)[0]``,
+    from ``Trajectory.sample``)."""
+    return traj.sample(t)[:, 3]
 
 
 COMPLETION_TOLERANCE_M = 0.1  # the path counts as complete this close to its end [m]
@@ -59,9 +67,8 @@ def path_metrics(res: SimulationResult, traj: Trajectory, path_following: bool =
         cruise = (s_proj >= a) & (s_proj <= b) & (t >= prof.accel_time)
         along = None
     else:
-        cruise = np.array([prof.phase(float(tk)) == "cruise" for tk in t])
-        s_plan = np.array([prof.evaluate(float(tk))[0] for tk in t])
-        along = s_proj - s_plan
+        cruise = prof.phases(t) == "cruise"
+        along = s_proj - planned_arc_length(traj, t)
     done = np.flatnonzero(s_proj >= total - COMPLETION_TOLERANCE_M)
     steps = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(res["x_n"]),
                                                       np.diff(res["y_e"])))])
@@ -101,8 +108,7 @@ def compute_metrics(res: SimulationResult, traj: Trajectory, scenario=None,
     ex, ey = res["x_n"] - xd, res["y_e"] - yd
     e = np.hypot(ex, ey)
     lap = t <= traj.duration + 1e-9
-    phases = np.array([traj.profile.phase(float(tk)) for tk in t])
-    cruise = phases == "cruise"
+    cruise = traj.profile.phases(t) == "cruise"
     dt = t[1] - t[0] if t.shape[0] > 1 else 1.0
     vn = np.gradient(res["x_n"], dt) if t.shape[0] > 2 else np.zeros_like(t)
     ve = np.gradient(res["y_e"], dt) if t.shape[0] > 2 else np.zeros_like(t)

@@ -181,6 +181,13 @@ class TrapezoidalSpeedProfile:
             return "decelerate"
         return "rest"
 
+    def phases(self, times) -> np.ndarray:
+        """:meth:`phase` at every time of ``times`` (an array of str)."""
+        t = np.asarray(times, dtype=float)
+        ta = self.accel_time
+        return np.select([t < 0, t < ta, t < ta + self.cruise_time, t < self.duration],
+                         ["rest", "accelerate", "cruise", "decelerate"], "rest")
+
     def evaluate(self, t: float) -> tuple[float, float, float]:
         """Arc length s [m], speed ds/dt [m/s] and acceleration [m/s^2] at time t [s]."""
         return _profile_at(self, t)
@@ -303,6 +310,13 @@ class TimedProfile:
         if t <= b:
             return "cruise"
         return "decelerate"
+
+    def phases(self, times) -> np.ndarray:
+        """:meth:`phase` at every time of ``times`` (an array of str)."""
+        t = np.asarray(times, dtype=float)
+        a, b = self._cruise_span()
+        return np.select([(t < 0) | (t > self.duration), t < a, t <= b],
+                         ["rest", "accelerate", "cruise"], "decelerate")
 
     def evaluate(self, t: float) -> tuple[float, float, float]:
         """Arc length s [m], speed [m/s] and acceleration [m/s^2] at time t [s]; at rest at
