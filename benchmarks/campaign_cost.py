@@ -7,9 +7,10 @@ A campaign run is what a campaign worker does for one run of ``paper`` with di-p
 adaptive-lssvm: the data-collection run, the offline training of both channels, both evaluation
 runs and their metrics (``campaigns.runner._run_scenario``: one BLAS thread, compiled loop). The
 baseline, timed in the same process and interleaved with it, is one compiled evaluation run of
-the same scenario (``simulate_fast`` of di-pd with the scenario's sensors and divergence bound;
-also reported with its metrics). Medians over the repeats. Then the shipped ``paper-mc`` runs on
-a local pool of ``--workers`` processes (default 2) into a temporary folder: runs per second.
+the same scenario (``auvtrack.simulation.loop.simulate``, the one compiled loop, of di-pd with
+the scenario's sensors and divergence bound; also reported with its metrics). Medians over the
+repeats. Then the shipped ``paper-mc`` runs on a local pool of ``--workers`` processes (default
+2) into a temporary folder: runs per second.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from auvtrack.campaigns.executors import LocalExecutor
 from auvtrack.campaigns.spec import load_campaign
 from auvtrack.scenarios.config import load_scenario
 from auvtrack.simulation import scenario as S
-from auvtrack.simulation.loop import simulate as simulate_fast
+from auvtrack.simulation.loop import simulate
 
 
 def evaluation(sc, seed: int, with_metrics: bool) -> float:
@@ -40,10 +41,10 @@ def evaluation(sc, seed: int, with_metrics: bool) -> float:
     traj = S.trajectory_of(sc)
     sensor_seed = streams["sensors"].bit_generator.seed_seq
     t0 = time.perf_counter()
-    res = simulate_fast(plant, ctrl, S.initial_state(sc), S.duration_of(sc),
-                        sc.simulation.controller_period_s, sc.simulation.substeps,
-                        S.sensors_of(sc), np.random.default_rng(sensor_seed),
-                        sc.simulation.divergence_bound_m, traj.position)
+    res = simulate(plant, ctrl, S.initial_state(sc), S.duration_of(sc),
+                   sc.simulation.controller_period_s, sc.simulation.substeps, S.sensors_of(sc),
+                   np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
+                   traj.position)
     if with_metrics:
         compute_metrics(res, traj, sc)
     dt = time.perf_counter() - t0
