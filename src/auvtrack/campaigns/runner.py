@@ -72,15 +72,29 @@ class RunTask:
     failure_bound_m: float | None = None
 
 
+_limiter: tuple[int, Any] | None = None  # (len(sys.modules) when made, ThreadpoolController)
+
+
+def _one_thread():
+    """``threadpool_limits(1)`` from a kept ``ThreadpoolController``: inspecting the loaded
+    libraries costs ~4 ms a run in a worker, so it is redone only when a module has been
+    imported since (a native library may have come with it: the first run's training loads
+    scikit-learn's OpenMP)."""
+    global _limiter
+    from threadpoolctl import ThreadpoolController
+
+    if _limiter is None or _limiter[0] != len(sys.modules):
+        _limiter = (len(sys.modules), ThreadpoolController())
+    return _limiter[1].limit(limits=1)
+
+
 def _run_scenario(sc, seed: int, controllers: tuple[str, ...]):
     # one BLAS thread per run: the same floating-point result in every executor, and no
     # oversubscription when one process per core runs; the compiled loop wherever it supports
     # the configuration (each controller's metrics record the engine that ran)
-    from threadpoolctl import threadpool_limits
-
     from auvtrack.analysis.runs import run_scenario
 
-    with threadpool_limits(1):
+    with _one_thread():
         return run_scenario(sc, seed, controllers)
 
 
