@@ -495,6 +495,13 @@ def max_abs_curvature(path, n: int | None = None) -> tuple[float, float]:
     return float(k), 0.0
 
 
+@jit
+def path_many(s, pa, out):
+    """:func:`path_kernel` at every arc length of ``s`` into the rows of ``out`` (n, 4)."""
+    for k in range(s.shape[0]):
+        path_kernel(s[k], pa, out[k])
+
+
 def sample_path(path, total_length: float, ds: float = TABLE_SPACING_M):
     """(s, north, east, heading) at arc lengths 0..``total_length`` spaced <= ``ds`` [m].
 
@@ -506,8 +513,51 @@ def sample_path(path, total_length: float, ds: float = TABLE_SPACING_M):
     """
     n = max(2, int(math.ceil(total_length / ds)) + 1)
     s = np.linspace(0.0, total_length, n)
-    pts = np.array([path.point(float(v)) for v in s]).reshape(-1, 3)
-    return s, pts[:, 0], pts[:, 1], pts[:, 2]
+    out = np.empty((n, 4))
+    path_many(s, path.record, out)
+    return s, out[:, 0], out[:, 1], out[:, 2]
+
+
+@jit
+def _project_kernel(s_tab, n_tab, e_tab, ds, north, east, s_start, back, ahead, s_out, e_out):
+    """The loop of :func:`project_track`; returns the index of a sample whose search window is
+    not finite (-1 if none)."""
+    prev = s_start
+    last = s_tab.shape[0] - 1
+    for k in range(north.shape[0]):
+        a = (prev - back) / ds
+        b = (prev + ahead) / ds
+        if not (math.isfinite(a) and math.isfinite(b)):
+            return k
+        lo = max(0, int(a))
+        hi = min(last, int(math.ceil(b)))
+        if hi <= lo:
+            lo, hi = max(0, hi - 1), max(1, hi)
+        pn_k, pe_k = north[k], east[k]
+        jb, wb, db = lo, 0.0, 0.0
+        for j in range(lo, hi):
+            an, ae = n_tab[j], e_tab[j]
+            vn, ve = n_tab[j + 1] - an, e_tab[j + 1] - ae
+            l2 = vn * vn + ve * ve
+            w = ((pn_k - an) * vn + (pe_k - ae) * ve) / (l2 if l2 > 0 else 1.0)
+            if w < 0.0:
+                w = 0.0
+            elif w > 1.0:
+                w = 1.0
+            dn, de = pn_k - (an + w * vn), pe_k - (ae + w * ve)
+            d2 = dn * dn + de * de
+            if j == lo or d2 < db or d2 != d2:  # np.argmin: the first minimum, or first NaN
+                jb, wb, db = j, w, d2
+                if d2 != d2:
+                    break
+        an, ae = n_tab[jb], e_tab[jb]
+        vn, ve = n_tab[jb + 1] - an, e_tab[jb + 1] - ae
+        seg_len = math.sqrt(vn * vn + ve * ve)
+        s_out[k] = s_tab[jb] + wb * seg_len
+        cross = (vn * (pe_k - ae) - ve * (pn_k - an)) / max(seg_len, 1e-300)
+        e_out[k] = math.copysign(math.sqrt(db), cross) if db > 0 else 0.0
+        prev = s_out[k]
+    return -1
 
 
 def project_track(path, total_length: float, north: np.ndarray, east: np.ndarray,
@@ -528,29 +578,14 @@ def project_track(path, total_length: float, north: np.ndarray, east: np.ndarray
     """
     ds = min(TABLE_SPACING_M, total_length / 4.0)
     s_tab, n_tab, e_tab, _ = sample_path(path, total_length, ds)
-    north = np.asarray(north, dtype=float)
-    east = np.asarray(east, dtype=float)
+    north = np.ascontiguousarray(north, dtype=float)
+    east = np.ascontiguousarray(east, dtype=float)
     s_out = np.empty(north.shape[0])
     e_out = np.empty(north.shape[0])
-    prev = s_start
-    last = s_tab.shape[0] - 1
-    for k in range(north.shape[0]):
-        lo = max(0, int((prev - window_back_m) / ds))
-        hi = min(last, int(math.ceil((prev + window_ahead_m) / ds)))
-        if hi <= lo:
-            lo, hi = max(0, hi - 1), max(1, hi)
-        an, ae = n_tab[lo:hi], e_tab[lo:hi]
-        bn, be = n_tab[lo + 1:hi + 1], e_tab[lo + 1:hi + 1]
-        vn, ve = bn - an, be - ae
-        l2 = vn * vn + ve * ve
-        w = np.clip(((north[k] - an) * vn + (east[k] - ae) * ve) / np.where(l2 > 0, l2, 1.0),
-                    0.0, 1.0)
-        pn, pe = an + w * vn, ae + w * ve
-        d2 = (north[k] - pn) ** 2 + (east[k] - pe) ** 2
-        j = int(np.argmin(d2))
-        seg_len = math.sqrt(l2[j])
-        s_out[k] = s_tab[lo + j] + w[j] * seg_len
-        cross = (vn[j] * (east[k] - ae[j]) - ve[j] * (north[k] - an[j])) / max(seg_len, 1e-300)
-        e_out[k] = math.copysign(math.sqrt(d2[j]), cross) if d2[j] > 0 else 0.0
-        prev = s_out[k]
+    bad = _project_kernel(s_tab, np.ascontiguousarray(n_tab), np.ascontiguousarray(e_tab),
+                          float(ds), north, east, float(s_start), float(window_back_m),
+                          float(window_ahead_m), s_out, e_out)
+    if bad >= 0:
+        raise ValueError(f"project_track: the position before sample {bad} projects to a "
+                         f"non-finite arc length")
     return s_out, e_out
