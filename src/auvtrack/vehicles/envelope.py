@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import brentq, root
@@ -432,6 +433,7 @@ def _within_limits(p: Remus100Params, speed: float, radius: float) -> bool:
     return not _limit_reasons(p, turn)
 
 
+@lru_cache(maxsize=256)  # a pure function of a frozen vehicle: every run of a campaign asks it
 def min_feasible_radius(params: Remus100Params, speed_m_s: float, *, starboard: bool = True,
                         rtol: float = 1e-6) -> float | None:
     """Smallest radius [m] at ``speed_m_s`` whose steady turn keeps rudder and thrust in limits.
