@@ -56,17 +56,25 @@ def rngs(seed: int) -> dict[str, np.random.Generator]:
 def vehicle_of(sc: Scenario) -> Remus100Params:
     """The scenario's vehicle: ``vehicle.file`` or ``vehicle.name``, with the scenario's
     overrides (``fin_lift_scale``, ``rudder_limit_deg``, ...) applied."""
-    from dataclasses import replace
-
     from auvtrack.vehicles.remus100 import load_vehicle
     from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS
 
     v = sc.vehicle
     if v.file is not None:
         return load_vehicle(v.file, {k: getattr(v, k) for k in OVERRIDE_KEYS})
-    p = get_vehicle(v.name or "remus100", v.fin_lift_scale, v.rudder_limit_deg)
-    return replace(p, rudder_rate_limit_deg_s=v.rudder_rate_limit_deg_s,
-                   top_speed_m_s=v.top_speed_m_s)
+    return _named_vehicle(v.name or "remus100", v.fin_lift_scale, v.rudder_limit_deg,
+                          v.rudder_rate_limit_deg_s, v.top_speed_m_s)
+
+
+@lru_cache(maxsize=64)
+def _named_vehicle(name: str, fin_lift_scale, rudder_limit_deg, rudder_rate_limit_deg_s,
+                   top_speed_m_s) -> Remus100Params:
+    """A shipped vehicle with overrides (frozen: one instance per combination is shared)."""
+    from dataclasses import replace
+
+    p = get_vehicle(name, fin_lift_scale, rudder_limit_deg)
+    return replace(p, rudder_rate_limit_deg_s=rudder_rate_limit_deg_s,
+                   top_speed_m_s=top_speed_m_s)
 
 
 def trajectory_of(sc: Scenario) -> Trajectory:

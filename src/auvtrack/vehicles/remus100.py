@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field, fields, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -342,12 +342,17 @@ def hull_strips(params: Remus100Params, n_strips: int = 12) -> HullStrips:
     """Split the hull (``params.hull``) into ``n_strips`` equal-length strips about the centre of
     buoyancy.
 
-    The centre of buoyancy is the volume centroid of the profile, computed here.
+    The centre of buoyancy is the volume centroid of the profile, computed here (once per hull,
+    length and strip count: the strips' arrays are read-only and shared).
     """
     if n_strips < 2:
         raise ValueError(f"n_strips must be >= 2, got {n_strips}")
-    length = params.length_m
-    radius = params.hull.radius
+    return _hull_strips(params.hull, float(params.length_m), int(n_strips))
+
+
+@lru_cache(maxsize=64)
+def _hull_strips(hull, length: float, n_strips: int) -> HullStrips:
+    radius = hull.radius
     fine = np.linspace(0.0, length, 4001)
     area = math.pi * radius(fine) ** 2
     vol = np.trapezoid(area, fine)
@@ -358,7 +363,10 @@ def hull_strips(params: Remus100Params, n_strips: int = 12) -> HullStrips:
                                     np.linspace(lo, hi, 201)) for lo, hi in zip(edges[:-1], edges[1:],
                                                                                strict=True)])
     # body x is positive forward, the nose is forward of the centre of buoyancy
-    return HullStrips(x=x_cb_from_nose - centres, volume=volume)
+    x = x_cb_from_nose - centres
+    x.setflags(write=False)
+    volume.setflags(write=False)
+    return HullStrips(x=x, volume=volume)
 
 
 # ----- dynamics: one compiled kernel, called here and by the compiled loop ---------------------
