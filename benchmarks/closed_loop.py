@@ -7,12 +7,18 @@ sample (guidance, reference models, inversion, the 300-centre element, adaptatio
 by running the compiled ``di_update`` over the run's logged measurements, median of 7 batches
 per update. Both on one core (the BLAS limit does not matter here: no linear algebra runs).
 
+Side by side, as the machine's own yardstick (it is shared, and its speed varies by 2x between
+sessions): ``baseline_us``, the arithmetic no controller update can avoid, written plainly here
+(the two elements' Gaussian kernels with libm ``exp`` and the W^T beta sums, on the same inputs),
+timed interleaved with the update; ``update_over_baseline`` is the ratio of the two medians.
+
     python benchmarks/closed_loop.py [--json]
 """
 
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 
@@ -36,6 +42,22 @@ def _batch(times, ys, c, cs, gs, yf, w_s, w_p):
         di_update(times[k], ys[k], c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work,
                   cmd, out)
         acc += cmd[1]
+    return acc
+
+
+@jit
+def _baseline(ys, cen_s, cen_p, w_s, w_p, inv_s, inv_p):
+    acc = 0.0
+    for k in range(ys.shape[0]):
+        for cen, w, inv in ((cen_s, w_s, inv_s), (cen_p, w_p, inv_p)):
+            dot = w[0]
+            for i in range(cen.shape[0]):
+                d2 = 0.0
+                for q in range(cen.shape[1]):
+                    diff = cen[i, q] - ys[k, q]
+                    d2 += diff * diff
+                dot += w[i + 1] * math.exp(-d2 * inv)
+            acc += dot
     return acc
 
 
@@ -72,16 +94,25 @@ def main() -> dict:
         return (cs, s0.guidance.to_array(), np.array(s0.y_filtered), s0.w_s.copy(),
                 s0.w_psi.copy())
 
+    el_s, el_p = ctrl.speed.element, ctrl.heading.element
+    base_args = (ys, el_s.centres, el_p.centres, el_s.weights0, el_p.weights0,
+                 1.0 / (2 * el_s.sigma ** 2), 1.0 / (2 * el_p.sigma ** 2))
     _batch(times[:2], ys[:2], ctrl.record, *fresh())
-    per = []
-    for _ in range(7):
+    _baseline(ys[:2], *base_args[1:])
+    per, base = [], []
+    for _ in range(7):  # interleaved: a change of the machine's load hits both
         state = fresh()
         t = time.perf_counter()
         _batch(times, ys, ctrl.record, *state)
         per.append((time.perf_counter() - t) / times.shape[0] * 1e6)
+        t = time.perf_counter()
+        _baseline(*base_args)
+        base.append((time.perf_counter() - t) / times.shape[0] * 1e6)
+    upd, bl = float(np.median(per)), float(np.median(base))
     return {"scenario": "paper", "controller": ctrl.name, "jit_mode": jit_mode(),
             "engine": res.engine, "simulated_s": dur, "wall_s": t_run, "rtf_fast": dur / t_run,
-            "steps": int(times.shape[0]), "controller_update_median_us": float(np.median(per))}
+            "steps": int(times.shape[0]), "controller_update_median_us": upd,
+            "baseline_us": bl, "update_over_baseline": upd / bl}
 
 
 if __name__ == "__main__":
@@ -91,4 +122,6 @@ if __name__ == "__main__":
     else:
         print(f"paper adaptive-lssvm: {out['rtf_fast']:.0f}x real time on one core "
               f"({out['wall_s'] * 1e3:.1f} ms for {out['simulated_s']:.1f} s), controller update "
-              f"{out['controller_update_median_us']:.2f} us (median)")
+              f"{out['controller_update_median_us']:.2f} us (median); the unavoidable kernel "
+              f"arithmetic written plainly {out['baseline_us']:.2f} us: ratio "
+              f"{out['update_over_baseline']:.2f}")
