@@ -494,14 +494,7 @@ class DIController:
     def update(self, t: float, y: np.ndarray, st: DIState):
         """One sample (one kernel call, :func:`di_update`): (command, new state, outputs)."""
         rec = self.record
-        cs = np.zeros(7)
-        cs[CS_XMS0], cs[CS_XMS1] = st.xm_s
-        cs[CS_XMP0], cs[CS_XMP1] = st.xm_psi
-        cs[CS_PSI] = st.psi
-        gs = st.guidance.to_array()
-        yf = np.zeros(10) if st.y_filtered is None else np.array(st.y_filtered, dtype=float)
-        w_s = np.zeros(1) if st.w_s is None else np.array(st.w_s, dtype=float)
-        w_p = np.zeros(1) if st.w_psi is None else np.array(st.w_psi, dtype=float)
+        cs, gs, yf, w_s, w_p = state_arrays(st)
         nmax = max(w_s.shape[0], w_p.shape[0])
         cmd, out = np.empty(2), np.empty(len(DI_OUTPUT_LABELS))
         di_update(float(t), np.ascontiguousarray(y, dtype=np.float64), rec, cs, gs, yf, w_s,
@@ -514,8 +507,6 @@ class DIController:
                       w_psi=None if st.w_psi is None else w_p,
                       y_filtered=None if st.y_filtered is None else yf)
         return cmd, new, out
-
-
 
 
 # ----- PID baseline ----------------------------------------------------------------------------
@@ -545,6 +536,22 @@ class PIDState:
     psi: float
     int_psi: float
     int_u: float
+
+
+def state_arrays(st: DIState | PIDState):
+    """A built-in controller's state as the kernels' arrays (cs, gs, yf, w_s, w_p), copies."""
+    cs = np.zeros(7)
+    cs[CS_PSI] = st.psi
+    gs = st.guidance.to_array()
+    if isinstance(st, PIDState):
+        cs[CS_INTPSI], cs[CS_INTU] = st.int_psi, st.int_u
+        return cs, gs, np.zeros(10), np.zeros(1), np.zeros(1)
+    cs[CS_XMS0], cs[CS_XMS1] = st.xm_s
+    cs[CS_XMP0], cs[CS_XMP1] = st.xm_psi
+    yf = np.zeros(10) if st.y_filtered is None else np.array(st.y_filtered, dtype=float)
+    w_s = np.zeros(1) if st.w_s is None else np.array(st.w_s, dtype=float)
+    w_p = np.zeros(1) if st.w_psi is None else np.array(st.w_psi, dtype=float)
+    return cs, gs, yf, w_s, w_p
 
 
 @dataclass(frozen=True)
@@ -580,9 +587,7 @@ class PIDController:
 
     def update(self, t, y, st: PIDState):
         """One sample (one kernel call, :func:`pid_update`)."""
-        cs = np.zeros(7)
-        cs[CS_PSI], cs[CS_INTPSI], cs[CS_INTU] = st.psi, st.int_psi, st.int_u
-        gs = st.guidance.to_array()
+        cs, gs = state_arrays(st)[:2]
         cmd, out = np.empty(2), np.empty(len(PID_OUTPUT_LABELS))
         pid_update(float(t), np.ascontiguousarray(y, dtype=np.float64), self.record, cs, gs,
                    np.empty(48), cmd, out)

@@ -21,18 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from auvtrack._jit import engine_name, jit
-from auvtrack.control.controllers import (
-    CS_INTPSI,
-    CS_INTU,
-    CS_PSI,
-    CS_XMP0,
-    CS_XMP1,
-    CS_XMS0,
-    CS_XMS1,
-    ControllerRecord,
-    PIDState,
-    controller_update,
-)
+from auvtrack.control.controllers import ControllerRecord, controller_update, state_arrays
 from auvtrack.environment.current import current_kernel
 from auvtrack.guidance.trajectory import Trajectory, trajectory_kernel
 from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
@@ -267,7 +256,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         div_mode, div_ref = 2, np.ascontiguousarray(owner.sample(time)[:, :2])
     weights = None
     if compiled:
-        cs, gs, yf, w_s, w_p = _state_arrays(controller, cstate)
+        cs, gs, yf, w_s, w_p = state_arrays(cstate)
         last, code, err = closed_loop(
             n, period, substeps, x, prec, bias, std, noisy, noise, faults, fnoise, crec, cs, gs,
             yf, w_s, w_p, div_mode, float(divergence_bound_m or 0.0),
@@ -295,22 +284,6 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         message = divergence_message(err, divergence_bound_m, time[last])
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
                        duration_s, seed, status, message, engine, final_weights=weights)
-
-
-def _state_arrays(controller, st):
-    """A built-in controller's initial state as the kernels' arrays (cs, gs, yf, w_s, w_p)."""
-    cs = np.zeros(7)
-    cs[CS_PSI] = st.psi
-    gs = st.guidance.to_array()
-    if isinstance(st, PIDState):
-        cs[CS_INTPSI], cs[CS_INTU] = st.int_psi, st.int_u
-        return cs, gs, np.zeros(10), np.zeros(1), np.zeros(1)
-    cs[CS_XMS0], cs[CS_XMS1] = st.xm_s
-    cs[CS_XMP0], cs[CS_XMP1] = st.xm_psi
-    yf = np.zeros(10) if st.y_filtered is None else np.array(st.y_filtered, dtype=float)
-    w_s = np.zeros(1) if st.w_s is None else np.array(st.w_s, dtype=float)
-    w_p = np.zeros(1) if st.w_psi is None else np.array(st.w_psi, dtype=float)
-    return cs, gs, yf, w_s, w_p
 
 
 def _python_loop(plant, controller, cstate, x, n, period, substeps, bias, std, noisy, noise,
