@@ -22,14 +22,14 @@ from auvtrack.control.training import channel_dataset
 from auvtrack.learning import tune
 from auvtrack.scenarios.config import load_scenario
 from auvtrack.simulation import scenario as S
-from auvtrack.simulation.loop import simulate as simulate_fast
+from auvtrack.simulation.loop import simulate
 
 
 def datasets(sc, seed):
     st = S.rngs(seed)
     dur = S.duration_of(sc)
     plant = S.make_plant(sc, st["collect_current"], st["collect_waves"], dur)
-    res = simulate_fast(plant, S.make_controller(sc, "di-pd"), S.initial_state(sc), dur,
+    res = simulate(plant, S.make_controller(sc, "di-pd"), S.initial_state(sc), dur,
                         sc.simulation.controller_period_s, sc.simulation.substeps,
                         S.sensors_of(sc), st["collect_sensors"])
     ls = sc.controller.lssvm
