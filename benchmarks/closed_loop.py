@@ -8,8 +8,9 @@ by running the compiled ``di_update`` over the run's logged measurements, median
 per update. Both on one core (the BLAS limit does not matter here: no linear algebra runs).
 
 Side by side, as the machine's own yardstick (it is shared, and its speed varies by 2x between
-sessions): ``baseline_us``, the arithmetic no controller update can avoid, written plainly here
-(the two elements' Gaussian kernels with libm ``exp`` and the W^T beta sums, on the same inputs),
+sessions): ``baseline_us``, arithmetic of the size no controller update can avoid, written
+plainly here (the two elements' Gaussian kernels, centres and widths, with libm ``exp`` and the
+W^T beta sums, evaluated at the logged measurements rather than the elements' scaled inputs),
 timed interleaved with the update; ``update_over_baseline`` is the ratio of the two medians.
 
     python benchmarks/closed_loop.py [--json]

@@ -30,11 +30,11 @@ def datasets(sc, seed):
     dur = S.duration_of(sc)
     plant = S.make_plant(sc, st["collect_current"], st["collect_waves"], dur)
     res = simulate(plant, S.make_controller(sc, "di-pd"), S.initial_state(sc), dur,
-                        sc.simulation.controller_period_s, sc.simulation.substeps,
-                        S.sensors_of(sc), st["collect_sensors"])
+                   sc.simulation.controller_period_s, sc.simulation.substeps, S.sensors_of(sc),
+                   st["collect_sensors"])
     ls = sc.controller.lssvm
     for ch in ("speed", "heading"):  # the split generator is shared in this order
-        X, y = channel_dataset(res, ch)
+        X, y = channel_dataset(res, ch, ls.inputs)
         n_total = ls.n_train + ls.n_test
         idx = np.flatnonzero(np.all(np.isfinite(X), axis=1) & np.isfinite(y))
         pick = idx[np.round(np.linspace(0, idx.shape[0] - 1, n_total)).astype(int)]

@@ -11,7 +11,13 @@ from hypothesis import strategies as st
 
 from auvtrack.cli import main
 from auvtrack.control.adaptive import PaperLaw
-from auvtrack.control.robust_laws import EModLaw, ProjectionLaw, RobustLaw, SigmaModLaw
+from auvtrack.control.robust_laws import (
+    LAW_OPTIONS,
+    EModLaw,
+    ProjectionLaw,
+    RobustLaw,
+    SigmaModLaw,
+)
 from auvtrack.scenarios.config import (
     ScenarioError,
     load_scenario,
@@ -212,17 +218,30 @@ def test_substeps_must_be_a_positive_integer(value, needle):
     ("trajectory.cruise_speed_m_s", "1e-9", "controller samples"),
 ])
 def test_adaptation_and_run_length_errors_name_the_key(key, value, needle):
+    robust = {"controller.adaptation.law": '"robust"'} if key.startswith(
+        "controller.adaptation.") and key != "controller.adaptation.law" else {}
     with pytest.raises(ScenarioError, match=needle.replace(".", r"\.")):
-        _load(**{key: value})
+        _load(**robust, **{key: value})
+
+
+@pytest.mark.parametrize("law,key", [("paper", "sigma"), ("paper", "robust_base"),
+                                     ("sigma", "projection_radius"), ("emod", "sigma"),
+                                     ("projection", "kappa")])
+def test_an_option_the_law_does_not_take_is_one_error_line(law, key):
+    with pytest.raises(ScenarioError, match=rf"controller\.adaptation: {key} does not apply to "
+                                            rf"law '{law}' \(its options: "):
+        _load(**{"controller.adaptation.law": f'"{law}"', f"controller.adaptation.{key}": "1"
+                 if key != "robust_base" else '"sigma"'})
 
 
 @pytest.mark.parametrize("law,cls", [("paper", PaperLaw), ("sigma", SigmaModLaw),
                                      ("emod", EModLaw), ("projection", ProjectionLaw),
                                      ("robust", RobustLaw)])
 def test_make_law_dispatches_with_the_scenario_parameters(law, cls):
-    sc = _load(**{"controller.adaptation.law": f'"{law}"', "controller.adaptation.sigma": "0.2",
-                  "controller.adaptation.projection_radius": "3.0",
-                  "controller.adaptation.freeze_when_saturated": "true"})
+    given = {"sigma": "0.2", "projection_radius": "3.0", "freeze_when_saturated": "true"}
+    own = LAW_OPTIONS[law][1]  # an option the law does not take is an error (test above)
+    sc = _load(**{"controller.adaptation.law": f'"{law}"'},
+               **{f"controller.adaptation.{k}": v for k, v in given.items() if k in own})
     _, _, gs, _ = _base_parts(sc)
     obj = make_law(sc, "speed", gs)
     assert type(obj) is cls

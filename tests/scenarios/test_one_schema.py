@@ -78,9 +78,11 @@ PAIRS = [
     ("trajectory(waypoints)", *_path("waypoints"), WaypointPath),
 ]
 
-#: sections whose left-out ``None`` the loader drops or maps to the dataclass's own default
-#: (a fault's inapplicable parameters; ``current.speed_max_m_s``: no upper bound, inf)
-NONE_LEFT_TO_DATACLASS = {C.FaultConfig, C.CurrentConfig}
+#: sections whose left-out ``None`` the loader drops, so the dataclass's own default applies
+#: (a fault's inapplicable parameters); and single fields whose None the loader maps to the
+#: dataclass's default (``current.speed_max_m_s``: no upper bound, inf; test below)
+NONE_LEFT_TO_DATACLASS = {C.FaultConfig}
+NONE_FIELDS_LEFT_TO_DATACLASS = {(C.CurrentConfig, "speed_max_m_s")}
 
 #: an option a law does not take (the config shows RobustLaw's value; build_law ignores it)
 NOT_TAKEN = {(cls.__name__, k) for _n, (cls, own) in LAW_OPTIONS.items()
@@ -118,7 +120,8 @@ def _shared_defaults(make, given, dc):
             # to be given is in ``given``; one its validator fills in is a default)
         if isinstance(a, BaseModel):
             continue  # a nested section: its own pair checks it
-        if a is None and model in NONE_LEFT_TO_DATACLASS:
+        if a is None and (model in NONE_LEFT_TO_DATACLASS
+                          or (model, f.name) in NONE_FIELDS_LEFT_TO_DATACLASS):
             continue
         if (dc.__name__, f.name) in NOT_TAKEN:
             continue
@@ -167,3 +170,27 @@ def test_shipped_scenarios_set_the_keys_whose_default_came_from_the_dataclass():
         data, _ = C.read_scenario_dict(name)
         assert "lookahead_m" in data["controller"]["guidance"], name
         assert "n_components" in data["waves"], name
+
+
+def test_a_current_without_an_upper_bound_flies_as_the_dataclass_default():
+    import numpy as np
+
+    from auvtrack.simulation import scenario as S
+
+    sc = C.load_scenario("paper", ["current.speed_m_s=1.5", "current.model=\"gauss-markov\"",
+                                   "current.speed_noise_std=0.3"])
+    assert sc.current.speed_max_m_s is None  # a file that leaves it out: no upper bound
+    st = S.rngs(3)
+    plant = S.make_plant(sc, st["current"], st["waves"], 60.0)
+    speed = np.hypot(*plant.current.velocity_ned(np.linspace(0.0, 60.0, 121)))
+    assert speed.min() > 1.0  # not clipped at the old file default of 1 m/s (nor rejected)
+
+
+def test_shipped_paper_law_scenarios_say_whether_they_freeze():
+    # PaperLaw does not freeze (eq. 23 as published); the scenarios that flew with the old
+    # file default (freeze) say so, so none of their results moved when the default did
+    for name in C.shipped_scenarios():
+        data, _ = C.read_scenario_dict(name)
+        a = data["controller"]["adaptation"]
+        if a.get("law", "robust") == "paper":
+            assert "freeze_when_saturated" in a, name

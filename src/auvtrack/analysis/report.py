@@ -128,6 +128,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
             curve = learning_curve_figure(outcome.metrics, out, outcome.scenario.name)
             if curve is not None:
                 written.append(curve)
+            else:  # one lap: no curve, and none left from an earlier run in this folder
+                (out / "learning_curve.png").unlink(missing_ok=True)
             if "adaptive-lssvm" in outcome.results:
                 written += run_figures(outcome.results["adaptive-lssvm"], traj,
                                        out / "adaptive-lssvm", outcome.training,

@@ -35,7 +35,8 @@ def _out_dir(args, sc, suffix: str = "") -> Path:
     try:  # before the run, not after it
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"--out {out}: cannot create the folder ({exc.strerror})") from None
+        raise ValueError(f"--out {out}: cannot create the folder "
+                         f"({exc.strerror or exc})") from None
     return out
 
 

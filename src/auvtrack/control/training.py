@@ -43,7 +43,7 @@ class LoggedRun(Protocol):
     def __getitem__(self, label: str) -> np.ndarray: ...
 
 
-def channel_dataset(result: LoggedRun, channel: str, inputs: str = "paper",
+def channel_dataset(result: LoggedRun, channel: str, inputs: str = "stationary",
                     smoothing_window_s: float = 0.6) -> tuple[np.ndarray, np.ndarray]:
     """Inputs x_bar (n, 5 or 6, ``LSSVMElement.features``' order for ``inputs``) and targets
     -Delta (n,) of one channel from a logged run."""
@@ -91,7 +91,7 @@ class TrainingReport:
 
 def train_element(X: np.ndarray, y: np.ndarray, rng: np.random.Generator, channel: str,
                   v_saturation: float, n_train: int = 300, n_test: int = 200,
-                  mask: np.ndarray | None = None, inputs: str = "paper", min_sigma: float = 0.0
+                  mask: np.ndarray | None = None, inputs: str = "stationary", min_sigma: float = 1.0
                   ) -> tuple[LSSVMElement, TrainingReport, object]:
     """Fit the channel's LSSVM on ``n_train`` samples, test on ``n_test`` held-out ones.
 

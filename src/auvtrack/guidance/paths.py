@@ -585,7 +585,10 @@ def project_track(path, total_length: float, north: np.ndarray, east: np.ndarray
     bad = _project_kernel(s_tab, np.ascontiguousarray(n_tab), np.ascontiguousarray(e_tab),
                           float(ds), north, east, float(s_start), float(window_back_m),
                           float(window_ahead_m), s_out, e_out)
-    if bad >= 0:
-        raise ValueError(f"project_track: the position before sample {bad} projects to a "
-                         f"non-finite arc length")
+    if bad == 0:
+        raise ValueError(f"project_track: s_start={s_start!r}, window_back_m={window_back_m!r} "
+                         f"and window_ahead_m={window_ahead_m!r} must be finite")
+    if bad > 0:
+        raise ValueError(f"project_track: north/east[{bad - 1}] = ({north[bad - 1]!r}, "
+                         f"{east[bad - 1]!r}) is not finite")
     return s_out, e_out

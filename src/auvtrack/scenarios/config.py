@@ -305,9 +305,10 @@ class AdaptationConfig(_Section):
     soak (benchmarks/soak.py): sigma-modification toward the offline weights, projection onto
     ||W - W0|| <= 10, a smooth dead zone (delta 0.5) and no adaptation while the actuator
     saturates. An option left out is the named law's own default: the defaults live in the law's
-    dataclass (``auvtrack.control.robust_laws``), and validation fills them in, so
-    ``scenario.controller.adaptation.sigma`` is always the value flown (an option a law does not
-    take, e.g. ``sigma`` with ``law = "paper"``, is ignored)."""
+    dataclass (``auvtrack.control.robust_laws``) and validation fills them in, so
+    ``scenario.controller.adaptation`` shows the values flown. An option the law does not take
+    (``robust_laws.LAW_OPTIONS``; e.g. ``sigma`` with ``law = "paper"``) is None, and giving
+    one is an error."""
 
     law: Literal["paper", "sigma", "emod", "projection", "robust"] = "robust"
     speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
@@ -319,12 +320,12 @@ class AdaptationConfig(_Section):
     normalise: bool  # gain gamma / (1 + beta^T beta)
     adapt_during_ramp: bool  # false: hold W outside the constant-speed part (ramps, stop)
     freeze_when_saturated: bool  # hold W while the inversion saturates
-    # --- robust laws (auvtrack.control.robust_laws); ignored by law = "paper" ---
-    robust_base: Literal["none", "sigma", "emod"]  # leakage used by law = "robust"
-    sigma: float = Field(ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]
-    kappa: float = Field(ge=0, le=1e3, allow_inf_nan=False)
-    projection_radius: float = Field(gt=0, allow_inf_nan=False)  # ||W - W0|| <= R
-    projection_epsilon: float = Field(gt=0, le=10, allow_inf_nan=False)
+    # --- robust laws (auvtrack.control.robust_laws); None where the law does not take them ---
+    robust_base: Literal["none", "sigma", "emod"] | None  # leakage used by law = "robust"
+    sigma: float | None = Field(ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]
+    kappa: float | None = Field(ge=0, le=1e3, allow_inf_nan=False)
+    projection_radius: float | None = Field(gt=0, allow_inf_nan=False)  # ||W - W0|| <= R
+    projection_epsilon: float | None = Field(gt=0, le=10, allow_inf_nan=False)
     smooth_dead_zone_delta: float | None = Field(ge=0, lt=1, allow_inf_nan=False)
 
     @model_validator(mode="before")
@@ -332,19 +333,24 @@ class AdaptationConfig(_Section):
     def _defaults_from_law(cls, data: Any) -> Any:
         if not isinstance(data, dict):
             return data
-        from auvtrack.control.robust_laws import LAW_OPTIONS, RobustLaw
-
-        def defaults(law_cls, keys=None):
-            return {("robust_base" if f.name == "base" else f.name): f.default
-                    for f in dataclasses.fields(law_cls) if f.init and f.default is not
-                    dataclasses.MISSING and (keys is None or f.name in keys)}
+        from auvtrack.control.robust_laws import LAW_OPTIONS
 
         law = data.get("law", "robust")
-        # the law's own defaults; an option it does not take shows RobustLaw's (and is ignored)
-        filled = defaults(RobustLaw)
-        if isinstance(law, str) and law in LAW_OPTIONS:
-            filled |= defaults(*LAW_OPTIONS[law])
-        return {**{k: v for k, v in filled.items() if k in cls.model_fields}, **data}
+        if not (isinstance(law, str) and law in LAW_OPTIONS):
+            return data  # the law's own validation says what is wrong
+        law_cls, own = LAW_OPTIONS[law]
+
+        def key(option: str) -> str:
+            return "robust_base" if option == "base" else option
+
+        for option in LAW_OPTIONS["robust"][1]:  # every option of any law
+            if option not in own and data.get(key(option)) is not None:
+                raise ValueError(f"{key(option)} does not apply to law {law!r} (its options: "
+                                 f"{', '.join(key(o) for o in own)})")
+        filled = {key(o): None for o in LAW_OPTIONS["robust"][1]}
+        filled |= {key(f.name): f.default for f in dataclasses.fields(law_cls)
+                   if f.name in own and f.default is not dataclasses.MISSING}
+        return {**filled, **data}
 
 
 class PIDConfig(_Section):
