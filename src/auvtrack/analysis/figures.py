@@ -21,6 +21,14 @@ from auvtrack.guidance.trajectory import Trajectory  # noqa: E402
 from auvtrack.simulation.result import SimulationResult  # noqa: E402
 
 
+def _bound_room(ax, err) -> None:
+    """y limits with both +/-1 m bound lines inside the axes and room above the upper one for
+    a one-row legend, so that neither the legend nor the axis edge hides a bound."""
+    finite = np.asarray(err)[np.isfinite(err)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 0.0)
+    ax.set_ylim(min(-1.15, 1.05 * lo), max(1.7, 1.05 * hi + 0.55))
+
+
 def _save(fig, path: Path) -> Path:
     import io
 
@@ -127,14 +135,12 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
             ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
         ax.axvspan(traj.profile.accel_time, traj.profile.accel_time + traj.profile.cruise_time,
                    color="0.92", label="cruise phase")
-        if paper_bound:  # both bound lines inside the axes, not on their edge
-            finite = err[np.isfinite(err)]
-            lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 0.0)
-            ax.set_ylim(min(-1.15, 1.05 * lo), max(1.15, 1.05 * hi))
+        if paper_bound:
+            _bound_room(ax, err)
         ax.set_xlabel("time [s]")
         ax.set_ylabel(f"tracking error in {lab} [m]")
         ax.set_title(f"Fig. {7 + k}: tracking error in {lab}" + sub)
-        ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
+        ax.legend(loc="upper right", fontsize=8, ncol=2)
         ax.grid(True)
         paths.append(_save(fig, out / name))
     paths.append(track_error_figure(res, traj, out / "track_errors.png", sub, paper_bound))
@@ -291,9 +297,10 @@ def track_error_figure(res: SimulationResult, traj: Trajectory, path: Path, sub:
         if paper_bound:
             ax.axhline(1.0, color="k", ls=":", lw=0.8)
             ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
+            _bound_room(ax, e)
         ax.set_ylabel(lab)
         ax.grid(True)
-    axs[0].legend(loc="upper right", fontsize=8)
+    axs[0].legend(loc="upper right", fontsize=8, ncol=2)
     axs[1].set_xlabel("time [s]")
     axs[0].set_title("Along- and cross-track errors" + sub)
     return _save(fig, Path(path))
@@ -381,7 +388,8 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
                      f"{metrics[name]['rms_position_error_cruise_m']:.3f} m", fontsize=9,
                      loc="left")
         ax.grid(True)
-    axs[0, 0].legend(fontsize=7, ncol=3, loc="upper right")
+    axs[0, 0].legend(fontsize=7, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0),
+                     frameon=False)  # above the panel, right of its title
     axs[-1, 0].set_xlabel("time [s]")
     fig.suptitle("Tracking errors, one panel per controller (same seed)")
     paths.append(_save(fig, out / "compare_errors.png"))
