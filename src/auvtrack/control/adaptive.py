@@ -420,6 +420,8 @@ class PaperLaw:
         adaptive run ended with flew seed 3 at 0.135 m instead of 0.064 m when the stop was
         learned). Finite holds: the Lyapunov argument resumes from wherever V stands.
 
+    Notes
+    -----
     With every option at its default the law is eq. 23 exactly.
 
     Examples

@@ -91,7 +91,10 @@ def dead_zone_mu(norm_e: float, e0: float, delta: float | None) -> float:
 @dataclass(frozen=True)
 class RobustLaw:
     """Gradient law (paper eq. 23) with optional leakage, projection, smooth dead zone and
-    freezing while saturated.
+    freezing while saturated. The defaults are the combination measured in the one-hour soak
+    (sigma 0.01 toward W0, projection R 10, smooth dead zone 0.5, frozen while saturated) and
+    are the defaults of ``law = "robust"`` in a scenario file; ``PAPER_OPTIONS`` turns every
+    option off (the paper's law, bit for bit).
 
     Parameters
     ----------
