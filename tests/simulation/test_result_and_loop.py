@@ -104,3 +104,38 @@ def test_nonfinite_command_stops_the_run_and_keeps_the_earlier_samples():
 def test_noise_requires_a_generator():
     with pytest.raises(ValueError, match="rng"):
         simulate(Plant(P), Pulse(), X0, 1.0, sensors=SensorParams(noise_std={"psi": 0.1}))
+
+
+def test_python_measurement_hooks_apply_from_sample_zero_once_per_sample():
+    class Offset:  # a user's fault hook: shifts the measured north position, counts its calls
+        def __init__(self):
+            self.calls = []
+
+        def measurement(self, t, y):
+            self.calls.append(t)
+            y = y.copy()
+            y[0] += 100.0
+            return y
+
+        def command(self, t, cmd, x):
+            return cmd
+
+    class Seen(Pulse):
+        def __init__(self):
+            super().__init__()
+            self.first = []
+
+        def initial_state(self, t0, y0):
+            self.first.append(float(y0[0]))
+            return 0
+
+        def update(self, t, y, state):
+            if t == 0.0:
+                self.first.append(float(y[0]))
+            return super().update(t, y, state)
+
+    hook, ctrl = Offset(), Seen()
+    res = simulate(Plant(P), ctrl, X0, 1.0, hooks=hook)
+    assert np.all(res["meas_x_n"] - res["x_n"] == 100.0)  # sample 0 included
+    assert ctrl.first == [100.0, 100.0]  # initial_state and the first update see the hook
+    assert hook.calls == sorted(set(hook.calls)) and len(hook.calls) == res.time.size

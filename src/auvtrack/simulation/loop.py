@@ -230,13 +230,16 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     n_out = len(controller.output_labels)
     log = np.full((n + 1, 20 + n_out), np.nan)
     time = np.arange(n + 1) * period
-    # sample 0, measured for initial_state (the compiled loop redoes it identically)
+    # sample 0, measured for initial_state (the compiled loop redoes it identically; the Python
+    # loop starts from it, hooks and fault state included)
     y0 = np.empty(10)
     cur = np.empty(2)
     current_kernel(0.0, prec.current, cur)
     measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[0], y0)
+    fstate = np.zeros((5, max(10, faults.shape[0])))
+    ptr = 0
     if faults.shape[0]:
-        measurement_faults(0.0, y0, faults, np.zeros((5, max(10, faults.shape[0]))), fnoise, 0)
+        ptr = measurement_faults(0.0, y0, faults, fstate, fnoise, 0)
     if py_hooks is not None:
         y0 = np.array(py_hooks.measurement(0.0, y0.copy()), dtype=np.float64)
     cstate = controller.initial_state(0.0, y0)
@@ -266,10 +269,10 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
                        "heading": w_p if controller.heading.element is not None else None}
         engine = engine_name()
     else:
-        last, code, err, cstate = _python_loop(plant, controller, cstate, x, n, period, substeps,
-                                               bias, std, noisy, noise, faults, fnoise,
-                                               div_mode, divergence_bound_m, div_ref, log,
-                                               py_hooks)
+        last, code, err, cstate = _python_loop(plant, controller, cstate, x, y0, n, period,
+                                               substeps, bias, std, noisy, noise, faults,
+                                               fnoise, fstate, ptr, div_mode,
+                                               divergence_bound_m, div_ref, log, py_hooks)
         if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
             weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
         engine = "python"
@@ -286,26 +289,28 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
                        duration_s, seed, status, message, engine, final_weights=weights)
 
 
-def _python_loop(plant, controller, cstate, x, n, period, substeps, bias, std, noisy, noise,
-                 faults, fnoise, div_mode, bound, div_ref, log, hooks=None):
-    """The loop with a controller (or plant load, or hooks) in Python, on the compiled plant;
+def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, std, noisy, noise,
+                 faults, fnoise, fstate, ptr, div_mode, bound, div_ref, log, hooks=None):
+    """The loop with a controller (or plant load, or hooks) in Python, on the compiled plant,
+    from sample 0's measurement ``y0`` (faults and hooks applied) and the fault state after it;
     ``hooks`` other than FaultHooks have ``measurement(t, y)`` and ``command(t, cmd, x)``."""
     prec = plant.record
     stepper = PlantStepper(prec)
     y = np.empty(10)
     cur = np.empty(2)
-    fstate = np.zeros((5, max(10, faults.shape[0])))
-    ptr = 0
     h = period / substeps
     f = plant.derivative
     for k in range(n + 1):
         t = k * period
-        current_kernel(t, prec.current, cur)
-        measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[k if noisy else 0], y)
-        if faults.shape[0]:
-            ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
-        if hooks is not None and k > 0:
-            y[:] = hooks.measurement(t, y.copy())
+        if k == 0:
+            y[:] = y0
+        else:
+            current_kernel(t, prec.current, cur)
+            measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[k if noisy else 0], y)
+            if faults.shape[0]:
+                ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
+            if hooks is not None:
+                y[:] = hooks.measurement(t, y.copy())
         cmd, cstate, out = controller.update(t, y.copy(), cstate)
         cmd = np.array(cmd, dtype=np.float64)
         if faults.shape[0]:
