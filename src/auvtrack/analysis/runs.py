@@ -38,7 +38,6 @@ def run_scenario(sc, seed: int | None = None, controllers: tuple[str, ...] | Non
     return _S.run_scenario(sc, seed, controllers, progress, metrics=run_metrics)
 
 
-def evaluate_controller(sc, ctrl, seed: int, streams: dict, plant, sim=None):
+def evaluate_controller(sc, ctrl, seed: int, streams: dict, plant):
     """``auvtrack.simulation.scenario.evaluate_controller`` with ``run_metrics``."""
-    return _S.evaluate_controller(sc, ctrl, seed, streams, plant,
-                                  _S.simulate if sim is None else sim, metrics=run_metrics)
+    return _S.evaluate_controller(sc, ctrl, seed, streams, plant, metrics=run_metrics)

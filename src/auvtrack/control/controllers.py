@@ -344,11 +344,9 @@ def di_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work, 
     hp = (vp - vach_p) if c.hedging else 0.0
     cs[CS_XMS0], cs[CS_XMS1] = ref_step(sp.rm, xms0, xms1, rs, hs)
     cs[CS_XMP0], cs[CS_XMP1] = ref_step(hd.rm, xmp0, xmp1, rp, hp)
-    if c.wave_filter_s <= 0.0:
-        cs[CS_PSI] = st_psi + wrap_pi(y[2] - st_psi)
-    else:
-        cs[CS_PSI] = psi
-    trajectory_kernel(t, c.trajectory, d)
+    cs[CS_PSI] = psi  # the unwrapped heading (filtered with the wave filter on)
+    if c.guidance.mode != 0:  # tracking: the guidance left the plan at t in d
+        trajectory_kernel(t, c.trajectory, d)
     cmd[0] = shaft_cmd
     cmd[1] = rudder_cmd
     vals = (ref[0], ref[1], ref[2], xms0, xms1, es, eds, vs, vbar_s, vad_s, vach_s,
@@ -396,7 +394,8 @@ def pid_update(t, y, c, cs, gs, work, cmd, out):
     shaft = n_trim + g.kp_u * eu + g.ki_u * int_u
     nmax = nm.max_shaft_speed
     shaft = min(max(shaft, -nmax), nmax)
-    trajectory_kernel(t, c.trajectory, d)
+    if c.guidance.mode != 0:  # tracking: the guidance left the plan at t in d
+        trajectory_kernel(t, c.trajectory, d)
     cmd[0] = shaft
     cmd[1] = rudder
     out[0] = psi

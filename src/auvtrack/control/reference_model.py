@@ -121,10 +121,6 @@ class ReferenceModel:
         a, b = ref_step(self.record, float(xm[0]), float(xm[1]), float(r), float(hedge))
         return float(a), float(b)
 
-    def accel(self, xm: tuple[float, float], r: float, hedge: float = 0.0) -> float:
-        """x_m'' at a sample (the feedforward v_m of eq. 9)."""
-        return float(ref_accel(self.record, float(xm[0]), float(xm[1]), float(r), float(hedge)))
-
     def shaped_input(self, y: float, yd: float, ydd: float) -> float:
         """The input r that makes x_m follow a smooth planned y(t) exactly:
         r = y + (K_m2 / K_m1) y' + y'' / K_m1."""

@@ -23,7 +23,7 @@ import numpy as np
 from auvtrack._jit import engine_name, jit
 from auvtrack.control.controllers import ControllerRecord, controller_update, state_arrays
 from auvtrack.environment.current import current_kernel
-from auvtrack.guidance.trajectory import Trajectory, trajectory_kernel
+from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
 from auvtrack.simulation.integrators import rk4_step
 from auvtrack.simulation.plant import Plant, PlantStepper, plant_steps
@@ -96,7 +96,7 @@ def check_timing(duration_s: float, controller_period_s: float, substeps: int) -
 
 @jit
 def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fnoise, c, cs, gs,
-                yf, w_s, w_p, div_mode, div_bound, div_tr, div_ref, log):
+                yf, w_s, w_p, div_mode, div_bound, div_ref, log):
     """The whole loop compiled: ``n`` + 1 samples of sensors, faults, controller record ``c``
     (:func:`~auvtrack.control.controllers.controller_update`) and the plant record ``p``
     (:func:`~auvtrack.simulation.plant.plant_steps`), one ``log`` row per sample.
@@ -104,7 +104,7 @@ def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fno
     ``noise`` (n + 1, 10) the sensor draws (if ``noisy``), ``faults`` / ``fnoise`` the fault
     rows and the noise bursts' draws (``faults.measurement_faults``); the controller state
     ``cs``, ``gs``, ``yf``, ``w_s``, ``w_p`` is updated in place. ``div_mode``: 0 none, 1 the
-    trajectory record ``div_tr``, 2 positions ``div_ref`` (n + 1, 2). Returns (last index,
+    reference positions ``div_ref`` (n + 1, 2). Returns (last index,
     status: 0 ok, 1 nonfinite, 2 diverged, error).
     """
     x = x0.copy()
@@ -113,7 +113,6 @@ def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fno
     cur = np.empty(2)
     work = np.empty(48)
     pwork = np.empty(45)
-    dpos = np.empty(8)
     wbuf = np.empty((9, max(p.waves.wv.shape[1], 1)))
     wa = np.zeros(3)
     n_out = log.shape[1] - 20
@@ -149,11 +148,7 @@ def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fno
             if not math.isfinite(row[q]):
                 return k, 1, 0.0
         if div_mode != 0:
-            if div_mode == 1:
-                trajectory_kernel(t, div_tr, dpos)
-                xr, yr = dpos[0], dpos[1]
-            else:
-                xr, yr = div_ref[k, 0], div_ref[k, 1]
+            xr, yr = div_ref[k, 0], div_ref[k, 1]
             err = math.hypot(x[0] - xr, x[1] - yr)
             if err > div_bound:
                 return k, 2, err
@@ -246,24 +241,21 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     crec = getattr(controller, "record", None)
     compiled = (isinstance(crec, ControllerRecord) and plant.extra_load is None
                 and py_hooks is None)
-    div_mode, div_tr, div_ref = 0, None, np.zeros((1, 2))
+    div_mode, div_ref = 0, np.zeros((1, 2))
     if divergence_bound_m is not None and reference is not None:
         owner = getattr(reference, "__self__", None)
+        div_mode = 1
         if isinstance(owner, Trajectory) and getattr(reference, "__func__", None) is \
-                Trajectory.position:
-            div_mode, div_tr = 1, owner.record
+                Trajectory.position:  # the plan's positions, compiled, all at once
+            div_ref = np.ascontiguousarray(owner.sample(time)[:, :2])
         else:
-            div_mode = 2
             div_ref = np.array([reference(t) for t in time], dtype=float).reshape(n + 1, 2)
-    if div_mode == 1 and not compiled:
-        div_mode, div_ref = 2, np.ascontiguousarray(owner.sample(time)[:, :2])
     weights = None
     if compiled:
         cs, gs, yf, w_s, w_p = state_arrays(cstate)
         last, code, err = closed_loop(
             n, period, substeps, x, prec, bias, std, noisy, noise, faults, fnoise, crec, cs, gs,
-            yf, w_s, w_p, div_mode, float(divergence_bound_m or 0.0),
-            div_tr if div_tr is not None else crec.trajectory, div_ref, log)
+            yf, w_s, w_p, div_mode, float(divergence_bound_m or 0.0), div_ref, log)
         if crec.kind == 1:
             weights = {"speed": w_s if controller.speed.element is not None else None,
                        "heading": w_p if controller.heading.element is not None else None}

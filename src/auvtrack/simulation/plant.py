@@ -161,11 +161,6 @@ class Plant:
                            wave_record(self.waves, float(self.depth_m), self.strips.x,
                                        self.strips.volume))
 
-    def current_ned(self, t: float) -> tuple[float, float]:
-        out = np.empty(2)
-        current_kernel(float(t), self.record.current, out)
-        return (float(out[0]), float(out[1]))
-
     def derivative(self, t: float, x: np.ndarray, cmd: np.ndarray) -> np.ndarray:
         """x' = f(t, x, u) with the environment evaluated at this stage."""
         e = (0.0, 0.0, 0.0) if self.extra_load is None else self.extra_load(t, x)

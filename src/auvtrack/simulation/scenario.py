@@ -418,7 +418,6 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
     duration = duration_of(csc)
     plant = make_plant(csc, streams["collect_current"], streams["collect_waves"], duration)
     ls = sc.controller.lssvm
-    sim = simulate
     sensor_rngs = [streams["collect_sensors"]]
     if sc.training.with_compensator:
         seed_seq = streams["collect_sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
@@ -427,9 +426,9 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
     for stage, rng in enumerate(sensor_rngs):
         ctrl = make_controller(csc, "di-pd" if elements is None else "di-pd-lssvm-frozen",
                                elements)
-        res = sim(plant, ctrl, initial_state(csc), duration, sc.simulation.controller_period_s,
-                  sc.simulation.substeps, sensors_of(sc), rng,
-                  config={"purpose": "data collection", "stage": stage})
+        res = simulate(plant, ctrl, initial_state(csc), duration,
+                       sc.simulation.controller_period_s, sc.simulation.substeps, sensors_of(sc),
+                       rng, config={"purpose": "data collection", "stage": stage})
         if res.status != "ok":
             raise ValueError(f"the data-collection run failed: {res.message}")
         elements, reports, models = {}, {}, {}
@@ -446,22 +445,23 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
 
 
 def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Plant,
-                        sim=simulate, metrics=None) -> tuple[SimulationResult, dict[str, Any]]:
+                        metrics=None) -> tuple[SimulationResult, dict[str, Any]]:
     """One evaluation run of ``ctrl`` on ``plant`` (the scenario's sensors, fault hooks and
     divergence bound, the sensor draws of ``streams``) and its metrics: ``metrics(res, traj,
     sc) -> dict`` (none without it) followed by the run's seed, controller, engine and
-    is_bound. ``sim`` is ``loop.simulate`` or a compatible engine. The simulation layer does
+    is_bound. The simulation layer does
     not compute metrics itself (issue 12): the analysis layer passes
     ``auvtrack.analysis.runs.run_metrics`` (or call ``auvtrack.analysis.runs
     .evaluate_controller``)."""
     traj = trajectory_of(sc)
     name = getattr(ctrl, "name", type(ctrl).__name__)
     sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
-    res = sim(plant, ctrl, initial_state(sc), duration_of(sc), sc.simulation.controller_period_s,
-              sc.simulation.substeps, sensors_of(sc), np.random.default_rng(sensor_seed),
-              sc.simulation.divergence_bound_m, traj.position,
-              config={"scenario": sc.model_dump(mode="json"), "controller": name, "seed": seed},
-              seed=seed, hooks=fault_hooks(sc, streams))
+    res = simulate(plant, ctrl, initial_state(sc), duration_of(sc),
+                   sc.simulation.controller_period_s, sc.simulation.substeps, sensors_of(sc),
+                   np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
+                   traj.position, config={"scenario": sc.model_dump(mode="json"),
+                                          "controller": name, "seed": seed},
+                   seed=seed, hooks=fault_hooks(sc, streams))
     m = dict(metrics(res, traj, sc)) if metrics is not None else {}
     m["seed"] = seed
     m["controller"] = name
@@ -531,7 +531,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
                                else name, els)
         if name == "lssvm-learned-frozen":
             ctrl = dataclasses.replace(ctrl, name=name)
-        runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant, simulate, metrics)
+        runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant, metrics)
     results, run_metrics = {}, {}
     for name in controllers:
         res, m = runs[name]
