@@ -74,9 +74,8 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
     out = Path(out)
     t = res.time
     xd, yd = desired_positions(traj, t)
-    s_plan = np.array([traj.profile.evaluate(float(tk))[0] for tk in t])
-    v_plan = np.array([traj.profile.evaluate(float(tk))[1] for tk in t])
-    psi_plan = np.array([traj.at(float(tk)).heading for tk in t])
+    plan = traj.sample(t)  # north, east, heading, s, speed, ...
+    psi_plan, s_plan, v_plan = plan[:, 2], plan[:, 3], plan[:, 4]
     dist = _travelled(res)
     speed = _ground_speed(res)
     heading = np.degrees(res["psi"])
@@ -275,10 +274,10 @@ def track_errors(res: SimulationResult, traj: Trajectory) -> tuple[np.ndarray, n
     >>> [round(float(e[0]), 6) + 0.0 for e in track_errors(r, traj)]  # heading north at (0, 0)
     [0.0, 0.5]
     """
-    samples = [traj.at(float(tk)) for tk in res.time]
-    h = np.array([d.heading for d in samples])
-    dn = res["x_n"] - np.array([d.north for d in samples])
-    de = res["y_e"] - np.array([d.east for d in samples])
+    plan = traj.sample(res.time)
+    h = plan[:, 2]
+    dn = res["x_n"] - plan[:, 0]
+    de = res["y_e"] - plan[:, 1]
     return dn * np.cos(h) + de * np.sin(h), -dn * np.sin(h) + de * np.cos(h)
 
 

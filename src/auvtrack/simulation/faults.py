@@ -262,7 +262,7 @@ def fault_metrics(result, trajectory, faults) -> dict[str, Any]:
         return {}
     t = np.asarray(result.time)
     pn, pe = result["x_n"], result["y_e"]
-    ref = np.array([trajectory.position(ti) for ti in t]).reshape(-1, 2)
+    ref = trajectory.sample(t)[:, :2]
     err = np.hypot(pn - ref[:, 0], pe - ref[:, 1])
     path = trajectory.path
     if hasattr(path, "radius"):
