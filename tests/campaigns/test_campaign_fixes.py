@@ -103,7 +103,10 @@ def _children(pid: int) -> list[int]:
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
 def test_ctrl_c_stops_campaign_and_workers_within_5_s_and_resumes(tiny_campaign, tmp_path):
-    cfg = tiny_campaign(runs=8)
+    # enough runs that the campaign is still running when the interrupt lands (a campaign run
+    # costs about 0.1 s now: with 8 runs the campaign could finish first)
+    runs = 40
+    cfg = tiny_campaign(runs=runs)
     out = tmp_path / "c"
     cmd = [sys.executable, "-m", "auvtrack", "campaign", str(cfg), "--out", str(out),
            "--workers", "2", "--quiet", "--no-figures"]
@@ -129,8 +132,8 @@ def test_ctrl_c_stops_campaign_and_workers_within_5_s_and_resumes(tiny_campaign,
              and "Z" not in Path(f"/proc/{w}/stat").read_text().split()[2]]
     assert not alive, f"workers still running: {alive}"
     n_done = len(set(read_results(out)["run"]))
-    assert 1 <= n_done < 8
+    assert 1 <= n_done < runs
     rc = main(cmd[3:5] + ["--out", str(out), "--executor", "serial", "--quiet", "--no-figures"])
     assert rc == 0
     df = read_results(out)
-    assert sorted(df["run"]) == sorted(list(range(8)) * 2) and (df["status"] == "ok").all()
+    assert sorted(df["run"]) == sorted(list(range(runs)) * 2) and (df["status"] == "ok").all()
