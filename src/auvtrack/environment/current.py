@@ -41,12 +41,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from numbers import Real
 from typing import NamedTuple
 
 import numpy as np
 
-from auvtrack._jit import jit
+from auvtrack._jit import inline, jit
 
 __all__ = [
     "CurrentParams",
@@ -244,22 +245,6 @@ class CurrentRealisation:
         """Last grid time [s]."""
         return float(self.times[-1])
 
-    def _interp(self, t):
-        """Speed, direction and their time derivatives at t (scalar or array)."""
-        n = self.times.size
-        t = np.asarray(t, dtype=np.float64)
-        s = t / self.dt_s
-        inside = (s > 0.0) & (s < n - 1)
-        k = np.clip(np.floor(s), 0, n - 2).astype(np.intp)
-        f = np.clip(s - k, 0.0, 1.0)
-        v0, v1 = self.speed[k], self.speed[k + 1]
-        b0, b1 = self.direction_to_rad[k], self.direction_to_rad[k + 1]
-        speed = v0 + f * (v1 - v0)
-        direction = b0 + f * (b1 - b0)
-        dspeed = np.where(inside, (v1 - v0) / self.dt_s, 0.0)
-        ddirection = np.where(inside, (b1 - b0) / self.dt_s, 0.0)
-        return speed, direction, dspeed, ddirection
-
     def at(self, t) -> CurrentSample:
         """Current at time ``t`` [s] (float or array of any shape).
 
@@ -275,20 +260,12 @@ class CurrentRealisation:
         >>> c.at([0.0, 2.5]).v_north
         array([0.5, 0.5])
         """
-        scalar = np.ndim(t) == 0
-        speed, direction, dspeed, ddirection = self._interp(t)
-        c, s = np.cos(direction), np.sin(direction)
-        if scalar:
-            speed, direction, dspeed, ddirection, c, s = (
-                float(v) for v in (speed, direction, dspeed, ddirection, c, s))
-        return CurrentSample(
-            speed * c,
-            speed * s,
-            dspeed * c - speed * ddirection * s,
-            dspeed * s + speed * ddirection * c,
-            speed,
-            direction,
-        )
+        times = np.asarray(t, dtype=np.float64)
+        out = np.empty((times.size, 6))
+        current_samples(np.ascontiguousarray(times.reshape(-1)), self.record, out)
+        if times.ndim == 0:
+            return CurrentSample(*(float(v) for v in out[0]))
+        return CurrentSample(*(out[:, q].reshape(times.shape) for q in range(6)))
 
     def velocity_ned(self, t):
         """Current velocity ``(v_north, v_east)`` [m/s] at time ``t`` [s] (float or array).
@@ -305,7 +282,7 @@ class CurrentRealisation:
         sample = self.at(t)
         return sample.v_north, sample.v_east
 
-    @property
+    @cached_property
     def record(self) -> CurrentRecord:
         """The kernels' typed record of this realisation (:class:`CurrentRecord`)."""
         return CurrentRecord(True, np.ascontiguousarray(self.speed),
@@ -357,25 +334,45 @@ def current_record(current) -> CurrentRecord:
     return current.record
 
 
+@inline
+def _grid_at(t, c):
+    """Speed, direction and their time derivatives of the realisation's grid at ``t``: linear
+    between nodes, held (derivatives 0) outside the grid."""
+    n = c.speed.shape[0]
+    s = t / c.dt
+    if s <= 0.0 or s >= n - 1:
+        k = 0 if s <= 0.0 else n - 1
+        return c.speed[k], c.direction[k], 0.0, 0.0
+    k = min(int(s), n - 2)
+    f = s - k
+    v0, v1 = c.speed[k], c.speed[k + 1]
+    b0, b1 = c.direction[k], c.direction[k + 1]
+    return v0 + f * (v1 - v0), b0 + f * (b1 - b0), (v1 - v0) / c.dt, (b1 - b0) / c.dt
+
+
+@jit
+def current_samples(times, c, out):
+    """:class:`CurrentSample` rows (v_north, v_east, a_north, a_east, speed, direction) of the
+    grid of record ``c`` at every time of ``times`` into ``out`` (n, 6); the exact derivative
+    of the velocity (at a node, that of the interval starting there)."""
+    for i in range(times.shape[0]):
+        sp, di, dsp, ddi = _grid_at(times[i], c)
+        co, si = math.cos(di), math.sin(di)
+        out[i, 0] = sp * co
+        out[i, 1] = sp * si
+        out[i, 2] = dsp * co - sp * ddi * si
+        out[i, 3] = dsp * si + sp * ddi * co
+        out[i, 4] = sp
+        out[i, 5] = di
+
+
 @jit
 def current_kernel(t, c, out):
     """The current's velocity (north, east) [m/s] at ``t`` into ``out`` (2,)."""
     vn = 0.0
     ve = 0.0
     if c.has:
-        n = c.speed.shape[0]
-        s = t / c.dt
-        if s <= 0.0 or s >= n - 1:
-            k = 0 if s <= 0.0 else n - 1
-            sp = c.speed[k]
-            di = c.direction[k]
-        else:
-            k = min(int(s), n - 2)
-            f = s - k
-            v0, v1 = c.speed[k], c.speed[k + 1]
-            b0, b1 = c.direction[k], c.direction[k + 1]
-            sp = v0 + f * (v1 - v0)
-            di = b0 + f * (b1 - b0)
+        sp, di = _grid_at(t, c)[:2]
         vn = sp * math.cos(di)
         ve = sp * math.sin(di)
     steps = c.steps
