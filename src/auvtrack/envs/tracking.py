@@ -58,10 +58,9 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from auvtrack.environment.current import current_kernel
-from auvtrack.simulation.faults import command_faults, measurement_faults
+from auvtrack.simulation.faults import command_faults
+from auvtrack.simulation.loop import run_draws, sense
 from auvtrack.simulation.plant import PlantStepper
-from auvtrack.simulation.sensors import measure_kernel
 
 __all__ = ["TrackingEnv"]
 
@@ -151,19 +150,10 @@ class TrackingEnv(gymnasium.Env):
         rng = np.random.default_rng(streams["sensors"].bit_generator.seed_seq)
         n, _, std, bias, x = check_run_inputs(self.duration, self.period, self.substeps,
                                               initial_state(sc), sensors_of(sc), rng)
-        self._noisy = bool(np.any(std > 0))
-        # the sensor noise rows in the order the loop draws them (one per sample)
-        self._noise = np.zeros((n + 1 if self._noisy else 1, 10))
-        if self._noisy:
-            for k in range(n + 1):
-                self._noise[k] = rng.standard_normal(10)
+        # the run's draws in the loop's order (sensor noise, the noise bursts of the faults)
+        self._noisy, self._noise, self._faults, self._fnoise = run_draws(n, self.period, std, rng,
+                                                                        hooks)
         self._std, self._bias = std, bias
-        if hooks is None:
-            self._faults, self._fnoise = np.zeros((0, 5)), np.zeros(1)
-        else:  # the noise bursts' draws in the loop's order (sample by sample, fault by fault)
-            self._faults = hooks.rows
-            self._fnoise = np.array([v for k in range(n + 1) for v in hooks.draws(k * self.period)]
-                                    + [0.0])
         self._fstate = np.zeros((5, max(10, self._faults.shape[0])))
         self._fptr = 0
         self._plant = PlantStepper(plant.record)
@@ -176,13 +166,10 @@ class TrackingEnv(gymnasium.Env):
 
     def _measure(self) -> np.ndarray:
         t = self._step * self.period
-        current_kernel(t, self._plant.record.current, self._cbuf)
         row = self._noise[self._step if self._noisy else 0]
-        measure_kernel(self._x, self._cbuf[0], self._cbuf[1], self._bias, self._std, self._noisy, row,
-                  self._y)
-        if self._faults.shape[0]:
-            self._fptr = measurement_faults(t, self._y, self._faults, self._fstate,
-                                            self._fnoise, self._fptr)
+        self._fptr = sense(t, self._x, self._plant.record.current, self._bias, self._std,
+                           self._noisy, row, self._faults, self._fstate, self._fnoise, self._fptr,
+                           self._cbuf, self._y)
         return self._y
 
     def _observation(self, y: np.ndarray) -> np.ndarray:

@@ -94,6 +94,34 @@ def check_timing(duration_s: float, controller_period_s: float, substeps: int) -
     return n
 
 
+def run_draws(n: int, period: float, std: np.ndarray, rng, hooks):
+    """The run's random draws, made before the loop in the loop's order: (noisy, the sensor
+    noise rows (one ``standard_normal(10)`` per sample), the fault rows, the noise bursts'
+    draws (sample by sample, fault by fault)). ``hooks`` a FaultHooks, other hooks or None."""
+    noisy = bool(rng is not None and np.any(std > 0))
+    noise = np.zeros((1, 10))
+    if noisy:
+        noise = np.empty((n + 1, 10))
+        for k in range(n + 1):  # one call per sample, in order
+            noise[k] = rng.standard_normal(10)
+    faults, fnoise = np.zeros((0, 5)), np.zeros(1)
+    if isinstance(hooks, FaultHooks):
+        faults = hooks.rows
+        fnoise = np.array([v for k in range(n + 1) for v in hooks.draws(k * period)] + [0.0])
+    return noisy, noise, faults, fnoise
+
+
+@jit
+def sense(t, x, current, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y):
+    """One sample's measurement into ``y``: the current record at ``t`` (``cur`` (2,)
+    scratch), the sensors, then the measurement faults; returns the faults' new draw pointer."""
+    current_kernel(t, current, cur)
+    measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise_row, y)
+    if faults.shape[0] > 0:
+        ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
+    return ptr
+
+
 @jit
 def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fnoise, c, cs, gs,
                 yf, w_s, w_p, div_mode, div_bound, div_ref, log):
@@ -127,10 +155,8 @@ def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fno
     ptr = 0
     for k in range(n + 1):
         t = k * period
-        current_kernel(t, p.current, cur)
-        measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[k if noisy else 0], y)
-        if has_faults:
-            ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
+        ptr = sense(t, x, p.current, bias, std, noisy, noise[k if noisy else 0], faults, fstate,
+                    fnoise, ptr, cur, y)
         controller_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work,
                           cmd, out)
         if has_faults:
@@ -211,16 +237,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
                                                 sensors, rng)
     py_hooks = hooks if hooks is not None and not isinstance(hooks, FaultHooks) else None
     period = float(controller_period_s)
-    noisy = bool(rng is not None and np.any(std > 0))
-    noise = np.zeros((1, 10))
-    if noisy:
-        noise = np.empty((n + 1, 10))
-        for k in range(n + 1):  # one call per sample, in order
-            noise[k] = rng.standard_normal(10)
-    faults, fnoise = np.zeros((0, 5)), np.zeros(1)
-    if hooks is not None and py_hooks is None:
-        faults = hooks.rows
-        fnoise = np.array([v for k in range(n + 1) for v in hooks.draws(k * period)] + [0.0])
+    noisy, noise, faults, fnoise = run_draws(n, period, std, rng, hooks)
     prec = plant.record
     n_out = len(controller.output_labels)
     log = np.full((n + 1, 20 + n_out), np.nan)
@@ -228,13 +245,9 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     # sample 0, measured for initial_state (the compiled loop redoes it identically; the Python
     # loop starts from it, hooks and fault state included)
     y0 = np.empty(10)
-    cur = np.empty(2)
-    current_kernel(0.0, prec.current, cur)
-    measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[0], y0)
     fstate = np.zeros((5, max(10, faults.shape[0])))
-    ptr = 0
-    if faults.shape[0]:
-        ptr = measurement_faults(0.0, y0, faults, fstate, fnoise, 0)
+    ptr = sense(0.0, x, prec.current, bias, std, noisy, noise[0], faults, fstate, fnoise, 0,
+                np.empty(2), y0)
     if py_hooks is not None:
         y0 = np.array(py_hooks.measurement(0.0, y0.copy()), dtype=np.float64)
     cstate = controller.initial_state(0.0, y0)
@@ -297,10 +310,8 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
         if k == 0:
             y[:] = y0
         else:
-            current_kernel(t, prec.current, cur)
-            measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise[k if noisy else 0], y)
-            if faults.shape[0]:
-                ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
+            ptr = sense(t, x, prec.current, bias, std, noisy, noise[k if noisy else 0], faults,
+                        fstate, fnoise, ptr, cur, y)
             if hooks is not None:
                 y[:] = hooks.measurement(t, y.copy())
         cmd, cstate, out = controller.update(t, y.copy(), cstate)
