@@ -103,15 +103,19 @@ def _children(pid: int) -> list[int]:
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
 def test_ctrl_c_stops_campaign_and_workers_within_5_s_and_resumes(tiny_campaign, tmp_path):
-    # enough runs that the campaign is still running when the interrupt lands (a campaign run
-    # costs about 0.1 s now: with 8 runs the campaign could finish first)
+    # enough work that the campaign is still running when the interrupt lands (a run of the
+    # tiny campaign costs about 20 ms; with 8 of them the campaign finished before the
+    # interrupt in two fresh-venv runs of the suite)
     runs = 40
     cfg = tiny_campaign(runs=runs)
     out = tmp_path / "c"
     cmd = [sys.executable, "-m", "auvtrack", "campaign", str(cfg), "--out", str(out),
            "--workers", "2", "--quiet", "--no-figures"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            start_new_session=True)  # its own process group, as a terminal's
+                            start_new_session=True,  # its own process group, as a terminal's
+                            # Ctrl-C's default action, as in a terminal, whatever this process
+                            # inherited (Python keeps an inherited SIG_IGN)
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     results = out / "results.csv"
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline:  # interrupt once a run is on disk and workers are busy
@@ -126,7 +130,9 @@ def test_ctrl_c_stops_campaign_and_workers_within_5_s_and_resumes(tiny_campaign,
     took = time.monotonic() - t0
     err = proc.stderr.read().decode()
     assert took < 5.0, f"stopping took {took:.1f} s"
-    assert proc.returncode == 130 and "Traceback" not in err and "error: interrupted" in err
+    assert proc.returncode == 130 and "Traceback" not in err and "error: interrupted" in err, (
+        f"rc {proc.returncode}, {len(results.read_text().splitlines()) - 1} result rows, "
+        f"stderr: {err[-400:]!r}")
     time.sleep(0.2)
     alive = [w for w in workers if Path(f"/proc/{w}").exists()
              and "Z" not in Path(f"/proc/{w}/stat").read_text().split()[2]]
