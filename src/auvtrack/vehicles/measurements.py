@@ -13,6 +13,9 @@ Examples
 (('x_n', 'y_e', 'psi'), ('m', 'm', 'rad'))
 """
 
-MEASUREMENT_LABELS = ("x_n", "y_e", "psi", "u", "v", "r", "vel_north", "vel_east",
-                      "shaft_speed", "rudder_angle")
-MEASUREMENT_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s", "m/s", "m/s", "rad/s", "rad")
+from auvtrack._layout import layout, units
+
+# the measurement vector (a named layout: ``MEAS.psi`` is psi's index)
+MEAS = layout("Measurement", "x_n y_e psi u v r vel_north vel_east shaft_speed rudder_angle",
+              units="m m rad m/s m/s rad/s m/s m/s rad/s rad")
+MEASUREMENT_LABELS, MEASUREMENT_UNITS = MEAS._fields, units(MEAS)

@@ -33,6 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from auvtrack._jit import jit
+from auvtrack._layout import layout, units
 from auvtrack.vehicles.hull import MyringHull, TableHull
 from auvtrack.vehicles.vehicle_file import (
     _FIELD_TO_KEY,
@@ -45,12 +46,14 @@ from auvtrack.vehicles.vehicle_file import (
 
 G = 9.81  # [m/s^2]
 
-STATE_LABELS = ("x_n", "y_e", "psi", "u", "v", "r", "shaft_speed", "rudder_angle")
-STATE_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s", "rad/s", "rad")
-INPUT_LABELS = ("shaft_speed_cmd", "rudder_angle_cmd")
-INPUT_UNITS = ("rad/s", "rad")
+# the plant state and the actuator commands (named layouts: ``STATE.psi`` is psi's index)
+STATE = layout("PlantState", "x_n y_e psi u v r shaft_speed rudder_angle",
+               units="m m rad m/s m/s rad/s rad/s rad")
+STATE_LABELS, STATE_UNITS = STATE._fields, units(STATE)
+INPUT = layout("PlantInput", "shaft_speed_cmd rudder_angle_cmd", units="rad/s rad")
+INPUT_LABELS, INPUT_UNITS = INPUT._fields, units(INPUT)
 
-# Index constants, so that code reads as the equations do.
+# Index constants, so that code reads as the equations do (the STATE layout's slots).
 X_N, Y_E, PSI, U, V, R, SHAFT, RUDDER = range(8)
 
 _D = shipped_defaults("remus100")  # the shipped vehicle file, read once
