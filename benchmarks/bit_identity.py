@@ -56,13 +56,19 @@ def cases(only: set[str] | None):
 
 def run(only: set[str] | None) -> dict:
     from auvtrack.analysis.runs import run_scenario
-    from auvtrack.scenarios.config import load_scenario
+    from auvtrack.scenarios.config import CONTROLLER_NAMES, ScenarioError, load_scenario
 
     out = {}
     for key, name, sets in cases(only):
         t0 = time.perf_counter()
-        sc = load_scenario(name, list(sets))
-        oc = run_scenario(sc)
+        try:
+            sc = load_scenario(name, list(sets))
+        except ScenarioError as exc:  # e.g. a timed csv path in los: refused, and stays so
+            out[key] = {"refused": {"labels": [], "time": "", "data": "", "status": str(exc),
+                                    "metrics": {}}}
+            print(f"{key}: refused ({exc})", flush=True)
+            continue
+        oc = run_scenario(sc, controllers=tuple(CONTROLLER_NAMES))
         entry = {}
         for ctrl, res in oc.results.items():
             entry[ctrl] = {
@@ -83,6 +89,11 @@ def check(old: dict, new: dict) -> int:
         if key not in new:
             continue
         for ctrl, o in runs.items():
+            if ctrl == "refused":  # the message names the file: only its being refused counts
+                if "refused" not in new[key]:
+                    print(f"FAIL {key}: was refused, now runs")
+                    bad += 1
+                continue
             n = new[key].get(ctrl)
             if n is None:
                 print(f"FAIL {key}/{ctrl}: missing")
