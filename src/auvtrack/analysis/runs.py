@@ -28,6 +28,11 @@ def run_metrics(res, traj, sc) -> dict[str, Any]:
 
         m.update(fault_metrics(res, traj, _S.faults_of(sc)))
     m.update(learning_metrics(res, traj, sc))
+    if "mpc_solve_ms" in res:  # the nmpc controller's solver statistics
+        from auvtrack.control.mpc import solve_statistics
+
+        m.update(solve_statistics(res["mpc_solve_ms"], res["mpc_status"],
+                                  sc.simulation.controller_period_s))
     return m
 
 

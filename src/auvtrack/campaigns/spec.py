@@ -39,6 +39,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from auvtrack.scenarios.config import (
     CONTROLLER_NAMES,
+    OPTIONAL_CONTROLLERS,
     Scenario,
     ScenarioError,
     check_controller_name,
@@ -194,10 +195,12 @@ class CampaignSpec(BaseModel):
         for name in v:
             if ":" in name:  # a user controller (issue 13)
                 check_controller_name(name)
+            elif name in OPTIONAL_CONTROLLERS:
+                check_controller_name(name)  # its extra installed
             elif name not in CONTROLLER_NAMES:
                 raise ValueError(f"{name!r} is not a controller; expected a subset of "
-                                 f"{', '.join(CONTROLLER_NAMES)} or 'package.module:ClassName' "
-                                 "/ 'path/to/file.py:ClassName'")
+                                 f"{', '.join(CONTROLLER_NAMES + OPTIONAL_CONTROLLERS)} or "
+                                 "'package.module:ClassName' / 'path/to/file.py:ClassName'")
         if len(set(v)) != len(v):
             raise ValueError(f"controllers must not repeat, got {v!r}")
         return v

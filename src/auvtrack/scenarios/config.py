@@ -366,6 +366,10 @@ class PIDConfig(_Section):
 
 CONTROLLER_NAMES = ("di-pd", "di-pd-i", "di-pd-lssvm-frozen", "adaptive-lssvm",
                     "lssvm-learned-frozen", "pid", "ideal-compensator")
+#: built-in controllers that need an optional extra (``nmpc``: CasADi, ``auvtrack[mpc]``):
+#: valid names everywhere, flown only where named (not in the default comparison, whose rows
+#: should not depend on what is installed)
+OPTIONAL_CONTROLLERS = ("nmpc",)
 #: controllers that need the offline-trained elements
 LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen")
 #: rows of a comparison that are bounds, not controllers one could build
@@ -395,10 +399,66 @@ def check_controller_name(name: str) -> str:
     if is_user_spec(name):
         check_user_spec(name)
         return name
+    if name in OPTIONAL_CONTROLLERS:
+        from auvtrack.control.mpc import require_casadi
+
+        require_casadi()  # one error naming the extra, before anything is flown
+        return name
     if name not in CONTROLLER_NAMES:
-        raise ValueError(f"controller {name!r} is not one of {', '.join(CONTROLLER_NAMES)} nor "
+        raise ValueError(f"controller {name!r} is not one of "
+                         f"{', '.join(CONTROLLER_NAMES + OPTIONAL_CONTROLLERS)} nor "
                          "'package.module:ClassName' / 'path/to/file.py:ClassName'")
     return name
+
+
+def _mpc_default(name: str):
+    from auvtrack.control.mpc import MPCParams
+
+    return _default_of(MPCParams, name)
+
+
+class MPCConfig(_Section):
+    """The ``nmpc`` controller (:class:`auvtrack.control.mpc.MPCParams` says what each key
+    does; the defaults are its)."""
+
+    horizon_s: float = Field(_mpc_default("horizon_s"), gt=0, le=60, allow_inf_nan=False)
+    step_s: float = Field(_mpc_default("step_s"), gt=0, le=10, allow_inf_nan=False)
+    along_weight: float = Field(_mpc_default("along_weight"), ge=0, le=1e6, allow_inf_nan=False)
+    cross_weight: float = Field(_mpc_default("cross_weight"), ge=0, le=1e6, allow_inf_nan=False)
+    velocity_weight: float = Field(_mpc_default("velocity_weight"), ge=0, le=1e6,
+                                   allow_inf_nan=False)
+    heading_weight: float = Field(_mpc_default("heading_weight"), ge=0, le=1e6,
+                                  allow_inf_nan=False)
+    low_speed_heading: bool = _mpc_default("low_speed_heading")
+    shaft_accel_weight: float = Field(_mpc_default("shaft_accel_weight"), ge=0, le=1e6,
+                                      allow_inf_nan=False)
+    rudder_rate_weight: float = Field(_mpc_default("rudder_rate_weight"), ge=0, le=1e6,
+                                      allow_inf_nan=False)
+    terminal_weight: float = Field(_mpc_default("terminal_weight"), ge=0, le=1e6,
+                                   allow_inf_nan=False)
+    sway_yaw_coupling: bool = _mpc_default("sway_yaw_coupling")
+    disturbance_estimate: bool = _mpc_default("disturbance_estimate")
+    disturbance_filter_s: float = Field(_mpc_default("disturbance_filter_s"), ge=0, le=1e4,
+                                        allow_inf_nan=False)
+    current_filter_s: float = Field(_mpc_default("current_filter_s"), ge=0, le=1e4,
+                                    allow_inf_nan=False)
+    computation_delay: bool = _mpc_default("computation_delay")
+    solver: Literal["sqp", "ipopt"] = _mpc_default("solver")
+    real_time_iteration: bool = _mpc_default("real_time_iteration")
+    max_iter: int = Field(_mpc_default("max_iter"), ge=1, le=10000)
+    tolerance: float = Field(_mpc_default("tolerance"), gt=0, le=1, allow_inf_nan=False)
+    discard_late: bool = _mpc_default("discard_late")
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        self.params()  # the cross-checks (step within the horizon, ...) are MPCParams'
+        return self
+
+    def params(self):
+        """The :class:`auvtrack.control.mpc.MPCParams` of this section."""
+        from auvtrack.control.mpc import MPCParams
+
+        return MPCParams(**self.model_dump())
 
 
 class ControllerConfig(_Section):
@@ -416,6 +476,7 @@ class ControllerConfig(_Section):
     adaptation: AdaptationConfig = AdaptationConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
+    mpc: MPCConfig = MPCConfig()
     # handed to a user controller as ControllerParts.options (issue 13); unused by the built-ins
     options: dict[str, bool | int | float | str | list[float]] = Field(default_factory=dict)
 

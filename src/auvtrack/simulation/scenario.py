@@ -31,6 +31,7 @@ from auvtrack.scenarios.config import (
     BOUNDS,
     CONTROLLER_NAMES,
     LSSVM_CONTROLLERS,
+    OPTIONAL_CONTROLLERS,
     Scenario,
     check_controller_name,
 )
@@ -271,8 +272,17 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
     (auvtrack.simulation.user_controller)."""
     if ":" in name:  # issue 13
         return build_user_controller(controller_parts(sc, name), name)
-    if name not in CONTROLLER_NAMES:
-        raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
+    if name not in CONTROLLER_NAMES + OPTIONAL_CONTROLLERS:
+        raise ValueError(f"controller must be one of {CONTROLLER_NAMES + OPTIONAL_CONTROLLERS},"
+                         f" got {name!r}")
+    if name == "nmpc":  # CasADi; flown by the Python loop on the compiled plant
+        from auvtrack.control.mpc import build_nmpc
+
+        e = sc.controller.model_errors
+        return build_nmpc(trajectory_of(sc), vehicle_of(sc),
+                          ModelErrors(e.damping, e.added_mass, e.rudder, e.sway_yaw_coupling),
+                          sc.controller.mpc.params(), sc.simulation.controller_period_s,
+                          _base_parts(sc)[1], name)
     if name == "ideal-compensator":
         return ideal_compensator(sc)
     nominal, guidance, gs, gp = _base_parts(sc)

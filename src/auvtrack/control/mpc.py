@@ -1,0 +1,770 @@
+"""Nonlinear model predictive control (NMPC) of the horizontal plane: CasADi, multiple
+shooting, IPOPT warm-started (or one SQP iteration per sample).
+
+Prediction model
+    The scenario's *nominal* vehicle (:func:`nominal_vehicle`: the true coefficients with
+    ``controller.model_errors``), in the plant's own equations: surge, sway and yaw on the
+    velocity through the water, the current in the kinematics, the first-order shaft lag and
+    the rate-limited first-order rudder servo toward commands clipped to their limits
+    (:func:`vehicle_rhs` transcribes :func:`auvtrack.vehicles.remus100.dynamics_kernel` once,
+    as a CasADi expression of the vehicle record, because the optimiser needs its
+    derivatives; tests/control/test_mpc.py checks it against the compiled kernel at random
+    states). Two estimates from the measurements close the loop:
+
+    * the current, V_c = (ground velocity) - R(psi) (u, v), low-pass filtered
+      (``current_filter_s``), in the predicted kinematics;
+    * offset-free: the acceleration error of the model on u', v', r', measured one period
+      late as (nu_k - nu_pred_k) / T, where nu_pred_k is the model's prediction from the
+      previous sample's measurement under the command applied since (``disturbance_filter_s``:
+      0 uses it raw), held constant over the horizon.
+
+Optimal control problem (every ``step_s``, N = horizon_s / step_s intervals, RK4 inside each)
+    min  sum_j h [ w_along e_along,j^2 + w_cross e_cross,j^2 + w_vel |v_g,j - v_d,j|^2
+                   + w_psi f_j (1 - cos(psi_j - psi_d,j)) ]  (node N times ``terminal_weight``)
+         + sum_j [ w_n (dn_j / 100 rad/s)^2 + w_delta d(delta)_j^2 ] / h
+    s.t. x_0 = x(t), x_{j+1} = F(x_j, u_j), |n_cmd| <= n_max, |delta_cmd| <= delta_max,
+
+    with e_along, e_cross the position error along and across the planned heading at the
+    node's time, v_g the predicted ground velocity, v_d the planned one, dn, d(delta) the
+    command changes (the first against the command applied), and f_j the guidance's fade
+    (0 below ``controller.guidance.fade_start_m_s`` of planned speed, 1 above
+    ``fade_speed_m_s``). With ``low_speed_heading = true`` the fade is reversed: the heading
+    cost holds the nose on the path while the rudder has no authority.
+
+Timing (the loop's zero-order hold)
+    Each sample solves from the measured state and applies the first command. With
+    ``computation_delay`` the command computed at t_k is applied at t_{k+1}: the problem
+    starts from the model's prediction of x(t_{k+1}) under the command already on its way.
+    The previous solution, shifted by one period, warm-starts the next. A solve that fails
+    keeps the last plan, shifted, and is counted; one longer than the period is counted as an
+    overrun (with ``discard_late`` its result is dropped as well, which makes the run depend on
+    the machine's speed: off by default so that a run is reproducible bit for bit, apart from
+    the logged solve times).
+
+CasADi is an optional dependency (``pip install "auvtrack[mpc]"``), imported when a controller
+is built; the solver is built once per problem structure and process (the vehicle's
+coefficients, the weights and the references are parameters of one NLP).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, fields, replace
+from functools import lru_cache
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from auvtrack.control.nominal import ModelErrors
+from auvtrack.guidance.outer_loop import GuidanceParams
+from auvtrack.guidance.trajectory import Trajectory
+from auvtrack.vehicles.remus100 import Remus100Params, VehicleRecord
+
+#: the vehicle record's fields, in the order of the NLP's coefficient parameters
+VEHICLE_FIELDS = VehicleRecord._fields
+SHAFT_SCALE = 100.0  # [rad/s]: the shaft speed's unit inside the NLP (the rest are O(1) in SI)
+X_SCALE = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 1.0, SHAFT_SCALE, 1.0])
+U_SCALE = np.array([SHAFT_SCALE, 1.0])
+MAX_RK4_STEP_S = 0.1  # longest RK4 step inside a shooting interval [s]
+#: the weights' order in the NLP's parameters
+WEIGHTS = ("along_weight", "cross_weight", "velocity_weight", "heading_weight",
+           "shaft_accel_weight", "rudder_rate_weight", "terminal_weight")
+SOLVERS = ("sqp", "ipopt")
+N_REF = 7  # per node: north, east, cos psi_d, sin psi_d, v_north_d, v_east_d, fade
+
+MPC_OUTPUT_LABELS = ("mpc_solve_ms", "mpc_solve_cpu_ms", "mpc_status", "mpc_iterations", "mpc_cost",
+                     "dist_u", "dist_v", "dist_r", "current_north_est", "current_east_est",
+                     "north_ref", "east_ref")
+MPC_OUTPUT_UNITS = ("ms", "ms", "-", "-", "-", "m/s^2", "m/s^2", "rad/s^2", "m/s", "m/s", "m", "m")
+#: ``mpc_status`` codes: converged, the iterate used without convergence (the iteration limit
+#: with the dynamics satisfied, or a real-time iteration), failed (the previous plan flown)
+CONVERGED, UNCONVERGED, FAILED = 0, 1, 2
+
+
+def _check(name: str, value, *, positive=False, nonneg=False, integer=False) -> None:
+    bad = isinstance(value, bool) or not isinstance(value, (int, float)) \
+        or not math.isfinite(value)
+    if integer:
+        bad = bad or not isinstance(value, int)
+    if bad or (positive and value <= 0) or (nonneg and value < 0):
+        what = "an integer" if integer else "a finite number"
+        cond = " > 0" if positive else " >= 0" if nonneg else ""
+        raise ValueError(f"controller.mpc.{name} must be {what}{cond}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class MPCParams:
+    """Settings of the NMPC (the ``[controller.mpc]`` scenario section; defaults here).
+
+    Attributes
+    ----------
+    horizon_s, step_s : float
+        Prediction horizon and shooting interval [s] (N = round(horizon_s / step_s) intervals,
+        RK4 steps of at most 0.1 s inside each).
+    along_weight, cross_weight : float
+        Position error along / across the planned heading [1/(m^2 s)].
+    velocity_weight : float
+        Ground-velocity error against the plan [1/((m/s)^2 s)].
+    heading_weight : float
+        (1 - cos(psi - psi_d)) against the path heading [1/s], times the guidance's fade of
+        the planned speed.
+    low_speed_heading : bool
+        Reverse the fade: the heading cost acts while the planned speed is low, off at cruise.
+    shaft_accel_weight : float
+        Shaft acceleration, (n_cmd - n) / T_shaft per 100 rad/s, squared [s].
+    rudder_rate_weight : float
+        Rudder rate [rad/s] squared [s].
+    terminal_weight : float
+        The last node's stage cost multiplier.
+    sway_yaw_coupling : bool
+        The prediction model's yaw equation sees the sway velocity (N_uv, N_v|v|, N_vdot, with
+        the declared errors) even where ``controller.model_errors.sway_yaw_coupling`` is false:
+        that flag describes the DI controller's one-degree-of-freedom heading model, and a
+        three-degree-of-freedom model without the Munk moment mispredicts every turn
+        (:func:`nominal_vehicle`). False: neglected, as the DI's model neglects it.
+    disturbance_estimate : bool
+        Offset-free: the model's acceleration error on u', v', r', one period late.
+    disturbance_filter_s, current_filter_s : float
+        Time constants of the disturbance and current estimates [s] (0: unfiltered).
+    computation_delay : bool
+        Apply each command one period after the measurement it was computed from.
+    solver : str
+        ``"sqp"``: Gauss-Newton SQP (CasADi's ``sqpmethod``, the HPIPM QP solver on the
+        problem's stage structure); ``"ipopt"``: IPOPT with the exact Hessian.
+    real_time_iteration : bool
+        One SQP iteration per sample (the real-time iteration; ``solver = "sqp"`` only).
+    max_iter : int
+        The solver's iteration limit per sample.
+    tolerance : float
+        The solver's convergence tolerance.
+    discard_late : bool
+        Drop a solve that took longer than the controller period (keep the previous plan).
+
+    Examples
+    --------
+    >>> MPCParams().horizon_s, MPCParams(horizon_s=6.0, step_s=0.2).intervals
+    (3.0, 30)
+    >>> MPCParams(step_s=0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: controller.mpc.step_s must be a finite number > 0, got 0.0
+    """
+
+    horizon_s: float = 3.0
+    step_s: float = 0.1
+    along_weight: float = 10.0
+    cross_weight: float = 10.0
+    velocity_weight: float = 1.0
+    heading_weight: float = 0.0
+    low_speed_heading: bool = False
+    shaft_accel_weight: float = 0.01
+    rudder_rate_weight: float = 0.01
+    terminal_weight: float = 5.0
+    sway_yaw_coupling: bool = True
+    disturbance_estimate: bool = True
+    disturbance_filter_s: float = 0.0
+    current_filter_s: float = 3.0
+    computation_delay: bool = False
+    solver: str = "sqp"
+    real_time_iteration: bool = False
+    max_iter: int = 10
+    tolerance: float = 1e-4
+    discard_late: bool = False
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "solver":
+                if v not in SOLVERS:
+                    raise ValueError(f"controller.mpc.solver must be one of "
+                                     f"{', '.join(SOLVERS)}, got {v!r}")
+            elif f.type in ("bool", bool):
+                if not isinstance(v, bool):
+                    raise ValueError(f"controller.mpc.{f.name} must be true or false, got {v!r}")
+            elif f.name == "max_iter":
+                _check(f.name, v, positive=True, integer=True)
+            elif f.name in ("horizon_s", "step_s", "tolerance"):
+                _check(f.name, v, positive=True)
+            else:
+                _check(f.name, v, nonneg=True)
+        if self.step_s > self.horizon_s:
+            raise ValueError(f"controller.mpc.step_s={self.step_s} must not exceed "
+                             f"controller.mpc.horizon_s={self.horizon_s}")
+        if not 1 <= self.intervals <= 500:
+            raise ValueError(f"controller.mpc.horizon_s / step_s = {self.intervals} intervals; "
+                             "expected 1 to 500")
+        if self.real_time_iteration and self.solver != "sqp":
+            raise ValueError("controller.mpc.real_time_iteration needs solver = \"sqp\", got "
+                             f"solver = {self.solver!r}")
+
+    @property
+    def intervals(self) -> int:
+        """N, the number of shooting intervals."""
+        return max(1, round(self.horizon_s / self.step_s))
+
+    @property
+    def iterations(self) -> int:
+        """The iteration limit the solver gets (1 for the real-time iteration)."""
+        return 1 if self.real_time_iteration else self.max_iter
+
+    def weights(self) -> np.ndarray:
+        """The square roots of the weights, in the NLP's order (``WEIGHTS``: the NLP is a sum
+        of squared residuals)."""
+        return np.sqrt(np.array([float(getattr(self, k)) for k in WEIGHTS]))
+
+
+def nominal_vehicle(p: Remus100Params, errors: ModelErrors | None = None,
+                    coupling: bool | None = None) -> Remus100Params:
+    """The vehicle the controller believes in: ``p`` with the declared model errors.
+
+    As the DI controller's :class:`~auvtrack.control.nominal.NominalModel`, extended to sway:
+    every added mass times (1 + ``added_mass``), every damping and lift coefficient
+    (X_u|u|, X_vr, X_rr, Y_v|v|, Y_r|r|, Y_uv, Y_ur, N_v|v|, N_r|r|, N_uv, N_ur) times
+    (1 + ``damping``), the fin lift times (1 + ``rudder``). Without sway-yaw coupling
+    (``coupling``, by default ``errors.sway_yaw_coupling``) the yaw equation does not see
+    the sway velocity (N_uv = N_v|v| = N_vdot = 0), as the DI's one-degree-of-freedom heading
+    model does not. The actuators and the propeller are the vehicle's own.
+
+    Examples
+    --------
+    >>> p = Remus100Params()
+    >>> q = nominal_vehicle(p, ModelErrors(damping=-0.3, added_mass=-0.3, rudder=0.3))
+    >>> round(q.x_uu / p.x_uu, 12), round(q.fin_lift_scale, 12), q.n_uv
+    (0.7, 1.3, 0.0)
+    >>> round(q.max_shaft_speed / p.max_shaft_speed, 12)  # the propeller is the vehicle's
+    1.0
+    """
+    e = errors or ModelErrors()
+    kd, ka, kr = 1.0 + e.damping, 1.0 + e.added_mass, 1.0 + e.rudder
+    c = 1.0 if (e.sway_yaw_coupling if coupling is None else coupling) else 0.0
+    return replace(
+        p, x_udot=ka * p.x_udot, y_vdot=ka * p.y_vdot, y_rdot=ka * p.y_rdot,
+        n_vdot=c * ka * p.n_vdot, n_rdot=ka * p.n_rdot,
+        x_uu=kd * p.x_uu, x_vr=kd * p.x_vr, x_rr=kd * p.x_rr, y_vv=kd * p.y_vv,
+        y_rr=kd * p.y_rr, y_uv=kd * p.y_uv, y_ur=kd * p.y_ur, n_vv=c * kd * p.n_vv,
+        n_rr=kd * p.n_rr, n_uv=c * kd * p.n_uv, n_ur=kd * p.n_ur,
+        fin_lift_scale=kr * p.fin_lift_scale,
+        # the top speed sets the maximum shaft speed through X_u|u|: keep the propeller's
+        top_speed_m_s=p.top_speed_m_s / math.sqrt(kd), name=f"{p.name}+nominal")
+
+
+def vehicle_vector(rec: VehicleRecord) -> np.ndarray:
+    """The record's values in ``VEHICLE_FIELDS`` order (the NLP's coefficient parameters)."""
+    return np.array([float(getattr(rec, f)) for f in VEHICLE_FIELDS])
+
+
+def require_casadi():
+    """The ``casadi`` module, or :class:`auvtrack._optional.MissingExtraError` naming the
+    ``mpc`` extra (the command line prints it as one ``error:`` line)."""
+    from auvtrack._optional import require
+
+    return require("casadi", "mpc", "the nmpc controller")
+
+
+_casadi = require_casadi
+
+
+def vehicle_rhs(ca, x, cmd, vp, current, accel, rudder: str = "servo"):
+    """x' (8,) of the plant as a CasADi expression: the equations of
+    :func:`auvtrack.vehicles.remus100.dynamics_kernel` on the coefficient vector ``vp``
+    (``VEHICLE_FIELDS`` order), the current (north, east) [m/s] and an acceleration
+    ``accel`` (u', v', r') added to the rigid body's (the disturbance estimate).
+
+    ``rudder = "servo"`` is the plant exactly: ``cmd`` the shaft-speed and rudder-angle
+    commands, clipped to their limits, the rate-limited first-order servo. The optimiser
+    cannot converge on the clips' kinks, so the NLP uses ``rudder = "rate"``: ``cmd[1]`` is the
+    rudder rate [rad/s] itself and the commands are not clipped (the NLP's bounds hold the
+    shaft command, the rudder rate and the rudder angle within their limits, where the clips
+    do nothing); :func:`servo_command` turns the planned rudder motion into the servo's
+    command.
+    """
+    c = {name: vp[i] for i, name in enumerate(VEHICLE_FIELDS)}
+    psi, u, v, r, n, delta = x[2], x[3], x[4], x[5], x[6], x[7]
+    fabs = ca.fabs
+    sc = c["fin_scale"]
+    fx = (c["m"] * v * r + c["x_uu"] * u * fabs(u) + c["x_vr"] * v * r + c["x_rr"] * r * r
+          + c["kt"] * n * fabs(n))
+    fy = (-c["m"] * u * r + c["y_vv"] * v * fabs(v) + c["y_rr"] * r * fabs(r) + c["y_uv"] * u * v
+          + c["y_ur"] * u * r + sc * c["y_uudr"] * u * u * delta)
+    fn = (c["n_vv"] * v * fabs(v) + c["n_rr"] * r * fabs(r) + c["n_uv"] * u * v
+          + c["n_ur"] * u * r + sc * c["n_uudr"] * u * u * delta)
+    cpsi, spsi = ca.cos(psi), ca.sin(psi)
+    if rudder == "servo":
+        rate = c["rudder_rate"]
+        n_cmd = ca.fmin(ca.fmax(cmd[0], -c["n_max"]), c["n_max"])
+        d_cmd = ca.fmin(ca.fmax(cmd[1], -c["rudder_limit"]), c["rudder_limit"])
+        d_rate = ca.fmin(ca.fmax((d_cmd - delta) / c["t_rudder"], -rate), rate)
+    elif rudder == "rate":
+        n_cmd, d_rate = cmd[0], cmd[1]
+    else:
+        raise ValueError(f"rudder must be 'servo' or 'rate', got {rudder!r}")
+    return ca.vertcat(
+        cpsi * u - spsi * v + current[0],
+        spsi * u + cpsi * v + current[1],
+        r,
+        fx / c["m11"] + accel[0],
+        (c["m33"] * fy - c["m23"] * fn) / c["det"] + accel[1],
+        (c["m22"] * fn - c["m32"] * fy) / c["det"] + accel[2],
+        (n_cmd - n) / c["t_shaft"],
+        d_rate)
+
+
+def rhs_function(rudder: str = "servo"):
+    """The CasADi function ``f(x[8], cmd[2], vp[27], current[2], accel[3]) -> x'[8]`` of
+    :func:`vehicle_rhs` (one per process and ``rudder``)."""
+    return _rhs_function(len(VEHICLE_FIELDS), rudder)
+
+
+@lru_cache(maxsize=4)
+def _rhs_function(n_coef: int, rudder: str):
+    ca = _casadi()
+    x, cmd, vp = ca.SX.sym("x", 8), ca.SX.sym("cmd", 2), ca.SX.sym("vp", n_coef)
+    cur, acc = ca.SX.sym("current", 2), ca.SX.sym("accel", 3)
+    return ca.Function("vehicle_rhs", [x, cmd, vp, cur, acc],
+                       [vehicle_rhs(ca, x, cmd, vp, cur, acc, rudder)])
+
+
+def servo_command(delta0: float, target: float, period: float, rec: VehicleRecord) -> float:
+    """The rudder-angle command that takes the plant's servo (rate-limited first order,
+    ``dynamics_kernel``) from ``delta0`` to ``target`` [rad] in ``period`` [s], clipped to
+    the rudder limit; the command held, the servo reaches sign(d) min(|d|, R T) at most
+    (R the rate limit, T the period).
+
+    Unclipped, delta(T) = d + (delta0 - d) e^(-T/T_r); where that needs a rate above R, the
+    servo runs at R until d - delta = R T_r, then relaxes: delta(T) = d - R T_r
+    e^(-(T + T_r - (d - delta0)/R)/T_r), solved for d by bisection (monotone in d).
+
+    Examples
+    --------
+    >>> rec = Remus100Params.paper_fins().record
+    >>> d = servo_command(0.0, 0.01, 0.05, rec)  # a small step: the lag inverted exactly
+    >>> round(d + (0.0 - d) * math.exp(-0.05 / rec.t_rudder), 12)
+    0.01
+    """
+    tr, rate = rec.t_rudder, rec.rudder_rate
+    step = target - delta0
+    a, s = abs(step), (1.0 if step >= 0 else -1.0)
+    a = min(a, rate * period)
+    k = 1.0 - math.exp(-period / tr)
+    d = a / k
+    if d > rate * tr:  # the rate limit binds at first
+        lo, hi = rate * tr, rate * (period + tr)
+        for _ in range(50):
+            d = 0.5 * (lo + hi)
+            reached = d - rate * tr * math.exp(-(period + tr - d / rate) / tr)
+            lo, hi = (d, hi) if reached < a else (lo, d)
+        d = hi
+    return min(max(delta0 + s * d, -rec.rudder_limit), rec.rudder_limit)
+
+
+def _rk4(f, x, u, h: float, steps: int):
+    for _ in range(steps):
+        k1 = f(x, u)
+        k2 = f(x + 0.5 * h * k1, u)
+        k3 = f(x + 0.5 * h * k2, u)
+        k4 = f(x + h * k3, u)
+        x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+class _Problem(NamedTuple):
+    """A built NLP and its layout (one per structure and process, :func:`_problem`)."""
+
+    solver: Any
+    step: Any  # x(t + period) = step(x, cmd, vp, current, accel)
+    n: int  # intervals
+    h: float  # interval [s]
+    nx_var: int  # number of decision variables
+    n_par: int
+    rti: bool
+
+
+def _stage_residuals(ca, xk, ref, cur, w, scale):
+    """The stage cost's residuals at one node (their squares sum to the stage cost; ``w``
+    the square roots of the weights, ``ref[6]`` that of the fade)."""
+    dn, de = xk[0] - ref[0], xk[1] - ref[1]
+    cd, sd = ref[2], ref[3]
+    cpsi, spsi = ca.cos(xk[2]), ca.sin(xk[2])
+    vgn = cpsi * xk[3] - spsi * xk[4] + cur[0] - ref[4]
+    vge = spsi * xk[3] + cpsi * xk[4] + cur[1] - ref[5]
+    # |(cos psi, sin psi) - (cos psi_d, sin psi_d)|^2 = 2 (1 - cos(psi - psi_d))
+    wh = scale * w[3] * ref[6] / math.sqrt(2.0)
+    return ca.vertcat(scale * w[0] * (dn * cd + de * sd), scale * w[1] * (-dn * sd + de * cd),
+                      scale * w[2] * vgn, scale * w[2] * vge, wh * (cpsi - cd), wh * (spsi - sd))
+
+
+def _nlp(n: int, h: float):
+    """The NLP {x, p, f, g} of N = ``n`` intervals of ``h`` [s] (the module docstring's), and
+    its residual vector r (f = r^T r) for the Gauss-Newton Hessian.
+
+    Decision variables, stage by stage (the structure HPIPM's Riccati recursion takes):
+    z = (x_0, u_0, x_1, u_1, ..., x_N), x the plant state (shaft speed in units of
+    ``SHAFT_SCALE``), u the shaft-speed command (same unit) and the rudder rate [rad/s]
+    (``vehicle_rhs(..., rudder="rate")``). Constraints: the intervals' RK4 gaps
+    F(x_k, u_k) - x_{k+1} = 0; x_0 is fixed by its bounds. Every residual depends on one
+    stage's variables only, so the Gauss-Newton Hessian is block diagonal.
+    """
+    ca = _casadi()
+    n_coef = len(VEHICLE_FIELDS)
+    f = _rhs_function(n_coef, "rate")
+    xs, us = ca.DM(X_SCALE), ca.DM(U_SCALE)  # physical = scaled * scale
+    X = [ca.SX.sym(f"x{k}", 8) for k in range(n + 1)]
+    U = [ca.SX.sym(f"u{k}", 2) for k in range(n)]
+    vp = ca.SX.sym("vp", n_coef)
+    cur = ca.SX.sym("current", 2)
+    acc = ca.SX.sym("accel", 3)
+    w = ca.SX.sym("w", len(WEIGHTS))
+    ref = ca.SX.sym("ref", N_REF, n + 1)
+    steps = max(1, math.ceil(h / MAX_RK4_STEP_S - 1e-9))
+    t_shaft = vp[VEHICLE_FIELDS.index("t_shaft")]
+
+    def fx(x, u):
+        return f(x, u, vp, cur, acc)
+
+    z, g, res = [], [], []
+    for k in range(n):
+        z += [X[k], U[k]]
+        g.append(_rk4(fx, X[k] * xs, U[k] * us, h / steps, steps) / xs - X[k + 1])
+        # shaft acceleration (per SHAFT_SCALE) and rudder rate, integrated over the interval
+        res.append(math.sqrt(h) * ca.vertcat(w[4] * (U[k][0] - X[k][6]) / t_shaft,
+                                             w[5] * U[k][1]))
+        scale = math.sqrt(h) * (w[6] if k + 1 == n else 1.0)
+        res.append(_stage_residuals(ca, X[k + 1] * xs, ref[:, k + 1], cur, w, scale))
+    z.append(X[n])
+    r = ca.vertcat(*res)
+    p = ca.vertcat(vp, cur, acc, w, ca.vec(ref))
+    return {"x": ca.vertcat(*z), "p": p, "f": ca.dot(r, r), "g": ca.vertcat(*g)}, r
+
+
+def _gauss_newton(ca, nlp, r, triu: bool):
+    """The solver's ``hess_lag``: the Gauss-Newton approximation 2 sigma J_r^T J_r (the
+    dynamics' curvature left out; positive semi-definite)."""
+    z, p = nlp["x"], nlp["p"]
+    lam_f = ca.SX.sym("lam_f")
+    lam_g = ca.SX.sym("lam_g", nlp["g"].shape[0])
+    jr = ca.jacobian(r, z)
+    hess = 2.0 * lam_f * ca.mtimes(jr.T, jr)
+    if triu:  # IPOPT takes the upper triangle, sqpmethod the whole matrix
+        hess = ca.triu(hess)
+    return ca.Function("nlp_hess_l", [z, p, lam_f, lam_g], [hess],
+                       ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x" if triu else
+                                                      "hess_gamma_x_x"])
+
+
+@lru_cache(maxsize=8)
+def _problem(n: int, h: float, period: float, solver_name: str, max_iter: int,
+             tol: float) -> _Problem:
+    """The solver of one problem structure (built once per process: the vehicle, the
+    weights, the estimates and the references are its parameters)."""
+    ca = _casadi()
+    nlp, r = _nlp(n, h)
+    if solver_name == "sqp":
+        qp = {"N": n, "nx": [8] * (n + 1), "nu": [2] * n + [0], "ng": [0] * (n + 1),
+              "hpipm": {"iter_max": 100, "warm_start": 0}, "error_on_fail": False}
+        opts = {"qpsol": "hpipm", "qpsol_options": qp, "hess_lag": _gauss_newton(ca, nlp, r, False),
+                "max_iter": max_iter, "tol_pr": tol, "tol_du": tol, "print_header": False,
+                "print_iteration": False, "print_status": False, "print_time": False,
+                "error_on_fail": False, "expand": True}
+        if max_iter == 1:
+            opts["max_iter_ls"] = 0  # a real-time iteration takes the full step
+        solver = ca.nlpsol("nmpc", "sqpmethod", nlp, opts)
+    else:
+        opts = {"ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": tol,
+                          "acceptable_tol": max(tol, 1e-4), "warm_start_init_point": "yes",
+                          "mu_init": 1e-5, "warm_start_bound_push": 1e-6,
+                          "warm_start_mult_bound_push": 1e-6},
+                "print_time": False, "expand": True, "error_on_fail": False}
+        solver = ca.nlpsol("nmpc", "ipopt", nlp, opts)
+    # one controller period of the plant's own equations (the disturbance estimate, the
+    # delayed start), RK4 at the plant's default step
+    f = _rhs_function(len(VEHICLE_FIELDS), "servo")
+    xa, ua = ca.SX.sym("x", 8), ca.SX.sym("u", 2)
+    vp, cur, acc = ca.SX.sym("vp", len(VEHICLE_FIELDS)), ca.SX.sym("c", 2), ca.SX.sym("a", 3)
+    ps = max(1, math.ceil(period / 0.025 - 1e-9))
+    step = ca.Function("period_step", [xa, ua, vp, cur, acc],
+                       [_rk4(lambda x, u: f(x, u, vp, cur, acc), xa, ua, period / ps, ps)])
+    return _Problem(solver, step, n, h, int(nlp["x"].shape[0]), int(nlp["p"].shape[0]),
+                    solver_name == "sqp" and max_iter == 1)
+
+
+@dataclass
+class MPCState:
+    """What the NMPC carries from sample to sample (owned by the loop)."""
+
+    plan_x: np.ndarray  # (N + 1, 8) the last plan's states, physical units
+    plan_u: np.ndarray  # (N, 2) its controls: shaft-speed command, rudder rate
+    plan_t: float  # the time of the plan's first node [s]
+    lam_g: np.ndarray | None  # the constraints' multipliers (warm start)
+    lam_x: np.ndarray | None
+    current: np.ndarray  # (2,) estimate [m/s]
+    dist: np.ndarray  # (3,) acceleration error estimate (u', v', r')
+    last_x: np.ndarray | None  # the previous sample's measured state
+    last_cmd: np.ndarray  # the plant command applied since the previous sample
+    pending: np.ndarray  # with computation_delay: the plant command to apply next
+
+
+def _x_of(y: np.ndarray) -> np.ndarray:
+    """The plant state (8,) from a measurement (10,): position, heading, nu, shaft, rudder."""
+    return np.array([y[0], y[1], y[2], y[3], y[4], y[5], y[8], y[9]], dtype=float)
+
+
+def _current_of(y: np.ndarray) -> np.ndarray:
+    c, s = math.cos(y[2]), math.sin(y[2])
+    return np.array([y[6] - (c * y[3] - s * y[4]), y[7] - (s * y[3] + c * y[4])])
+
+
+class NMPCController:
+    """The NMPC of this module's docstring, a controller of the loop's protocol
+    (:class:`auvtrack.simulation.loop.Controller`; flown by the Python loop).
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The reference, sampled at the horizon's node times.
+    vehicle : Remus100Params
+        The prediction model (:func:`nominal_vehicle` of the scenario's vehicle).
+    params : MPCParams
+    period_s : float
+        Controller period [s].
+    fade_start_m_s, fade_speed_m_s : float
+        The guidance's fade of the heading cost with the planned speed [m/s].
+    name : str
+
+    Examples
+    --------
+    >>> from auvtrack.guidance.trajectory import Trajectory
+    >>> traj = Trajectory.circle(4.8, (0.0, 4.8), 1.4, 0.2)
+    >>> ctrl = NMPCController(traj, Remus100Params.paper_fins(), MPCParams(horizon_s=1.0))
+    >>> y0 = np.zeros(10)
+    >>> st = ctrl.initial_state(0.0, y0)
+    >>> cmd, st, out = ctrl.update(0.0, y0, st)
+    >>> bool(cmd[0] > 0), out.shape == (len(ctrl.output_labels),)  # it speeds up
+    (True, True)
+    """
+
+    output_labels = MPC_OUTPUT_LABELS
+    output_units = MPC_OUTPUT_UNITS
+
+    def __init__(self, trajectory: Trajectory, vehicle: Remus100Params,
+                 params: MPCParams | None = None, period_s: float = 0.05,
+                 fade_start_m_s: float = 0.3, fade_speed_m_s: float = 1.0, name: str = "nmpc"):
+        require_casadi()
+        if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and period_s > 0):
+            raise ValueError(f"period_s must be a finite number > 0, got {period_s!r}")
+        self.trajectory = trajectory
+        self.vehicle = vehicle
+        self.params = params or MPCParams()
+        self.period = float(period_s)
+        self.fade = (float(fade_start_m_s), float(fade_speed_m_s))
+        self.name = name
+        p = self.params
+        self.problem = _problem(p.intervals, p.horizon_s / p.intervals, self.period, p.solver,
+                                p.iterations, p.tolerance)
+        rec = self.rec = vehicle.record
+        self.vp = vehicle_vector(rec)
+        n = self.problem.n
+        # bounds, stage by stage (x_k, u_k), then x_N; x_0 is set to the state at each solve
+        lo = np.concatenate([np.full(7, -np.inf), [-rec.rudder_limit],
+                             [-rec.n_max / SHAFT_SCALE, -rec.rudder_rate]])
+        self.lbx = np.concatenate([np.tile(lo, n), lo[:8]])
+        self.ubx = -self.lbx
+        self.weights = p.weights()
+        self.a_current = 1.0 if p.current_filter_s == 0 else min(1.0, self.period /
+                                                                  p.current_filter_s)
+        self.a_dist = 1.0 if p.disturbance_filter_s == 0 else min(1.0, self.period /
+                                                                  p.disturbance_filter_s)
+
+    # ----- the problem's pieces ------------------------------------------------------------
+    def references(self, t0: float) -> np.ndarray:
+        """(N_REF, N + 1) reference columns at the node times t0 + j h (the fade as its
+        square root, as the residuals take it)."""
+        pr = self.problem
+        rows = self.trajectory.sample(t0 + pr.h * np.arange(pr.n + 1))
+        heading, speed = rows[:, 2], rows[:, 4]
+        lo, hi = self.fade
+        fade = np.clip((speed - lo) / (hi - lo), 0.0, 1.0)
+        if self.params.low_speed_heading:
+            fade = 1.0 - fade
+        c, s = np.cos(heading), np.sin(heading)
+        return np.vstack([rows[:, 0], rows[:, 1], c, s, speed * c, speed * s, np.sqrt(fade)])
+
+    def _predict(self, x, cmd, current, dist) -> np.ndarray:
+        """The plant model's state one period on from ``x`` under plant command ``cmd``."""
+        return np.asarray(self.problem.step(x, cmd, self.vp, current, dist)).reshape(-1)
+
+    def _guess(self, x0: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A cold-start plan: the reference's positions and heading at the planned speed."""
+        pr = self.problem
+        X = np.empty((pr.n + 1, 8))
+        X[:, 0], X[:, 1] = ref[0], ref[1]
+        X[:, 2] = x0[2] + np.unwrap(np.arctan2(ref[3], ref[2]) - x0[2])
+        speed = np.hypot(ref[4], ref[5])
+        X[:, 3], X[:, 4], X[:, 5] = speed, 0.0, 0.0
+        X[:, 6] = np.sqrt(-self.rec.x_uu * speed**2 / self.rec.kt)
+        X[:, 7] = 0.0
+        X[0] = x0
+        return X, np.column_stack([X[1:, 6], np.zeros(pr.n)])
+
+    def _shift(self, st: MPCState, t0: float) -> tuple[np.ndarray, np.ndarray]:
+        """The last plan moved to start at t0 (states linear in time, controls held, the end
+        held)."""
+        pr = self.problem
+        tau = (t0 - st.plan_t) / pr.h + np.arange(pr.n + 1)
+        idx = np.clip(tau, 0.0, pr.n)
+        lo = np.minimum(np.floor(idx).astype(int), pr.n - 1)
+        frac = (idx - lo)[:, None]
+        X = st.plan_x[lo] * (1 - frac) + st.plan_x[lo + 1] * frac
+        ui = np.clip(np.floor(tau[:-1] + 1e-9).astype(int), 0, pr.n - 1)
+        return X, st.plan_u[ui].copy()
+
+    def _solve(self, x0, ref, current, dist, X, U, lam_g, lam_x):
+        pr = self.problem
+        n = pr.n
+        z0 = np.concatenate([np.column_stack([X[:n] / X_SCALE, U / U_SCALE]).reshape(-1),
+                             X[n] / X_SCALE])
+        lbx, ubx = self.lbx.copy(), self.ubx.copy()
+        lbx[:8] = ubx[:8] = x0 / X_SCALE
+        z0 = np.clip(z0, lbx, ubx)
+        p = np.concatenate([self.vp, current, dist, self.weights, ref.T.reshape(-1)])
+        args = {"x0": z0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": 0.0, "ubg": 0.0}
+        if lam_g is not None:
+            args["lam_g0"], args["lam_x0"] = lam_g, lam_x
+        t_start = time.perf_counter()
+        c_start = time.process_time()
+        sol = pr.solver(**args)
+        cpu = (time.process_time() - c_start) * 1e3
+        ms = (time.perf_counter() - t_start) * 1e3
+        stats = pr.solver.stats()
+        z = np.asarray(sol["x"]).reshape(-1)
+        stages = z[:10 * n].reshape(n, 10)
+        Xn = np.vstack([stages[:, :8], z[10 * n:]]) * X_SCALE
+        Un = stages[:, 8:] * U_SCALE
+        g = np.asarray(sol["g"]).reshape(-1)
+        finite = bool(np.all(np.isfinite(z)) and np.all(np.isfinite(g)))
+        gap = float(np.max(np.abs(g))) if finite else math.inf
+        if stats.get("success", False):
+            status = CONVERGED
+        else:  # the iterate is used if its gaps are small (a real-time iteration's: finite)
+            status = UNCONVERGED if finite and gap < (1.0 if pr.rti else 1e-2) else FAILED
+        iters = int(stats.get("iter_count", 0))
+        return (status, ms, cpu, iters, float(sol["f"]), Xn, Un,
+                np.asarray(sol["lam_g"]).reshape(-1), np.asarray(sol["lam_x"]).reshape(-1))
+
+    def _command(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """The plant command of a plan's first interval: its shaft-speed command and the
+        servo command that follows its rudder over one period (:func:`servo_command`)."""
+        n_cmd = min(max(U[0, 0], -self.rec.n_max), self.rec.n_max)
+        target = X[0, 7] + U[0, 1] * self.period
+        return np.array([n_cmd, servo_command(X[0, 7], target, self.period, self.rec)])
+
+    # ----- the loop's protocol -------------------------------------------------------------
+    def initial_state(self, t0: float, y0: np.ndarray) -> MPCState:
+        """Solve to convergence from the first measurement (before the run starts)."""
+        y0 = np.asarray(y0, dtype=float)
+        x0 = _x_of(y0)
+        ok = bool(np.all(np.isfinite(y0)))
+        current = _current_of(y0) if ok else np.zeros(2)
+        dist = np.zeros(3)
+        ref = self.references(t0)
+        X, U = self._guess(x0, ref)
+        cmd0 = np.array([x0[6], x0[7]])
+        st = MPCState(X, U, t0, None, None, current, dist, None, cmd0, cmd0.copy())
+        if ok:
+            for _ in range(3):  # a cold start may need more than one iteration limit
+                out = self._solve(x0, ref, current, dist, st.plan_x, st.plan_u, st.lam_g,
+                                  st.lam_x)
+                if out[0] != FAILED:
+                    st = replace(st, plan_x=out[5], plan_u=out[6], lam_g=out[7], lam_x=out[8])
+                if out[0] == CONVERGED:
+                    break
+        return st
+
+    def update(self, t: float, y: np.ndarray, state: MPCState):
+        p = self.params
+        y = np.asarray(y, dtype=float)
+        x = _x_of(y)
+        ok_meas = bool(np.all(np.isfinite(y)))
+        current, dist = state.current.copy(), state.dist.copy()
+        if ok_meas:
+            current += self.a_current * (_current_of(y) - current)
+            if p.disturbance_estimate and state.last_x is not None:
+                pred = self._predict(state.last_x, state.last_cmd, current, np.zeros(3))
+                err = (x[3:6] - pred[3:6]) / self.period
+                if np.all(np.isfinite(err)):
+                    dist += self.a_dist * (err - dist)
+        t0, x0 = t, x
+        if p.computation_delay:
+            t0 = t + self.period
+            x0 = self._predict(x, state.pending, current, dist)
+        X, U = self._shift(state, t0)
+        ref = self.references(t0)
+        status, ms, cpu, iters, cost = FAILED, 0.0, 0.0, 0, math.nan
+        lam_g, lam_x = state.lam_g, state.lam_x
+        if ok_meas and np.all(np.isfinite(x0)):
+            status, ms, cpu, iters, cost, Xn, Un, lg, lx = self._solve(
+                x0, ref, current, dist, X, U, state.lam_g, state.lam_x)
+            if status != FAILED and not (ms > self.period * 1e3 and p.discard_late):
+                X, U, lam_g, lam_x = Xn, Un, lg, lx
+            else:
+                status = FAILED
+        if status == FAILED and np.all(np.isfinite(x0)):
+            X = X.copy()
+            X[0] = x0  # the previous plan's controls, from where the vehicle is
+        cmd = self._command(X, U)
+        if p.computation_delay:
+            applied, pending = state.pending.copy(), cmd
+        else:
+            applied, pending = cmd, cmd
+        new = MPCState(X, U, t0, lam_g, lam_x, current, dist, x if ok_meas else None,
+                       applied, pending)
+        out = np.array([ms, cpu, float(status), float(iters), cost, dist[0], dist[1], dist[2],
+                        current[0], current[1], ref[0, 0], ref[1, 0]])
+        return applied, new, out
+
+
+def build_nmpc(trajectory: Trajectory, vehicle: Remus100Params, errors: ModelErrors,
+               params: MPCParams, period_s: float, guidance: GuidanceParams,
+               name: str = "nmpc") -> NMPCController:
+    """The ``nmpc`` controller of a scenario: its trajectory, its vehicle with the declared
+    model errors (:func:`nominal_vehicle`; the sway-yaw coupling kept if either
+    ``params.sway_yaw_coupling`` or ``errors.sway_yaw_coupling`` says so), the guidance's
+    speed fade.
+
+    Examples
+    --------
+    >>> from auvtrack.guidance.trajectory import Trajectory
+    >>> traj = Trajectory.circle(4.8, (0.0, 4.8), 1.4, 0.2)
+    >>> ctrl = build_nmpc(traj, Remus100Params.paper_fins(), ModelErrors(), MPCParams(),
+    ...                   0.05, GuidanceParams())
+    >>> ctrl.name, round(ctrl.vehicle.fin_lift_scale, 12)  # the declared +30 % fin lift
+    ('nmpc', 2.6)
+    """
+    coupling = params.sway_yaw_coupling or errors.sway_yaw_coupling
+    return NMPCController(trajectory, nominal_vehicle(vehicle, errors, coupling), params,
+                          period_s, guidance.fade_start_m_s, guidance.fade_speed_m_s, name)
+
+
+def solve_statistics(solve_ms: np.ndarray, status: np.ndarray, period_s: float) -> dict:
+    """The metrics of an NMPC run's logged solve times [ms] and status codes.
+
+    ``mpc_solve_median_ms``, ``_p95_ms``, ``_max_ms`` (wall-clock: they depend on the
+    machine), ``mpc_solve_failures`` (solves whose plan was not used), ``mpc_unconverged``
+    (plans used without convergence), ``mpc_overruns`` (solves longer than the period).
+
+    Examples
+    --------
+    >>> m = solve_statistics(np.array([1.0, 2.0, 60.0]), np.array([0, 2, 0]), 0.05)
+    >>> m["mpc_solve_median_ms"], m["mpc_solve_failures"], m["mpc_overruns"]
+    (2.0, 1, 1)
+    """
+    ms = np.asarray(solve_ms, dtype=float)
+    st = np.asarray(status)
+    if ms.size == 0:
+        return {}
+    return {"mpc_solve_median_ms": float(np.median(ms)),
+            "mpc_solve_p95_ms": float(np.percentile(ms, 95)),
+            "mpc_solve_max_ms": float(np.max(ms)),
+            "mpc_solve_failures": int(np.sum(st == FAILED)),
+            "mpc_unconverged": int(np.sum(st == UNCONVERGED)),
+            "mpc_overruns": int(np.sum(ms > period_s * 1e3))}
