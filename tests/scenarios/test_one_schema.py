@@ -15,6 +15,7 @@ from pydantic import BaseModel
 
 from auvtrack.control.adaptive import LSSVMElement, PaperLaw
 from auvtrack.control.controllers import DIController, LoopOptions, PIDGains
+from auvtrack.control.mpc import MPCParams
 from auvtrack.control.nominal import ModelErrors
 from auvtrack.control.robust_laws import (
     LAW_OPTIONS,
@@ -59,6 +60,7 @@ PAIRS = [
     ("controller.model_errors", _section(C.ModelErrorsConfig), set(), ModelErrors),
     ("controller.pid", _section(C.PIDConfig), set(), PIDGains),
     ("controller.loop", _section(C.LoopConfig), set(), LoopOptions),
+    ("controller.mpc", _section(C.MPCConfig), set(), MPCParams),
     ("controller", _section(C.ControllerConfig), set(), DIController),
     ("controller.lssvm", _section(C.LSSVMConfig), set(), LSSVMElement),
     # the section naming each law is the one turned into it

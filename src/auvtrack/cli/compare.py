@@ -9,7 +9,8 @@ def register(sub) -> None:
     p = sub.add_parser("compare", help="run every controller on the same seed and compare")
     add_scenario_args(p, out_suffix="-compare")
     p.add_argument("--controllers", default=None, metavar="NAME[,NAME...]",
-                   help="the controllers to compare (default: every built-in controller): "
+                   help="the controllers to compare (default: every built-in controller "
+                   "but nmpc, which needs the mpc extra and flies only where named): "
                    "built-in names and your own, 'package.module:ClassName' or "
                    "'path/to/file.py:ClassName' (a relative path is relative to the working "
                    "directory)")

@@ -1,49 +1,54 @@
-"""Nonlinear model predictive control (NMPC) of the horizontal plane: CasADi, multiple
-shooting, IPOPT warm-started (or one SQP iteration per sample).
+"""Nonlinear model predictive control (NMPC) of the horizontal plane with CasADi: multiple
+shooting, a Gauss-Newton real-time iteration per sample (or SQP / IPOPT to convergence),
+warm-started from the last plan.
 
 Prediction model
     The scenario's *nominal* vehicle (:func:`nominal_vehicle`: the true coefficients with
-    ``controller.model_errors``), in the plant's own equations: surge, sway and yaw on the
-    velocity through the water, the current in the kinematics, the first-order shaft lag and
-    the rate-limited first-order rudder servo toward commands clipped to their limits
-    (:func:`vehicle_rhs` transcribes :func:`auvtrack.vehicles.remus100.dynamics_kernel` once,
-    as a CasADi expression of the vehicle record, because the optimiser needs its
-    derivatives; tests/control/test_mpc.py checks it against the compiled kernel at random
-    states). Two estimates from the measurements close the loop:
+    ``controller.model_errors``) in the plant's own equations: surge, sway and yaw on the
+    velocity through the water, the current in the kinematics, the first-order shaft lag, the
+    rudder servo. :func:`vehicle_rhs` writes :func:`auvtrack.vehicles.remus100.dynamics_kernel`
+    once more, as a CasADi expression of the vehicle record, because the optimiser needs its
+    derivatives (tests/control/test_mpc.py checks it against the compiled kernel at random
+    states). Inside the optimal control problem the servo's clips would leave kinks no
+    optimiser converges on, so there the decision is the rudder *rate*, bounded by the rate
+    limit, the rudder angle a state bounded by the stops, and :func:`servo_command` turns the
+    planned motion into the servo's command (its first-order lag inverted over one period).
+    Two estimates from the measurements close the loop:
 
     * the current, V_c = (ground velocity) - R(psi) (u, v), low-pass filtered
       (``current_filter_s``), in the predicted kinematics;
-    * offset-free: the acceleration error of the model on u', v', r', measured one period
-      late as (nu_k - nu_pred_k) / T, where nu_pred_k is the model's prediction from the
-      previous sample's measurement under the command applied since (``disturbance_filter_s``:
-      0 uses it raw), held constant over the horizon.
+    * offset-free: the model's acceleration error on u', v', r', measured one period late as
+      (nu_k - nu_pred,k) / T, nu_pred,k the model's prediction from the previous measurement
+      under the command applied since, low-pass filtered (``disturbance_filter_s``; 0: raw)
+      and held over the horizon.
 
-Optimal control problem (every ``step_s``, N = horizon_s / step_s intervals, RK4 inside each)
-    min  sum_j h [ w_along e_along,j^2 + w_cross e_cross,j^2 + w_vel |v_g,j - v_d,j|^2
-                   + w_psi f_j (1 - cos(psi_j - psi_d,j)) ]  (node N times ``terminal_weight``)
-         + sum_j [ w_n (dn_j / 100 rad/s)^2 + w_delta d(delta)_j^2 ] / h
-    s.t. x_0 = x(t), x_{j+1} = F(x_j, u_j), |n_cmd| <= n_max, |delta_cmd| <= delta_max,
+Optimal control problem (N = horizon_s / step_s intervals of h = step_s, RK4 inside each)
+    min  sum_{j=1..N} h [ w_along e_along,j^2 + w_cross e_cross,j^2 + w_vel |v_g,j - v_d,j|^2
+                          + w_psi f_j (1 - cos(psi_j - psi_d,j)) ]   (node N x terminal_weight)
+         + sum_{j=0..N-1} h [ w_n ((n_cmd,j - n_j) / (100 rad/s T_shaft))^2 + w_r rate_j^2 ]
+    s.t. x_0 = x(t), x_{j+1} = F(x_j, u_j), |n_cmd| <= n_max, |rate| <= R, |delta| <= delta_max
 
-    with e_along, e_cross the position error along and across the planned heading at the
-    node's time, v_g the predicted ground velocity, v_d the planned one, dn, d(delta) the
-    command changes (the first against the command applied), and f_j the guidance's fade
-    (0 below ``controller.guidance.fade_start_m_s`` of planned speed, 1 above
-    ``fade_speed_m_s``). With ``low_speed_heading = true`` the fade is reversed: the heading
-    cost holds the nose on the path while the rudder has no authority.
+    e_along, e_cross the position error along and across the planned heading psi_d at the
+    node's time (the trajectory sampled over the horizon), v_g the predicted ground velocity,
+    v_d the planned one, and f_j the guidance's fade of the planned speed (0 below
+    ``controller.guidance.fade_start_m_s``, 1 above ``fade_speed_m_s``): the heading is held
+    to the path only where the rudder has authority. Every residual belongs to one stage, so
+    the Gauss-Newton Hessian is block diagonal and the QP (HPIPM) is solved by a Riccati
+    recursion.
 
 Timing (the loop's zero-order hold)
     Each sample solves from the measured state and applies the first command. With
     ``computation_delay`` the command computed at t_k is applied at t_{k+1}: the problem
     starts from the model's prediction of x(t_{k+1}) under the command already on its way.
-    The previous solution, shifted by one period, warm-starts the next. A solve that fails
-    keeps the last plan, shifted, and is counted; one longer than the period is counted as an
-    overrun (with ``discard_late`` its result is dropped as well, which makes the run depend on
-    the machine's speed: off by default so that a run is reproducible bit for bit, apart from
-    the logged solve times).
+    A solve that fails keeps the last plan, shifted, and is counted; one longer than the
+    controller period is counted as an overrun (with ``discard_late`` its result is dropped as
+    well, which makes a run depend on the machine's speed; off by default, so that a run is
+    reproducible bit for bit except the logged solve times ``mpc_solve_ms``).
 
 CasADi is an optional dependency (``pip install "auvtrack[mpc]"``), imported when a controller
-is built; the solver is built once per problem structure and process (the vehicle's
-coefficients, the weights and the references are parameters of one NLP).
+is built. The solver is built once per problem structure and process: the vehicle's
+coefficients, the weights, the estimates and the references are parameters of one NLP, so a
+campaign's runs share it whatever they draw.
 """
 
 from __future__ import annotations
@@ -71,7 +76,8 @@ MAX_RK4_STEP_S = 0.1  # longest RK4 step inside a shooting interval [s]
 WEIGHTS = ("along_weight", "cross_weight", "velocity_weight", "heading_weight",
            "shaft_accel_weight", "rudder_rate_weight", "terminal_weight")
 SOLVERS = ("sqp", "ipopt")
-N_REF = 7  # per node: north, east, cos psi_d, sin psi_d, v_north_d, v_east_d, fade
+#: per node: north, east, cos psi_d, sin psi_d, v_north_d, v_east_d, sqrt(fade)
+N_REF = 7
 
 MPC_OUTPUT_LABELS = ("mpc_solve_ms", "mpc_solve_cpu_ms", "mpc_status", "mpc_iterations", "mpc_cost",
                      "dist_u", "dist_v", "dist_r", "current_north_est", "current_east_est",
@@ -109,8 +115,6 @@ class MPCParams:
     heading_weight : float
         (1 - cos(psi - psi_d)) against the path heading [1/s], times the guidance's fade of
         the planned speed.
-    low_speed_heading : bool
-        Reverse the fade: the heading cost acts while the planned speed is low, off at cruise.
     shaft_accel_weight : float
         Shaft acceleration, (n_cmd - n) / T_shaft per 100 rad/s, squared [s].
     rudder_rate_weight : float
@@ -143,32 +147,31 @@ class MPCParams:
 
     Examples
     --------
-    >>> MPCParams().horizon_s, MPCParams(horizon_s=6.0, step_s=0.2).intervals
-    (3.0, 30)
+    >>> MPCParams().horizon_s, MPCParams().intervals, MPCParams(horizon_s=3.0).intervals
+    (6.0, 30, 15)
     >>> MPCParams(step_s=0.0)
     Traceback (most recent call last):
     ...
     ValueError: controller.mpc.step_s must be a finite number > 0, got 0.0
     """
 
-    horizon_s: float = 3.0
-    step_s: float = 0.1
+    horizon_s: float = 6.0
+    step_s: float = 0.2
     along_weight: float = 10.0
     cross_weight: float = 10.0
-    velocity_weight: float = 1.0
-    heading_weight: float = 0.0
-    low_speed_heading: bool = False
-    shaft_accel_weight: float = 0.01
-    rudder_rate_weight: float = 0.01
+    velocity_weight: float = 5.0
+    heading_weight: float = 10.0
+    shaft_accel_weight: float = 0.001
+    rudder_rate_weight: float = 0.001
     terminal_weight: float = 5.0
     sway_yaw_coupling: bool = True
     disturbance_estimate: bool = True
-    disturbance_filter_s: float = 0.0
+    disturbance_filter_s: float = 2.0
     current_filter_s: float = 3.0
     computation_delay: bool = False
     solver: str = "sqp"
-    real_time_iteration: bool = False
-    max_iter: int = 10
+    real_time_iteration: bool = True
+    max_iter: int = 30
     tolerance: float = 1e-4
     discard_late: bool = False
 
@@ -230,7 +233,7 @@ def nominal_vehicle(p: Remus100Params, errors: ModelErrors | None = None,
     --------
     >>> p = Remus100Params()
     >>> q = nominal_vehicle(p, ModelErrors(damping=-0.3, added_mass=-0.3, rudder=0.3))
-    >>> round(q.x_uu / p.x_uu, 12), round(q.fin_lift_scale, 12), q.n_uv
+    >>> round(q.x_uu / p.x_uu, 12), round(q.fin_lift_scale, 12), abs(q.n_uv)
     (0.7, 1.3, 0.0)
     >>> round(q.max_shaft_speed / p.max_shaft_speed, 12)  # the propeller is the vehicle's
     1.0
@@ -471,7 +474,9 @@ def _problem(n: int, h: float, period: float, solver_name: str, max_iter: int,
         solver = ca.nlpsol("nmpc", "sqpmethod", nlp, opts)
     else:
         opts = {"ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": tol,
-                          "acceptable_tol": max(tol, 1e-4), "warm_start_init_point": "yes",
+                          # the primal warm start only: the last solution's multipliers,
+                          # unshifted, mislead the barrier method
+                          "acceptable_tol": max(tol, 1e-4), "warm_start_init_point": "no",
                           "mu_init": 1e-5, "warm_start_bound_push": 1e-6,
                           "warm_start_mult_bound_push": 1e-6},
                 "print_time": False, "expand": True, "error_on_fail": False}
@@ -584,8 +589,6 @@ class NMPCController:
         heading, speed = rows[:, 2], rows[:, 4]
         lo, hi = self.fade
         fade = np.clip((speed - lo) / (hi - lo), 0.0, 1.0)
-        if self.params.low_speed_heading:
-            fade = 1.0 - fade
         c, s = np.cos(heading), np.sin(heading)
         return np.vstack([rows[:, 0], rows[:, 1], c, s, speed * c, speed * s, np.sqrt(fade)])
 
@@ -671,7 +674,8 @@ class NMPCController:
         cmd0 = np.array([x0[6], x0[7]])
         st = MPCState(X, U, t0, None, None, current, dist, None, cmd0, cmd0.copy())
         if ok:
-            for _ in range(3):  # a cold start may need more than one iteration limit
+            # iterations to convergence from a cold start (a real-time iteration is one)
+            for _ in range(30 if self.problem.rti else 3):
                 out = self._solve(x0, ref, current, dist, st.plan_x, st.plan_u, st.lam_g,
                                   st.lam_x)
                 if out[0] != FAILED:

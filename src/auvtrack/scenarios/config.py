@@ -429,7 +429,6 @@ class MPCConfig(_Section):
                                    allow_inf_nan=False)
     heading_weight: float = Field(_mpc_default("heading_weight"), ge=0, le=1e6,
                                   allow_inf_nan=False)
-    low_speed_heading: bool = _mpc_default("low_speed_heading")
     shaft_accel_weight: float = Field(_mpc_default("shaft_accel_weight"), ge=0, le=1e6,
                                       allow_inf_nan=False)
     rudder_rate_weight: float = Field(_mpc_default("rudder_rate_weight"), ge=0, le=1e6,
