@@ -61,10 +61,12 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from auvtrack._layout import layout, units
 from auvtrack.control.nominal import ModelErrors
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.trajectory import Trajectory
-from auvtrack.vehicles.remus100 import Remus100Params, VehicleRecord
+from auvtrack.vehicles.measurements import MEAS
+from auvtrack.vehicles.remus100 import STATE, Remus100Params, VehicleRecord
 
 #: the vehicle record's fields, in the order of the NLP's coefficient parameters
 VEHICLE_FIELDS = VehicleRecord._fields
@@ -79,10 +81,12 @@ SOLVERS = ("sqp", "ipopt")
 #: per node: north, east, cos psi_d, sin psi_d, v_north_d, v_east_d, sqrt(fade)
 N_REF = 7
 
-MPC_OUTPUT_LABELS = ("mpc_solve_ms", "mpc_solve_cpu_ms", "mpc_status", "mpc_iterations", "mpc_cost",
-                     "dist_u", "dist_v", "dist_r", "current_north_est", "current_east_est",
-                     "north_ref", "east_ref")
-MPC_OUTPUT_UNITS = ("ms", "ms", "-", "-", "-", "m/s^2", "m/s^2", "rad/s^2", "m/s", "m/s", "m", "m")
+#: the controller's logged outputs (``mpc_solve_ms`` is wall-clock time: the one logged signal
+#: a rerun does not reproduce)
+OUT = layout("MPCOutput", "mpc_solve_ms mpc_solve_cpu_ms mpc_status mpc_iterations mpc_cost "
+             "dist_u dist_v dist_r current_north_est current_east_est north_ref east_ref",
+             units="ms ms - - - m/s^2 m/s^2 rad/s^2 m/s m/s m m")
+MPC_OUTPUT_LABELS, MPC_OUTPUT_UNITS = OUT._fields, units(OUT)
 #: ``mpc_status`` codes: converged, the iterate used without convergence (the iteration limit
 #: with the dynamics satisfied, or a real-time iteration), failed (the previous plan flown)
 CONVERGED, UNCONVERGED, FAILED = 0, 1, 2
@@ -509,14 +513,20 @@ class MPCState:
     pending: np.ndarray  # with computation_delay: the plant command to apply next
 
 
+#: the measurement's slots that make the plant state (``STATE`` order)
+_STATE_FROM_MEAS = np.array([getattr(MEAS, f) for f in STATE._fields])
+
+
 def _x_of(y: np.ndarray) -> np.ndarray:
     """The plant state (8,) from a measurement (10,): position, heading, nu, shaft, rudder."""
-    return np.array([y[0], y[1], y[2], y[3], y[4], y[5], y[8], y[9]], dtype=float)
+    return np.asarray(y, dtype=float)[_STATE_FROM_MEAS]
 
 
 def _current_of(y: np.ndarray) -> np.ndarray:
-    c, s = math.cos(y[2]), math.sin(y[2])
-    return np.array([y[6] - (c * y[3] - s * y[4]), y[7] - (s * y[3] + c * y[4])])
+    """The current (north, east) [m/s]: ground velocity minus the water-relative one."""
+    psi, u, v = y[MEAS.psi], y[MEAS.u], y[MEAS.v]
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([y[MEAS.vel_north] - (c * u - s * v), y[MEAS.vel_east] - (s * u + c * v)])
 
 
 class NMPCController:
