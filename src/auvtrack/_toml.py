@@ -42,3 +42,27 @@ def read_named_toml(name_or_path: str, root, names: list[str], kind: str,
     except RecursionError:  # issue 7: tomllib recurses on deeply nested arrays/tables
         raise error(f"{kind} {label!r} is nested too deeply to be a {kind}") from None
     return data, label, path
+
+
+def dumps_toml(doc: dict[str, Any]) -> str:
+    """``doc`` as TOML text, its None values left out (TOML has no null: a key left out reads
+    back as its default).
+
+    Examples
+    --------
+    >>> print(dumps_toml({"seed": 1, "vehicle": {"file": None, "note": ""}}), end="")
+    seed = 1
+    <BLANKLINE>
+    [vehicle]
+    note = ""
+    """
+    import tomli_w
+
+    def clean(o):
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items() if v is not None}
+        if isinstance(o, list):
+            return [clean(v) for v in o if v is not None]
+        return o
+
+    return tomli_w.dumps(clean(doc))

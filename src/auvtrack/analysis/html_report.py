@@ -144,16 +144,9 @@ def _json_tables(obj: Any, title: str, level: int = 3) -> str:
 
 
 def _toml(doc: dict[str, Any]) -> str:
-    import tomli_w
+    from auvtrack._toml import dumps_toml
 
-    def clean(o):  # TOML has no null
-        if isinstance(o, dict):
-            return {k: clean(v) for k, v in o.items() if v is not None}
-        if isinstance(o, list):
-            return [clean(v) for v in o if v is not None]
-        return o
-
-    return tomli_w.dumps(clean(doc))
+    return dumps_toml(doc)
 
 
 def versions() -> dict[str, str]:

@@ -24,6 +24,9 @@ def add_scenario_args(p, out_suffix: str = "") -> None:
 def register(sub) -> None:
     p = sub.add_parser("run", help="run a scenario (offline LSSVM training + closed loop)")
     add_scenario_args(p)
+    p.add_argument("--print-scenario", action="store_true",
+                   help="print the scenario fully resolved, as TOML (its extends chain merged, "
+                   "--set and --seed applied, every default filled in), and exit without running")
     p.set_defaults(func=main)
 
 
@@ -54,6 +57,13 @@ def main(args) -> int:
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     sc = load_scenario(args.scenario, args.overrides)
+    if getattr(args, "print_scenario", False):
+        from auvtrack.cli.scenarios import scenario_toml
+
+        if args.seed is not None:  # the run seed: a scenario flown with it is this run
+            sc = sc.model_copy(update={"seed": args.seed})
+        print(scenario_toml(sc, f"auvtrack run {args.scenario} --print-scenario"), end="")
+        return 0
     out = _out_dir(args, sc)
     outcome = run_scenario(sc, args.seed, progress=_progress(args))
     write_run(outcome, out, figures=not args.no_figures)

@@ -544,11 +544,105 @@ def shipped_scenarios() -> list[str]:
 
 
 def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:
-    """The raw TOML table of a shipped scenario name or a path, and a label for messages."""
-    data, label, path = read_named_toml(name_or_path, resources.files("auvtrack.scenarios"),
-                                        shipped_scenarios(), "scenario", ScenarioError)
-    base = path.parent if path is not None else Path(str(resources.files("auvtrack.scenarios")))
-    return resolve_relative_files(data, base), label
+    """The TOML table of a shipped scenario name or a path, with its ``extends`` chain merged
+    (:func:`merge_scenario_tables`) and every relative file made absolute against the folder
+    of the file that names it; and a label for messages.
+
+    ``extends`` names a shipped scenario or a file relative to the file that says it; a cycle
+    or a missing base is a :class:`ScenarioError`.
+
+    Examples
+    --------
+    >>> data, label = read_scenario_dict("line")  # line extends remus100-stock extends paper
+    >>> label, data["trajectory"]["kind"], data["vehicle"]["rudder_limit_deg"], "extends" in data
+    ('line', 'line', 13.6, False)
+    """
+    shipped = shipped_scenarios()
+    folder = Path(str(resources.files("auvtrack.scenarios")))
+    tables: list[dict[str, Any]] = []  # the named file first, its root base last
+    chain: list[str] = []  # each file as it was named, for messages
+    seen: list[str] = []  # each file's resolved path
+    target, written, label = name_or_path, name_or_path, None
+    while True:
+        data, this_label, path = read_named_toml(target, resources.files("auvtrack.scenarios"),
+                                                 shipped, "scenario", ScenarioError)
+        label = this_label if label is None else label
+        file = (path if path is not None else folder / f"{target}.toml").resolve()
+        chain.append(written)
+        if str(file) in seen:
+            raise ScenarioError(f"scenario {label!r}: its extends chain is a cycle: "
+                                + " -> ".join(chain))
+        seen.append(str(file))
+        here = file.parent
+        data = resolve_relative_files(data, here)
+        parent = data.pop("extends", None)
+        tables.append(data)
+        if parent is None:
+            break
+        if not isinstance(parent, str) or not parent.strip():
+            raise ScenarioError(f"scenario {written!r}: extends={parent!r}: expected the name of a "
+                                "shipped scenario or the path of a scenario file")
+        if parent in shipped:
+            target = parent
+        else:
+            target = str(here / Path(parent).expanduser())
+            if not Path(target).is_file():
+                raise ScenarioError(f"scenario {written!r} extends {parent!r}, which is neither a "
+                                    f"shipped scenario ({', '.join(shipped)}) nor a file "
+                                    f"(looked for {target})")
+        written = parent
+    merged = tables.pop()
+    while tables:
+        merged = merge_scenario_tables(merged, tables.pop())
+    return merged, label
+
+
+#: a scenario's own keys, not inherited through ``extends``: a derived scenario is another
+#: scenario (with the base's name its outputs would land in the base's folder)
+_OWN_KEYS = ("name", "description")
+#: keys that pick what the rest of their table means: a table that gives one with another
+#: value than its base's starts afresh (the base's circle keys do not apply to a line)
+_PICKS = ("kind", "law")
+#: keys of a table of which at most one may be given: giving one drops the base's other
+_EITHER_OR = {("vehicle",): ("name", "file"),
+              ("current",): ("direction_from_deg", "direction_to_deg"),
+              ("waves",): ("direction_from_deg", "direction_to_deg")}
+
+
+def merge_scenario_tables(base: dict[str, Any], over: dict[str, Any],
+                          where: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The scenario table ``over`` written on top of its base (``extends``): tables merge key
+    by key, recursively; any other value, an array (of tables, ``[[faults]]``, too) included,
+    replaces the base's whole. Three exceptions: ``name`` and ``description`` are not
+    inherited; a table whose ``kind`` or ``law`` ``over`` sets to another value than the
+    base's starts afresh; and of ``vehicle.name`` / ``vehicle.file`` and of a
+    ``direction_from_deg`` / ``direction_to_deg`` pair, the one ``over`` gives drops the
+    base's other. Neither argument is modified.
+
+    Examples
+    --------
+    >>> base = {"name": "b", "seed": 1, "current": {"speed_m_s": 0.2, "direction_from_deg": 60},
+    ...         "trajectory": {"kind": "circle", "radius_m": 4.8}}
+    >>> out = merge_scenario_tables(base, {"current": {"direction_to_deg": 0.0},
+    ...                                    "trajectory": {"kind": "line", "length_m": 80.0}})
+    >>> out["current"], out["trajectory"], sorted(out)
+    ({'speed_m_s': 0.2, 'direction_to_deg': 0.0}, {'kind': 'line', 'length_m': 80.0}, \
+['current', 'seed', 'trajectory'])
+    """
+    import copy
+
+    out = {k: v for k, v in base.items() if where or k not in _OWN_KEYS}
+    for key in _EITHER_OR.get(where, ()):
+        if any(k in over for k in _EITHER_OR[where]) and key not in over:
+            out.pop(key, None)
+    for key, value in over.items():
+        old = out.get(key)
+        if isinstance(value, dict) and isinstance(old, dict) and not any(
+                k in value and value[k] != old.get(k) for k in _PICKS):
+            out[key] = merge_scenario_tables(old, value, (*where, key))
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
 
 
 def resolve_relative_files(data: dict[str, Any], base: Path) -> dict[str, Any]:
@@ -690,6 +784,7 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
     >>> sc.current.speed_m_s
     0.3
     """
-    # files named in the scenario are relative to it; those given by --set, to the cwd
+    # files named in a scenario are relative to it (each file of an extends chain to itself);
+    # those given by --set, to the cwd; --set applies after the chain is merged
     data, label = read_scenario_dict(name_or_path)
     return scenario_from_dict(apply_overrides(data, overrides), label)
