@@ -16,9 +16,21 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from auvtrack.analysis.metrics import desired_positions  # noqa: E402
+from auvtrack.analysis.metrics import desired_positions, metrics_in  # noqa: E402
 from auvtrack.guidance.trajectory import Trajectory  # noqa: E402
 from auvtrack.simulation.result import SimulationResult  # noqa: E402
+
+
+def panel_grid(n: int) -> tuple[int, int]:
+    """(rows, columns) of a grid of ``n`` panels: 2 x 2 for four, three columns beyond.
+
+    Examples
+    --------
+    >>> panel_grid(4), panel_grid(10), panel_grid(1)
+    ((2, 2), (4, 3), (1, 1))
+    """
+    cols = 1 if n <= 1 else 2 if n <= 4 else 3
+    return -(-max(n, 1) // cols), cols
 
 
 def _bound_room(ax, err) -> None:
@@ -305,11 +317,8 @@ def track_error_figure(res: SimulationResult, traj: Trajectory, path: Path, sub:
     return _save(fig, Path(path))
 
 
-#: Error metrics of the compare bar charts: (metrics key, label).
-COMPARE_METRICS = (("max_abs_error_x_m", "max |e_x| over the path [m]"),
-                   ("max_abs_error_y_m", "max |e_y| over the path [m]"),
-                   ("max_position_error_m", "max position error [m]"),
-                   ("rms_position_error_cruise_m", "cruise RMS position error [m]"))
+#: Metrics of the compare bar charts: (metrics key, label), the registry's ``compare`` view.
+COMPARE_METRICS = tuple((m.name, m.axis_label) for m in metrics_in("compare"))
 
 
 def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out: Path,
@@ -345,8 +354,11 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
     ax.set_title("Paths of all controllers (same seed)")
     paths.append(_save(fig, out / "compare_path.png"))
 
-    fig, axs = plt.subplots(2, 2, figsize=(9, 6))
-    for ax, (key, label) in zip(axs.flat, COMPARE_METRICS, strict=True):
+    rows, cols = panel_grid(len(COMPARE_METRICS))
+    fig, axs = plt.subplots(rows, cols, figsize=(4.5 * cols, 3 * rows), squeeze=False)
+    for ax in axs.flat[len(COMPARE_METRICS):]:
+        ax.set_visible(False)
+    for ax, (key, label) in zip(axs.flat, COMPARE_METRICS, strict=False):
         vals = {n: float(metrics[n].get(key, float("nan"))) for n in names}
         order = sorted(names, key=lambda n: (not math.isfinite(vals[n]), vals[n]))
         y = np.arange(len(order))[::-1]  # the best at the top

@@ -6,7 +6,10 @@ scenario as TOML (``scenario.toml`` of a run or comparison; the campaign and its
 from ``campaign.json``), and the versions of auvtrack, Python and every dependency
 (:mod:`importlib.metadata`). It loads nothing from the network: no scripts, fonts or links.
 
-JSON is rendered generically: entries of a table whose values share the same keys (the
+A headline table comes first, its rows the registry's metrics
+(:data:`auvtrack.analysis.metrics.METRICS`) with their labels and units: the ``table`` view
+for a run or a comparison, the medians of the ``summary`` view for a campaign. The rest of
+the JSON is rendered generically: entries of a table whose values share the same keys (the
 controllers of a comparison or a campaign summary) become the columns of one table, anything
 else a table of dotted keys and values, so fields added to ``summary.json`` later appear
 without a change here.
@@ -107,6 +110,34 @@ def _table(header: list[str], rows: list[list[Any]], cls: str = "") -> str:
         f"<td>{html.escape(format_value(c))}</td>" if j else f"<th>{html.escape(str(c))}</th>"
         for j, c in enumerate(r)) + "</tr>" for r in rows)
     return f'<table class="{cls}"><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>'
+
+
+def _headline(records: dict[str, dict[str, Any]]) -> str:
+    """The registry's ``table`` view of one or more controllers' metrics records: one row per
+    metric (label and unit), one column per controller."""
+    from auvtrack.analysis.metrics import metrics_in
+
+    names = list(records)
+    head = ["quantity"] + (["value"] if len(names) == 1 else names)
+    rows = [[m.axis_label] + [records[n].get(m.name, "") for n in names]
+            for m in metrics_in("table") if any(m.name in records[n] for n in names)]
+    return "<h3>Headline</h3>" + _table(head, rows, "kv" if len(names) == 1 else "wide")
+
+
+def _campaign_headline(summary: dict[str, Any]) -> str:
+    """The median over the successful runs of each summary metric (the registry's ``summary``
+    view), one row per controller."""
+    from auvtrack.analysis.metrics import metrics_in
+
+    ctrls = [c for c, v in summary.items() if isinstance(v, dict) and "metrics" in v]
+    specs = [m for m in metrics_in("summary")
+             if any(m.name in summary[c]["metrics"] for c in ctrls)]
+    if not ctrls or not specs:
+        return ""
+    rows = [[c] + [summary[c]["metrics"].get(m.name, {}).get("median", "") for m in specs]
+            for c in ctrls]
+    return ("<h3>Headline (median of the successful runs)</h3>"
+            + _table(["controller"] + [m.axis_label for m in specs], rows, "wide"))
 
 
 def _json_tables(obj: Any, title: str, level: int = 3) -> str:
@@ -248,8 +279,11 @@ def render_report(folder: str | Path) -> str:
         name = camp.get("campaign", {}).get("name", folder.name)
         title = f"auvtrack campaign {name}"
         if (folder / "summary.json").is_file():
+            summary = _read_json(folder / "summary.json")
             parts.append("<h2>Summary</h2>")
-            parts.append(_json_tables(_read_json(folder / "summary.json"), "summary.json"))
+            if isinstance(summary, dict):
+                parts.append(_campaign_headline(summary))
+            parts.append(_json_tables(summary, "summary.json"))
         else:
             parts.append("<h2>Summary</h2><p>No summary.json: the campaign is not complete "
                          "(run the same campaign command again to resume).</p>")
@@ -263,12 +297,15 @@ def render_report(folder: str | Path) -> str:
         if kind == "compare":
             title = f"auvtrack compare (seed {m.get('seed')})"
             parts.append("<h2>Metrics</h2>")
+            parts.append(_headline(m["controllers"]))
             parts.append(_json_tables(m["controllers"], "metrics.json: controllers"))
             rest = {k: v for k, v in m.items() if k != "controllers"}
             parts.append(_json_tables(rest, "metrics.json: run"))
         else:
             title = f"auvtrack run: {m.get('controller', '')} (seed {m.get('seed')})"
             parts.append("<h2>Metrics</h2>")
+            if isinstance(m, dict):
+                parts.append(_headline({"run": m}))
             parts.append(_json_tables(m, "metrics.json"))
         if (folder / "scenario.toml").is_file():
             toml_text = (folder / "scenario.toml").read_text(encoding="utf-8")

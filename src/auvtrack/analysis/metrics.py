@@ -1,36 +1,465 @@
-"""Tracking metrics of one run, computed from the plant's true state and the trajectory."""
+"""The metrics of a run, each declared once: :data:`METRICS`, a registry of :class:`MetricSpec`.
+
+A spec holds a metric's name (its key in ``metrics.json``), label, unit and description, how it
+is computed (a function of the run's :class:`~auvtrack.analysis.signals.RunSignals`, or, for a
+metric another layer records, where it comes from), and where it is shown. Everything that
+lists metrics is derived from it:
+
+- ``metrics.json``: :func:`compute_metrics`, :func:`path_metrics` and
+  :func:`auvtrack.analysis.learning.learning_metrics` evaluate the specs of their groups, in
+  registry order (``GROUPS`` gives the order of the groups in a metrics record);
+- the columns of a campaign's ``results.csv``: the specs with ``column=True``, in registry
+  order (new columns go at the end of the registry: an older ``results.csv`` has a prefix of
+  them and still resumes);
+- the campaign summary, its paired comparisons and its figures: ``metrics_in("summary")``;
+- the comparison table (``auvtrack run``/``compare``, the HTML report):
+  ``metrics_in("table")``; the bar charts of ``compare_metrics.png``: ``metrics_in("compare")``.
+
+Adding a metric is one :class:`MetricSpec` in :func:`_registry` (and its test).
+"""
 
 from __future__ import annotations
 
 import math
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from auvtrack.analysis.signals import (  # noqa: F401  (desired_positions, ...: re-exported)
+    COMPLETION_TOLERANCE_M,
+    RunSignals,
+    desired_positions,
+    n_laps,
+    per_lap_cruise_rms,
+    planned_arc_length,
+)
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.result import SimulationResult
 
+__all__ = ["COMPLETION_TOLERANCE_M", "GROUPS", "METRICS", "MetricSpec", "VIEWS",
+           "column_names", "compute_metrics", "desired_positions", "evaluate", "metric",
+           "metrics_in", "path_metrics", "planned_arc_length"]
 
-def desired_positions(traj: Trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Planned north and east [m] at every time of ``t`` (``Trajectory.sample``: the compiled
-    kernel ``Trajectory.position`` evaluates one time at a time)."""
-    rows = traj.sample(t)
-    return rows[:, 0], rows[:, 1]
+#: Groups, in the order their metrics appear in a metrics record: ``outcome`` (status, duration),
+#: ``tracking`` (position errors), ``actuation`` (rudder and shaft), ``path`` (projection onto the
+#: path), ``adaptation`` (the adaptive element's logged state) — these five from
+#: :func:`compute_metrics` —, ``learning`` (from ``learning_metrics``, after the fault metrics),
+#: ``run`` (recorded by another layer, one value per scenario run).
+GROUPS = ("outcome", "tracking", "actuation", "path", "adaptation", "learning", "run")
+#: The groups :func:`compute_metrics` reports.
+COMPUTED_GROUPS = GROUPS[:5]
+#: Where a metric can be shown, each view in the order of its ranks.
+VIEWS = ("summary", "table", "compare")
+
+_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
 
 
-def planned_arc_length(traj: Trajectory, t: np.ndarray) -> np.ndarray:
-    """The profile's arc length s_d(t) [m] at every time of ``t`` (``profile.evaluate(t)[0]``,
-    from ``Trajectory.sample``)."""
-    return traj.sample(t)[:, 3]
+@dataclass(frozen=True)
+class MetricSpec:
+    """One metric: what it is, how it is computed, where it is shown.
+
+    Parameters
+    ----------
+    name : str
+        Its key in ``metrics.json`` (and column of ``results.csv``), unit-suffixed by custom.
+    label : str
+        Short text for tables and axes, without the unit.
+    unit : str
+        Its unit (``"-"`` for a number without one).
+    description : str
+        What exactly it is: the signal, the samples, the integration rule, the conventions.
+    group : str
+        One of :data:`GROUPS`: which function reports it and where it sits in the record.
+    compute : callable, optional
+        ``compute(signals) -> value`` from the run's :class:`RunSignals`; None for a metric of
+        group ``run`` that another layer records.
+    source : str
+        For a metric without ``compute``: who records it.
+    read : callable, optional
+        For a metric without ``compute``: ``read(record) -> value`` from the controller's
+        metrics record (default: the record's own key ``name``).
+    requires : tuple of str
+        Logged signals the metric needs: it is left out of a run that did not log them.
+    per_controller : bool
+        Computed from each controller's own run (False: one value per scenario run, the same
+        for every controller of a comparison).
+    column : bool
+        A column of a campaign's ``results.csv`` (otherwise in its ``extra_metrics``).
+    summary, table, compare : int
+        Rank in the campaign summary (its statistics and figures), the comparison table and
+        the comparison bar charts; 0: not shown there.
+
+    Examples
+    --------
+    >>> m = metric("rms_position_error_cruise_m")
+    >>> m.axis_label, m.column, m.summary > 0
+    ('cruise RMS position error [m]', True, True)
+    """
+
+    name: str
+    label: str
+    unit: str
+    description: str
+    group: str
+    compute: Callable[[RunSignals], Any] | None = None
+    source: str = ""
+    read: Callable[[Mapping[str, Any]], Any] | None = None
+    requires: tuple[str, ...] = ()
+    per_controller: bool = True
+    column: bool = False
+    summary: int = 0
+    table: int = 0
+    compare: int = 0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not _NAME.match(self.name):
+            raise ValueError(f"metric name must be lower_snake_case, got {self.name!r}")
+        if self.group not in GROUPS:
+            raise ValueError(f"metric {self.name}: group must be one of {GROUPS}, got "
+                             f"{self.group!r}")
+        if (self.compute is None) != (self.group == "run"):
+            raise ValueError(f"metric {self.name}: compute must be given for group "
+                             f"{self.group!r}" if self.compute is None else
+                             f"metric {self.name}: a metric of group 'run' is recorded by "
+                             "another layer (give source, not compute)")
+        if self.compute is None and not self.source:
+            raise ValueError(f"metric {self.name}: source must name who records it")
+        for view in VIEWS:
+            rank = getattr(self, view)
+            if isinstance(rank, bool) or not isinstance(rank, int) or rank < 0:
+                raise ValueError(f"metric {self.name}: {view} must be an int >= 0, got "
+                                 f"{rank!r}")
+            if rank and not self.per_controller:
+                raise ValueError(f"metric {self.name}: {view} compares controllers, so the "
+                                 "metric must be per_controller")
+
+    @property
+    def axis_label(self) -> str:
+        """``"label [unit]"``."""
+        return f"{self.label} [{self.unit}]"
+
+    def value_of(self, record: Mapping[str, Any]) -> Any:
+        """Its value in a controller's metrics record (``read`` or the key ``name``)."""
+        return self.read(record) if self.read is not None else record.get(self.name)
 
 
-COMPLETION_TOLERANCE_M = 0.1  # the path counts as complete this close to its end [m]
+def _rms(v: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(v * v))) if v.size else float("nan")
+
+
+def _max_abs(v: np.ndarray) -> float:
+    return float(np.max(np.abs(v))) if v.size else float("nan")
+
+
+def _rms_sq(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
+
+
+def _cruise_rms(s: RunSignals) -> float:
+    return float(np.sqrt(np.mean(s.e[s.cruise] ** 2))) if np.any(s.cruise) else float("nan")
+
+
+def _cruise_max(s: RunSignals) -> float:
+    return float(np.max(s.e[s.cruise])) if np.any(s.cruise) else float("nan")
+
+
+def _reached(s: RunSignals, of: np.ndarray) -> float:
+    hit = s.speed_reached
+    return float(of[hit[0]]) if hit.size else float("nan")
+
+
+def _heading_change(s: RunSignals) -> float | None:
+    if not getattr(s.traj.path, "closed", True):
+        return None
+    psi = s.res["psi"]
+    return float(math.degrees(psi[s.in_lap][-1] - psi[0]))
+
+
+def _saturated(rudder: np.ndarray, lim: float) -> float:
+    return float(np.mean(np.abs(rudder) >= lim - math.radians(0.05)))
+
+
+def _rudder_saturated(s: RunSignals) -> float:
+    lim = s.rudder_limit
+    return _saturated(s.res["rudder_angle"], lim) if lim else float("nan")
+
+
+def _rudder_saturated_cruise(s: RunSignals) -> float:
+    c = s.cruise_in_lap
+    if s.rudder_limit is None or not np.any(c):
+        return float("nan")
+    return _saturated(s.res["rudder_angle"][c], s.rudder_limit)
+
+
+def _rms_rudder_rate(s: RunSignals) -> float:
+    if s.t.shape[0] <= 1:
+        return 0.0
+    return float(np.degrees(np.sqrt(np.mean(np.diff(s.res["rudder_angle"]) ** 2))) / s.dt)
+
+
+def _completion_time(s: RunSignals) -> float | None:
+    done = s.completed_at
+    return float(s.t[done[0]]) if done.size else None
+
+
+def _distance_flown(s: RunSignals) -> float:
+    done = s.completed_at
+    end = int(done[0]) if done.size else s.t.shape[0] - 1
+    return float(s.travelled[end])
+
+
+def _per_lap(s: RunSignals) -> list[float | None] | None:
+    if s.lap is None:
+        return None
+    return per_lap_cruise_rms(s.e, s.lap, s.cruise_in_lap, n_laps(s.traj))
+
+
+_CHANNELS = (("speed", "s", "m/s²"), ("heading", "psi", "rad/s²"))  # name, log suffix, unit
+_FIT = "auvtrack.simulation.scenario.run_scenario (the offline LSSVM fit's test report)"
+
+
+def _registry() -> tuple[MetricSpec, ...]:
+    """Every metric, in the order of the columns of ``results.csv`` (append new ones)."""
+    M = MetricSpec
+    specs = [
+        M("status", "status", "-", "The run's end: ok, or why it stopped (diverged, ...).",
+          "outcome", lambda s: s.res.status),
+        M("message", "message", "-", "The stop reason in words ('' for ok).", "outcome",
+          lambda s: s.res.message),
+        M("max_abs_error_x_m", "max |e_x| over the path", "m",
+          "Largest |north error| of the true position against the plan at the same time, "
+          "over the lap (t <= end of the plan).", "tracking",
+          lambda s: float(np.max(np.abs(s.ex[s.in_lap]))), column=True, summary=1, table=1,
+          compare=1),
+        M("max_abs_error_y_m", "max |e_y| over the path", "m",
+          "Largest |east error| over the lap.", "tracking",
+          lambda s: float(np.max(np.abs(s.ey[s.in_lap]))), column=True, summary=2, table=2,
+          compare=2),
+        M("max_position_error_m", "max position error", "m",
+          "Largest position error norm over the lap.", "tracking",
+          lambda s: float(np.max(s.e[s.in_lap])), column=True, summary=4, compare=3),
+        M("rms_position_error_lap_m", "RMS position error over the lap", "m",
+          "RMS of the position error norm over the lap's samples.", "tracking",
+          lambda s: float(np.sqrt(np.mean(s.e[s.in_lap] ** 2))), column=True),
+        M("rms_position_error_cruise_m", "cruise RMS position error", "m",
+          "RMS of the position error norm over the samples of the profile's cruise phase "
+          "(NaN without any).", "tracking", _cruise_rms, column=True, summary=3, table=3,
+          compare=4),
+        M("max_position_error_cruise_m", "cruise max position error", "m",
+          "Largest position error norm in the cruise phase (NaN without any).", "tracking",
+          _cruise_max, column=True),
+        M("final_position_error_m", "position error at the end of the lap", "m",
+          "Position error norm at the last sample of the lap.", "tracking",
+          lambda s: float(s.e[s.in_lap][-1]), column=True),
+        M("distance_to_reach_speed_m", "distance to reach cruise speed", "m",
+          "Ground distance flown until the ground speed (central differences of the true "
+          "position) first comes within the tolerance (0.02 m/s) of the profile's peak speed "
+          "(NaN if never).", "tracking", lambda s: _reached(s, s.travelled), column=True,
+          table=5),
+        M("time_to_reach_speed_s", "time to reach cruise speed", "s",
+          "Time of that first sample (NaN if never).", "tracking",
+          lambda s: _reached(s, s.t), column=True),
+        M("heading_change_deg", "heading change over the path", "deg",
+          "Unwrapped heading at the end of the lap minus at the start (closed paths; None "
+          "for an open one).", "tracking", _heading_change, column=True, table=6),
+        M("duration_s", "run duration", "s", "Time of the last sample.", "outcome",
+          lambda s: float(s.t[-1]), column=True),
+        M("completed", "run completed", "-", "Whether the status is ok.", "outcome",
+          lambda s: bool(s.res.status == "ok"), column=True),
+        M("max_abs_rudder_deg", "max |rudder|", "deg",
+          "Largest |true rudder angle| over the run.", "actuation",
+          lambda s: float(np.degrees(np.max(np.abs(s.res["rudder_angle"])))), column=True,
+          table=7),
+        M("rudder_saturated_fraction", "fraction of time rudder saturated", "-",
+          "Fraction of the samples whose |rudder angle| is within 0.05 deg of the vehicle's "
+          "limit (NaN without a scenario).", "actuation", _rudder_saturated, column=True,
+          table=8),
+        M("rms_rudder_rate_deg_s", "RMS rudder rate", "deg/s",
+          "RMS of the rudder angle's sample-to-sample change divided by the sample period.",
+          "actuation", _rms_rudder_rate, column=True),
+        M("max_shaft_speed_rpm", "max |shaft speed|", "rpm",
+          "Largest |true shaft speed| over the run.", "actuation",
+          lambda s: float(np.max(np.abs(s.res["shaft_speed"])) * 60 / (2 * math.pi)),
+          column=True),
+        # the path metrics: the true position projected onto the path
+        M("max_cross_track_error_m", "max |cross-track error|", "m",
+          "Largest |signed distance| of the true position's projection onto the path "
+          "(nearest point, searched near the previous one's arc length).", "path",
+          lambda s: _max_abs(s.e_cross)),
+        M("rms_cross_track_error_m", "RMS cross-track error", "m",
+          "RMS of the cross-track error over the run.", "path", lambda s: _rms(s.e_cross)),
+        M("max_cross_track_error_cruise_m", "cruise max |cross-track error|", "m",
+          "Largest |cross-track error| at constant speed: the cruise phase in time when "
+          "tracking, the cruise span of arc length when following the path.", "path",
+          lambda s: _max_abs(s.e_cross[s.path_cruise])),
+        M("rms_cross_track_error_cruise_m", "cruise RMS cross-track error", "m",
+          "RMS of the cross-track error at constant speed (as above).", "path",
+          lambda s: _rms(s.e_cross[s.path_cruise]), table=4),
+        M("max_along_track_error_m", "max |along-track error|", "m",
+          "Largest |s_proj - s_d(t)| (> 0 ahead of the plan); None in path following.",
+          "path", lambda s: None if s.along is None else _max_abs(s.along)),
+        M("rms_along_track_error_m", "RMS along-track error", "m",
+          "RMS of s_proj - s_d(t); None in path following.", "path",
+          lambda s: None if s.along is None else _rms(s.along)),
+        M("path_length_m", "path length", "m", "Arc length of the whole plan.", "path",
+          lambda s: float(s.traj.profile.length)),
+        M("distance_flown_m", "distance flown to completion", "m",
+          "Ground distance until the projection first comes within 0.1 m of the path's end "
+          "(the whole run if never).", "path", _distance_flown),
+        M("completion_time_s", "time to complete the path", "s",
+          "First time the projection comes within 0.1 m of the path's end (None if never).",
+          "path", _completion_time),
+    ]
+    for ch, suf, _ in _CHANNELS:  # the adaptive element's weight norm, when logged
+        key = f"w_norm_{suf}"
+        specs += [
+            M(f"w_norm_initial_{ch}", f"initial ||W|| ({ch})", "-",
+              f"Weight norm of the {ch} channel's adaptive element at the first sample.",
+              "adaptation", lambda s, k=key: float(s.res[k][0]), requires=(key,), column=True),
+            M(f"w_norm_final_{ch}", f"final ||W|| ({ch})", "-",
+              "Weight norm at the last sample.", "adaptation",
+              lambda s, k=key: float(s.res[k][-1]), requires=(key,), column=True),
+            M(f"w_norm_max_{ch}", f"max ||W|| ({ch})", "-", "Largest weight norm.",
+              "adaptation", lambda s, k=key: float(np.max(s.res[k])), requires=(key,),
+              column=True),
+        ]
+    for ch, suf, _ in _CHANNELS:
+        key = f"adapt_{suf}"
+        specs.append(M(f"adaptation_active_fraction_{ch}", f"fraction of time adapting ({ch})",
+                       "-", f"Fraction of the samples at which the {ch} channel's weights "
+                       "were being updated.", "adaptation",
+                       lambda s, k=key: float(np.mean(s.res[k] > 0)), requires=(key,),
+                       column=True))
+    for ch, _, unit in _CHANNELS:
+        for part in ("train", "test"):
+            specs.append(M(f"lssvm_{part}_rmse_{ch}", f"offline LSSVM {part} RMSE ({ch})", unit,
+                           f"RMSE of the offline {ch} LSSVM on its {part}ing samples.", "run",
+                           source=_FIT, per_controller=False, column=True))
+    specs += [
+        M("envelope_feasible", "path inside the steady-turn envelope", "-",
+          "Whether the planned turn is inside the vehicle's steady-turn envelope "
+          "(the run's envelope check).", "run",
+          source="auvtrack.simulation.scenario.run_scenario (the envelope check)",
+          read=lambda m: (m.get("envelope") or {}).get("feasible"), per_controller=False,
+          column=True),
+        M("envelope_required_rudder_deg", "rudder the planned turn needs", "deg",
+          "Steady-turn rudder angle of the planned turn (the envelope check).", "run",
+          source="auvtrack.simulation.scenario.run_scenario (the envelope check)",
+          read=lambda m: (m.get("envelope") or {}).get("required_rudder_deg"),
+          per_controller=False, column=True),
+        # learning_metrics: what the adaptive element learned
+        M("per_lap_cruise_rms_m", "cruise RMS position error per lap", "m",
+          "RMS of the position error norm over each lap's cruise samples (lap of the planned "
+          "position; None for a lap without any, null for an open path).", "learning",
+          _per_lap),
+    ]
+    for ch, suf, unit in _CHANNELS:
+        wk, vk = f"w_change_{suf}", f"vad_learned_{suf}"
+        specs += [
+            M(f"w_change_norm_{ch}", f"final ||W - W0|| ({ch})", "-",
+              "How far adaptation moved the weights by the end (0 without an adaptive element).",
+              "learning", lambda s, k=wk: float(s.res[k][-1]) if k in s.res else 0.0),
+            M(f"rms_adaptive_contribution_{ch}", f"RMS of (W - W0)^T beta ({ch})", unit,
+              "RMS of what the weight change adds to the compensation (0 without an adaptive "
+              "element).", "learning",
+              lambda s, k=vk: _rms_sq(s.res[k]) if k in s.res else 0.0),
+        ]
+    specs += [
+        M("rudder_saturated_fraction_cruise", "fraction of cruise time rudder saturated", "-",
+          "As rudder_saturated_fraction, over the cruise samples of the lap (NaN without a "
+          "scenario or cruise samples).", "learning", _rudder_saturated_cruise),
+        M("rms_shaft_accel_rad_s2", "RMS shaft acceleration", "rad/s²",
+          "RMS of the shaft speed's sample-to-sample change divided by the sample period.",
+          "learning", lambda s: _rms_sq(np.diff(s.res["shaft_speed"]) / s.dt)),
+    ]
+    return tuple(specs)
+
+
+def _check(specs: tuple[MetricSpec, ...]) -> tuple[MetricSpec, ...]:
+    names = [s.name for s in specs]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"metric names must be unique, got {dup[0]!r} twice")
+    for view in VIEWS:
+        ranks = sorted(getattr(s, view) for s in specs if getattr(s, view))
+        if ranks != list(range(1, len(ranks) + 1)):
+            raise ValueError(f"the {view} ranks must be 1, 2, ... without gaps, got {ranks}")
+    return specs
+
+
+#: Every metric (see the module docstring).
+METRICS: tuple[MetricSpec, ...] = _check(_registry())
+_BY_NAME = {s.name: s for s in METRICS}
+
+
+def metric(name: str) -> MetricSpec:
+    """The spec of metric ``name``.
+
+    Examples
+    --------
+    >>> metric("max_abs_error_x_m").unit
+    'm'
+    """
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise ValueError(f"metric must be one of the registry's names, got {name!r}") from None
+
+
+def metrics_in(view: str) -> tuple[MetricSpec, ...]:
+    """The metrics shown in ``view`` (one of :data:`VIEWS`), in the order of their ranks.
+
+    Examples
+    --------
+    >>> [m.name for m in metrics_in("summary")][:2]
+    ['max_abs_error_x_m', 'max_abs_error_y_m']
+    """
+    if view not in VIEWS:
+        raise ValueError(f"view must be one of {VIEWS}, got {view!r}")
+    return tuple(sorted((s for s in METRICS if getattr(s, view)), key=lambda s: getattr(s, view)))
+
+
+def column_names() -> tuple[str, ...]:
+    """The metric columns of a campaign's ``results.csv``, in order.
+
+    Examples
+    --------
+    >>> column_names()[:3]
+    ('max_abs_error_x_m', 'max_abs_error_y_m', 'max_position_error_m')
+    """
+    return tuple(s.name for s in METRICS if s.column)
+
+
+def evaluate(signals: RunSignals, groups: tuple[str, ...]) -> dict[str, Any]:
+    """The metrics of ``groups`` (in that order, each in registry order) of one run; a metric
+    whose ``requires`` the run did not log is left out.
+
+    Examples
+    --------
+    >>> from auvtrack.guidance.paths import LinePath
+    >>> traj = Trajectory.along(LinePath((0.0, 0.0), 0.0, 20.0), 1.0, 0.5)
+    >>> t = np.arange(0.0, traj.duration, 0.1)
+    >>> north, east = desired_positions(traj, t)
+    >>> res = SimulationResult(t, np.column_stack([north, east + 0.3]), ("x_n", "y_e"),
+    ...                        ("m", "m"))
+    >>> round(evaluate(RunSignals(res, traj), ("path",))["rms_cross_track_error_m"], 9)
+    0.3
+    """
+    out: dict[str, Any] = {}
+    for g in groups:
+        for s in METRICS:
+            if s.group == g and all(k in signals.res for k in s.requires):
+                out[s.name] = s.compute(signals)  # type: ignore[misc]
+    return out
 
 
 def path_metrics(res: SimulationResult, traj: Trajectory, path_following: bool = False
                  ) -> dict[str, Any]:
     """Cross-track and along-track errors of the TRUE position against the planned path, and
-    time and distance to complete it.
+    time and distance to complete it (the ``path`` group of :data:`METRICS`).
 
     Each true position is projected onto the path (nearest point, searched near the previous
     one's arc length: :func:`auvtrack.guidance.paths.project_track`); the cross-track error is
@@ -44,7 +473,6 @@ def path_metrics(res: SimulationResult, traj: Trajectory, path_following: bool =
     Examples
     --------
     >>> from auvtrack.guidance.paths import LinePath
-    >>> from auvtrack.simulation.result import SimulationResult
     >>> traj = Trajectory.along(LinePath((0.0, 0.0), 0.0, 20.0), 1.0, 0.5)
     >>> t = np.arange(0.0, traj.duration + 1.0, 0.1)
     >>> north = np.array([traj.at(v).north for v in t])
@@ -55,105 +483,28 @@ def path_metrics(res: SimulationResult, traj: Trajectory, path_following: bool =
     >>> round(m["rms_cross_track_error_m"], 9), round(m["max_along_track_error_m"], 9)
     (0.3, 0.0)
     """
-    from auvtrack.guidance.paths import project_track
-
-    t = res.time
-    prof = traj.profile
-    total = prof.length
-    s_proj, e_cross = project_track(traj.path, total, res["x_n"], res["y_e"])
-    if path_following:
-        a = getattr(prof, "accel_distance", 0.0)
-        b = total - getattr(prof, "decel_distance", 0.0)
-        cruise = (s_proj >= a) & (s_proj <= b) & (t >= prof.accel_time)
-        along = None
-    else:
-        cruise = prof.phases(t) == "cruise"
-        along = s_proj - planned_arc_length(traj, t)
-    done = np.flatnonzero(s_proj >= total - COMPLETION_TOLERANCE_M)
-    steps = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(res["x_n"]),
-                                                      np.diff(res["y_e"])))])
-    end = int(done[0]) if done.size else t.shape[0] - 1
-
-    def rms(v):
-        return float(np.sqrt(np.mean(v * v))) if v.size else float("nan")
-
-    def mx(v):
-        return float(np.max(np.abs(v))) if v.size else float("nan")
-
-    return {
-        "max_cross_track_error_m": mx(e_cross),
-        "rms_cross_track_error_m": rms(e_cross),
-        "max_cross_track_error_cruise_m": mx(e_cross[cruise]),
-        "rms_cross_track_error_cruise_m": rms(e_cross[cruise]),
-        "max_along_track_error_m": None if along is None else mx(along),
-        "rms_along_track_error_m": None if along is None else rms(along),
-        "path_length_m": float(total),
-        "distance_flown_m": float(steps[end]),
-        "completion_time_s": float(t[done[0]]) if done.size else None,
-    }
+    return evaluate(RunSignals(res, traj, following=path_following), ("path",))
 
 
 def compute_metrics(res: SimulationResult, traj: Trajectory, scenario=None,
                     speed_tolerance: float = 0.02) -> dict[str, Any]:
-    """Metrics of the paper's claims and more.
+    """The metrics of groups :data:`COMPUTED_GROUPS` of one run (each described in
+    :data:`METRICS`): the outcome, the position errors against the plan, the actuators, the
+    path metrics (path following when the scenario's guidance mode is not tracking) and the
+    adaptive element's logged state; ``speed_tolerance`` [m/s] is that of
+    ``distance_to_reach_speed_m``.
 
-    ``max_abs_error_x_m``/``_y_m`` over the lap (t <= trajectory end), the cruise-phase RMS of the
-    position error, the distance travelled until the ground speed first comes within
-    ``speed_tolerance`` of the cruise speed, the unwrapped heading change over the lap (closed
-    paths only; None for an open one), actuator statistics, and the path metrics of
-    :func:`path_metrics` (path following when the scenario's guidance mode is not tracking).
+    Examples
+    --------
+    >>> from auvtrack.guidance.paths import LinePath
+    >>> traj = Trajectory.along(LinePath((0.0, 0.0), 0.0, 20.0), 1.0, 0.5)
+    >>> t = np.arange(0.0, traj.duration, 0.1)
+    >>> north, east = desired_positions(traj, t)
+    >>> zero = np.zeros_like(t)
+    >>> res = SimulationResult(t, np.column_stack([north, east + 0.3, zero, zero, zero]),
+    ...                        ("x_n", "y_e", "psi", "rudder_angle", "shaft_speed"), ("-",) * 5)
+    >>> round(compute_metrics(res, traj)["rms_position_error_cruise_m"], 9)
+    0.3
     """
-    t = res.time
-    xd, yd = desired_positions(traj, t)
-    ex, ey = res["x_n"] - xd, res["y_e"] - yd
-    e = np.hypot(ex, ey)
-    lap = t <= traj.duration + 1e-9
-    cruise = traj.profile.phases(t) == "cruise"
-    dt = t[1] - t[0] if t.shape[0] > 1 else 1.0
-    vn = np.gradient(res["x_n"], dt) if t.shape[0] > 2 else np.zeros_like(t)
-    ve = np.gradient(res["y_e"], dt) if t.shape[0] > 2 else np.zeros_like(t)
-    ground_speed = np.hypot(vn, ve)
-    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(res["x_n"]),
-                                                          np.diff(res["y_e"])))])
-    target = traj.profile.peak_speed
-    hit = np.flatnonzero(np.abs(ground_speed - target) <= speed_tolerance)
-    rudder = res["rudder_angle"]
-    lim = None
-    if scenario is not None:
-        lim = math.radians(scenario.vehicle.rudder_limit_deg)
-    m: dict[str, Any] = {
-        "status": res.status,
-        "message": res.message,
-        "duration_s": float(t[-1]),
-        "completed": bool(res.status == "ok"),
-        "max_abs_error_x_m": float(np.max(np.abs(ex[lap]))),
-        "max_abs_error_y_m": float(np.max(np.abs(ey[lap]))),
-        "max_position_error_m": float(np.max(e[lap])),
-        "rms_position_error_lap_m": float(np.sqrt(np.mean(e[lap] ** 2))),
-        "rms_position_error_cruise_m": float(np.sqrt(np.mean(e[cruise] ** 2)))
-        if np.any(cruise) else float("nan"),
-        "max_position_error_cruise_m": float(np.max(e[cruise])) if np.any(cruise) else float("nan"),
-        "final_position_error_m": float(e[lap][-1]),
-        "distance_to_reach_speed_m": float(travelled[hit[0]]) if hit.size else float("nan"),
-        "time_to_reach_speed_s": float(t[hit[0]]) if hit.size else float("nan"),
-        "heading_change_deg": float(math.degrees(res["psi"][lap][-1] - res["psi"][0]))
-        if getattr(traj.path, "closed", True) else None,
-        "max_abs_rudder_deg": float(np.degrees(np.max(np.abs(rudder)))),
-        "rudder_saturated_fraction": float(np.mean(np.abs(rudder) >= lim - math.radians(0.05)))
-        if lim else float("nan"),
-        "rms_rudder_rate_deg_s": float(np.degrees(np.sqrt(np.mean(np.diff(rudder) ** 2))) / dt)
-        if t.shape[0] > 1 else 0.0,
-        "max_shaft_speed_rpm": float(np.max(np.abs(res["shaft_speed"])) * 60 / (2 * math.pi)),
-    }
-    following = scenario is not None and scenario.controller.guidance.mode != "tracking"
-    m.update(path_metrics(res, traj, following))
-    for ch, key in (("speed", "w_norm_s"), ("heading", "w_norm_psi")):
-        if key in res:
-            w = res[key]
-            m[f"w_norm_initial_{ch}"] = float(w[0])
-            m[f"w_norm_final_{ch}"] = float(w[-1])
-            m[f"w_norm_max_{ch}"] = float(np.max(w))
-    for ch, key in (("speed", "adapt_s"), ("heading", "adapt_psi")):
-        if key in res:
-            m[f"adaptation_active_fraction_{ch}"] = float(np.mean(res[key] > 0))
-    return m
+    return evaluate(RunSignals(res, traj, scenario, speed_tolerance=speed_tolerance),
+                    COMPUTED_GROUPS)

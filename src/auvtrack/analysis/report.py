@@ -9,18 +9,11 @@ from typing import Any
 
 import numpy as np
 
+from auvtrack.analysis.metrics import metrics_in
 from auvtrack.simulation.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
-SUMMARY_KEYS = (
-    ("max_abs_error_x_m", "max |e_x| over the path [m]"),
-    ("max_abs_error_y_m", "max |e_y| over the path [m]"),
-    ("rms_position_error_cruise_m", "cruise RMS position error [m]"),
-    ("rms_cross_track_error_cruise_m", "cruise RMS cross-track error [m]"),
-    ("distance_to_reach_speed_m", "distance to reach cruise speed [m]"),
-    ("heading_change_deg", "heading change over the path [deg]"),
-    ("max_abs_rudder_deg", "max |rudder| [deg]"),
-    ("rudder_saturated_fraction", "fraction of time rudder saturated"),
-)
+#: Rows of the comparison table: (metrics key, label), the registry's ``table`` view.
+SUMMARY_KEYS = tuple((m.name, m.axis_label) for m in metrics_in("table"))
 
 
 def save_lssvm(path: Path, outcome) -> Path:

@@ -4,8 +4,10 @@ not import analysis; issue 12).
 
 ``run_metrics`` is what every evaluation run reports: ``analysis.metrics.compute_metrics``,
 the fault metrics (``simulation.faults.fault_metrics``) when the scenario has faults, and
-``analysis.learning.learning_metrics``; ``run_scenario`` and ``evaluate_controller`` add the
-run's bookkeeping (seed, controller, engine, is_bound, envelope, ``lssvm_*``) after them.
+``analysis.learning.learning_metrics`` (the registry ``analysis.metrics.METRICS`` evaluated on
+one :class:`~auvtrack.analysis.signals.RunSignals` of the run); ``run_scenario`` and
+``evaluate_controller`` add the run's bookkeeping (seed, controller, engine, is_bound,
+envelope, ``lssvm_*``) after them.
 """
 
 from __future__ import annotations
@@ -19,15 +21,16 @@ __all__ = ["run_metrics", "run_scenario", "evaluate_controller"]
 
 def run_metrics(res, traj, sc) -> dict[str, Any]:
     """The metrics of one evaluation run ``res`` of scenario ``sc`` on trajectory ``traj``."""
-    from auvtrack.analysis.learning import learning_metrics
-    from auvtrack.analysis.metrics import compute_metrics
+    from auvtrack.analysis.metrics import COMPUTED_GROUPS, evaluate
+    from auvtrack.analysis.signals import RunSignals
 
-    m = compute_metrics(res, traj, sc)
+    signals = RunSignals(res, traj, sc)  # derived once for all the metrics
+    m = evaluate(signals, COMPUTED_GROUPS)  # compute_metrics
     if sc.faults:  # issue 7: errors during and after the faults
         from auvtrack.simulation.faults import fault_metrics
 
         m.update(fault_metrics(res, traj, _S.faults_of(sc)))
-    m.update(learning_metrics(res, traj, sc))
+    m.update(evaluate(signals, ("learning",)))  # learning_metrics
     return m
 
 

@@ -1,4 +1,5 @@
-"""Campaign figures: error ECDFs per controller, error against each varied parameter, worst runs."""
+"""Campaign figures: metric ECDFs per controller, each metric against each varied parameter,
+every run, worst runs. One panel per summary metric (the registry's, as many as there are)."""
 
 from __future__ import annotations
 
@@ -8,15 +9,20 @@ from pathlib import Path
 
 import numpy as np
 
-from auvtrack.campaigns.results import ERROR_METRICS
+from auvtrack.analysis.metrics import metric
+from auvtrack.campaigns.results import SUMMARY_METRICS
 from auvtrack.campaigns.spec import CampaignSpec
 
-METRIC_LABELS = {
-    "max_abs_error_x_m": "max |e_x| (north) [m]",
-    "max_abs_error_y_m": "max |e_y| (east) [m]",
-    "rms_position_error_cruise_m": "RMS position error at cruise [m]",
-    "max_position_error_m": "max position error [m]",
-}
+
+def _panels(plt, n: int):
+    """A figure of ``n`` panels (5 x 3.75 in each; the cells left over hidden) and its axes."""
+    from auvtrack.analysis.figures import panel_grid
+
+    rows, cols = panel_grid(n)
+    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.75 * rows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat[:n])
 _UNITS = (("_m_s2", "m/s²"), ("_m_s", "m/s"), ("_deg_s", "deg/s"), ("_deg", "deg"),
           ("_rpm", "rpm"), ("_m", "m"), ("_s", "s"), ("_hz", "Hz"))
 
@@ -43,9 +49,10 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
+def campaign_figures(df, spec: CampaignSpec, out: Path,
+                     metrics: tuple[str, ...] = SUMMARY_METRICS) -> list[Path]:
     """Write ``ecdf.png``, ``error_vs_<parameter>.png``, ``per_run.png`` and ``worst_runs.png``
-    into ``out``."""
+    into ``out``: one panel per metric of ``metrics``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -57,8 +64,8 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
     ctrls = spec.controllers
     colors = {c: f"C{i}" for i, c in enumerate(ctrls)}
 
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
-    for ax, m in zip(axes.flat, ERROR_METRICS, strict=True):
+    fig, axes = _panels(plt, len(metrics))
+    for ax, m in zip(axes, metrics, strict=True):
         for c in ctrls:
             v = np.sort(ok[ok["controller"] == c][m].to_numpy(dtype=float))
             n_all = int((df["controller"] == c).sum())
@@ -67,34 +74,34 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
                 ax.step(np.r_[v[0], v], np.r_[0.0, y], where="post", color=colors[c],
                         label=f"{c} ({len(v)}/{n_all} ok)")
                 ax.plot(v, y, "o", ms=3, color=colors[c])  # one dot per run
-        ax.set_xlabel(METRIC_LABELS[m])
+        ax.set_xlabel(metric(m).axis_label)
         ax.set_ylabel("fraction of runs [-]")
         ax.set_ylim(0, 1.02)
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8, loc="lower right")
-    fig.suptitle(f"{spec.name}: ECDF of the tracking errors over {spec.runs} runs")
+    fig.suptitle(f"{spec.name}: ECDF of the metrics over {spec.runs} runs")
     fig.tight_layout()
     files.append(_save(fig, out / "ecdf.png"))
     plt.close(fig)
 
     for key in spec.varied_parameters:
-        fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
-        for ax, m in zip(axes.flat, ERROR_METRICS, strict=True):
+        fig, axes = _panels(plt, len(metrics))
+        for ax, m in zip(axes, metrics, strict=True):
             for c in ctrls:
                 sub = ok[ok["controller"] == c]
                 ax.scatter(sub[key], sub[m], s=18, alpha=0.8, color=colors[c], label=c)
             ax.set_xlabel(parameter_label(key))
-            ax.set_ylabel(METRIC_LABELS[m])
+            ax.set_ylabel(metric(m).axis_label)
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=8)
-        fig.suptitle(f"{spec.name}: tracking error against {key} (successful runs)")
+        fig.suptitle(f"{spec.name}: the metrics against {key} (successful runs)")
         fig.tight_layout()
         safe = key.replace(".", "_")
         files.append(_save(fig, out / f"error_vs_{safe}.png"))
         plt.close(fig)
 
-    files.append(per_run_figure(df, spec, out / "per_run.png"))
+    files.append(per_run_figure(df, spec, out / "per_run.png", metrics))
 
     n_show = 10
     fig, axes = plt.subplots(1, len(ctrls), figsize=(5 * len(ctrls), 0.45 * n_show + 2.2),
@@ -106,7 +113,7 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
         bad = sub[sub["status"] != "ok"]
         ax.barh([f"run {int(r)}" for r in good["run"]][::-1], good[m].to_numpy()[::-1],
                 color=colors[c])
-        ax.set_xlabel(METRIC_LABELS[m])
+        ax.set_xlabel(metric(m).axis_label)
         ax.set_ylabel("campaign run")
         note = ("not ok: " + ", ".join(f"run {int(r)} ({s})" for r, s in
                                        zip(bad["run"], bad["status"], strict=True))[:90]) if len(bad) else ""
@@ -120,16 +127,18 @@ def campaign_figures(df, spec: CampaignSpec, out: Path) -> list[Path]:
     return files
 
 
-def per_run_figure(df, spec: CampaignSpec, path: Path) -> Path:
-    """``per_run.png``: every successful run as a dot per controller and error metric, the same
-    run joined across controllers (the paired comparison), and the mean as a bar.
+def per_run_figure(df, spec: CampaignSpec, path: Path,
+                   metrics: tuple[str, ...] = SUMMARY_METRICS) -> Path:
+    """``per_run.png``: every successful run as a dot per controller and metric of
+    ``metrics``, the same run joined across controllers (the paired comparison), and the mean
+    as a bar.
 
     Examples
     --------
     >>> import pandas as pd, tempfile
     >>> from auvtrack.campaigns.spec import load_campaign
     >>> rows = [{"run": k, "controller": c, "status": "ok", **{m: 0.1 * k + (c == "di-pd")
-    ...          for m in ERROR_METRICS}} for k in range(3) for c in ("di-pd", "adaptive-lssvm")]
+    ...          for m in SUMMARY_METRICS}} for k in range(3) for c in ("di-pd", "adaptive-lssvm")]
     >>> per_run_figure(pd.DataFrame(rows), load_campaign("paper-mc"),
     ...                Path(tempfile.mkdtemp()) / "per_run.png").name
     'per_run.png'
@@ -141,8 +150,8 @@ def per_run_figure(df, spec: CampaignSpec, path: Path) -> Path:
 
     ok = df[df["status"] == "ok"]
     ctrls = spec.controllers
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
-    for ax, m in zip(axes.flat, ERROR_METRICS, strict=True):
+    fig, axes = _panels(plt, len(metrics))
+    for ax, m in zip(axes, metrics, strict=True):
         wide = ok.pivot_table(index="run", columns="controller", values=m, aggfunc="first")
         cols = [c for c in ctrls if c in wide.columns]
         x = np.arange(len(cols), dtype=float)
@@ -162,15 +171,15 @@ def per_run_figure(df, spec: CampaignSpec, path: Path) -> Path:
             if not len(v):
                 continue
             ax.scatter(list(pos[c].values()), v, s=16, color=f"C{ctrls.index(c)}", zorder=2,
-                       label=f"{c} ({len(v)} ok)" if ax is axes.flat[0] else None)
+                       label=f"{c} ({len(v)} ok)" if ax is axes[0] else None)
             ax.hlines(v.mean(), x[i] - 0.25, x[i] + 0.25, color="k", lw=2, zorder=3)
         ax.set_xticks(x, cols, fontsize=8)
         ax.set_xlim(-0.6, len(cols) - 0.4)
-        ax.set_ylabel(METRIC_LABELS[m])
+        ax.set_ylabel(metric(m).axis_label)
         ax.grid(True, axis="y", alpha=0.3)
-    axes.flat[0].plot([], [], color="k", lw=2, label="mean")
-    axes.flat[0].plot([], [], color="0.75", lw=0.6, label="same run")
-    fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=8)
+    axes[0].plot([], [], color="k", lw=2, label="mean")
+    axes[0].plot([], [], color="0.75", lw=0.6, label="same run")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=8)
     fig.suptitle(f"{spec.name}: every successful run (grey lines join the same run)")
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     path = _save(fig, Path(path))

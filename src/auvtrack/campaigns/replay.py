@@ -42,15 +42,17 @@ def replay_run(folder: Path, k: int, out: Path, figures: bool = True) -> Replay:
         return Replay(plan, "invalid", str(exc))
     outcome = runner._run_scenario(sc, plan.run_seed, tuple(spec.controllers))
     write_run(outcome, Path(out), figures=figures)
-    cols = runner.columns(spec)
+    results = folder / "results.csv"
+    cols = runner.file_columns(spec, results)  # an older campaign's file: its own columns
+    metric_columns = runner.metric_columns_of(spec, cols)
     head = {"run": plan.index, "run_seed": plan.run_seed, **plan.parameters}
     rows = {c: [runner.format_cell(v) for v in
                 ({**head, "controller": c,
-                  **runner.metric_row(outcome.metrics[c], spec.failure_bound_m)}.get(col)
+                  **runner.metric_row(outcome.metrics[c], spec.failure_bound_m,
+                                      metric_columns)}.get(col)
                  for col in cols)]
             for c in spec.controllers}
     rep = Replay(plan, "ok", rows=rows, outcome=outcome)
-    results = folder / "results.csv"
     saved = {}
     if results.is_file():
         with open(results, encoding="utf-8", newline="") as f:

@@ -1,15 +1,21 @@
-"""What the runner, the summary and the figures share: the error metrics, reading
+"""What the runner, the summary and the figures share: the metric columns and the summarised
+metrics (both from the registry :data:`auvtrack.analysis.metrics.METRICS`), reading
 ``results.csv`` and atomic writes (below all three, so that they import no circle)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from auvtrack.analysis.metrics import column_names, metrics_in
 from auvtrack.simulation.io import atomic_write_text  # noqa: F401  (re-exported)
 
-#: The error metrics that the summary and the figures report.
-ERROR_METRICS = ("max_abs_error_x_m", "max_abs_error_y_m", "rms_position_error_cruise_m",
-                 "max_position_error_m")
+#: Metric columns of ``results.csv``, in order (the registry's ``column`` metrics); any other
+#: metric goes to ``extra_metrics`` (JSON).
+METRIC_COLUMNS = column_names()
+#: The metrics that the summary, its paired comparisons and the figures report, in order.
+SUMMARY_METRICS = tuple(m.name for m in metrics_in("summary"))
+#: The name :data:`SUMMARY_METRICS` had while all of them were tracking errors.
+ERROR_METRICS = SUMMARY_METRICS
 
 
 def read_results(out: Path):

@@ -24,9 +24,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from auvtrack.analysis.metrics import METRICS
+
 # shared with the summary and the figures (a lower module: no import circle); re-exported
 from auvtrack.campaigns.results import (  # noqa: F401
     ERROR_METRICS,
+    METRIC_COLUMNS,
+    SUMMARY_METRICS,
     atomic_write_text,
     read_results,
 )
@@ -40,25 +44,42 @@ from auvtrack.campaigns.spec import (
 )
 from auvtrack.scenarios.config import ScenarioError
 
-#: Metric columns of ``results.csv``, in order; any other metric goes to ``extra_metrics`` (JSON).
-METRIC_COLUMNS = (
-    "max_abs_error_x_m", "max_abs_error_y_m", "max_position_error_m", "rms_position_error_lap_m",
-    "rms_position_error_cruise_m", "max_position_error_cruise_m", "final_position_error_m",
-    "distance_to_reach_speed_m", "time_to_reach_speed_s", "heading_change_deg", "duration_s",
-    "completed", "max_abs_rudder_deg", "rudder_saturated_fraction", "rms_rudder_rate_deg_s",
-    "max_shaft_speed_rpm", "w_norm_initial_speed", "w_norm_final_speed", "w_norm_max_speed",
-    "w_norm_initial_heading", "w_norm_final_heading", "w_norm_max_heading",
-    "adaptation_active_fraction_speed", "adaptation_active_fraction_heading",
-    "lssvm_train_rmse_speed", "lssvm_test_rmse_speed", "lssvm_train_rmse_heading",
-    "lssvm_test_rmse_heading", "envelope_feasible", "envelope_required_rudder_deg",
-)
 _DROPPED = ("status", "message", "seed", "controller", "envelope")
+#: Column metrics whose value is read from elsewhere in the record (the envelope check's)
+_READ = tuple(m for m in METRICS if m.column and m.read is not None)
+_TAIL = ["extra_metrics", "status", "error"]
 
 
-def columns(spec: CampaignSpec) -> list[str]:
-    """Column names of ``results.csv`` for a campaign."""
-    return (["run", "run_seed", "controller", *spec.parameters, *METRIC_COLUMNS, "extra_metrics",
-             "status", "error"])
+def columns(spec: CampaignSpec, metric_columns: tuple[str, ...] = METRIC_COLUMNS) -> list[str]:
+    """Column names of ``results.csv`` for a campaign (``METRIC_COLUMNS`` unless told)."""
+    return ["run", "run_seed", "controller", *spec.parameters, *metric_columns, *_TAIL]
+
+
+def metric_columns_of(spec: CampaignSpec, cols: list[str]) -> tuple[str, ...]:
+    """The metric columns among a ``results.csv`` header ``cols`` of campaign ``spec``."""
+    return tuple(cols[3 + len(spec.parameters):-len(_TAIL)])
+
+
+def file_columns(spec: CampaignSpec, path: Path) -> list[str]:
+    """The columns to read and append ``path`` (a ``results.csv``) with: this campaign's
+    (:func:`columns`), or the file's own header when it was written while the registry had
+    fewer metric columns (its metric columns a prefix of ``METRIC_COLUMNS``: a campaign begun
+    before a metric was added resumes, and the newer metrics of its new rows go to
+    ``extra_metrics``); :class:`CampaignError` for another campaign's file."""
+    cols = columns(spec)
+    head = None
+    if path.is_file():
+        with open(path, encoding="utf-8", newline="") as f:
+            head = next(csv.reader(f), None)
+    if not head or head == cols:
+        return cols
+    n = 3 + len(spec.parameters)
+    older = metric_columns_of(spec, head)
+    if (head[:n] == cols[:n] and head[-len(_TAIL):] == _TAIL
+            and older == METRIC_COLUMNS[:len(older)]):
+        return head
+    raise CampaignError(f"{str(path)!r} has other columns than this campaign writes; use "
+                        f"another --out folder")
 
 
 @dataclass(frozen=True)
@@ -70,6 +91,8 @@ class RunTask:
     label: str
     controllers: tuple[str, ...]
     failure_bound_m: float | None = None
+    #: the metric columns of the ``results.csv`` the rows go to (an older file may have fewer)
+    metric_columns: tuple[str, ...] = METRIC_COLUMNS
 
 
 _limiter: tuple[int, Any] | None = None  # (len(sys.modules) when made, ThreadpoolController)
@@ -102,25 +125,31 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
-def metric_row(metrics: dict[str, Any], failure_bound_m: float | None) -> dict[str, Any]:
-    """Flatten one controller's metrics into result columns, with status and error text."""
+def metric_row(metrics: dict[str, Any], failure_bound_m: float | None,
+               metric_columns: tuple[str, ...] = METRIC_COLUMNS) -> dict[str, Any]:
+    """Flatten one controller's metrics into result columns (``metric_columns``; any other
+    metric into ``extra_metrics``), with status and error text."""
+    cols = set(metric_columns)
     row: dict[str, Any] = {}
     extra = {}
     for key, value in metrics.items():
         if key in _DROPPED:
             continue
-        if key in METRIC_COLUMNS:
+        if key in cols:
             row[key] = value
         else:
             extra[key] = value
-    env = metrics.get("envelope") or {}
-    row["envelope_feasible"] = env.get("feasible")
-    row["envelope_required_rudder_deg"] = env.get("required_rudder_deg")
+    for m in _READ:
+        value = m.value_of(metrics)
+        if m.name in cols:
+            row[m.name] = value
+        elif value is not None:
+            extra[m.name] = value
     row["extra_metrics"] = json.dumps(extra, sort_keys=True) if extra else ""
     status = str(metrics.get("status", "ok"))
     error = _one_line(metrics.get("message", ""))
     if status == "ok":
-        bad = [k for k in METRIC_COLUMNS if isinstance(row.get(k), float)
+        bad = [k for k in metric_columns if isinstance(row.get(k), float)
                and not math.isfinite(row[k])]
         if bad:
             status, error = "nonfinite", f"metric {bad[0]} is not finite ({row[bad[0]]!r})"
@@ -151,7 +180,8 @@ def execute_run(task: RunTask) -> list[dict[str, Any]]:
     except Exception as exc:  # noqa: BLE001 - a crashed run is recorded, the campaign goes on
         return [{**head, "controller": c, "status": "failed",
                  "error": _one_line(f"{type(exc).__name__}: {exc}")} for c in task.controllers]
-    return [{**head, "controller": c, **metric_row(outcome.metrics[c], task.failure_bound_m)}
+    return [{**head, "controller": c,
+             **metric_row(outcome.metrics[c], task.failure_bound_m, task.metric_columns)}
             for c in task.controllers]
 
 
@@ -285,8 +315,8 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
     else:
         atomic_write_text(saved_path, json.dumps(doc, indent=2) + "\n")
 
-    cols = columns(spec)
     results = out / "results.csv"
+    cols = file_columns(spec, results)
     raw = _read_raw(results, cols) if results.is_file() else []
     done = _complete_runs(raw, spec.controllers)
     kept = [r for k in sorted(done) for r in done[k]]
@@ -296,8 +326,8 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
     if max_runs is not None:
         pending = pending[:max_runs]
     base, label = doc["base_scenario"], doc["scenario_label"]
-    tasks = [RunTask(plan_run(spec, k), base, label, tuple(spec.controllers), spec.failure_bound_m)
-             for k in pending]
+    tasks = [RunTask(plan_run(spec, k), base, label, tuple(spec.controllers), spec.failure_bound_m,
+                     metric_columns_of(spec, cols)) for k in pending]
 
     executor = executor or LocalExecutor()
     n_skipped = len(done)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import itertools
 import math
 import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -81,11 +82,14 @@ def _wilcoxon_p(d: np.ndarray) -> float:
 
 
 def paired_comparisons(df, controllers: list[str], metrics: tuple[str, ...],
-                       rng: np.random.Generator) -> list[dict[str, Any]]:
+                       rng: np.random.Generator | Mapping[str, np.random.Generator]
+                       ) -> list[dict[str, Any]]:
     """One record per (pair of controllers in the given order, metric): the paired statistics.
 
     ``df`` is a campaign's results table (columns ``run``, ``controller``, ``status`` and the
-    metrics); the difference is ``controller_a`` minus ``controller_b`` run by run.
+    metrics); the difference is ``controller_a`` minus ``controller_b`` run by run. The
+    bootstrap resamples come from ``rng``, or from ``rng[metric]`` when it maps each metric to
+    its generator.
 
     Examples
     --------
@@ -103,7 +107,7 @@ def paired_comparisons(df, controllers: list[str], metrics: tuple[str, ...],
                                                suffixes=("_a", "_b"))
         for m in metrics:
             d = (both[f"{m}_a"].to_numpy(dtype=float) - both[f"{m}_b"].to_numpy(dtype=float))
-            mean, low, high = bootstrap_mean_ci(d, rng)
+            mean, low, high = bootstrap_mean_ci(d, rng[m] if isinstance(rng, Mapping) else rng)
             records.append({"controller_a": a, "controller_b": b, "metric": m,
                             "n_pairs": int(d.size), "paired_mean_diff": mean,
                             "paired_ci95_low": low, "paired_ci95_high": high,

@@ -5,35 +5,82 @@ its 95 % bootstrap interval; per pair of controllers the paired differences and 
 Percentiles are taken over the runs whose status is ``"ok"`` (a diverged, failed, invalid or
 non-finite run counts against the success rate and is listed in the figures, but its errors are
 not mixed into the distribution of a working controller).
+
+The metrics are the registry's summary metrics (:data:`auvtrack.campaigns.results
+.SUMMARY_METRICS`) that ``results.csv`` has as columns (a campaign begun before a metric was
+added has none of it). The bootstrap resamples of the four the summary had from its first
+version come from the campaign's statistics generator, drawn in the order they always were;
+every other metric's come from a generator of its own (:func:`bootstrap_streams`), so adding a
+metric to the summary leaves every other interval as it was, bit for bit.
 """
 
 from __future__ import annotations
 
 import json
+import zlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from auvtrack.campaigns.results import ERROR_METRICS, atomic_write_text, read_results
+from auvtrack.campaigns.results import SUMMARY_METRICS, atomic_write_text, read_results
 from auvtrack.campaigns.spec import CampaignSpec
 
+#: The summary's metrics of its first version: their intervals share the campaign's statistics
+#: generator (frozen: a metric added later gets a generator of its own instead).
+SHARED_STREAM_METRICS = ("max_abs_error_x_m", "max_abs_error_y_m", "rms_position_error_cruise_m",
+                         "max_position_error_m")
 
-def summarize(df, controllers: list[str], rng: np.random.Generator | None = None
-              ) -> list[dict[str, Any]]:
-    """One record per (controller, error metric): n_runs, n_ok, success_rate, median, p95,
-    worst and the run index of the worst, the mean and its 95 % bootstrap interval
-    (``ci95_low``, ``ci95_high``; resamples from ``rng``, by default the statistics generator
-    of seed 0, see :mod:`auvtrack.campaigns.statistics`)."""
+
+def bootstrap_streams(rng: np.random.Generator, metrics, part: int = 0
+                      ) -> dict[str, np.random.Generator]:
+    """The bootstrap generator of each metric: ``rng`` itself for the
+    :data:`SHARED_STREAM_METRICS`, for any other a child of ``rng``'s seed sequence keyed by the
+    metric's name and ``part`` (0 the per-controller intervals, 1 the paired ones): the same
+    for every campaign of that seed, whatever other metrics are summarised.
+
+    Examples
+    --------
+    >>> from auvtrack.campaigns.statistics import stats_rng
+    >>> a = bootstrap_streams(stats_rng(1), ["max_abs_error_x_m", "new_metric_m"])
+    >>> b = bootstrap_streams(stats_rng(1), ["new_metric_m"])
+    >>> float(a["new_metric_m"].random()) == float(b["new_metric_m"].random())
+    True
+    """
+    ss = rng.bit_generator.seed_seq
+    out = {}
+    for m in metrics:
+        if m in SHARED_STREAM_METRICS:
+            out[m] = rng
+        else:
+            key = (*ss.spawn_key, zlib.crc32(m.encode("utf-8")), int(part))
+            out[m] = np.random.default_rng(np.random.SeedSequence(ss.entropy, spawn_key=key))
+    return out
+
+
+def summary_metrics(df) -> tuple[str, ...]:
+    """The summary metrics that the results table ``df`` has as columns, in order."""
+    return tuple(m for m in SUMMARY_METRICS if m in df.columns)
+
+
+def summarize(df, controllers: list[str], rng: np.random.Generator | None = None,
+              metrics: tuple[str, ...] | None = None) -> list[dict[str, Any]]:
+    """One record per (controller, metric of ``metrics``, by default :func:`summary_metrics`):
+    n_runs, n_ok, success_rate, median, p95, worst and the run index of the worst, the mean
+    and its 95 % bootstrap interval (``ci95_low``, ``ci95_high``; resamples from
+    :func:`bootstrap_streams` of ``rng``, by default the statistics generator of seed 0, see
+    :mod:`auvtrack.campaigns.statistics`)."""
     from auvtrack.campaigns.statistics import bootstrap_mean_ci, stats_rng
 
     rng = stats_rng(0) if rng is None else rng
+    metrics = summary_metrics(df) if metrics is None else tuple(metrics)
+    streams = bootstrap_streams(rng, metrics, 0)
     records = []
     for c in controllers:
         sub = df[df["controller"] == c]
         ok = sub[sub["status"] == "ok"]
         n, n_ok = len(sub), len(ok)
-        for m in ERROR_METRICS:
+        for m in metrics:
             vals = ok[m].to_numpy(dtype=float)
             rec = {"controller": c, "metric": m, "n_runs": n, "n_ok": n_ok,
                    "success_rate": n_ok / n if n else float("nan"),
@@ -43,7 +90,7 @@ def summarize(df, controllers: list[str], rng: np.random.Generator | None = None
                 i = int(np.argmax(vals))
                 rec.update(median=float(np.median(vals)), p95=float(np.percentile(vals, 95)),
                            worst=float(vals[i]), worst_run=int(ok["run"].to_numpy()[i]))
-            rec["mean"], rec["ci95_low"], rec["ci95_high"] = bootstrap_mean_ci(vals, rng)
+            rec["mean"], rec["ci95_low"], rec["ci95_high"] = bootstrap_mean_ci(vals, streams[m])
             records.append(rec)
     return records
 
@@ -84,8 +131,10 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
     out = Path(out)
     df = read_results(out)
     rng = stats_rng(spec.seed)  # the bootstrap draws from the campaign's seed
-    records = summarize(df, spec.controllers, rng)
-    paired = paired_comparisons(df, spec.controllers, ERROR_METRICS, rng)
+    metrics = summary_metrics(df)
+    records = summarize(df, spec.controllers, rng, metrics)
+    paired = paired_comparisons(df, spec.controllers, metrics,
+                                bootstrap_streams(rng, metrics, 1))
     counts = {c: {str(k): int(v) for k, v in
                   df[df["controller"] == c]["status"].value_counts().items()}
               for c in spec.controllers}
@@ -107,7 +156,7 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
     if figures:
         from auvtrack.campaigns.plots import campaign_figures
 
-        files += campaign_figures(df, spec, out)
+        files += campaign_figures(df, spec, out, metrics)
     return format_summary(records, counts, paired), files
 
 
