@@ -374,6 +374,10 @@ def _registry() -> tuple[MetricSpec, ...]:
         M("rms_shaft_accel_rad_s2", "RMS shaft acceleration", "rad/s²",
           "RMS of the shaft speed's sample-to-sample change divided by the sample period.",
           "learning", lambda s: _rms_sq(np.diff(s.res["shaft_speed"]) / s.dt)),
+        M("iae_position_m_s", "cruise IAE of the position error", "m·s",
+          "Integral of the absolute position error over the cruise phase, the integral of |e| "
+          "dt: the trapezoid rule on the logged cruise samples (NaN without any).", "tracking",
+          lambda s: s.integrate(s.e, s.cruise), column=True, summary=5),
     ]
     return tuple(specs)
 
