@@ -378,6 +378,33 @@ def _registry() -> tuple[MetricSpec, ...]:
           "Integral of the absolute position error over the cruise phase, the integral of |e| "
           "dt: the trapezoid rule on the logged cruise samples (NaN without any).", "tracking",
           lambda s: s.integrate(s.e, s.cruise), column=True, summary=5),
+        M("ise_position_m2_s", "cruise ISE of the position error", "m²·s",
+          "Integral of the squared position error over the cruise phase, the integral of e^2 "
+          "dt: the trapezoid rule on the logged cruise samples (NaN without any).", "tracking",
+          lambda s: s.integrate(s.e ** 2, s.cruise), column=True, summary=6),
+        M("itae_position_m_s2", "cruise ITAE of the position error", "m·s²",
+          "Time-weighted integral of the absolute position error over the cruise phase, the "
+          "integral of tau |e| dt with tau = t - (start of the cruise phase, the profile's "
+          "acceleration time): the trapezoid rule on the logged cruise samples (NaN without "
+          "any).", "tracking",
+          lambda s: s.integrate((s.t - s.cruise_start_s) * s.e, s.cruise), column=True,
+          summary=7),
+        M("rudder_total_variation_deg", "rudder total variation", "deg",
+          "Sum of |delta_k+1 - delta_k| of the true rudder angle over the run's samples.",
+          "actuation",
+          lambda s: float(np.degrees(np.sum(np.abs(np.diff(s.res["rudder_angle"]))))),
+          column=True, summary=8),
+        M("shaft_total_variation_rpm", "shaft speed total variation", "rpm",
+          "Sum of |n_k+1 - n_k| of the true shaft speed over the run's samples.", "actuation",
+          lambda s: float(np.sum(np.abs(np.diff(s.res["shaft_speed"]))) * 60 / (2 * math.pi)),
+          column=True, summary=9),
+        M("propulsion_energy_j", "propulsion energy", "J",
+          "Integral of thrust times surge speed over the run, the integral of T(n) u dt: the "
+          "plant's thrust law on the logged shaft speed (propeller_thrust) times the logged "
+          "surge speed relative to the water, by the trapezoid rule on the logged samples "
+          "(NaN without a scenario: the vehicle gives the thrust).", "actuation",
+          lambda s: s.integrate(s.thrust * s.res["u"]), requires=("shaft_speed", "u"),
+          column=True, summary=10),
     ]
     return tuple(specs)
 

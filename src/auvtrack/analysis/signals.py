@@ -14,11 +14,14 @@ from functools import cached_property
 
 import numpy as np
 
+from auvtrack._jit import jit
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.result import SimulationResult
+from auvtrack.vehicles.remus100 import INPUT, STATE, Remus100Params, dynamics_kernel
 
 __all__ = ["COMPLETION_TOLERANCE_M", "RunSignals", "desired_positions", "lap_of_samples",
-           "n_laps", "per_lap_cruise_rms", "planned_arc_length", "trapezoid"]
+           "n_laps", "per_lap_cruise_rms", "planned_arc_length", "propeller_thrust",
+           "trapezoid"]
 
 COMPLETION_TOLERANCE_M = 0.1  # the path counts as complete this close to its end [m]
 
@@ -50,6 +53,36 @@ def trapezoid(y: np.ndarray, x: np.ndarray) -> float:
     y = np.asarray(y, dtype=float)
     x = np.asarray(x, dtype=float)
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+
+
+@jit
+def _surge_forces_at_rest(shaft_speed, rec, x, cmd, xdot, out):
+    for i in range(shaft_speed.shape[0]):
+        x[STATE.shaft_speed] = shaft_speed[i]
+        dynamics_kernel(x, cmd, rec, 0.0, 0.0, 0.0, 0.0, 0.0, xdot)
+        out[i] = xdot[STATE.u]
+
+
+def propeller_thrust(shaft_speed: np.ndarray, vehicle: Remus100Params) -> np.ndarray:
+    """The plant's propeller thrust [N] at each shaft speed [rad/s] (the thrust law of
+    :func:`auvtrack.vehicles.remus100.dynamics_kernel`, k_T n|n|, not written a second time).
+
+    The plant's kernel is evaluated at rest in the water (u = v = r = 0, rudder amidships, no
+    current or load), where the thrust is the only surge force, on the vehicle's record with
+    a unit surge mass, so that its surge acceleration is that force, exactly.
+
+    Examples
+    --------
+    >>> p = Remus100Params()
+    >>> thrust = propeller_thrust(np.array([100.0, -50.0]), p)
+    >>> bool(thrust[0] == p.thrust_coefficient * 100.0 * 100.0), bool(thrust[1] < 0)
+    (True, True)
+    """
+    n = np.ascontiguousarray(shaft_speed, dtype=np.float64)
+    out = np.empty(n.shape[0])
+    _surge_forces_at_rest(n, vehicle.record._replace(m11=1.0), np.zeros(len(STATE)),
+                          np.zeros(len(INPUT)), np.empty(len(STATE)), out)
+    return out
 
 
 def n_laps(traj: Trajectory) -> int | None:
@@ -238,6 +271,18 @@ class RunSignals:
         if self.scenario is None:
             return None
         return math.radians(self.scenario.vehicle.rudder_limit_deg)
+
+    @cached_property
+    def thrust(self) -> np.ndarray:
+        """The propeller thrust [N] at each sample from the logged shaft speed
+        (:func:`propeller_thrust` of the scenario's vehicle; a plant change leaves the
+        propeller as it is); NaN without a scenario."""
+        n = self.res["shaft_speed"]
+        if self.scenario is None:
+            return np.full(n.shape, np.nan)
+        from auvtrack.simulation.scenario import vehicle_of
+
+        return propeller_thrust(n, vehicle_of(self.scenario))
 
     # ----- the path ------------------------------------------------------------------------
     @cached_property
