@@ -174,3 +174,60 @@ def test_the_html_headline_is_the_registry_table(tmp_path):
     assert "<th>max |e_x| over the path [m]</th><td>0.25</td>" in head
     assert "<th>heading change over the path [deg]</th><td>360</td>" in head
     assert "cruise RMS" not in head  # not in this record: no row
+
+
+def test_a_campaign_begun_before_metrics_were_added_resumes_with_its_own_columns(tmp_path):
+    import csv
+    import sys
+    from pathlib import Path
+
+    from auvtrack.campaigns import runner
+    from auvtrack.campaigns.executors import SerialExecutor
+    from auvtrack.campaigns.replay import replay_run
+    from auvtrack.campaigns.spec import CampaignError, load_campaign
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "campaigns"))
+    from tiny_campaign import TINY
+
+    (tmp_path / "tiny.toml").write_text(TINY.format(runs=3))
+    spec = load_campaign(tmp_path / "tiny.toml")
+    full, old = tmp_path / "full", tmp_path / "old"
+    runner.run_campaign(spec, full, SerialExecutor(), figures=False)
+    runner.run_campaign(spec, old, SerialExecutor(), max_runs=1, figures=False)
+    # results.csv as the code before the registry wrote it: its metric columns only
+    path = old / "results.csv"
+    with open(path, newline="") as f:
+        head, *rows = list(csv.reader(f))
+    legacy = runner.columns(spec, COLUMNS_BEFORE_THE_REGISTRY)
+    keep = [head.index(c) for c in legacy]
+    with open(path, "w", newline="") as f:
+        csv.writer(f, lineterminator="\n").writerows([legacy] + [[r[i] for i in keep]
+                                                                 for r in rows])
+    res = runner.run_campaign(spec, old, SerialExecutor(), figures=False)
+    assert res.complete and res.n_skipped == 1
+    a, b = runner.read_results(old), runner.read_results(full)
+    assert list(a.columns) == legacy
+    same = [c for c in legacy if c != "extra_metrics"]
+    pd.testing.assert_frame_equal(a[same], b[same], check_exact=True)
+    added = [c for c in b.columns if c not in legacy]
+    assert added  # the registry has grown since: the new rows hold those in extra_metrics
+    for i in range(len(a)):
+        extra = json.loads(a["extra_metrics"][i] or "{}")
+        if a["run"][i] == 0:  # the row written before: as it was
+            assert not set(added) & set(extra)
+        else:
+            assert {k: extra.pop(k) for k in added} == {k: b[k][i] for k in added}
+        assert extra == json.loads(b["extra_metrics"][i] or "{}")
+    assert set(pd.read_csv(old / "summary.csv")["metric"]) == set(
+        m for m in runner.SUMMARY_METRICS if m in legacy)
+    rep = replay_run(old, 2, tmp_path / "replay", figures=False)
+    assert rep.n_compared == 2 * len(legacy) and not rep.mismatches
+    # a header that is not an older layout of this campaign's is still refused
+    with open(path, newline="") as f:
+        head, *rows = list(csv.reader(f))
+    head[3 + len(spec.parameters)], head[4 + len(spec.parameters)] = head[4 + len(
+        spec.parameters)], head[3 + len(spec.parameters)]
+    with open(path, "w", newline="") as f:
+        csv.writer(f, lineterminator="\n").writerows([head] + rows)
+    with pytest.raises(CampaignError, match="has other columns than this campaign writes"):
+        runner.run_campaign(spec, old, SerialExecutor(), figures=False)
