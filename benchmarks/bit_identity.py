@@ -83,6 +83,11 @@ def run(only: set[str] | None) -> dict:
     return out
 
 
+#: metrics renamed since a digests file may have been written: old name -> new name (the value
+#: must be the same)
+RENAMED = {"is_bound": "is_reference"}
+
+
 def check(old: dict, new: dict) -> int:
     bad = 0
     for key, runs in old.items():
@@ -103,14 +108,18 @@ def check(old: dict, new: dict) -> int:
                 if o[part] != n[part]:
                     print(f"FAIL {key}/{ctrl}: {part} differs")
                     bad += 1
+            renamed = {}
             for m, v in o["metrics"].items():
+                if m in RENAMED and m not in n["metrics"] and RENAMED[m] in n["metrics"]:
+                    renamed[RENAMED[m]] = m
+                    m = RENAMED[m]
                 if m not in n["metrics"]:
                     print(f"FAIL {key}/{ctrl}: metric {m} gone")
                     bad += 1
                 elif n["metrics"][m] != v:
                     print(f"FAIL {key}/{ctrl}: metric {m} {v} -> {n['metrics'][m]}")
                     bad += 1
-            added = sorted(set(n["metrics"]) - set(o["metrics"]))
+            added = sorted(set(n["metrics"]) - set(o["metrics"]) - set(renamed))
             if added:
                 print(f"new  {key}/{ctrl}: {', '.join(added)}")
     n_runs = sum(len(r) for k, r in old.items() if k in new)

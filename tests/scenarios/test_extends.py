@@ -148,9 +148,9 @@ name = "ctl.py:Mine"
     data, label = read_scenario_dict(str(child))
     lib = (tmp_path / "lib").resolve()
     assert label == str(child) and "extends" not in data
-    # line's vehicle.name dropped (the base gives a file), remus100-stock's overrides kept
-    assert data["vehicle"] == {"file": str(lib / "auv" / "mine.toml"), "fin_lift_scale": 1.0,
-                               "rudder_limit_deg": 13.6, "note": "stock fins"}
+    # a vehicle file is a whole vehicle: the [vehicle] table starts afresh (line's name and
+    # remus100-stock's fin overrides, written for the remus100, do not replace its values)
+    assert data["vehicle"] == {"file": str(lib / "auv" / "mine.toml")}
     assert Path(data["trajectory"]["file"]).resolve() == lib / "path.csv"
     assert data["controller"]["name"] == f"{lib / 'ctl.py'}:Mine"
     # a file the child names itself is relative to the child

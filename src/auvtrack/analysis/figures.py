@@ -16,7 +16,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from auvtrack.analysis.metrics import desired_positions, metrics_in  # noqa: E402
+from auvtrack.analysis.metrics import (  # noqa: E402
+    desired_positions,
+    metrics_in,
+    n_laps,
+    planned_arc_length,
+)
 from auvtrack.guidance.trajectory import Trajectory  # noqa: E402
 from auvtrack.simulation.result import SimulationResult  # noqa: E402
 
@@ -78,19 +83,99 @@ def planned_path(traj: Trajectory, n: int = 2000) -> tuple[np.ndarray, np.ndarra
     return pn, pe
 
 
+def wrap_deg(x: np.ndarray, angle_deg: np.ndarray, centre: float = 180.0
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """(x, angle) for a line plot of an angle [deg] wrapped into [centre - 180, centre + 180):
+    a NaN inserted in both where consecutive samples wrap, so the line does not cross the
+    axis at the jump.
+
+    Examples
+    --------
+    >>> x, a = wrap_deg(np.array([0.0, 1.0, 2.0]), np.array([350.0, 370.0, 380.0]))
+    >>> x.tolist(), a.tolist()
+    ([0.0, nan, 1.0, 2.0], [350.0, nan, 10.0, 20.0])
+    """
+    a = (np.asarray(angle_deg, dtype=float) - centre + 180.0) % 360.0 + centre - 180.0
+    x = np.asarray(x, dtype=float)
+    if a.size < 2:
+        return x, a
+    jumps = np.flatnonzero(np.abs(np.diff(a)) > 180.0) + 1
+    return np.insert(x, jumps, np.nan), np.insert(a, jumps, np.nan)
+
+
+def heading_axis(*angles_deg: np.ndarray) -> float:
+    """The centre (0 or 180 deg) of the heading axis that wraps the given headings least often:
+    [-180, 180) for headings about north, [0, 360) otherwise.
+
+    Examples
+    --------
+    >>> heading_axis(np.array([-5.0, 5.0, -3.0])), heading_axis(np.array([170.0, 190.0]))
+    (0.0, 180.0)
+    """
+    def jumps(centre: float) -> int:
+        n = 0
+        for a in angles_deg:
+            w = (np.asarray(a, dtype=float) - centre + 180.0) % 360.0
+            n += int(np.sum(np.abs(np.diff(w)) > 180.0))
+        return n
+
+    return 0.0 if jumps(0.0) < jumps(180.0) else 180.0
+
+
+def _heading_ylim(ax, centre: float) -> None:
+    ax.set_ylim(centre - 180.0, centre + 180.0)
+    ax.set_yticks(np.arange(centre - 180.0, centre + 181.0, 90.0))
+
+
+def _angle_error_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a - b [rad] as degrees in [-180, 180)."""
+    return (np.degrees(np.asarray(a) - np.asarray(b)) + 180.0) % 360.0 - 180.0
+
+
+def path_heading_at(traj: Trajectory, s: np.ndarray) -> np.ndarray:
+    """The path's heading [rad, unwrapped] at arc lengths ``s`` [m] (one compiled call).
+
+    Examples
+    --------
+    >>> from auvtrack.guidance.paths import LinePath
+    >>> traj = Trajectory.along(LinePath((0.0, 0.0), 90.0, 10.0), 1.0, 0.5)
+    >>> np.degrees(path_heading_at(traj, np.array([0.0, 5.0]))).round(6).tolist()
+    [90.0, 90.0]
+    """
+    from auvtrack.guidance.paths import path_many
+
+    s = np.ascontiguousarray(s, dtype=np.float64)
+    out = np.empty((s.shape[0], 4))
+    path_many(s, traj.path.record, out)
+    return out[:, 2]
+
+
+def _cruise_span(ax, t: np.ndarray, mask: np.ndarray, label: str = "cruise phase") -> None:
+    """Shade the time span of the constant-speed samples ``mask``."""
+    idx = np.flatnonzero(mask)
+    if idx.size:
+        ax.axvspan(t[idx[0]], t[idx[-1]], color="0.92", label=label)
+
+
 def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=None,
-                title: str = "", paper_bound: bool = False) -> list[Path]:
-    """Write the figures of one run to ``out``
-    returns the paths. ``paper_bound`` draws the paper's +/-1 m bound on the error figures
-    (the ``paper`` scenario's claim; not a bound of any other path)."""
+                title: str = "", paper_bound: bool = False, following: bool = False
+                ) -> list[Path]:
+    """Write the figures of one run to ``out``; returns the paths. ``paper_bound`` draws the
+    paper's +/-1 m bound on the error figures (the ``paper`` scenario's claim; not a bound of
+    any other path). ``following``: the run followed the path (guidance ``los``/``ilos``): its
+    errors are the projection's (cross-track error and progress along the path, the numbers of
+    the metrics), and the errors against the timed reference (``fig7_error_x.png``,
+    ``fig8_error_y.png``) are not drawn (an earlier run's are removed from ``out``)."""
+    from auvtrack.analysis.signals import RunSignals
+
     out = Path(out)
     t = res.time
     xd, yd = desired_positions(traj, t)
     plan = traj.sample(t)  # north, east, heading, s, speed, ...
     psi_plan, s_plan, v_plan = plan[:, 2], plan[:, 3], plan[:, 4]
+    sig = RunSignals(res, traj, following=following)
     dist = _travelled(res)
     speed = _ground_speed(res)
-    heading = np.degrees(res["psi"])
     paths = []
     sub = f" — {title}" if title else ""
 
@@ -104,57 +189,79 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
     ax.grid(True)
     paths.append(_save(fig, out / "fig3_speed_vs_displacement.png"))
 
+    # headings wrapped (heading_axis): a multi-lap run stays on one readable axis
     fig, ax = plt.subplots(figsize=(6.4, 4))
-    ax.plot(s_plan, np.degrees(psi_plan), "b-", label="path heading")
-    ax.plot(dist, heading, "r--", label="actual heading")
+    sp, pp = planned_path_heading(traj)
+    centre = heading_axis(np.degrees(pp), np.degrees(res["psi"]))
+    ax.plot(*wrap_deg(sp, np.degrees(pp), centre), "b-", label="path heading")
+    ax.plot(*wrap_deg(dist, np.degrees(res["psi"]), centre), "r--", label="actual heading")
     ax.set_xlabel("displacement along the track [m]")
-    ax.set_ylabel("heading [deg] (unwrapped)")
+    ax.set_ylabel(f"heading [deg] (wrapped to {centre - 180:g}…{centre + 180:g})")
+    _heading_ylim(ax, centre)
     ax.set_title("Fig. 4: heading vs displacement" + sub)
-    ax.legend()
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.grid(True)
     paths.append(_save(fig, out / "fig4_heading_vs_displacement.png"))
 
     fig, ax = plt.subplots(figsize=(6.4, 4))
-    ax.plot(t, v_plan, "b-", label="planned")
+    ax.plot(t, v_plan, "b-", label="planned" + (" (timing of the plan)" if following else ""))
     ax.plot(t, speed, "r--", label="actual (ground speed)")
     ax.plot(t, res["u"], "g:", label="surge speed through water u")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("speed [m/s]")
     ax.set_title("Fig. 5: speed vs time" + sub)
-    ax.legend()
+    ax.legend(fontsize=8)
     ax.grid(True)
     paths.append(_save(fig, out / "fig5_speed_vs_time.png"))
 
-    fig, ax = plt.subplots(figsize=(6.4, 4))
-    ax.plot(t, np.degrees(psi_plan), "b-", label="path heading")
+    # heading (wrapped) and the heading error against the guidance's reference
+    psi_path = path_heading_at(traj, sig.s_proj) if following else psi_plan
+    fig, axs = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True,
+                            gridspec_kw={"height_ratios": [3, 2]})
+    ax = axs[0]
+    centre = heading_axis(np.degrees(psi_path), np.degrees(res["psi"]))
+    ax.plot(*wrap_deg(t, np.degrees(psi_path), centre), "b-",
+            label="path heading at the projection" if following else "path heading")
     if "heading_ref" in res:
-        ax.plot(t, np.degrees(res["heading_ref"]), "c-", lw=0.8, label="heading reference")
-    ax.plot(t, heading, "r--", label="actual heading")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("heading [deg] (unwrapped)")
-    ax.set_title("Fig. 6: heading vs time" + sub)
-    ax.legend()
+        ax.plot(*wrap_deg(t, np.degrees(res["heading_ref"]), centre), "c-", lw=0.8,
+                label="heading reference")
+    ax.plot(*wrap_deg(t, np.degrees(res["psi"]), centre), "r--", label="actual heading")
+    ax.set_ylabel(f"heading [deg]\n(wrapped to {centre - 180:g}…{centre + 180:g})")
+    _heading_ylim(ax, centre)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.grid(True)
+    ax.set_title("Fig. 6: heading vs time" + sub)
+    ref = res["heading_ref"] if "heading_ref" in res else psi_path
+    axs[1].plot(t, _angle_error_deg(res["psi"], ref), "r-", lw=0.9)
+    axs[1].set_ylabel("heading error [deg]\n(actual − reference)" if "heading_ref" in res
+                      else "heading error [deg]\n(actual − path)")
+    axs[1].set_xlabel("time [s]")
+    axs[1].grid(True)
     paths.append(_save(fig, out / "fig6_heading_vs_time.png"))
 
-    for k, (name, err, lab) in enumerate((("fig7_error_x.png", res["x_n"] - xd, "x (north)"),
-                                          ("fig8_error_y.png", res["y_e"] - yd, "y (east)"))):
-        fig, ax = plt.subplots(figsize=(6.4, 3.6))
-        ax.plot(t, err, "r-")
-        if paper_bound:
-            ax.axhline(1.0, color="k", ls=":", lw=0.8)
-            ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
-        ax.axvspan(traj.profile.accel_time, traj.profile.accel_time + traj.profile.cruise_time,
-                   color="0.92", label="cruise phase")
-        if paper_bound:
-            _bound_room(ax, err)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel(f"tracking error in {lab} [m]")
-        ax.set_title(f"Fig. {7 + k}: tracking error in {lab}" + sub)
-        ax.legend(loc="upper right", fontsize=8, ncol=2)
-        ax.grid(True)
-        paths.append(_save(fig, out / name))
-    paths.append(track_error_figure(res, traj, out / "track_errors.png", sub, paper_bound))
+    if following:  # no timed reference to be in error against
+        for stale in ("fig7_error_x.png", "fig8_error_y.png"):
+            (out / stale).unlink(missing_ok=True)
+    else:
+        for k, (name, err, lab) in enumerate((("fig7_error_x.png", res["x_n"] - xd, "x (north)"),
+                                              ("fig8_error_y.png", res["y_e"] - yd, "y (east)"))):
+            fig, ax = plt.subplots(figsize=(6.4, 3.6))
+            ax.plot(t, err, "r-")
+            if paper_bound:
+                ax.axhline(1.0, color="k", ls=":", lw=0.8)
+                ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
+            ax.axvspan(traj.profile.accel_time, traj.profile.accel_time + traj.profile.cruise_time,
+                       color="0.92", label="cruise phase")
+            if paper_bound:
+                _bound_room(ax, err)
+            ax.set_xlabel("time [s]")
+            ax.set_ylabel(f"tracking error in {lab} [m]")
+            ax.set_title(f"Fig. {7 + k}: tracking error in {lab}" + sub)
+            ax.legend(loc="upper right", fontsize=8, ncol=2)
+            ax.grid(True)
+            paths.append(_save(fig, out / name))
+    paths.append(track_error_figure(res, traj, out / "track_errors.png", sub, paper_bound,
+                                    following=following))
 
     fig, ax = plt.subplots(figsize=(5.6, 5.6))
     pn, pe = planned_path(traj)
@@ -165,7 +272,7 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
     ax.set_ylabel("x, north [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title("Fig. 9: planned vs flown path" + sub)
-    ax.legend()
+    ax.legend(fontsize=8)
     ax.grid(True)
     paths.append(_save(fig, out / "fig9_path.png"))
 
@@ -190,24 +297,25 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
 
     if "w_change_s" in res:
         # ||W|| is the wrong figure: the offline alpha sum to zero, so an update is almost
-        # orthogonal to W; how far W moved, and what that adds to v_ad, show the learning
-        fig, axs = plt.subplots(3, 1, figsize=(7.2, 7.2), sharex=True)
+        # orthogonal to W; how far W moved, and what that adds to v_ad, show the learning.
+        # One unit per axis: the speed channel's in m/s², the heading channel's in rad/s².
+        fig, axs = plt.subplots(4, 1, figsize=(7.2, 8.6), sharex=True,
+                                gridspec_kw={"height_ratios": [1, 1, 1, 0.8]})
         axs[0].plot(t, res["w_change_s"], label="speed")
         axs[0].plot(t, res["w_change_psi"], label="heading")
         axs[0].set_ylabel("‖W − W0‖ [-]")
         axs[0].legend(fontsize=8)
-        axs[1].plot(t, res["vad_learned_s"], label="speed [m/s²]")
-        axs[1].plot(t, res["vad_learned_psi"], label="heading [rad/s²]")
-        axs[1].set_ylabel("(W − W0)ᵀβ [m/s², rad/s²]")
-        axs[1].legend(fontsize=8)
+        axs[1].plot(t, res["vad_learned_s"], color="C0")
+        axs[1].set_ylabel("(W − W0)ᵀβ, speed\n[m/s²]")
+        axs[2].plot(t, res["vad_learned_psi"], color="C1")
+        axs[2].set_ylabel("(W − W0)ᵀβ, heading\n[rad/s²]")
         # the dead zone's activity mu in [0, 1], one strip per channel (heading drawn 1.5 up)
-        axs[2].step(t, res["adapt_s"], where="post", label="speed")
-        axs[2].step(t, res["adapt_psi"] + 1.5, where="post", label="heading")
-        axs[2].set_yticks([0.0, 1.0, 1.5, 2.5], ["speed 0", "speed 1", "heading 0",
+        axs[3].step(t, res["adapt_s"], where="post", label="speed")
+        axs[3].step(t, res["adapt_psi"] + 1.5, where="post", label="heading")
+        axs[3].set_yticks([0.0, 1.0, 1.5, 2.5], ["speed 0", "speed 1", "heading 0",
                                                   "heading 1"], fontsize=8)
-        axs[2].set_ylabel("law activity μ")
-        axs[2].set_xlabel("time [s]")
-        axs[2].legend(fontsize=8)
+        axs[3].set_ylabel("law activity μ [-]")
+        axs[3].set_xlabel("time [s]")
         for ax in axs:
             ax.grid(True)
         axs[0].set_title("Adaptation: weight change and what it adds" + sub, fontsize=10)
@@ -242,6 +350,23 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
             ax.grid(True)
         paths.append(_save(fig, out / "offline_fit.png"))
     return paths
+
+
+def planned_path_heading(traj: Trajectory, n: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """Arc length [m] and path heading [rad, unwrapped] of the whole plan, sampled by arc
+    length (a multi-lap plan's heading runs on past 2 pi).
+
+    Examples
+    --------
+    >>> s, h = planned_path_heading(Trajectory.circle(5.0, (0.0, 5.0), 1.0, 0.2, laps=2), n=4)
+    >>> len(s), round(float(np.degrees(h[-1] - h[0])), 6)
+    (5, 720.0)
+    """
+    from auvtrack.guidance.paths import sample_path
+
+    total = traj.profile.length
+    s, _, _, h = sample_path(traj.path, total, max(total / n, 1e-3))
+    return s, h
 
 
 def actuator_limits(res: SimulationResult) -> tuple[float | None, float | None]:
@@ -294,115 +419,188 @@ def track_errors(res: SimulationResult, traj: Trajectory) -> tuple[np.ndarray, n
 
 
 def track_error_figure(res: SimulationResult, traj: Trajectory, path: Path, sub: str = "",
-                       paper_bound: bool = False) -> Path:
-    """``track_errors.png``: along-track and cross-track errors against time (with the paper's
-    +/-1 m bound when ``paper_bound``)."""
+                       paper_bound: bool = False, following: bool = False) -> Path:
+    """``track_errors.png``: the errors of the metrics, from the true position's projection onto
+    the path (:class:`~auvtrack.analysis.signals.RunSignals`): the cross-track error, and
+
+    - tracking: the along-track error s_proj - s_d(t) (> 0: ahead of the plan), with the
+      paper's +/-1 m bound when ``paper_bound``;
+    - path following: the progress along the path s_proj(t) against the path's length (there
+      is no along-track error: no time along the path), the plan's timing s_d(t) dotted for
+      comparison only.
+    """
+    from auvtrack.analysis.signals import RunSignals
+
     t = res.time
-    along, cross = track_errors(res, traj)
+    sig = RunSignals(res, traj, following=following)
     fig, axs = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
-    for ax, e, lab in ((axs[0], along, "along-track error [m]\n(> 0: ahead)"),
-                       (axs[1], cross, "cross-track error [m]\n(> 0: starboard)")):
-        ax.axvspan(traj.profile.accel_time, traj.profile.accel_time + traj.profile.cruise_time,
-                   color="0.92", label="cruise phase")
-        ax.plot(t, e, "r-", lw=1)
-        if paper_bound:
-            ax.axhline(1.0, color="k", ls=":", lw=0.8)
-            ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
-            _bound_room(ax, e)
-        ax.set_ylabel(lab)
+    if following:
+        ax = axs[0]
+        ax.plot(t, sig.s_proj, "r-", lw=1, label="progress s (projection)")
+        ax.plot(t, planned_arc_length(traj, t), "k:", lw=0.8,
+                label="the plan's timing s_d(t) (not a reference here)")
+        ax.axhline(traj.profile.length, color="b", ls="--", lw=0.8,
+                   label=f"path length {traj.profile.length:.1f} m")
+        ax.set_ylabel("progress along the path [m]")
+        ax.legend(loc="lower right", fontsize=7)
         ax.grid(True)
-    axs[0].legend(loc="upper right", fontsize=8, ncol=2)
+        _cruise_span(axs[1], t, sig.path_cruise, "constant-speed span")
+        axs[1].plot(t, sig.e_cross, "r-", lw=1)
+        axs[1].set_ylabel("cross-track error [m]\n(> 0: starboard)")
+        axs[1].grid(True)
+        axs[1].legend(loc="upper right", fontsize=8)
+        title = "Path following: progress and cross-track error"
+    else:
+        for ax, e, lab in ((axs[0], sig.along, "along-track error [m]\n(> 0: ahead)"),
+                           (axs[1], sig.e_cross, "cross-track error [m]\n(> 0: starboard)")):
+            _cruise_span(ax, t, sig.cruise)
+            ax.plot(t, e, "r-", lw=1)
+            if paper_bound:
+                ax.axhline(1.0, color="k", ls=":", lw=0.8)
+                ax.axhline(-1.0, color="k", ls=":", lw=0.8, label="paper's bound ±1 m")
+                _bound_room(ax, e)
+            ax.set_ylabel(lab)
+            ax.grid(True)
+        axs[0].legend(loc="upper right", fontsize=8, ncol=2)
+        title = "Along- and cross-track errors"
     axs[1].set_xlabel("time [s]")
-    axs[0].set_title("Along- and cross-track errors" + sub)
+    axs[0].set_title(title + sub, fontsize=10)
     return _save(fig, Path(path))
 
 
-#: Metrics of the compare bar charts: (metrics key, label), the registry's ``compare`` view.
+#: Metrics of the compare bar charts of a tracking comparison: (metrics key, label), the
+#: registry's ``compare`` view (``metrics_in("compare", "following")`` in path following).
 COMPARE_METRICS = tuple((m.name, m.axis_label) for m in metrics_in("compare"))
 
 
+def _last_lap(res: SimulationResult, traj: Trajectory, sig) -> np.ndarray:
+    """The samples of the last lap a run flew (by its projection's arc length; the whole run
+    for an open path)."""
+    laps = n_laps(traj)
+    if not laps or laps < 2:
+        return np.ones(res.time.shape[0], dtype=bool)
+    lap = np.clip(np.floor(sig.s_proj / traj.path.length), 0, laps - 1)
+    return lap == lap.max()
+
+
 def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out: Path,
-                    metrics: dict[str, dict] | None = None, paper_bound: bool = False
-                    ) -> list[Path]:
+                    metrics: dict[str, dict] | None = None, paper_bound: bool = False,
+                    following: bool = False) -> list[Path]:
     """Figures of several controllers on the same seed.
 
-    ``compare_metrics.png`` ranks the controllers (one bar chart per error metric, best at the
-    top); ``compare_errors.png`` and ``compare_actuators.png`` give each controller its own
-    panel (shared axes), so near-identical runs are not drawn over each other;
-    ``compare_path.png`` overlays the paths. ``metrics`` (``ScenarioOutcome.metrics``) is
-    computed from the results if not given; ``paper_bound`` draws the paper's +/-1 m bound.
+    ``compare_metrics.png`` ranks the controllers (one bar chart per metric of the registry's
+    ``compare`` view of the mode, best at the top); ``compare_errors.png`` and
+    ``compare_actuators.png`` give each controller its own panel (shared axes), so
+    near-identical runs are not drawn over each other; ``compare_path.png`` overlays the
+    paths, of a multi-lap run the last lap each flew. The errors are the metrics': when
+    tracking the position error against the timed reference with its along- and cross-track
+    parts, in path following (``following``) the cross-track error of the projection.
+    ``metrics`` (``ScenarioOutcome.metrics``) is computed from the results if not given;
+    ``paper_bound`` draws the paper's +/-1 m bound. Controllers are labelled by their short
+    names; the ideal compensator is marked a reference.
     """
-    from auvtrack.analysis.metrics import compute_metrics
+    from auvtrack.analysis.formatting import fmt, is_reference, reference_tag
+    from auvtrack.analysis.metrics import compute_metrics, headline, mode_of
+    from auvtrack.analysis.signals import RunSignals
 
     out = Path(out)
     names = list(results)
-    colors = {n: f"C{i}" for i, n in enumerate(names)}
+    colors = {n: f"C{i % 10}" for i, n in enumerate(names)}
     if metrics is None:
         metrics = {n: compute_metrics(r, traj) for n, r in results.items()}
+        for m in metrics.values():
+            m["headline_metric"] = headline("following" if following else "tracking").name
+    mode = "following" if following else mode_of(next(iter(metrics.values()), {}))
+    labels = {n: reference_tag(n, metrics.get(n, {})) for n in names}
+    sigs = {n: RunSignals(r, traj, following=following) for n, r in results.items()}
     paths = []
 
-    fig, ax = plt.subplots(figsize=(6, 6))
+    laps = n_laps(traj) or 1
+    fig, ax = plt.subplots(figsize=(7.6, 6))
     pn, pe = planned_path(traj)
-    ax.plot(pe, pn, "k-", lw=2, label="planned path")
+    if laps > 1:  # one lap of the plan: the laps lie on each other
+        keep = np.arange(pn.size) <= pn.size // laps
+        pn, pe = pn[keep], pe[keep]
+    ax.plot(pe, pn, "k-", lw=2.5, alpha=0.35, label="planned path")
     for name, res in results.items():
-        ax.plot(res["y_e"], res["x_n"], lw=1, color=colors[name], label=name)
+        sel = _last_lap(res, traj, sigs[name])
+        ax.plot(res["y_e"][sel], res["x_n"][sel], lw=1, color=colors[name], label=labels[name])
     ax.set_xlabel("y, east [m]")
     ax.set_ylabel("x, north [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True)
-    ax.legend(fontsize=8)
-    ax.set_title("Paths of all controllers (same seed)")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title("Paths of all controllers (same seed)"
+                 + (f": the last of {laps} laps each flew" if laps > 1 else ""), fontsize=10)
     paths.append(_save(fig, out / "compare_path.png"))
 
-    rows, cols = panel_grid(len(COMPARE_METRICS))
-    fig, axs = plt.subplots(rows, cols, figsize=(4.5 * cols, 3 * rows), squeeze=False)
-    for ax in axs.flat[len(COMPARE_METRICS):]:
+    specs = metrics_in("compare", mode)
+    rows, cols = panel_grid(len(specs))
+    fig, axs = plt.subplots(rows, cols, figsize=(4.8 * cols, 0.32 * len(names) * rows + 1.6 * rows
+                                                  + 0.6), squeeze=False)
+    for ax in axs.flat[len(specs):]:
         ax.set_visible(False)
-    for ax, (key, label) in zip(axs.flat, COMPARE_METRICS, strict=False):
-        vals = {n: float(metrics[n].get(key, float("nan"))) for n in names}
+    for ax, spec in zip(axs.flat, specs, strict=False):
+        vals = {}
+        for n in names:
+            v = metrics[n].get(spec.name)
+            vals[n] = float(v) if isinstance(v, (int, float)) and v is not None else float("nan")
         order = sorted(names, key=lambda n: (not math.isfinite(vals[n]), vals[n]))
         y = np.arange(len(order))[::-1]  # the best at the top
         v = [vals[n] for n in order]
         bars = ax.barh(y, np.nan_to_num(v), color=[colors[n] for n in order])
-        # the ideal compensator bounds the cruise RMS only; elsewhere it is a reference
-        tag = " (bound)" if key == "rms_position_error_cruise_m" else " (ref.)"
         for bar, n in zip(bars, order, strict=True):
-            if metrics[n].get("is_bound"):
+            if is_reference(metrics[n]):
                 bar.set_hatch("//")
                 bar.set_edgecolor("k")
-        ax.set_yticks(y, [n + tag if metrics[n].get("is_bound") else n for n in order],
-                      fontsize=8)
+        ax.set_yticks(y, [labels[n] for n in order], fontsize=8)
+        missing = " not completed" if spec.name == "completion_time_s" else " –"
         for yi, vi in zip(y, v, strict=True):
-            ax.text(vi if math.isfinite(vi) else 0.0, yi, f" {vi:.3f}", va="center", fontsize=8)
-        ax.set_xlim(0, 1.25 * max([x for x in v if math.isfinite(x)], default=1.0))
-        ax.set_xlabel(label)
+            ax.text(vi if math.isfinite(vi) else 0.0, yi,
+                    " " + fmt(vi) if math.isfinite(vi) else missing, va="center", fontsize=8)
+        ax.set_xlim(0, 1.3 * max([x for x in v if math.isfinite(x)], default=1.0))
+        ax.set_xlabel(spec.axis_label, fontsize=9)
         ax.grid(True, axis="x", alpha=0.4)
-    fig.suptitle("Controllers ranked by tracking error (same seed; best at the top)"
-                 + ("\nhatched: the ideal compensator, a bound on the cruise RMS only"
-                    if any(metrics[n].get("is_bound") for n in names) else ""), fontsize=10)
+    head = headline(mode)
+    fig.suptitle("Controllers ranked (same seed; best at the top); headline error: "
+                 f"{head.label}"
+                 + ("\nhatched: the ideal compensator, a reference (the inversion error one "
+                    "period late), not a bound" if any(is_reference(metrics[n]) for n in names)
+                    else ""), fontsize=10)
     paths.append(_save(fig, out / "compare_metrics.png"))
 
     n = len(names)
     fig, axs = plt.subplots(n, 1, figsize=(7, 1.7 * n + 1.2), sharex=True, sharey=True,
                             squeeze=False)
     for ax, name in zip(axs[:, 0], names, strict=True):
-        res = results[name]
-        along, cross = track_errors(res, traj)
-        ax.plot(res.time, np.hypot(along, cross), "k-", lw=1, label="position error")
-        ax.plot(res.time, along, color="C0", lw=0.8, label="along-track")
-        ax.plot(res.time, cross, color="C3", lw=0.8, label="cross-track")
+        res, sig, m = results[name], sigs[name], metrics[name]
+        if following:
+            _cruise_span(ax, res.time, sig.path_cruise, "constant-speed span")
+            ax.plot(res.time, sig.e_cross, color="C3", lw=0.9, label="cross-track error")
+            ax.set_title(f"{labels[name]}: max |cross-track| "
+                         f"{fmt(m.get('max_cross_track_error_m'))} m, cruise RMS "
+                         f"{fmt(m.get('rms_cross_track_error_cruise_m'))} m, "
+                         + ("path not completed" if m.get("completion_time_s") is None else
+                            f"path completed at {fmt(m['completion_time_s'])} s"),
+                         fontsize=9, loc="left")
+        else:
+            ax.plot(res.time, sig.e, "k-", lw=1, label="position error")
+            ax.plot(res.time, sig.along, color="C0", lw=0.8, label="along-track")
+            ax.plot(res.time, sig.e_cross, color="C3", lw=0.8, label="cross-track")
+            ax.set_title(f"{labels[name]}: max {fmt(m.get('max_position_error_m'))} m, cruise "
+                         f"RMS {fmt(m.get('rms_position_error_cruise_m'))} m", fontsize=9,
+                         loc="left")
         if paper_bound:
             ax.axhline(1.0, color="0.5", ls=":", lw=0.8)
             ax.axhline(-1.0, color="0.5", ls=":", lw=0.8)
         ax.set_ylabel("error [m]")
-        ax.set_title(f"{name}: max {metrics[name]['max_position_error_m']:.2f} m, cruise RMS "
-                     f"{metrics[name]['rms_position_error_cruise_m']:.3f} m", fontsize=9,
-                     loc="left")
         ax.grid(True)
-    axs[0, 0].legend(fontsize=7, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0),
-                     frameon=False)  # above the panel, right of its title
+    axs[0, 0].legend(fontsize=7, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.12),
+                     frameon=False)  # above the first panel's title
     axs[-1, 0].set_xlabel("time [s]")
-    fig.suptitle("Tracking errors, one panel per controller (same seed)")
+    fig.suptitle("Cross-track error of the projection onto the path, one panel per controller"
+                 if following else "Tracking errors against the timed reference, one panel "
+                 "per controller", fontsize=10)
     paths.append(_save(fig, out / "compare_errors.png"))
 
     rudder_lim, shaft_lim = actuator_limits(next(iter(results.values())))
@@ -416,7 +614,7 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
         b.plot(res.time, res["shaft_speed"] * rpm, color=colors[name], lw=0.8)
         _limit_lines(a, rudder_lim, "limit")
         _limit_lines(b, shaft_lim, "limit")
-        a.set_ylabel(f"{name}\nrudder [deg]", fontsize=8)
+        a.set_ylabel(f"{labels[name]}\nrudder [deg]", fontsize=8)
         b.set_ylabel("shaft [rpm]", fontsize=8)
         a.grid(True)
         b.grid(True)
@@ -431,9 +629,12 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
 
 def learning_curve_figure(metrics: dict[str, dict[str, Any]], out: Path, title: str = ""
                           ) -> Path | None:
-    """``learning_curve.png``: per-lap cruise RMS of every controller; bounds (the ideal
-    compensator) drawn dashed as a floor. None if no controller has values for two laps or
-    more (one lap is no curve: the comparison table has that number)."""
+    """``learning_curve.png``: per-lap cruise RMS of every controller; the reference (the ideal
+    compensator: the inversion error one period late, not a floor) drawn dashed. None if no
+    controller has values for two laps or more (one lap is no curve: the comparison table has
+    that number)."""
+    from auvtrack.analysis.formatting import is_reference, reference_tag
+
     rows = {n: m.get("per_lap_cruise_rms_m") for n, m in metrics.items()}
     rows = {n: v for n, v in rows.items() if v}
     if not rows or max(len(v) for v in rows.values()) < 2:
@@ -442,9 +643,9 @@ def learning_curve_figure(metrics: dict[str, dict[str, Any]], out: Path, title: 
     for name, vals in rows.items():
         laps = np.arange(1, len(vals) + 1)
         y = np.array([np.nan if v is None else v for v in vals], dtype=float)
-        bound = bool(metrics[name].get("is_bound"))
-        ax.plot(laps, y, "k--s" if bound else "o-", lw=1.2 if bound else 1.5, ms=4,
-                label=f"{name} (bound)" if bound else name)
+        ref = is_reference(metrics[name])
+        ax.plot(laps, y, "k--s" if ref else "o-", lw=1.2 if ref else 1.5, ms=4,
+                label=reference_tag(name, metrics[name]))
     ax.set_xlabel("lap")
     ax.set_ylabel("cruise RMS position error [m]")
     ax.set_xticks(np.arange(1, max(len(v) for v in rows.values()) + 1))

@@ -13,7 +13,17 @@ lists metrics is derived from it:
   them and still resumes);
 - the campaign summary, its paired comparisons and its figures: ``metrics_in("summary")``;
 - the comparison table (``auvtrack run``/``compare``, the HTML report):
-  ``metrics_in("table")``; the bar charts of ``compare_metrics.png``: ``metrics_in("compare")``.
+  ``metrics_in("table", mode)``; the bar charts of ``compare_metrics.png``:
+  ``metrics_in("compare", mode)``.
+
+Each view depends on the guidance mode (:data:`MODES`): ``"tracking"`` judges a run against the
+timed reference point p_d(t); ``"following"`` (guidance ``los``/``ilos``) against the path
+itself, which has no time along it, so the metrics of the timed reference (``modes =
+("tracking",)``) are left out of its views and the cross-track error leads them. A run's
+*headline error* (:data:`HEADLINES`, recorded as ``headline_metric``) is the cruise RMS
+position error when tracking and the cruise RMS cross-track error when following; the
+campaign's ``failure_bound_m`` applies to its maximum (the max position error, the max
+|cross-track error|).
 
 Adding a metric is one :class:`MetricSpec` in :func:`_registry` (and its test).
 """
@@ -39,9 +49,10 @@ from auvtrack.analysis.signals import (  # noqa: F401  (desired_positions, ...: 
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.result import SimulationResult
 
-__all__ = ["COMPLETION_TOLERANCE_M", "GROUPS", "METRICS", "MetricSpec", "VIEWS",
-           "column_names", "compute_metrics", "desired_positions", "evaluate", "metric",
-           "metrics_in", "path_metrics", "planned_arc_length"]
+__all__ = ["COMPLETION_TOLERANCE_M", "GROUPS", "HEADLINES", "METRICS", "MODES", "MetricSpec",
+           "VIEWS", "column_names", "compute_metrics", "desired_positions", "evaluate",
+           "failure_metric", "headline", "metric", "metrics_in", "mode_of", "path_metrics",
+           "planned_arc_length"]
 
 #: Groups, in the order their metrics appear in a metrics record: ``outcome`` (status, duration),
 #: ``tracking`` (position errors), ``actuation`` (rudder and shaft), ``path`` (projection onto the
@@ -53,6 +64,15 @@ GROUPS = ("outcome", "tracking", "actuation", "path", "adaptation", "learning", 
 COMPUTED_GROUPS = GROUPS[:5]
 #: Where a metric can be shown, each view in the order of its ranks.
 VIEWS = ("summary", "table", "compare")
+#: How a run is judged: against the timed reference (guidance ``tracking``) or against the path
+#: (``los``/``ilos``: path following).
+MODES = ("tracking", "following")
+#: Per mode, the headline error and its maximum (what a campaign's ``failure_bound_m`` bounds).
+HEADLINES = {"tracking": ("rms_position_error_cruise_m", "max_position_error_m"),
+             "following": ("rms_cross_track_error_cruise_m", "max_cross_track_error_m")}
+#: What leads every view in path following: the headline error, its maximum and the time the
+#: path was completed (a run in path following has no time along the path: when it ends counts).
+FOLLOWING_LEAD = (*HEADLINES["following"], "completion_time_s")
 
 _NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
 
@@ -91,6 +111,9 @@ class MetricSpec:
     summary, table, compare : int
         Rank in the campaign summary (its statistics and figures), the comparison table and
         the comparison bar charts; 0: not shown there.
+    modes : tuple of str
+        The guidance modes (:data:`MODES`) whose views show it: ``("tracking",)`` for a metric
+        of the timed reference, which path following does not have.
 
     Examples
     --------
@@ -113,6 +136,7 @@ class MetricSpec:
     summary: int = 0
     table: int = 0
     compare: int = 0
+    modes: tuple[str, ...] = MODES
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -127,6 +151,9 @@ class MetricSpec:
                              "another layer (give source, not compute)")
         if self.compute is None and not self.source:
             raise ValueError(f"metric {self.name}: source must name who records it")
+        if not self.modes or any(m not in MODES for m in self.modes):
+            raise ValueError(f"metric {self.name}: modes must be a non-empty subset of {MODES}, "
+                             f"got {self.modes!r}")
         for view in VIEWS:
             rank = getattr(self, view)
             if isinstance(rank, bool) or not isinstance(rank, int) or rank < 0:
@@ -140,6 +167,19 @@ class MetricSpec:
     def axis_label(self) -> str:
         """``"label [unit]"``."""
         return f"{self.label} [{self.unit}]"
+
+    @property
+    def summary_line(self) -> str:
+        """The description's first sentence (for a one-line legend in a table).
+
+        Examples
+        --------
+        >>> metric("completion_time_s").summary_line
+        "First time the projection comes within 0.1 m of the path's end (None if never)."
+        """
+        text = self.description
+        cut = re.search(r"[.:;](\s|$)", text)
+        return text[:cut.start()] + "." if cut else text
 
     def value_of(self, record: Mapping[str, Any]) -> Any:
         """Its value in a controller's metrics record (``read`` or the key ``name``)."""
@@ -233,21 +273,25 @@ def _registry() -> tuple[MetricSpec, ...]:
           "Largest |north error| of the true position against the plan at the same time, "
           "over the lap (t <= end of the plan).", "tracking",
           lambda s: float(np.max(np.abs(s.ex[s.in_lap]))), column=True, summary=1, table=1,
-          compare=1),
+          compare=1,
+          modes=("tracking",)),
         M("max_abs_error_y_m", "max |e_y| over the path", "m",
           "Largest |east error| over the lap.", "tracking",
           lambda s: float(np.max(np.abs(s.ey[s.in_lap]))), column=True, summary=2, table=2,
-          compare=2),
+          compare=2,
+          modes=("tracking",)),
         M("max_position_error_m", "max position error", "m",
           "Largest position error norm over the lap.", "tracking",
-          lambda s: float(np.max(s.e[s.in_lap])), column=True, summary=4, compare=3),
+          lambda s: float(np.max(s.e[s.in_lap])), column=True, summary=4, compare=3,
+          modes=("tracking",)),
         M("rms_position_error_lap_m", "RMS position error over the lap", "m",
           "RMS of the position error norm over the lap's samples.", "tracking",
           lambda s: float(np.sqrt(np.mean(s.e[s.in_lap] ** 2))), column=True),
         M("rms_position_error_cruise_m", "cruise RMS position error", "m",
           "RMS of the position error norm over the samples of the profile's cruise phase "
           "(NaN without any).", "tracking", _cruise_rms, column=True, summary=3, table=3,
-          compare=4),
+          compare=4,
+          modes=("tracking",)),
         M("max_position_error_cruise_m", "cruise max position error", "m",
           "Largest position error norm in the cruise phase (NaN without any).", "tracking",
           _cruise_max, column=True),
@@ -284,34 +328,6 @@ def _registry() -> tuple[MetricSpec, ...]:
           "Largest |true shaft speed| over the run.", "actuation",
           lambda s: float(np.max(np.abs(s.res["shaft_speed"])) * 60 / (2 * math.pi)),
           column=True),
-        # the path metrics: the true position projected onto the path
-        M("max_cross_track_error_m", "max |cross-track error|", "m",
-          "Largest |signed distance| of the true position's projection onto the path "
-          "(nearest point, searched near the previous one's arc length).", "path",
-          lambda s: _max_abs(s.e_cross)),
-        M("rms_cross_track_error_m", "RMS cross-track error", "m",
-          "RMS of the cross-track error over the run.", "path", lambda s: _rms(s.e_cross)),
-        M("max_cross_track_error_cruise_m", "cruise max |cross-track error|", "m",
-          "Largest |cross-track error| at constant speed: the cruise phase in time when "
-          "tracking, the cruise span of arc length when following the path.", "path",
-          lambda s: _max_abs(s.e_cross[s.path_cruise])),
-        M("rms_cross_track_error_cruise_m", "cruise RMS cross-track error", "m",
-          "RMS of the cross-track error at constant speed (as above).", "path",
-          lambda s: _rms(s.e_cross[s.path_cruise]), table=4),
-        M("max_along_track_error_m", "max |along-track error|", "m",
-          "Largest |s_proj - s_d(t)| (> 0 ahead of the plan); None in path following.",
-          "path", lambda s: None if s.along is None else _max_abs(s.along)),
-        M("rms_along_track_error_m", "RMS along-track error", "m",
-          "RMS of s_proj - s_d(t); None in path following.", "path",
-          lambda s: None if s.along is None else _rms(s.along)),
-        M("path_length_m", "path length", "m", "Arc length of the whole plan.", "path",
-          lambda s: float(s.traj.profile.length)),
-        M("distance_flown_m", "distance flown to completion", "m",
-          "Ground distance until the projection first comes within 0.1 m of the path's end "
-          "(the whole run if never).", "path", _distance_flown),
-        M("completion_time_s", "time to complete the path", "s",
-          "First time the projection comes within 0.1 m of the path's end (None if never).",
-          "path", _completion_time),
     ]
     for ch, suf, _ in _CHANNELS:  # the adaptive element's weight norm, when logged
         key = f"w_norm_{suf}"
@@ -377,18 +393,21 @@ def _registry() -> tuple[MetricSpec, ...]:
         M("iae_position_m_s", "cruise IAE of the position error", "m·s",
           "Integral of the absolute position error over the cruise phase, the integral of |e| "
           "dt: the trapezoid rule on the logged cruise samples (NaN without any).", "tracking",
-          lambda s: s.integrate(s.e, s.cruise), column=True, summary=5),
+          lambda s: s.integrate(s.e, s.cruise), column=True, summary=5,
+          modes=("tracking",)),
         M("ise_position_m2_s", "cruise ISE of the position error", "m²·s",
           "Integral of the squared position error over the cruise phase, the integral of e^2 "
           "dt: the trapezoid rule on the logged cruise samples (NaN without any).", "tracking",
-          lambda s: s.integrate(s.e ** 2, s.cruise), column=True, summary=6),
+          lambda s: s.integrate(s.e ** 2, s.cruise), column=True, summary=6,
+          modes=("tracking",)),
         M("itae_position_m_s2", "cruise ITAE of the position error", "m·s²",
           "Time-weighted integral of the absolute position error over the cruise phase, the "
           "integral of tau |e| dt with tau = t - (start of the cruise phase, the profile's "
           "acceleration time): the trapezoid rule on the logged cruise samples (NaN without "
           "any).", "tracking",
           lambda s: s.integrate((s.t - s.cruise_start_s) * s.e, s.cruise), column=True,
-          summary=7),
+          summary=7,
+          modes=("tracking",)),
         M("rudder_total_variation_deg", "rudder total variation", "deg",
           "Sum of |delta_k+1 - delta_k| of the true rudder angle over the run's samples.",
           "actuation",
@@ -405,6 +424,45 @@ def _registry() -> tuple[MetricSpec, ...]:
           "(NaN without a scenario: the vehicle gives the thrust).", "actuation",
           lambda s: s.integrate(s.thrust * s.res["u"]), requires=("shaft_speed", "u"),
           column=True, summary=10),
+        # the path metrics: the true position projected onto the path
+        M("max_cross_track_error_m", "max |cross-track error|", "m",
+          "Largest |signed distance| of the true position's projection onto the path "
+          "(nearest point, searched near the previous one's arc length) over the run: the "
+          "failure bound's metric in path following.", "path",
+          lambda s: _max_abs(s.e_cross), column=True, summary=12, table=9, compare=6),
+        M("rms_cross_track_error_m", "RMS cross-track error", "m",
+          "RMS of the cross-track error over the run.", "path", lambda s: _rms(s.e_cross),
+          column=True),
+        M("max_cross_track_error_cruise_m", "cruise max |cross-track error|", "m",
+          "Largest |cross-track error| at constant speed: the cruise phase in time when "
+          "tracking, the cruise span of arc length when following the path.", "path",
+          lambda s: _max_abs(s.e_cross[s.path_cruise]), column=True),
+        M("rms_cross_track_error_cruise_m", "cruise RMS cross-track error", "m",
+          "RMS of the cross-track error at constant speed (as above).", "path",
+          lambda s: _rms(s.e_cross[s.path_cruise]), column=True, summary=11, table=4,
+          compare=5),
+        M("max_along_track_error_m", "max |along-track error|", "m",
+          "Largest |s_proj - s_d(t)| (> 0 ahead of the plan); None in path following.",
+          "path", lambda s: None if s.along is None else _max_abs(s.along), column=True,
+          modes=("tracking",)),
+        M("rms_along_track_error_m", "RMS along-track error", "m",
+          "RMS of s_proj - s_d(t); None in path following.", "path",
+          lambda s: None if s.along is None else _rms(s.along), column=True,
+          modes=("tracking",)),
+        M("path_length_m", "path length", "m", "Arc length of the whole plan.", "path",
+          lambda s: float(s.traj.profile.length), column=True),
+        M("distance_flown_m", "distance flown to completion", "m",
+          "Ground distance until the projection first comes within 0.1 m of the path's end "
+          "(the whole run if never).", "path", _distance_flown, column=True),
+        M("completion_time_s", "time to complete the path", "s",
+          "First time the projection comes within 0.1 m of the path's end (None if never).",
+          "path", _completion_time, column=True, summary=13, table=10, compare=7,
+          modes=("following",)),
+        M("headline_metric", "headline error", "-",
+          "The key of this record's headline error, by guidance mode: the cruise RMS position "
+          "error against the timed reference when tracking, the cruise RMS cross-track error "
+          "when following the path (the timed reference does not apply there).", "outcome",
+          lambda s: HEADLINES[s.mode][0]),
     ]
     return tuple(specs)
 
@@ -440,17 +498,80 @@ def metric(name: str) -> MetricSpec:
         raise ValueError(f"metric must be one of the registry's names, got {name!r}") from None
 
 
-def metrics_in(view: str) -> tuple[MetricSpec, ...]:
-    """The metrics shown in ``view`` (one of :data:`VIEWS`), in the order of their ranks.
+def mode_of(record_or_following: Any) -> str:
+    """The mode (:data:`MODES`) of a metrics record (its ``headline_metric``; a record without
+    one, written before it was recorded, is ``"tracking"``), of a guidance mode name or of a
+    ``following`` flag.
+
+    Examples
+    --------
+    >>> mode_of({"headline_metric": "rms_cross_track_error_cruise_m"}), mode_of("ilos")
+    ('following', 'following')
+    >>> mode_of({"max_abs_error_x_m": 0.1}), mode_of("tracking"), mode_of(False)
+    ('tracking', 'tracking', 'tracking')
+    """
+    x = record_or_following
+    if isinstance(x, Mapping):
+        return "following" if x.get("headline_metric") == HEADLINES["following"][0] \
+            else "tracking"
+    if isinstance(x, str):
+        return x if x in MODES else "following"  # guidance los, ilos
+    return "following" if x else "tracking"
+
+
+def headline(mode: str = "tracking") -> MetricSpec:
+    """The headline error of ``mode`` (:data:`HEADLINES`).
+
+    Examples
+    --------
+    >>> headline("following").label, headline().label
+    ('cruise RMS cross-track error', 'cruise RMS position error')
+    """
+    return metric(HEADLINES[_check_mode(mode)][0])
+
+
+def failure_metric(mode: str = "tracking") -> MetricSpec:
+    """The metric a campaign's ``failure_bound_m`` bounds in ``mode``: the maximum of its
+    headline error over the run (:data:`HEADLINES`).
+
+    Examples
+    --------
+    >>> failure_metric("following").name
+    'max_cross_track_error_m'
+    """
+    return metric(HEADLINES[_check_mode(mode)][1])
+
+
+def _check_mode(mode: str) -> str:
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    return mode
+
+
+def metrics_in(view: str, mode: str | tuple[str, ...] = "tracking") -> tuple[MetricSpec, ...]:
+    """The metrics shown in ``view`` (one of :data:`VIEWS`) for runs of ``mode`` (one of
+    :data:`MODES`, or several: a campaign that varies the guidance mode shows the metrics of
+    each), in the order of their ranks; in path following :data:`FOLLOWING_LEAD` leads
+    (tracking keeps the order its views have always had: the campaign summary's bootstrap
+    draws follow it).
 
     Examples
     --------
     >>> [m.name for m in metrics_in("summary")][:2]
     ['max_abs_error_x_m', 'max_abs_error_y_m']
+    >>> [m.name for m in metrics_in("compare", "following")]
+    ['rms_cross_track_error_cruise_m', 'max_cross_track_error_m', 'completion_time_s']
     """
     if view not in VIEWS:
         raise ValueError(f"view must be one of {VIEWS}, got {view!r}")
-    return tuple(sorted((s for s in METRICS if getattr(s, view)), key=lambda s: getattr(s, view)))
+    modes = (mode,) if isinstance(mode, str) else tuple(mode)
+    for m in modes:
+        _check_mode(m)
+    lead = FOLLOWING_LEAD if modes == ("following",) else ()
+    specs = [s for s in METRICS if getattr(s, view) and any(m in s.modes for m in modes)]
+    return tuple(sorted(specs, key=lambda s: (s.name not in lead,
+                                              lead.index(s.name) if s.name in lead else 0,
+                                              getattr(s, view))))
 
 
 def column_names() -> tuple[str, ...]:

@@ -9,11 +9,24 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.analysis.metrics import metrics_in
+from auvtrack.analysis.formatting import controller_label, fmt, is_reference
+from auvtrack.analysis.metrics import headline, metrics_in, mode_of
 from auvtrack.simulation.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
-#: Rows of the comparison table: (metrics key, label), the registry's ``table`` view.
+#: Rows of the comparison table of a tracking run: (metrics key, label), the registry's
+#: ``table`` view (:func:`table_keys` gives those of either mode).
 SUMMARY_KEYS = tuple((m.name, m.axis_label) for m in metrics_in("table"))
+
+
+def table_keys(mode: str = "tracking") -> tuple[tuple[str, str], ...]:
+    """Rows of the comparison table of runs of ``mode``: (metrics key, label with unit).
+
+    Examples
+    --------
+    >>> table_keys("following")[0]
+    ('rms_cross_track_error_cruise_m', 'cruise RMS cross-track error [m]')
+    """
+    return tuple((m.name, m.axis_label) for m in metrics_in("table", mode))
 
 
 def save_lssvm(path: Path, outcome) -> Path:
@@ -34,19 +47,66 @@ def save_lssvm(path: Path, outcome) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
-def vehicle_record(scenario) -> dict[str, Any]:
-    """The flown vehicle's name, file and provenance, for every metrics.json (issue 13).
+def vehicle_overrides(scenario) -> dict[str, dict[str, Any]]:
+    """The scenario's ``[vehicle]`` values that replace the vehicle's own (its file's, or the
+    shipped vehicle's): ``{key: {"scenario": value flown, "file": the vehicle's value}}``.
 
     Examples
     --------
     >>> from auvtrack.scenarios.config import load_scenario
-    >>> vehicle_record(load_scenario("paper"))["provenance"]["source"][:11]
-    'T. Prestero'
+    >>> vehicle_overrides(load_scenario("paper"))["fin_lift_scale"]
+    {'scenario': 2.0, 'file': 1.0}
+    >>> vehicle_overrides(load_scenario("lawnmower"))
+    {}
+    """
+    from auvtrack.vehicles.remus100 import get_vehicle, load_vehicle
+    from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS
+
+    v = scenario.vehicle
+    base = load_vehicle(v.file) if v.file is not None else get_vehicle(v.name or "remus100")
+    out = {}
+    for k in OVERRIDE_KEYS:
+        mine, theirs = getattr(v, k), getattr(base, k)
+        if mine is not None and float(mine) != float(theirs):
+            out[k] = {"scenario": mine, "file": theirs}
+    return out
+
+
+def override_lines(scenario) -> list[str]:
+    """One line per :func:`vehicle_overrides` entry, for the console.
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> override_lines(load_scenario("paper"))[0]
+    'vehicle.fin_lift_scale 2 from the scenario replaces 1 from remus100'
+    """
+    v = scenario.vehicle
+    source = Path(v.file).name if v.file is not None else (v.name or "remus100")
+    return [f"vehicle.{k} {o['scenario']:g} from the scenario replaces {o['file']:g} from "
+            f"{source}" for k, o in vehicle_overrides(scenario).items()]
+
+
+def vehicle_record(scenario, overrides: bool = False) -> dict[str, Any]:
+    """The flown vehicle's name, file and provenance, for every metrics.json (issue 13), and
+    with ``overrides`` the scenario's values that replace the vehicle's own
+    (:func:`vehicle_overrides`; metrics.json has them, a campaign's campaign.json does not: it
+    must read back as it was written to resume).
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> rec = vehicle_record(load_scenario("paper"), overrides=True)
+    >>> rec["provenance"]["source"][:11], sorted(rec["overrides"])
+    ('T. Prestero', ['fin_lift_scale', 'rudder_limit_deg'])
     """
     from auvtrack.simulation.scenario import vehicle_of
 
     p = vehicle_of(scenario)
-    return {"name": p.name, "file": scenario.vehicle.file, "provenance": dict(p.provenance)}
+    rec = {"name": p.name, "file": scenario.vehicle.file, "provenance": dict(p.provenance)}
+    if overrides:
+        rec["overrides"] = vehicle_overrides(scenario)
+    return rec
 
 
 def file_label(name: str) -> str:
@@ -87,12 +147,13 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     traj = trajectory_of(outcome.scenario)
+    following = outcome.scenario.controller.guidance.mode != "tracking"
     written.append(write_scenario_toml(out / "scenario.toml", outcome.scenario))
     if len(outcome.results) == 1:
         (name, res), = outcome.results.items()
         m = dict(outcome.metrics[name])
         m["vehicle_note"] = outcome.scenario.vehicle.note
-        m["vehicle"] = vehicle_record(outcome.scenario)
+        m["vehicle"] = vehicle_record(outcome.scenario, overrides=True)
         written.append(atomic_write_json(out / "metrics.json", m))
         written.append(res.write_csv(out / "timeseries.csv"))
         written.append(res.save(out / "result.npz"))
@@ -101,12 +162,14 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
         if figures:
             from auvtrack.analysis.figures import run_figures
 
-            written += run_figures(res, traj, out, outcome.training, title=name,
-                                   paper_bound=outcome.scenario.name == "paper")
+            written += run_figures(res, traj, out, outcome.training,
+                                   title=controller_label(name),
+                                   paper_bound=outcome.scenario.name == "paper",
+                                   following=following)
     else:
         m = {"seed": outcome.seed, "envelope": outcome.envelope,
              "vehicle_note": outcome.scenario.vehicle.note,
-             "vehicle": vehicle_record(outcome.scenario),
+             "vehicle": vehicle_record(outcome.scenario, overrides=True),
              "controllers": outcome.metrics}
         written.append(atomic_write_json(out / "metrics.json", m))
         for name, res in outcome.results.items():
@@ -117,7 +180,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
             from auvtrack.analysis.figures import compare_figures, learning_curve_figure, run_figures
 
             written += compare_figures(outcome.results, traj, out, outcome.metrics,
-                                       paper_bound=outcome.scenario.name == "paper")
+                                       paper_bound=outcome.scenario.name == "paper",
+                                       following=following)
             curve = learning_curve_figure(outcome.metrics, out, outcome.scenario.name)
             if curve is not None:
                 written.append(curve)
@@ -127,7 +191,8 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
                 written += run_figures(outcome.results["adaptive-lssvm"], traj,
                                        out / "adaptive-lssvm", outcome.training,
                                        title="adaptive-lssvm",
-                                       paper_bound=outcome.scenario.name == "paper")
+                                       paper_bound=outcome.scenario.name == "paper",
+                                       following=following)
     return written
 
 
@@ -137,22 +202,48 @@ def _last_lap(m: dict[str, Any]) -> float:
 
 
 def summary_table(metrics: dict[str, dict[str, Any]]) -> str:
-    """The comparison as text: one column per controller (bounds marked), one row per metric."""
+    """The comparison as text: the headline error named first, one column per controller (by
+    its short name, :func:`~auvtrack.analysis.formatting.controller_label`; the reference
+    marked), one row per metric of the runs' mode (:func:`table_keys`), three significant
+    digits, a value the run does not have as "–".
+
+    Examples
+    --------
+    >>> print(summary_table({"pid": {"headline_metric": "rms_cross_track_error_cruise_m",
+    ...                              "rms_cross_track_error_cruise_m": 0.2034,
+    ...                              "completion_time_s": None, "status": "ok"}}))
+    ... # doctest: +NORMALIZE_WHITESPACE
+    headline error: cruise RMS cross-track error [m] (path following: against the path, not a
+    timed reference)
+                                           pid
+    cruise RMS cross-track error [m]     0.203
+    max |cross-track error| [m]              –
+    time to complete the path [s]            –
+    distance to reach cruise speed [m]       –
+    heading change over the path [deg]       –
+    max |rudder| [deg]                       –
+    fraction of time rudder saturated [-]    –
+    status                                  ok
+    """
     names = list(metrics)
-    # a user controller's spec holds its file's path: show "file.py:Class" (issue 13)
-    heads = [f"{n} (bound)" if metrics[n].get("is_bound") else n.rsplit("/", 1)[-1]
+    mode = mode_of(next(iter(metrics.values()), {}))
+    heads = [controller_label(n) + (" (reference)" if is_reference(metrics[n]) else "")
              for n in names]
-    width = max(len(lab) for _, lab in SUMMARY_KEYS) + 2
+    keys = table_keys(mode)
+    width = max(len(lab) for _, lab in keys) + 2
     cols = [max(10, len(h) + 2) for h in heads]
-    lines = [" " * width + "".join(f"{h:>{c}}" for h, c in zip(heads, cols, strict=True))]
-    rows = list(SUMMARY_KEYS)
+    what = ("path following: against the path, not a timed reference" if mode == "following"
+            else "tracking: against the timed reference point")
+    lines = [f"headline error: {headline(mode).axis_label} ({what})",
+             " " * width + "".join(f"{h:>{c}}" for h, c in zip(heads, cols, strict=True))]
+    rows = list(keys)
     if any(len(metrics[n].get("per_lap_cruise_rms_m") or []) > 1 for n in names):
-        rows.append(("_last_lap", "cruise RMS, last lap [m]"))
+        rows.append(("_last_lap", "cruise RMS position error, last lap [m]"))
     for key, lab in rows:
         row = f"{lab:<{width}}"
         for n, c in zip(names, cols, strict=True):
-            v = _last_lap(metrics[n]) if key == "_last_lap" else metrics[n].get(key, float("nan"))
-            row += f"{v:>{c}.3f}" if isinstance(v, float) else f"{v!s:>{c}}"
+            v = _last_lap(metrics[n]) if key == "_last_lap" else metrics[n].get(key)
+            row += f"{fmt(v):>{c}}"
         lines.append(row)
     lines.append(f"{'status':<{width}}" + "".join(f"{metrics[n]['status']:>{c}}"
                                                   for n, c in zip(names, cols, strict=True)))

@@ -6,7 +6,7 @@ not import analysis; issue 12).
 the fault metrics (``simulation.faults.fault_metrics``) when the scenario has faults, and
 ``analysis.learning.learning_metrics`` (the registry ``analysis.metrics.METRICS`` evaluated on
 one :class:`~auvtrack.analysis.signals.RunSignals` of the run); ``run_scenario`` and
-``evaluate_controller`` add the run's bookkeeping (seed, controller, engine, is_bound,
+``evaluate_controller`` add the run's bookkeeping (seed, controller, engine, is_reference,
 envelope, ``lssvm_*``) after them.
 """
 

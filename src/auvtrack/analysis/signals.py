@@ -165,6 +165,12 @@ class RunSignals:
         self.following = bool(following)
         self.speed_tolerance = speed_tolerance
 
+    @property
+    def mode(self) -> str:
+        """How the run is judged: ``"following"`` (against the path) or ``"tracking"``
+        (against the timed reference), :data:`auvtrack.analysis.metrics.MODES`."""
+        return "following" if self.following else "tracking"
+
     # ----- time and the plan ---------------------------------------------------------------
     @property
     def t(self) -> np.ndarray:

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from auvtrack.analysis.metrics import METRICS
+from auvtrack.analysis.metrics import METRICS, failure_metric, mode_of
 
 # shared with the summary and the figures (a lower module: no import circle); re-exported
 from auvtrack.campaigns.results import (  # noqa: F401
@@ -153,11 +153,15 @@ def metric_row(metrics: dict[str, Any], failure_bound_m: float | None,
                and not math.isfinite(row[k])]
         if bad:
             status, error = "nonfinite", f"metric {bad[0]} is not finite ({row[bad[0]]!r})"
-    worst = row.get("max_position_error_m")
+    # the bound applies to the run's headline error (the position error when tracking, the
+    # cross-track error in path following: there the timed reference does not apply)
+    bounded = failure_metric(mode_of(metrics))
+    worst = metrics.get(bounded.name)
     if (status == "ok" and failure_bound_m is not None and isinstance(worst, float)
             and worst > failure_bound_m):
         status = "diverged"
-        error = f"max position error {worst:.3f} m exceeds failure_bound_m={failure_bound_m:g}"
+        error = (f"{bounded.label} {worst:.3f} m exceeds failure_bound_m="
+                 f"{failure_bound_m:g}")
     row["status"], row["error"] = status, error
     return row
 

@@ -23,7 +23,14 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.campaigns.results import SUMMARY_METRICS, atomic_write_text, read_results
+from auvtrack.analysis.formatting import controller_label, fmt
+from auvtrack.analysis.metrics import headline, metric, metrics_in
+from auvtrack.campaigns.results import (  # noqa: F401  (campaign_modes, SUMMARY_METRICS: re-exported)
+    SUMMARY_METRICS,
+    atomic_write_text,
+    campaign_modes,
+    read_results,
+)
 from auvtrack.campaigns.spec import CampaignSpec
 
 #: The summary's metrics of its first version: their intervals share the campaign's statistics
@@ -58,9 +65,13 @@ def bootstrap_streams(rng: np.random.Generator, metrics, part: int = 0
     return out
 
 
-def summary_metrics(df) -> tuple[str, ...]:
-    """The summary metrics that the results table ``df`` has as columns, in order."""
-    return tuple(m for m in SUMMARY_METRICS if m in df.columns)
+def summary_metrics(df, modes: tuple[str, ...] | None = None) -> tuple[str, ...]:
+    """The summary metrics of the campaign's modes (by default :func:`campaign_modes` of
+    ``df``) that the results table ``df`` has as columns, in order (the registry's
+    ``summary`` view: the timed reference's errors only when tracking, the cross-track error
+    leading in path following)."""
+    modes = campaign_modes(df) if modes is None else modes
+    return tuple(m.name for m in metrics_in("summary", modes) if m.name in df.columns)
 
 
 def summarize(df, controllers: list[str], rng: np.random.Generator | None = None,
@@ -96,26 +107,59 @@ def summarize(df, controllers: list[str], rng: np.random.Generator | None = None
 
 
 def format_summary(records: list[dict[str, Any]], status_counts: dict[str, dict[str, int]],
-                   paired: list[dict[str, Any]] | None = None) -> str:
-    """A plain-text table of :func:`summarize` records (and the paired comparisons)."""
-    lines = [f"{'controller':<20}{'metric':<30}{'success':>9}{'median':>10}{'p95':>10}"
-             f"{'worst':>10}{'worst run':>10}"]
-    for r in records:
-        wr = "-" if r["worst_run"] is None else str(r["worst_run"])
-        lines.append(f"{r['controller']:<20}{r['metric']:<30}"
-                     f"{r['n_ok']:>4}/{r['n_runs']:<4}{r['median']:>10.3f}{r['p95']:>10.3f}"
-                     f"{r['worst']:>10.3f}{wr:>10}")
-    for c, counts in status_counts.items():
-        lines.append(f"{c}: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
-    if records and "mean" in records[0]:
-        lines.append(f"{'controller':<20}{'metric':<30}{'mean':>10}  95 % bootstrap CI")
-        lines += [f"{r['controller']:<20}{r['metric']:<30}{r['mean']:>10.3f}  "
-                  f"[{r['ci95_low']:.3f}, {r['ci95_high']:.3f}]" for r in records]
+                   paired: list[dict[str, Any]] | None = None,
+                   modes: tuple[str, ...] = ("tracking",)) -> str:
+    """A plain-text summary of :func:`summarize` records: the headline error of the campaign's
+    mode(s) first, the status counts, one row per metric and controller (label and unit, three
+    significant digits: median, p95, worst and its run, the mean and its 95 % bootstrap
+    interval), and the paired comparisons of the headline errors (every metric's are in
+    ``summary_paired.csv``).
+
+    Examples
+    --------
+    >>> rec = [{"controller": "di-pd", "metric": "rms_cross_track_error_cruise_m",
+    ...         "n_runs": 2, "n_ok": 2, "median": 0.1134, "p95": 0.12, "worst": 0.121,
+    ...         "worst_run": 1, "mean": 0.11, "ci95_low": 0.1, "ci95_high": 0.12}]
+    >>> print(format_summary(rec, {"di-pd": {"ok": 2}}, modes=("following",)))
+    ... # doctest: +NORMALIZE_WHITESPACE
+    headline error: cruise RMS cross-track error [m] (path following: the timed reference does
+    not apply)
+    runs: di-pd ok 2
+    metric [unit]                     controller  ok  median  p95  worst (run)  mean [95 % CI]
+    cruise RMS cross-track error [m]  di-pd  2/2  0.113  0.12  0.121 (1)  0.11 [0.1, 0.12]
+    """
+    heads = [headline(m) for m in modes]
+    lines = ["headline error: " + "; ".join(
+        h.axis_label + (" (path following: the timed reference does not apply)"
+                        if m == "following" else " (tracking: against the timed reference)"
+                        if len(modes) > 1 else "") for h, m in zip(heads, modes, strict=True))]
+    lines.append("runs: " + "; ".join(
+        f"{controller_label(c)} " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+        for c, counts in status_counts.items()))
+    if records:
+        lab = max(len(metric(r["metric"]).axis_label) for r in records) + 2
+        cw = max(12, max(len(controller_label(r["controller"])) for r in records) + 2)
+        lines.append(f"{'metric [unit]':<{lab}}{'controller':<{cw}}{'ok':>7}{'median':>10}"
+                     f"{'p95':>10}{'worst (run)':>16}   mean [95 % CI]")
+        for r in records:
+            wr = "" if r["worst_run"] is None else f" ({r['worst_run']})"
+            ci = f"{fmt(r.get('mean'))} [{fmt(r.get('ci95_low'))}, {fmt(r.get('ci95_high'))}]" \
+                if "mean" in r else ""
+            lines.append(f"{metric(r['metric']).axis_label:<{lab}}"
+                         f"{controller_label(r['controller']):<{cw}}"
+                         f"{str(r['n_ok']) + '/' + str(r['n_runs']):>7}{fmt(r['median']):>10}"
+                         f"{fmt(r['p95']):>10}{fmt(r['worst']) + wr:>16}   {ci}")
+    shown = {h.name for h in heads}
     for r in paired or []:
-        lines.append(f"{r['controller_a']} - {r['controller_b']}, {r['metric']}: mean "
-                     f"{r['paired_mean_diff']:+.3f} [{r['paired_ci95_low']:+.3f}, "
-                     f"{r['paired_ci95_high']:+.3f}] over {r['n_pairs']} paired runs, Wilcoxon "
-                     f"p = {r['wilcoxon_p']:.3g}")
+        if r["metric"] not in shown:
+            continue
+        lines.append(f"{controller_label(r['controller_a'])} - "
+                     f"{controller_label(r['controller_b'])}, {metric(r['metric']).axis_label}: "
+                     f"mean {fmt(r['paired_mean_diff'])} [{fmt(r['paired_ci95_low'])}, "
+                     f"{fmt(r['paired_ci95_high'])}] over {r['n_pairs']} paired runs, Wilcoxon "
+                     f"p = {fmt(r['wilcoxon_p'])}")
+    if paired:
+        lines.append("(the paired comparisons of every metric: summary_paired.csv)")
     return "\n".join(lines)
 
 
@@ -131,7 +175,8 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
     out = Path(out)
     df = read_results(out)
     rng = stats_rng(spec.seed)  # the bootstrap draws from the campaign's seed
-    metrics = summary_metrics(df)
+    modes = campaign_modes(df)
+    metrics = summary_metrics(df, modes)
     records = summarize(df, spec.controllers, rng, metrics)
     paired = paired_comparisons(df, spec.controllers, metrics,
                                 bootstrap_streams(rng, metrics, 1))
@@ -142,7 +187,8 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
     if paired:
         files.append(atomic_write_text(out / "summary_paired.csv",
                                        pd.DataFrame(paired).to_csv(index=False)))
-    doc = {c: {"status_counts": counts[c],
+    head = headline(modes[0]).name if len(modes) == 1 else None
+    doc = {c: {"headline_metric": head, "status_counts": counts[c],
                "metrics": {r["metric"]: {k: r[k] for k in ("median", "p95", "worst", "worst_run",
                                                            "mean", "ci95_low", "ci95_high")}
                            for r in records if r["controller"] == c},
@@ -156,8 +202,8 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
     if figures:
         from auvtrack.campaigns.plots import campaign_figures
 
-        files += campaign_figures(df, spec, out, metrics)
-    return format_summary(records, counts, paired), files
+        files += campaign_figures(df, spec, out, metrics, modes)
+    return format_summary(records, counts, paired, modes), files
 
 
 _PAIRED_KEYS = ("n_pairs", "paired_mean_diff", "paired_ci95_low", "paired_ci95_high",

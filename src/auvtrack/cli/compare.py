@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from auvtrack.cli.run import _out_dir, _progress, add_scenario_args
+from auvtrack.cli.run import _out_dir, _progress, add_scenario_args, vehicle_lines
 
 
 def register(sub) -> None:
@@ -43,7 +43,7 @@ def controllers_option(value: str | None) -> tuple[str, ...]:
 
 
 def main(args) -> int:
-
+    from auvtrack.analysis.formatting import controller_title
     from auvtrack.analysis.report import summary_table, write_run
     from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
@@ -53,9 +53,12 @@ def main(args) -> int:
     controllers = controllers_option(args.controllers)
     sc = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, sc, "-compare")
+    seed = sc.seed if args.seed is None else args.seed
+    print(f"auvtrack compare {sc.name}: seed {seed}, controllers "
+          + ", ".join(controller_title(c) for c in controllers), flush=True)
+    vehicle_lines(sc)
     outcome = run_scenario(sc, args.seed, controllers=controllers, progress=_progress(args))
     write_run(outcome, out, figures=not args.no_figures)
-    print(f"auvtrack compare {sc.name}: seed {outcome.seed}")
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
     return 0

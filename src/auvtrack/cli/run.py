@@ -49,7 +49,23 @@ def _progress(args):
     return lambda msg: print(msg, file=sys.stderr, flush=True)
 
 
+def vehicle_lines(sc) -> None:
+    """The vehicle flown: its note or file, and one line per scenario value that replaces the
+    vehicle's own (``vehicle.fin_lift_scale 2 from the scenario replaces 0.7 from my.toml``)."""
+    from auvtrack.analysis.report import override_lines
+
+    vname = sc.vehicle.name or (Path(sc.vehicle.file).name if sc.vehicle.file else "remus100")
+    if sc.vehicle.note:
+        print(f"vehicle: {vname} ({sc.vehicle.note})")
+    elif sc.vehicle.file:
+        print(f"vehicle: {vname} ({sc.vehicle.file})")
+    for line in override_lines(sc):
+        print(line)
+    sys.stdout.flush()
+
+
 def main(args) -> int:
+    from auvtrack.analysis.formatting import controller_title
     from auvtrack.analysis.report import summary_table, write_run
     from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
@@ -65,15 +81,14 @@ def main(args) -> int:
         print(scenario_toml(sc, f"auvtrack run {args.scenario} --print-scenario"), end="")
         return 0
     out = _out_dir(args, sc)
+    name = sc.controller.name
+    seed = sc.seed if args.seed is None else args.seed
+    # the title first, then what the run is about to fly, then the work's progress (stderr)
+    print(f"auvtrack run {sc.name}: controller {controller_title(name)}, seed {seed}",
+          flush=True)
+    vehicle_lines(sc)
     outcome = run_scenario(sc, args.seed, progress=_progress(args))
     write_run(outcome, out, figures=not args.no_figures)
-    name = sc.controller.name
-    print(f"auvtrack run {sc.name}: controller {name}, seed {outcome.seed}")
-    vname = sc.vehicle.name or sc.vehicle.file or "remus100"
-    if sc.vehicle.note:
-        print(f"vehicle: {vname} ({sc.vehicle.note})")
-    elif sc.vehicle.file:
-        print(f"vehicle: {vname}")
     env = outcome.envelope
     rudder = env.get("required_rudder_deg")  # None: no steady turn exists
     rudder_txt = "(no steady turn)" if rudder is None else f"{rudder:.1f} deg"
@@ -92,9 +107,11 @@ def main(args) -> int:
     if worst and worst.get("required_rudder_deg") is not None:
         print(f"with the current: slowest water speed {worst['water_speed_m_s']:.2f} m/s needs about "
               f"{worst['required_rudder_deg']:.1f} deg of rudder in a steady turn")
-    for ch, rep in outcome.training.items():
-        print(f"offline LSSVM {ch}: train RMSE {rep.train_rmse:.4g}, test RMSE {rep.test_rmse:.4g} "
-              f"(target std {rep.target_std:.3g}), C={rep.C:.3g}, sigma={rep.sigma:.3g}")
+    if args.quiet:  # otherwise the progress has said it while training
+        for ch, rep in outcome.training.items():
+            print(f"offline LSSVM {ch}: train RMSE {rep.train_rmse:.4g}, test RMSE "
+                  f"{rep.test_rmse:.4g} (target std {rep.target_std:.3g}), C={rep.C:.3g}, "
+                  f"sigma={rep.sigma:.3g}")
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
     failed = [(n, r) for n, r in outcome.results.items() if r.status != "ok"]

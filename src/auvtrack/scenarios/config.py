@@ -368,8 +368,10 @@ CONTROLLER_NAMES = ("di-pd", "di-pd-i", "di-pd-lssvm-frozen", "adaptive-lssvm",
                     "lssvm-learned-frozen", "pid", "ideal-compensator")
 #: controllers that need the offline-trained elements
 LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen")
-#: rows of a comparison that are bounds, not controllers one could build
-BOUNDS = ("ideal-compensator",)
+#: rows of a comparison that are references, not controllers one could build (the ideal
+#: compensator: the inversion error one period late; not a lower bound: a controller may beat it)
+REFERENCES = ("ideal-compensator",)
+BOUNDS = REFERENCES  # the name it had while it was called a bound
 
 
 class LoopConfig(_Section):
@@ -615,7 +617,9 @@ def merge_scenario_tables(base: dict[str, Any], over: dict[str, Any],
     by key, recursively; any other value, an array (of tables, ``[[faults]]``, too) included,
     replaces the base's whole. Three exceptions: ``name`` and ``description`` are not
     inherited; a table whose ``kind`` or ``law`` ``over`` sets to another value than the
-    base's starts afresh; and of ``vehicle.name`` / ``vehicle.file`` and of a
+    base's starts afresh, and so does a ``[vehicle]`` table that gives another ``file`` (a
+    vehicle file is a whole vehicle: the base's ``fin_lift_scale``, ... were written for
+    another one); and of ``vehicle.name`` / ``vehicle.file`` and of a
     ``direction_from_deg`` / ``direction_to_deg`` pair, the one ``over`` gives drops the
     base's other. Neither argument is modified.
 
@@ -637,8 +641,9 @@ def merge_scenario_tables(base: dict[str, Any], over: dict[str, Any],
             out.pop(key, None)
     for key, value in over.items():
         old = out.get(key)
+        picks = _PICKS + (("file",) if (*where, key) == ("vehicle",) else ())
         if isinstance(value, dict) and isinstance(old, dict) and not any(
-                k in value and value[k] != old.get(k) for k in _PICKS):
+                k in value and value[k] != old.get(k) for k in picks):
             out[key] = merge_scenario_tables(old, value, (*where, key))
         else:
             out[key] = copy.deepcopy(value)

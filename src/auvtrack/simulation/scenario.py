@@ -28,9 +28,9 @@ from auvtrack.environment import CurrentParams, WaveParams, realise_current, rea
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.scenarios.config import (
-    BOUNDS,
     CONTROLLER_NAMES,
     LSSVM_CONTROLLERS,
+    REFERENCES,
     Scenario,
     check_controller_name,
 )
@@ -439,8 +439,9 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
             elements[ch], reports[ch], models[ch] = el, rep, model
             if progress:
                 tag = " (with the first fit in the loop)" if stage else ""
-                progress(f"offline LSSVM {ch}{tag}: C={rep.C:.3g} sigma={rep.sigma:.3g} "
-                         f"train RMSE={rep.train_rmse:.4g} test RMSE={rep.test_rmse:.4g}")
+                progress(f"offline LSSVM {ch}{tag}: train RMSE {rep.train_rmse:.4g}, test RMSE "
+                         f"{rep.test_rmse:.4g} (target std {rep.target_std:.3g}), C={rep.C:.3g}, "
+                         f"sigma={rep.sigma:.3g}")
     return res, elements, reports, models
 
 
@@ -449,7 +450,7 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
     """One evaluation run of ``ctrl`` on ``plant`` (the scenario's sensors, fault hooks and
     divergence bound, the sensor draws of ``streams``) and its metrics: ``metrics(res, traj,
     sc) -> dict`` (none without it) followed by the run's seed, controller, engine and
-    is_bound. The simulation layer does
+    is_reference. The simulation layer does
     not compute metrics itself (issue 12): the analysis layer passes
     ``auvtrack.analysis.runs.run_metrics`` (or call ``auvtrack.analysis.runs
     .evaluate_controller``)."""
@@ -466,7 +467,7 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
     m["seed"] = seed
     m["controller"] = name
     m["engine"] = res.engine
-    m["is_bound"] = name in BOUNDS
+    m["is_reference"] = name in REFERENCES
     return res, m
 
 
@@ -485,11 +486,11 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     ``metrics``: ``metrics(res, traj, sc) -> dict``, each evaluation run's metrics, supplied by
     the analysis layer (issue 12: the simulation layer does not import it); without it
     ``ScenarioOutcome.metrics`` holds only each run's bookkeeping (seed, controller, engine,
-    is_bound, envelope, the offline fit's ``lssvm_*``). Callers that want the tracking metrics
+    is_reference, envelope, the offline fit's ``lssvm_*``). Callers that want the tracking metrics
     call ``auvtrack.analysis.runs.run_scenario``, which passes them.
 
     Every built-in controller runs the compiled loop; a user's controller and the ideal
-    compensator (a bound, ``BOUNDS``) the Python loop on the same compiled plant. Each
+    compensator (a reference, ``REFERENCES``) the Python loop on the same compiled plant. Each
     controller's metrics record the loop that ran as ``"engine"``: ``"compiled"`` or
     ``"python"``.
 
@@ -532,6 +533,10 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         if name == "lssvm-learned-frozen":
             ctrl = dataclasses.replace(ctrl, name=name)
         runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant, metrics)
+        if progress:
+            res = runs[name][0]
+            short = name.rsplit(":", 1)[-1] if ":" in name else name
+            progress(f"{short}: flown to t = {res.time[-1]:.1f} s ({res.status})")
     results, run_metrics = {}, {}
     for name in controllers:
         res, m = runs[name]
@@ -544,12 +549,6 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
             m[f"lssvm_C_{ch}"] = rep.C
             m[f"lssvm_sigma_{ch}"] = rep.sigma
         run_metrics[name] = m
-        if progress and "max_abs_error_x_m" in m:
-            progress(f"{name}: max|e_x|={m['max_abs_error_x_m']:.3f} m "
-                     f"max|e_y|={m['max_abs_error_y_m']:.3f} m "
-                     f"cruise RMS={m['rms_position_error_cruise_m']:.3f} m ({res.status})")
-        elif progress:
-            progress(f"{name}: {res.status}")
     return ScenarioOutcome(sc, seed, results, run_metrics, reports, collection, env, models,
                            elements or {})
 
