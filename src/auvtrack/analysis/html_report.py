@@ -1,18 +1,26 @@
 """``auvtrack report DIR``: one self-contained HTML page for a run, a comparison or a campaign.
 
-The page holds the metrics (``metrics.json``; for a campaign ``summary.json`` and the rows of
-``results.csv``) as tables, every PNG figure under the folder embedded as a ``data:`` URI, the
-scenario as TOML (``scenario.toml`` of a run or comparison; the campaign and its base scenario
-from ``campaign.json``), and the versions of auvtrack, Python and every dependency
-(:mod:`importlib.metadata`). It loads nothing from the network: no scripts, fonts or links.
+The page is written for a reviewer, in the order one reads it:
 
-A headline table comes first, its rows the registry's metrics
-(:data:`auvtrack.analysis.metrics.METRICS`) with their labels and units: the ``table`` view
-for a run or a comparison, the medians of the ``summary`` view for a campaign. The rest of
-the JSON is rendered generically: entries of a table whose values share the same keys (the
-controllers of a comparison or a campaign summary) become the columns of one table, anything
-else a table of dotted keys and values, so fields added to ``summary.json`` later appear
-without a change here.
+- a headline table first: for a run or a comparison one row per controller (its name as given;
+  the ideal compensator marked a reference), one column per metric of the registry's
+  ``table`` view of the runs' guidance mode (:func:`auvtrack.analysis.metrics.metrics_in`:
+  the timed reference's errors when tracking, the cross-track error leading in path
+  following), with units, a legend of the registry's one-line descriptions and three
+  significant digits; for a campaign the status counts, the headline error per controller,
+  the paired comparisons and every summary metric;
+- the figures, the comparisons before each controller's own (:data:`FIGURE_ORDER`), each
+  embedded as a ``data:`` URI;
+- behind ``<details>``: every metric as written (``metrics.json``; a campaign's
+  ``summary.json`` and the rows of ``results.csv``), the scenario as TOML (``scenario.toml``
+  of a run or comparison; the campaign and its base scenario from ``campaign.json``), and the
+  versions of auvtrack, Python and every dependency (:mod:`importlib.metadata`).
+
+It loads nothing from the network: no scripts, fonts or links. The raw JSON is rendered
+generically: entries of a table whose values share the same keys (the controllers of a
+comparison or a campaign summary) become the columns of one table, anything else a table of
+dotted keys and values, so fields added to ``summary.json`` later appear without a change
+here.
 """
 
 from __future__ import annotations
@@ -29,8 +37,16 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["detect_kind", "flatten", "format_value", "render_report", "versions",
-           "write_report"]
+from auvtrack.analysis.formatting import (
+    MISSING,
+    controller_label,
+    controller_title,
+    fmt,
+    is_reference,
+)
+
+__all__ = ["FIGURE_ORDER", "detect_kind", "figure_rank", "flatten", "format_value",
+           "render_report", "versions", "write_report"]
 
 
 def detect_kind(folder: Path) -> str:
@@ -87,14 +103,20 @@ def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def format_value(v: Any) -> str:
-    """A cell: floats with 6 significant digits, ``nan``/``inf`` spelled out, lists joined.
+    """A cell of the raw tables: floats with 6 significant digits, ``nan``/``inf`` spelled out,
+    lists joined, a missing value (None) as "–" (the headline tables use three digits:
+    :func:`auvtrack.analysis.formatting.fmt`).
 
     Examples
     --------
     >>> format_value(0.123456789), format_value(float("nan")), format_value([1, 2.5])
     ('0.123457', 'nan', '1, 2.5')
+    >>> format_value(None), format_value(True)
+    ('–', 'True')
     """
-    if isinstance(v, bool) or v is None:
+    if v is None:
+        return MISSING
+    if isinstance(v, bool):
         return str(v)
     if isinstance(v, float):
         return "nan" if math.isnan(v) else ("inf" if v == math.inf else
@@ -104,40 +126,139 @@ def format_value(v: Any) -> str:
     return str(v)
 
 
-def _table(header: list[str], rows: list[list[Any]], cls: str = "") -> str:
-    h = "".join(f"<th>{html.escape(str(c))}</th>" for c in header)
+def _table(header: list[str], rows: list[list[Any]], cls: str = "", fmt_cell=None,
+           titles: list[str] | None = None) -> str:
+    """A table; the first cell of each row a row header. ``fmt_cell`` formats the other cells
+    (default :func:`format_value`); ``titles`` are the header cells' tooltips."""
+    fmt_cell = fmt_cell or format_value
+    esc = html.escape
+    h = "".join(f'<th title="{esc(titles[j])}">{esc(str(c))}</th>' if titles and titles[j]
+                else f"<th>{esc(str(c))}</th>" for j, c in enumerate(header))
     body = "".join("<tr>" + "".join(
-        f"<td>{html.escape(format_value(c))}</td>" if j else f"<th>{html.escape(str(c))}</th>"
+        f"<td>{esc(fmt_cell(c))}</td>" if j else f"<th>{esc(str(c))}</th>"
         for j, c in enumerate(r)) + "</tr>" for r in rows)
     return f'<table class="{cls}"><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>'
 
 
+def _legend(specs) -> str:
+    """What each column of a headline table is: label, unit, the registry's one-line
+    description."""
+    esc = html.escape
+    items = "".join(f"<li><b>{esc(m.label)}</b> [{esc(m.unit)}]: {esc(m.summary_line)}</li>"
+                    for m in specs)
+    return f'<ul class="legend">{items}</ul>'
+
+
+def _mode_note(mode: str) -> str:
+    from auvtrack.analysis.metrics import headline
+
+    h = headline(mode)
+    what = ("path following (guidance los/ilos): the run is judged against the path; the "
+            "timed reference point does not apply" if mode == "following" else
+            "trajectory tracking: the run is judged against the timed reference point p_d(t)")
+    return (f'<p class="mode">Headline error: <b>{html.escape(h.axis_label)}</b> — '
+            f"{html.escape(what)}.</p>")
+
+
 def _headline(records: dict[str, dict[str, Any]]) -> str:
-    """The registry's ``table`` view of one or more controllers' metrics records: one row per
-    metric (label and unit), one column per controller."""
-    from auvtrack.analysis.metrics import metrics_in
+    """The headline table of one or more controllers' metrics records: one row per controller
+    (its name as given; the reference marked), one column per metric of the registry's
+    ``table`` view of the runs' mode (label and unit; the description in a legend below),
+    three significant digits, and the run's status."""
+    from auvtrack.analysis.metrics import metrics_in, mode_of
 
     names = list(records)
-    head = ["quantity"] + (["value"] if len(names) == 1 else names)
-    rows = [[m.axis_label] + [records[n].get(m.name, "") for n in names]
-            for m in metrics_in("table") if any(m.name in records[n] for n in names)]
-    return "<h3>Headline</h3>" + _table(head, rows, "kv" if len(names) == 1 else "wide")
+    mode = mode_of(next(iter(records.values()), {}))
+    specs = [m for m in metrics_in("table", mode) if any(m.name in records[n] for n in names)]
+    head = ["controller"] + [m.axis_label for m in specs] + ["status"]
+    rows = []
+    for n in names:
+        r = records[n]
+        title = controller_title(str(r.get("controller", n)) if n == "run" else n)
+        if is_reference(r):
+            title += " (reference)"
+        rows.append([title] + [r.get(m.name) for m in specs] + [r.get("status", "")])
+    return ("<h3>Headline</h3>" + _mode_note(mode)
+            + _table(head, rows, "headline", fmt_cell=fmt,
+                     titles=[""] + [m.description for m in specs] + [""]) + _legend(specs))
 
 
 def _campaign_headline(summary: dict[str, Any]) -> str:
-    """The median over the successful runs of each summary metric (the registry's ``summary``
-    view), one row per controller."""
-    from auvtrack.analysis.metrics import metrics_in
+    """The campaign's summary a reviewer reads: the status counts per controller, the headline
+    error of every controller (rows), the paired comparisons and every summary metric
+    (the registry's ``summary`` view), three significant digits."""
+    from auvtrack.analysis.metrics import HEADLINES, metric, metrics_in, mode_of
 
     ctrls = [c for c, v in summary.items() if isinstance(v, dict) and "metrics" in v]
-    specs = [m for m in metrics_in("summary")
-             if any(m.name in summary[c]["metrics"] for c in ctrls)]
-    if not ctrls or not specs:
+    if not ctrls:
         return ""
-    rows = [[c] + [summary[c]["metrics"].get(m.name, {}).get("median", "") for m in specs]
-            for c in ctrls]
-    return ("<h3>Headline (median of the successful runs)</h3>"
-            + _table(["controller"] + [m.axis_label for m in specs], rows, "wide"))
+    heads = {summary[c].get("headline_metric") for c in ctrls}
+    modes = tuple(sorted({mode_of({"headline_metric": h}) for h in heads if h}
+                         or {"tracking"}))
+    parts = ["<h3>Runs</h3>"]
+    statuses = sorted({k for c in ctrls for k in summary[c].get("status_counts", {})},
+                      key=lambda k: (k != "ok", k))
+    parts.append(_table(["controller", "runs", "success rate"] + statuses,
+                        [[controller_title(c), summary[c].get("n_runs"),
+                          summary[c].get("success_rate")]
+                         + [summary[c].get("status_counts", {}).get(k, 0) for k in statuses]
+                         for c in ctrls], "headline", fmt_cell=fmt))
+    for mode in modes:
+        parts.append(_mode_note(mode))
+    shown = [s for s in metrics_in("summary", modes)
+             if any(s.name in summary[c]["metrics"] for c in ctrls)]
+    lead = [metric(HEADLINES[m][k]) for m in modes for k in (0, 1)]
+    lead = [s for s in lead if any(s.name in summary[c]["metrics"] for c in ctrls)]
+    parts.append("<h3>Headline (the successful runs)</h3>")
+    head = ["controller"]
+    for s in lead:
+        head += [f"{s.label}: median [{s.unit}]", "p95", "worst (run)", "mean [95 % CI]"]
+    rows = []
+    for c in ctrls:
+        row = [controller_title(c)]
+        for s in lead:
+            st = summary[c]["metrics"].get(s.name, {})
+            worst = fmt(st.get("worst")) + (f" ({st['worst_run']})"
+                                             if st.get("worst_run") is not None else "")
+            row += [fmt(st.get("median")), fmt(st.get("p95")), worst,
+                    f"{fmt(st.get('mean'))} [{fmt(st.get('ci95_low'))}, "
+                    f"{fmt(st.get('ci95_high'))}]"]
+        rows.append(row)
+    parts.append(_table(head, rows, "headline", fmt_cell=str))
+    pairs = []
+    for i, a in enumerate(ctrls):
+        for b in ctrls[i + 1:]:
+            for s in shown:
+                st = summary[a].get("paired", {}).get(b, {}).get(s.name)
+                if st:
+                    pairs.append((s, a, b, st))
+    if pairs:
+        parts.append("<h3>Paired comparisons (the same runs; a - b)</h3>")
+        rows = [[f"{controller_label(a)} − {controller_label(b)}", s.axis_label,
+                 f"{fmt(st.get('paired_mean_diff'))} [{fmt(st.get('paired_ci95_low'))}, "
+                 f"{fmt(st.get('paired_ci95_high'))}]", st.get("n_pairs"),
+                 fmt(st.get("wilcoxon_p"))]
+                for s, a, b, st in sorted(pairs, key=lambda p: (p[0] not in lead,
+                                                                 shown.index(p[0])))]
+        parts.append(_table(["pair", "metric [unit]", "mean difference [95 % CI]",
+                             "paired runs", "Wilcoxon p"], rows, "headline", fmt_cell=str))
+    parts.append("<h3>Every summary metric (the successful runs)</h3>")
+    rows = []
+    for s in shown:
+        for c in ctrls:
+            st = summary[c]["metrics"].get(s.name)
+            if st is None:
+                continue
+            worst = fmt(st.get("worst")) + (f" ({st['worst_run']})"
+                                             if st.get("worst_run") is not None else "")
+            rows.append([s.axis_label, controller_title(c), fmt(st.get("median")),
+                         fmt(st.get("p95")), worst,
+                         f"{fmt(st.get('mean'))} [{fmt(st.get('ci95_low'))}, "
+                         f"{fmt(st.get('ci95_high'))}]"])
+    parts.append(_table(["metric [unit]", "controller", "median", "p95", "worst (run)",
+                         "mean [95 % CI]"], rows, "headline", fmt_cell=str))
+    parts.append(_legend(shown))
+    return "\n".join(parts)
 
 
 def _json_tables(obj: Any, title: str, level: int = 3) -> str:
@@ -166,8 +287,9 @@ def _json_tables(obj: Any, title: str, level: int = 3) -> str:
         flat = {c: flatten(obj[c]) for c in cols}
         rows = list(dict.fromkeys(r for c in cols for r in flat[c]))  # first-seen order
         if len(cols) > 1:
-            parts.append(_table(["metric"] + cols, [[r] + [flat[c].get(r, "") for c in cols]
-                                                    for r in rows], "wide"))
+            parts.append('<div class="scroll">'
+                         + _table(["metric"] + cols, [[r] + [flat[c].get(r, "") for c in cols]
+                                                      for r in rows], "wide") + "</div>")
         else:
             parts.append(f"<h{level + 1}>{esc(cols[0])}</h{level + 1}>")
             parts.append(_table(["key", "value"], [[r, flat[cols[0]][r]] for r in rows], "kv"))
@@ -208,11 +330,40 @@ def versions() -> dict[str, str]:
     return out
 
 
+#: The order figures are shown in: the comparisons first, then each run's, the path and its
+#: errors before the speed, heading, actuators and learning (any other after, by name).
+FIGURE_ORDER = ("compare_metrics", "compare_errors", "compare_path", "compare_actuators",
+                "learning_curve", "ecdf", "per_run", "worst_runs", "error_vs_",
+                "fig9_path", "track_errors", "fig7_error_x", "fig8_error_y",
+                "fig3_speed_vs_displacement", "fig5_speed_vs_time",
+                "fig4_heading_vs_displacement", "fig6_heading_vs_time", "actuators",
+                "adaptation", "compensation", "offline_fit")
+
+
+def figure_rank(relpath: str) -> tuple[int, int, str]:
+    """Sort key of a figure under a results folder: the folder's own figures (comparisons)
+    before a subfolder's (one controller's), then :data:`FIGURE_ORDER`, then the name.
+
+    Examples
+    --------
+    >>> sorted(["adaptive-lssvm/fig3_speed_vs_displacement.png", "compare_path.png",
+    ...         "fig9_path.png", "compare_metrics.png"], key=figure_rank)
+    ['compare_metrics.png', 'compare_path.png', 'fig9_path.png', \
+'adaptive-lssvm/fig3_speed_vs_displacement.png']
+    """
+    p = Path(relpath)
+    stem = p.stem
+    rank = next((i for i, k in enumerate(FIGURE_ORDER) if stem.startswith(k)),
+                len(FIGURE_ORDER))
+    return (len(p.parts) - 1, rank, relpath)
+
+
 def _figures(folder: Path) -> list[tuple[str, str]]:
     out = []
-    for p in sorted(folder.rglob("*.png")):
+    for p in sorted(folder.rglob("*.png"), key=lambda q: figure_rank(
+            q.relative_to(folder).as_posix())):
         data = p.read_bytes()
-        out.append((str(p.relative_to(folder)),
+        out.append((p.relative_to(folder).as_posix(),
                     "data:image/png;base64," + base64.b64encode(data).decode("ascii")))
     return out
 
@@ -235,24 +386,67 @@ def _results_table(path: Path, limit: int = 2000) -> str:
         except ValueError:
             return x
 
-    return (f"<h3>Runs ({html.escape(path.name)})</h3>" + more
-            + _table(header, [[r[0]] + [cell(x) for x in r[1:]] for r in body], "runs"))
+    return (f"<details><summary>Every run ({html.escape(path.name)}, {len(rows) - 1} rows)"
+            "</summary>" + more + '<div class="scroll">'
+            + _table(header, [[r[0]] + [cell(x) for x in r[1:]] for r in body], "runs")
+            + "</div></details>")
 
 
 _CSS = """
-body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1100px;color:#222;padding:0 1em}
-h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:2em}
-table{border-collapse:collapse;margin:.5em 0 1.5em;font-size:.85em;display:block;overflow-x:auto}
-td,th{border:1px solid #ccc;padding:.2em .5em;text-align:right}
+body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1320px;color:#222;padding:0 1em}
+h1{font-size:1.5em;margin-bottom:.2em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;
+margin-top:1.6em}h3{margin:1.2em 0 .3em}
+table{border-collapse:collapse;margin:.4em 0 1em;font-size:.85em}
+td,th{border:1px solid #ccc;padding:.2em .5em;text-align:right;vertical-align:top}
 tbody th{text-align:left;font-weight:normal;font-family:monospace}
-thead th{background:#eee}
-figure{display:inline-block;margin:.5em;vertical-align:top}
+thead th{background:#eee;white-space:normal}thead th:first-child{text-align:left}
+table.headline{font-size:.9em}table.headline thead th{max-width:9em}
+table.headline tbody th{font-family:system-ui,sans-serif;font-weight:600;white-space:nowrap}
+.legend{font-size:.8em;color:#444;margin:.2em 0 1em;padding-left:1.2em}
+.mode{margin:.2em 0 .5em}
+.figs{display:flex;flex-wrap:wrap;gap:.6em}
+figure{margin:0;flex:0 1 auto;max-width:100%}
 figcaption{font-family:monospace;font-size:.8em;text-align:center}
 img{max-width:100%;border:1px solid #ddd}
 pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:.8em}
+details{margin:.6em 0}summary{cursor:pointer;font-weight:600}
+.scroll{overflow-x:auto;max-width:100%}
 .runs{font-size:.75em}
 .runs td{white-space:nowrap;max-width:24em;overflow:hidden;text-overflow:ellipsis}
+.meta{color:#555;font-size:.85em}
 """
+
+
+def _scenario_name(folder: Path) -> str:
+    path = folder / "scenario.toml"
+    if not path.is_file():
+        return ""
+    import tomllib
+
+    try:
+        return str(tomllib.loads(path.read_text(encoding="utf-8")).get("name", ""))
+    except (OSError, ValueError):
+        return ""
+
+
+def _vehicle_note(m: dict[str, Any]) -> str:
+    v = m.get("vehicle")
+    if not isinstance(v, dict):
+        return ""
+    text = f"Vehicle: {v.get('name', '')}"
+    if v.get("file"):
+        text += f" (file {v['file']})"
+    if m.get("vehicle_note"):
+        text += f" — {m['vehicle_note']}"
+    over = v.get("overrides") or {}
+    lines = [f"vehicle.{k} {o.get('scenario')} from the scenario replaces {o.get('file')} "
+             "from the vehicle" for k, o in over.items()]
+    return (f'<p class="meta">{html.escape(text)}</p>'
+            + "".join(f'<p class="meta">{html.escape(x)}</p>' for x in lines))
+
+
+def _details(summary: str, body: str) -> str:
+    return f"<details><summary>{html.escape(summary)}</summary>{body}</details>"
 
 
 def render_report(folder: str | Path) -> str:
@@ -269,54 +463,82 @@ def render_report(folder: str | Path) -> str:
     toml_text = ""
     if kind == "campaign":
         camp = _read_json(folder / "campaign.json")
-        name = camp.get("campaign", {}).get("name", folder.name)
-        title = f"auvtrack campaign {name}"
+        spec = camp.get("campaign", {})
+        name = spec.get("name") or folder.name
+        if name == "campaign":  # the default name: the folder says more
+            name = folder.name
+        title = f"Campaign {name}: {spec.get('runs', '?')} runs of " \
+                f"{camp.get('base_scenario', {}).get('name', spec.get('scenario', ''))}"
         if (folder / "summary.json").is_file():
             summary = _read_json(folder / "summary.json")
             parts.append("<h2>Summary</h2>")
             if isinstance(summary, dict):
                 parts.append(_campaign_headline(summary))
-            parts.append(_json_tables(summary, "summary.json"))
+            raw = _json_tables(summary, "summary.json")
         else:
             parts.append("<h2>Summary</h2><p>No summary.json: the campaign is not complete "
                          "(run the same campaign command again to resume).</p>")
+            raw = ""
+        tail = []
         if (folder / "results.csv").is_file():
-            parts.append(_results_table(folder / "results.csv"))
+            tail.append(_results_table(folder / "results.csv"))
+        if raw:
+            tail.append(_details("The summary as written (summary.json)", raw))
         toml_text = ("# the campaign\n" + _toml(camp.get("campaign", {}))
                      + "\n# its base scenario (" + str(camp.get("scenario_label", "")) + ")\n"
                      + _toml(camp.get("base_scenario", {})))
     else:
         m = _read_json(folder / "metrics.json")
+        scen = _scenario_name(folder)
+        tail = []
         if kind == "compare":
-            title = f"auvtrack compare (seed {m.get('seed')})"
+            title = (f"Comparison{': ' + scen if scen else ''} "
+                     f"({len(m['controllers'])} controllers, seed {m.get('seed')})")
             parts.append("<h2>Metrics</h2>")
             parts.append(_headline(m["controllers"]))
-            parts.append(_json_tables(m["controllers"], "metrics.json: controllers"))
+            parts.append(_vehicle_note(m))
             rest = {k: v for k, v in m.items() if k != "controllers"}
-            parts.append(_json_tables(rest, "metrics.json: run"))
+            tail.append(_details("Every metric of every controller (metrics.json)",
+                                 _json_tables(m["controllers"], "metrics.json: controllers")
+                                 + _json_tables(rest, "metrics.json: run")))
         else:
-            title = f"auvtrack run: {m.get('controller', '')} (seed {m.get('seed')})"
+            ctrl = controller_title(str(m.get("controller", ""))) if isinstance(m, dict) else ""
+            title = f"Run{': ' + scen if scen else ''}, {ctrl} (seed {m.get('seed')})"
             parts.append("<h2>Metrics</h2>")
             if isinstance(m, dict):
                 parts.append(_headline({"run": m}))
-            parts.append(_json_tables(m, "metrics.json"))
+                parts.append(_vehicle_note(m))
+            tail.append(_details("Every metric (metrics.json)", _json_tables(m, "metrics.json")))
         if (folder / "scenario.toml").is_file():
             toml_text = (folder / "scenario.toml").read_text(encoding="utf-8")
     figs = _figures(folder)
     parts.append(f"<h2>Figures ({len(figs)})</h2>")
+    group = None
     for cap, uri in figs:
+        sub = cap.rsplit("/", 1)[0] if "/" in cap else ""
+        if sub != group:
+            if group is not None:
+                parts.append("</div>")
+            if sub:
+                parts.append(f"<h3>{esc(sub)}</h3>")
+            parts.append('<div class="figs">')
+            group = sub
         parts.append(f'<figure><img src="{uri}" alt="{esc(cap)}"><figcaption>{esc(cap)}'
                      "</figcaption></figure>")
-    parts.append("<h2>Scenario</h2>")
-    parts.append(f"<pre>{esc(toml_text)}</pre>" if toml_text else
-                 "<p>No scenario.toml in this folder (outputs written before it was added).</p>")
-    parts.append("<h2>Versions</h2>")
-    parts.append(_table(["package", "version"], [[k, v] for k, v in versions().items()], "kv"))
+    if group is not None:
+        parts.append("</div>")
+    parts.append("<h2>Details</h2>")
+    parts += tail
+    parts.append(_details("Scenario (TOML)", f"<pre>{esc(toml_text)}</pre>" if toml_text else
+                          "<p>No scenario.toml in this folder (outputs written before it was "
+                          "added).</p>"))
+    parts.append(_details("Versions", _table(["package", "version"],
+                                             [[k, v] for k, v in versions().items()], "kv")))
     stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     head = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
             f"<title>{esc(title)}</title><style>{_CSS}</style></head><body>"
-            f"<h1>{esc(title)}</h1><p>Folder <code>{esc(str(folder))}</code> ({kind}); "
-            f"report written {stamp} by <code>auvtrack report</code>.</p>")
+            f"<h1>{esc(title)}</h1><p class=\"meta\">Folder <code>{esc(str(folder))}</code> "
+            f"({kind}); report written {stamp} by <code>auvtrack report</code>.</p>")
     return head + "\n".join(parts) + "</body></html>\n"
 
 

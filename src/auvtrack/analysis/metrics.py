@@ -178,8 +178,9 @@ class MetricSpec:
         "First time the projection comes within 0.1 m of the path's end (None if never)."
         """
         text = self.description
-        cut = re.search(r"[.:;](\s|$)", text)
-        return text[:cut.start()] + "." if cut else text
+        cut = re.search(r"\.(\s|$)", text)
+        first = text[:cut.start() + 1] if cut else text
+        return first if first.count("(") == first.count(")") else text
 
     def value_of(self, record: Mapping[str, Any]) -> Any:
         """Its value in a controller's metrics record (``read`` or the key ``name``)."""
@@ -438,7 +439,8 @@ def _registry() -> tuple[MetricSpec, ...]:
           "tracking, the cruise span of arc length when following the path.", "path",
           lambda s: _max_abs(s.e_cross[s.path_cruise]), column=True),
         M("rms_cross_track_error_cruise_m", "cruise RMS cross-track error", "m",
-          "RMS of the cross-track error at constant speed (as above).", "path",
+          "RMS of the cross-track error at constant speed: the cruise phase in time when "
+          "tracking, the cruise span of arc length when following the path.", "path",
           lambda s: _rms(s.e_cross[s.path_cruise]), column=True, summary=11, table=4,
           compare=5),
         M("max_along_track_error_m", "max |along-track error|", "m",
