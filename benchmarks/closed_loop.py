@@ -26,23 +26,25 @@ import time
 import numpy as np
 
 from auvtrack._jit import jit, jit_mode
-from auvtrack.control.controllers import CS_PSI, CS_XMP0, CS_XMP1, CS_XMS0, CS_XMS1, di_update
+from auvtrack.control.controllers import (
+    DI_OUT,
+    di_update,
+    make_controller_scratch,
+    make_controller_state,
+)
 from auvtrack.scenarios.config import load_scenario
 from auvtrack.simulation import scenario as S
-from auvtrack.simulation.loop import simulate
+from auvtrack.simulation.loop import LOG_MEAS, simulate
+from auvtrack.vehicles.remus100 import INPUT, N_INPUT
 
 
 @jit
-def _batch(times, ys, c, cs, gs, yf, w_s, w_p):
-    beta_s, beta_p = np.empty(w_s.shape[0]), np.empty(w_p.shape[0])
-    ebuf = np.empty(max(w_s.shape[0], w_p.shape[0]))
-    kbits = np.empty(ebuf.shape[0], dtype=np.int64)
-    work, cmd, out = np.empty(48), np.empty(2), np.empty(35)
+def _batch(times, ys, c, st, sc):
+    cmd, out = np.empty(N_INPUT), np.empty(len(DI_OUT))
     acc = 0.0
     for k in range(times.shape[0]):
-        di_update(times[k], ys[k], c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work,
-                  cmd, out)
-        acc += cmd[1]
+        di_update(times[k], ys[k], c, st, sc, cmd, out)
+        acc += cmd[INPUT.rudder_angle_cmd]
     return acc
 
 
@@ -82,18 +84,14 @@ def main() -> dict:
             sc.simulation.substeps, S.sensors_of(sc), np.random.default_rng(3))
     res = simulate(*args)  # compile / load the cache
     t_run = _best(lambda: simulate(*args[:7], np.random.default_rng(3)), 7)
-    ys = np.ascontiguousarray(res.data[:, 10:20])
+    ys = np.ascontiguousarray(res.data[:, LOG_MEAS])
     times = np.ascontiguousarray(res.time)
     y0 = ys[0]
     s0 = ctrl.initial_state(0.0, y0)
 
     def fresh():
-        cs = np.zeros(7)
-        cs[CS_XMS0], cs[CS_XMS1] = s0.xm_s
-        cs[CS_XMP0], cs[CS_XMP1] = s0.xm_psi
-        cs[CS_PSI] = s0.psi
-        return (cs, s0.guidance.to_array(), np.array(s0.y_filtered), s0.w_s.copy(),
-                s0.w_psi.copy())
+        st = make_controller_state(s0)  # copies
+        return st, make_controller_scratch(st)
 
     el_s, el_p = ctrl.speed.element, ctrl.heading.element
     base_args = (ys, el_s.centres, el_p.centres, el_s.weights0, el_p.weights0,

@@ -29,10 +29,17 @@ from typing import NamedTuple
 import numpy as np
 
 from auvtrack._jit import jit
+from auvtrack._layout import layout
 from auvtrack.control.reference_model import ChannelGains, lyapunov_p
 
 INPUT_KINDS = ("paper", "stationary")
-N_FEATURES = {"paper": 5, "stationary": 6}
+# the element's raw input x_bar of each kind (the module docstring): the channel's x (s or the
+# unwrapped psi), its rate x', e, e' and v_bar, or cos psi and sin psi in place of x
+INPUT_LAYOUTS = {"paper": layout("PaperElementInput", "x xd e ed vbar"),
+                 "stationary": layout("StationaryElementInput", "cos_psi sin_psi xd e ed vbar")}
+PAPER_INPUT, STATIONARY_INPUT = INPUT_LAYOUTS["paper"], INPUT_LAYOUTS["stationary"]
+N_FEATURES = {kind: len(lay) for kind, lay in INPUT_LAYOUTS.items()}
+MAX_FEATURES = max(N_FEATURES.values())  # the size of the kernels' x_bar scratch
 
 
 @dataclass(frozen=True)
@@ -111,7 +118,7 @@ class LSSVMElement:
         >>> el.features(30.0, 1.4, 0.1, 0.0, 0.2, 0.0).tolist()
         [1.0, 0.0, 1.4, 0.1, 0.0, 0.2]
         """
-        out = np.empty(6)
+        out = np.empty(MAX_FEATURES)
         element_input(self.record, x, xd, e, ed, vbar, psi, out)
         return out[:N_FEATURES[self.inputs]]
 
@@ -120,20 +127,21 @@ class LSSVMElement:
         rec = self.record
         n = self.n_centres
         out = np.empty(n + 1)
-        xb = np.zeros(6)
+        xb = np.zeros(MAX_FEATURES)
         xb[:rec.centres_t.shape[0]] = x_bar
-        element_beta(xb, rec, out, np.empty(6), np.empty(max(n, 1)),
+        element_beta(xb, rec, out, np.empty(MAX_FEATURES), np.empty(max(n, 1)),
                      np.empty(max(n, 1), dtype=np.int64))
         return out
 
     @cached_property
     def record(self) -> ElementRecord:
         """The kernels' typed record of this element (:class:`ElementRecord`)."""
-        return ElementRecord(True, INPUT_KINDS.index(self.inputs), float(self._inv2s2),
-                             np.ascontiguousarray(self.centres.T, dtype=np.float64),
-                             np.ascontiguousarray(self.feature_mean, dtype=np.float64),
-                             np.ascontiguousarray(self.feature_scale, dtype=np.float64),
-                             np.ascontiguousarray(self.weights0, dtype=np.float64))
+        return ElementRecord(
+            has=True, inputs=INPUT_KINDS.index(self.inputs), inv2s2=float(self._inv2s2),
+            centres_t=np.ascontiguousarray(self.centres.T, dtype=np.float64),
+            mean=np.ascontiguousarray(self.feature_mean, dtype=np.float64),
+            scale=np.ascontiguousarray(self.feature_scale, dtype=np.float64),
+            w0=np.ascontiguousarray(self.weights0, dtype=np.float64))
 
 
 class ElementRecord(NamedTuple):
@@ -150,7 +158,9 @@ class ElementRecord(NamedTuple):
     w0: np.ndarray
 
 
-NO_ELEMENT = ElementRecord(False, 0, 0.0, np.zeros((6, 1)), np.zeros(6), np.ones(6), np.zeros(1))
+NO_ELEMENT = ElementRecord(has=False, inputs=0, inv2s2=0.0,
+                           centres_t=np.zeros((MAX_FEATURES, 1)), mean=np.zeros(MAX_FEATURES),
+                           scale=np.ones(MAX_FEATURES), w0=np.zeros(1))
 
 # exp on a vector of non-positive arguments (the Gaussian kernel's), in a form LLVM vectorises
 # (libm's exp is a call per element: no SIMD). exp(a) = 2^k exp(r), k = round(a / ln 2),
@@ -196,18 +206,21 @@ def exp_nonpositive(a, out, kbits):
 
 @jit
 def element_input(el, x, xd, e, ed, vbar, psi, xb):
-    """The raw input x_bar of ``el``'s kind into ``xb`` (6,): [x, x', e, e', v_bar] or
-    [cos psi, sin psi, x', e, e', v_bar]."""
+    """The raw input x_bar of ``el``'s kind into ``xb`` (``MAX_FEATURES``,): [x, x', e, e',
+    v_bar] (``PAPER_INPUT``) or [cos psi, sin psi, x', e, e', v_bar] (``STATIONARY_INPUT``)."""
     if el.inputs == 0:
-        xb[0], xb[1], xb[2], xb[3], xb[4] = x, xd, e, ed, vbar
+        xb[PAPER_INPUT.x], xb[PAPER_INPUT.xd], xb[PAPER_INPUT.e] = x, xd, e
+        xb[PAPER_INPUT.ed], xb[PAPER_INPUT.vbar] = ed, vbar
     else:
-        xb[0], xb[1], xb[2], xb[3], xb[4], xb[5] = math.cos(psi), math.sin(psi), xd, e, ed, vbar
+        xb[STATIONARY_INPUT.cos_psi], xb[STATIONARY_INPUT.sin_psi] = math.cos(psi), math.sin(psi)
+        xb[STATIONARY_INPUT.xd], xb[STATIONARY_INPUT.e] = xd, e
+        xb[STATIONARY_INPUT.ed], xb[STATIONARY_INPUT.vbar] = ed, vbar
 
 
 @jit
 def element_beta(xb, el, beta, z, d2, kbits):
     """beta = [1, exp(-|c_i - z|^2 / (2 sigma^2))] into ``beta``, z the scaled input (scratch
-    (6,)); ``d2`` float scratch (>= N), ``kbits`` int64 scratch (>= N)."""
+    (``MAX_FEATURES``,)); ``d2`` float scratch (>= N), ``kbits`` int64 scratch (>= N)."""
     centres_t = el.centres_t
     dim, n = centres_t.shape
     for q in range(dim):
@@ -264,8 +277,9 @@ class LawRecord(NamedTuple):
     inv_scale: np.ndarray
 
 
-NO_LAW = LawRecord(False, 1.0, 0.0, 0.0, 0.0, 0, 0.0, 0.0, math.inf, 0.1, -1.0, False, False,
-                   False, np.zeros(0))
+NO_LAW = LawRecord(has=False, gamma=1.0, dead_zone=0.0, p12=0.0, p22=0.0, base=0, sigma=0.0,
+                   kappa=0.0, radius=math.inf, eps=0.1, dz_delta=-1.0, freeze=False,
+                   normalise=False, ramp_hold=False, inv_scale=np.zeros(0))
 
 
 def law_record(law) -> LawRecord:

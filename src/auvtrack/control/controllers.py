@@ -20,7 +20,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from auvtrack._jit import jit
+from auvtrack._layout import layout, units
 from auvtrack.control.adaptive import (
+    MAX_FEATURES,
     NO_ELEMENT,
     AdaptationContext,
     ElementRecord,
@@ -43,6 +45,7 @@ from auvtrack.control.reference_model import (
     ref_step,
 )
 from auvtrack.guidance.outer_loop import (
+    REF,
     GuidanceParams,
     GuidanceRecord,
     GuidanceState,
@@ -50,26 +53,45 @@ from auvtrack.guidance.outer_loop import (
     guidance_record,
     guidance_references,
 )
-from auvtrack.guidance.trajectory import Trajectory, TrajectoryRecord, trajectory_kernel
+from auvtrack.guidance.trajectory import TRAJ, Trajectory, TrajectoryRecord, trajectory_kernel
+from auvtrack.vehicles.measurements import MEAS, N_MEAS
+from auvtrack.vehicles.remus100 import INPUT, N_INPUT
 
 CHANNELS = ("speed", "heading")
 
-DI_OUTPUT_LABELS = (
-    "s_vehicle", "s_rate_vehicle", "s_ref", "xm_s", "xmd_s", "e_s", "ed_s", "v_s", "vbar_s",
-    "vad_s", "vach_s",
-    "psi_unwrapped", "heading_ref", "xm_psi", "xmd_psi", "e_psi", "ed_psi", "v_psi", "vbar_psi",
-    "vad_psi", "vach_psi",
-    "w_norm_s", "w_norm_psi", "adapt_s", "adapt_psi",
-    "e_along", "e_cross", "north_ref", "east_ref", "current_north_est", "current_east_est",
-    "w_change_s", "w_change_psi", "vad_learned_s", "vad_learned_psi",
+# the DI controller's outputs (logged every sample), name and unit
+_DI_OUTPUTS = (
+    ("s_vehicle", "m"), ("s_rate_vehicle", "m/s"), ("s_ref", "m"), ("xm_s", "m"),
+    ("xmd_s", "m/s"), ("e_s", "m"), ("ed_s", "m/s"), ("v_s", "m/s^2"), ("vbar_s", "m/s^2"),
+    ("vad_s", "m/s^2"), ("vach_s", "m/s^2"),
+    ("psi_unwrapped", "rad"), ("heading_ref", "rad"), ("xm_psi", "rad"), ("xmd_psi", "rad/s"),
+    ("e_psi", "rad"), ("ed_psi", "rad/s"), ("v_psi", "rad/s^2"), ("vbar_psi", "rad/s^2"),
+    ("vad_psi", "rad/s^2"), ("vach_psi", "rad/s^2"),
+    ("w_norm_s", "-"), ("w_norm_psi", "-"), ("adapt_s", "-"), ("adapt_psi", "-"),
+    ("e_along", "m"), ("e_cross", "m"), ("north_ref", "m"), ("east_ref", "m"),
+    ("current_north_est", "m/s"), ("current_east_est", "m/s"),
+    ("w_change_s", "-"), ("w_change_psi", "-"), ("vad_learned_s", "m/s^2"),
+    ("vad_learned_psi", "rad/s^2"),
 )
-DI_OUTPUT_UNITS = (
-    "m", "m/s", "m", "m", "m/s", "m", "m/s", "m/s^2", "m/s^2", "m/s^2", "m/s^2",
-    "rad", "rad", "rad", "rad/s", "rad", "rad/s", "rad/s^2", "rad/s^2", "rad/s^2", "rad/s^2",
-    "-", "-", "-", "-",
-    "m", "m", "m", "m", "m/s", "m/s",
-    "-", "-", "m/s^2", "rad/s^2",
+DI_OUT = layout("DIOutput", [n for n, _ in _DI_OUTPUTS], units=[u for _, u in _DI_OUTPUTS])
+DI_OUTPUT_LABELS, DI_OUTPUT_UNITS = DI_OUT._fields, units(DI_OUT)
+
+# the PID baseline's outputs, name and unit
+_PID_OUTPUTS = (
+    ("psi_unwrapped", "rad"), ("heading_ref", "rad"), ("e_psi_pid", "rad"), ("speed_ref", "m/s"),
+    ("e_u_pid", "m/s"), ("e_along", "m"), ("e_cross", "m"), ("north_ref", "m"), ("east_ref", "m"),
 )
+PID_OUT = layout("PIDOutput", [n for n, _ in _PID_OUTPUTS], units=[u for _, u in _PID_OUTPUTS])
+PID_OUTPUT_LABELS, PID_OUTPUT_UNITS = PID_OUT._fields, units(PID_OUT)
+
+# what channel_kernel writes: the pseudo-control v, v_bar (before v_ad), v_ad, e, e'
+CHANNEL_OUT = layout("ChannelOutput", "v vbar v_ad e ed")
+
+# the built-in controllers' own state as the kernels hold it: the two reference models
+# (x_m, x_m'), the unwrapped heading, the PID's two integrals
+CS = layout("ControllerState", "xm_s xmd_s xm_psi xmd_psi psi int_psi int_u",
+            units=("m", "m/s", "rad", "rad/s", "rad", "rad s", "m"))
+CS_XMS0, CS_XMS1, CS_XMP0, CS_XMP1, CS_PSI, CS_INTPSI, CS_INTU = CS  # the older names
 
 
 @jit
@@ -153,15 +175,21 @@ class ChannelRecord(NamedTuple):
 def channel_record(design: ChannelDesign, ref_model: ReferenceModel) -> ChannelRecord:
     el = NO_ELEMENT if design.element is None else design.element.record
     law = law_record(design.law) if design.element is not None else law_record(None)
-    return ChannelRecord(ref_model.record, float(design.v_saturation), el, law)
+    return ChannelRecord(rm=ref_model.record, v_sat=float(design.v_saturation), element=el,
+                         law=law)
+
+
+# a channel a controller does not have (the PID's record carries two: Numba needs one type)
+NO_CHANNEL = channel_record(ChannelDesign(ChannelGains(1.0, 1.0)),
+                            ReferenceModel(ChannelGains(1.0, 1.0), 1.0))
 
 
 @jit
 def channel_kernel(ch, xm0, xm1, x, xd, r_in, w, beta, xb, z, d2, kbits, res, psi):
-    """The pseudo-control of one channel (paper eq. 8-9, e = x - x_m) into ``res``: v, v_bar,
-    v_ad, e, e'. v = x_m'' - K_p e - K_D e' + v_ad, v_ad = W^T beta(x_bar), v_bar the
-    saturated pseudo-control before v_ad is added; ``beta`` is written when there is an
-    element; the rest scratch."""
+    """The pseudo-control of one channel (paper eq. 8-9, e = x - x_m) into ``res``
+    (``CHANNEL_OUT``): v, v_bar, v_ad, e, e'. v = x_m'' - K_p e - K_D e' + v_ad,
+    v_ad = W^T beta(x_bar), v_bar the saturated pseudo-control before v_ad is added; ``beta``
+    is written when there is an element; the rest scratch."""
     e, ed = x - xm0, xd - xm1
     kp, kd = ch.rm.kp, ch.rm.kd
     v_base = ref_accel(ch.rm, xm0, xm1, r_in, 0.0) - kp * e - kd * ed
@@ -174,11 +202,11 @@ def channel_kernel(ch, xm0, xm1, x, xd, r_in, w, beta, xb, z, d2, kbits, res, ps
         for i in range(w.shape[0]):
             acc += w[i] * beta[i]
         v_ad = acc
-    res[0] = v_base + v_ad
-    res[1] = vbar
-    res[2] = v_ad
-    res[3] = e
-    res[4] = ed
+    res[CHANNEL_OUT.v] = v_base + v_ad
+    res[CHANNEL_OUT.vbar] = vbar
+    res[CHANNEL_OUT.v_ad] = v_ad
+    res[CHANNEL_OUT.e] = e
+    res[CHANNEL_OUT.ed] = ed
 
 
 @jit
@@ -220,12 +248,13 @@ def channel_pseudo_control(design: ChannelDesign, ref_model: ReferenceModel, xm,
         ch = ch._replace(element=NO_ELEMENT)
     n = 1 if not ch.element.has else ch.element.w0.shape[0]
     beta = np.empty(n)
-    res = np.empty(5)
+    res = np.empty(len(CHANNEL_OUT))
     w_arr = np.zeros(1) if w is None else np.ascontiguousarray(w, dtype=np.float64)
-    channel_kernel(ch, float(xm[0]), float(xm[1]), float(x), float(xd), float(r_in), w_arr,
-                   beta, np.zeros(6), np.empty(6), np.empty(n), np.empty(n, dtype=np.int64), res,
-                   float(psi))
-    v, vbar, v_ad, e, ed = (float(q) for q in res)
+    xm0, xm1 = xm
+    channel_kernel(ch, float(xm0), float(xm1), float(x), float(xd), float(r_in), w_arr,
+                   beta, np.zeros(MAX_FEATURES), np.empty(MAX_FEATURES), np.empty(n),
+                   np.empty(n, dtype=np.int64), res, float(psi))
+    v, vbar, v_ad, e, ed = (float(res[q]) for q in CHANNEL_OUT)
     return v, vbar, v_ad, e, ed, beta if ch.element.has else None
 
 
@@ -240,6 +269,8 @@ def adapt_channel(design: ChannelDesign, w, beta, e: float, ed: float, dt: float
 
 
 class PIDRecord(NamedTuple):
+    """The PID baseline's gains as the kernels read them (:class:`PIDGains`)."""
+
     kp: float
     ki: float
     kd: float
@@ -250,176 +281,271 @@ class PIDRecord(NamedTuple):
     int_u_limit: float
 
 
-NO_PID = PIDRecord(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+NO_PID = PIDRecord(kp=0.0, ki=0.0, kd=0.0, kp_u=0.0, ki_u=0.0, k_along=0.0, int_limit=0.0,
+                   int_u_limit=0.0)
 
 
 class ControllerRecord(NamedTuple):
-    """A built-in controller as the kernels read it (``kind`` 1: DI, 2: PID)."""
+    """A built-in controller as the kernels read it (``kind`` 1: DI, 2: PID). Build it by
+    keyword: the fields after ``period`` default to "none" (the PID has no channels, no loop
+    options and a DI controller no PID gains)."""
 
     kind: int
     nominal: NominalRecord
     guidance: GuidanceRecord
     trajectory: TrajectoryRecord
-    speed: ChannelRecord
-    heading: ChannelRecord
     period: float
-    hedging: bool
-    wave_filter_s: float
-    wave_a: float
-    tc_margin: float
-    tc_lead: float
-    v_peak: float
-    t_ramp: float
-    t_stop: float
-    pid: PIDRecord
+    speed: ChannelRecord = NO_CHANNEL
+    heading: ChannelRecord = NO_CHANNEL
+    hedging: bool = False
+    wave_filter_s: float = 0.0
+    wave_a: float = 0.0
+    tc_margin: float = 0.0
+    tc_lead: float = 0.0
+    v_peak: float = 0.0
+    t_ramp: float = 0.0
+    t_stop: float = 0.0
+    pid: PIDRecord = NO_PID
 
 
-# the controller's own state as the kernels hold it: reference models, unwrapped heading, PID
-CS_XMS0, CS_XMS1, CS_XMP0, CS_XMP1, CS_PSI, CS_INTPSI, CS_INTU = range(7)
+class ControllerState(NamedTuple):
+    """A built-in controller's state as the kernels hold it (:func:`make_controller_state`),
+    updated in place: its own (``CS``), the guidance's estimator (``GS``), the wave-filtered
+    measurement (``MEAS``) and the two channels' element weights W (one zero when there is
+    no element)."""
+
+    cs: np.ndarray
+    gs: np.ndarray
+    yf: np.ndarray
+    w_s: np.ndarray
+    w_p: np.ndarray
+
+
+class ControllerScratch(NamedTuple):
+    """Scratch of one controller sample (:func:`make_controller_scratch`): the plan at ``t``
+    (``TRAJ``), the channel references (``REF``), a channel's result (``CHANNEL_OUT``), the
+    element's raw and scaled inputs (``MAX_FEATURES``), the measurement the controller uses
+    (``MEAS``), the two channels' beta, and the element kernels' float and int64 scratch."""
+
+    traj: np.ndarray
+    ref: np.ndarray
+    res: np.ndarray
+    xb: np.ndarray
+    ym: np.ndarray
+    z: np.ndarray
+    beta_s: np.ndarray
+    beta_p: np.ndarray
+    ebuf: np.ndarray
+    kbits: np.ndarray
+
+
+def make_controller_state(st: DIState | PIDState) -> ControllerState:
+    """A built-in controller's state (``DIState`` or ``PIDState``) as the kernels' arrays
+    (copies).
+
+    Examples
+    --------
+    >>> st = make_controller_state(PIDState(GuidanceState(), 0.5, 0.1, 0.0))
+    >>> float(st.cs[CS.psi]), float(st.cs[CS.int_psi]), st.yf.shape
+    (0.5, 0.1, (10,))
+    """
+    cs = np.zeros(len(CS))
+    cs[CS.psi] = st.psi
+    gs = st.guidance.to_array()
+    if isinstance(st, PIDState):
+        cs[CS.int_psi], cs[CS.int_u] = st.int_psi, st.int_u
+        return ControllerState(cs=cs, gs=gs, yf=np.zeros(N_MEAS), w_s=np.zeros(1),
+                               w_p=np.zeros(1))
+    cs[CS.xm_s], cs[CS.xmd_s] = st.xm_s
+    cs[CS.xm_psi], cs[CS.xmd_psi] = st.xm_psi
+    yf = np.zeros(N_MEAS) if st.y_filtered is None else np.array(st.y_filtered, dtype=float)
+    w_s = np.zeros(1) if st.w_s is None else np.array(st.w_s, dtype=float)
+    w_p = np.zeros(1) if st.w_psi is None else np.array(st.w_psi, dtype=float)
+    return ControllerState(cs=cs, gs=gs, yf=yf, w_s=w_s, w_p=w_p)
+
+
+state_arrays = make_controller_state  # the older name (it unpacks as (cs, gs, yf, w_s, w_p))
+
+
+def make_controller_scratch(st: ControllerState) -> ControllerScratch:
+    """Scratch for :func:`controller_update` with the weights of state ``st``.
+
+    Examples
+    --------
+    >>> st = make_controller_state(PIDState(GuidanceState(), 0.0, 0.0, 0.0))
+    >>> sc = make_controller_scratch(st)
+    >>> sc.ref.shape == (len(REF),), sc.kbits.dtype
+    (True, dtype('int64'))
+    """
+    n = max(st.w_s.shape[0], st.w_p.shape[0])
+    return ControllerScratch(traj=np.empty(len(TRAJ)), ref=np.empty(len(REF)),
+                             res=np.empty(len(CHANNEL_OUT)), xb=np.empty(MAX_FEATURES),
+                             ym=np.empty(N_MEAS), z=np.empty(MAX_FEATURES),
+                             beta_s=np.empty(st.w_s.shape[0]), beta_p=np.empty(st.w_p.shape[0]),
+                             ebuf=np.empty(n), kbits=np.empty(n, dtype=np.int64))
 
 
 @jit
-def di_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work, cmd, out):
+def di_update(t, y, c, st, sc, cmd, out):
     """One sample of :class:`DIController`: guidance, reference models, pseudo-controls,
-    inversion (with the thrust-critical rule), adaptation; ``cmd`` (2,) and ``out``
-    (``DI_OUTPUT_LABELS``) written, the state ``cs``, ``gs``, ``yf``, ``w_s``, ``w_p`` updated in
-    place; ``work`` (>= 48), ``ebuf``, ``kbits`` scratch."""
-    d = work[0:8]
-    ref = work[8:21]
-    res = work[21:26]
-    xb = work[26:32]
-    ym = work[32:42]
-    z = work[42:48]
+    inversion (with the thrust-critical rule), adaptation; ``cmd`` (``INPUT``) and ``out``
+    (``DI_OUT``) written, the state ``st`` (:class:`ControllerState`) updated in place; ``sc``
+    scratch (:class:`ControllerScratch`)."""
+    d, ref, res, xb, ym, z = sc.traj, sc.ref, sc.res, sc.xb, sc.ym, sc.z
+    beta_s, beta_p, ebuf, kbits = sc.beta_s, sc.beta_p, sc.ebuf, sc.kbits
+    cs, gs, yf, w_s, w_p = st.cs, st.gs, st.yf, st.w_s, st.w_p
     nm = c.nominal
-    st_psi = cs[CS_PSI]
-    psi = st_psi + wrap_pi(y[2] - st_psi)
-    for q in range(10):
+    st_psi = cs[CS.psi]
+    psi = st_psi + wrap_pi(y[MEAS.psi] - st_psi)
+    for q in range(N_MEAS):
         ym[q] = y[q]
     if c.wave_filter_s > 0.0:
         a = c.wave_a
-        for q in range(10):
-            yu = psi if q == 2 else y[q]
+        for q in range(N_MEAS):
+            yu = psi if q == MEAS.psi else y[q]
             yf[q] = yf[q] + a * (yu - yf[q])
             ym[q] = yf[q]
-        psi = yf[2]
+        psi = yf[MEAS.psi]
     guidance_kernel(t, ym, c.trajectory, c.guidance, c.period, gs, d, ref)
-    u, v, r = ym[3], ym[4], ym[5]
+    u, v, r = ym[MEAS.u], ym[MEAS.v], ym[MEAS.r]
     sp, hd = c.speed, c.heading
     # speed channel
-    rs = ref_shaped_input(sp.rm, ref[2], ref[3], ref[4])
-    xms0, xms1 = cs[CS_XMS0], cs[CS_XMS1]
-    channel_kernel(sp, xms0, xms1, ref[0], ref[1], rs, w_s, beta_s, xb, z, ebuf, kbits, res, psi)
-    vs, vbar_s, vad_s, es, eds = res[0], res[1], res[2], res[3], res[4]
+    rs = ref_shaped_input(sp.rm, ref[REF.s_ref], ref[REF.s_rate_ref], ref[REF.s_accel_ref])
+    xms0, xms1 = cs[CS.xm_s], cs[CS.xmd_s]
+    channel_kernel(sp, xms0, xms1, ref[REF.s_vehicle], ref[REF.s_rate_vehicle], rs, w_s, beta_s,
+                   xb, z, ebuf, kbits, res, psi)
+    vs, vbar_s, vad_s = res[CHANNEL_OUT.v], res[CHANNEL_OUT.vbar], res[CHANNEL_OUT.v_ad]
+    es, eds = res[CHANNEL_OUT.e], res[CHANNEL_OUT.ed]
     n, _ = invert_speed(nm, u, vs)
-    if c.tc_margin > 0.0 and ref[4] > 0.0:  # the thrust-critical ramp rule (LoopOptions)
+    if c.tc_margin > 0.0 and ref[REF.s_accel_ref] > 0.0:  # the thrust-critical ramp rule
         m11, xuu, kt, nmax = nm.m11, nm.x_uu, nm.thrust_coefficient, nm.max_shaft_speed
-        u_end = c.v_peak + math.hypot(ref[11], ref[12])
-        need = m11 * ref[4] - xuu * u_end * u_end
+        u_end = c.v_peak + math.hypot(ref[REF.current_north], ref[REF.current_east])
+        need = m11 * ref[REF.s_accel_ref] - xuu * u_end * u_end
         if need > (1.0 - c.tc_margin) * (kt * nmax * nmax):
-            if ref[8] < c.tc_lead:
+            if ref[REF.e_along] < c.tc_lead:
                 n = nmax
             else:
-                uw = max(0.0, ref[10])
-                t_plan = m11 * ref[4] - xuu * uw * uw
+                uw = max(0.0, ref[REF.water_speed_ref])
+                t_plan = m11 * ref[REF.s_accel_ref] - xuu * uw * uw
                 n = max(n, math.copysign(math.sqrt(abs(t_plan) / kt), t_plan))
     shaft_cmd = n
     vach_s = nominal_speed_accel(nm, u, n)
     # heading channel
-    rp = ref_shaped_input(hd.rm, ref[5], ref[6], ref[7])
-    xmp0, xmp1 = cs[CS_XMP0], cs[CS_XMP1]
+    rp = ref_shaped_input(hd.rm, ref[REF.heading_ref], ref[REF.heading_rate_ff],
+                          ref[REF.heading_accel_ff])
+    xmp0, xmp1 = cs[CS.xm_psi], cs[CS.xmd_psi]
     channel_kernel(hd, xmp0, xmp1, psi, r, rp, w_p, beta_p, xb, z, ebuf, kbits, res, psi)
-    vp, vbar_p, vad_p, ep, edp = res[0], res[1], res[2], res[3], res[4]
+    vp, vbar_p, vad_p = res[CHANNEL_OUT.v], res[CHANNEL_OUT.vbar], res[CHANNEL_OUT.v_ad]
+    ep, edp = res[CHANNEL_OUT.e], res[CHANNEL_OUT.ed]
     rudder_cmd, vach_p = invert_heading(nm, u, v, r, vp)
     sat_s = abs(vs - vach_s) > 1e-9
     sat_p = abs(vp - vach_p) > 1e-9
     ramp = t < c.t_ramp or t >= c.t_stop  # outside the constant-speed part
     has_s, has_p = sp.element.has, hd.element.has
-    learned_s = learned_kernel(w_s, sp.element.w0, beta_s, has_s)[1]
-    learned_p = learned_kernel(w_p, hd.element.w0, beta_p, has_p)[1]
+    _, learned_s = learned_kernel(w_s, sp.element.w0, beta_s, has_s)
+    _, learned_p = learned_kernel(w_p, hd.element.w0, beta_p, has_p)
     act_s = adapt_kernel(sp.law, w_s, sp.element.w0, beta_s, es, eds, c.period, sat_s, ramp,
                          ebuf) if has_s else 0.0
     act_p = adapt_kernel(hd.law, w_p, hd.element.w0, beta_p, ep, edp, c.period, sat_p, ramp,
                          ebuf) if has_p else 0.0
     hs = (vs - vach_s) if c.hedging else 0.0
     hp = (vp - vach_p) if c.hedging else 0.0
-    cs[CS_XMS0], cs[CS_XMS1] = ref_step(sp.rm, xms0, xms1, rs, hs)
-    cs[CS_XMP0], cs[CS_XMP1] = ref_step(hd.rm, xmp0, xmp1, rp, hp)
-    cs[CS_PSI] = psi  # the unwrapped heading (filtered with the wave filter on)
+    cs[CS.xm_s], cs[CS.xmd_s] = ref_step(sp.rm, xms0, xms1, rs, hs)
+    cs[CS.xm_psi], cs[CS.xmd_psi] = ref_step(hd.rm, xmp0, xmp1, rp, hp)
+    cs[CS.psi] = psi  # the unwrapped heading (filtered with the wave filter on)
     if c.guidance.mode != 0:  # tracking: the guidance left the plan at t in d
         trajectory_kernel(t, c.trajectory, d)
-    cmd[0] = shaft_cmd
-    cmd[1] = rudder_cmd
-    vals = (ref[0], ref[1], ref[2], xms0, xms1, es, eds, vs, vbar_s, vad_s, vach_s,
-            psi, ref[5], xmp0, xmp1, ep, edp, vp, vbar_p, vad_p, vach_p)
-    for q in range(21):
-        out[q] = vals[q]
-    out[21] = _norm(w_s, has_s)
-    out[22] = _norm(w_p, has_p)
-    out[23] = act_s
-    out[24] = act_p
-    out[25] = ref[8]
-    out[26] = ref[9]
-    out[27] = d[0]
-    out[28] = d[1]
-    out[29] = ref[11]
-    out[30] = ref[12]
-    out[31] = learned_kernel(w_s, sp.element.w0, beta_s, has_s)[0]
-    out[32] = learned_kernel(w_p, hd.element.w0, beta_p, has_p)[0]
-    out[33] = learned_s
-    out[34] = learned_p
+    cmd[INPUT.shaft_speed_cmd] = shaft_cmd
+    cmd[INPUT.rudder_angle_cmd] = rudder_cmd
+    out[DI_OUT.s_vehicle] = ref[REF.s_vehicle]
+    out[DI_OUT.s_rate_vehicle] = ref[REF.s_rate_vehicle]
+    out[DI_OUT.s_ref] = ref[REF.s_ref]
+    out[DI_OUT.xm_s] = xms0
+    out[DI_OUT.xmd_s] = xms1
+    out[DI_OUT.e_s] = es
+    out[DI_OUT.ed_s] = eds
+    out[DI_OUT.v_s] = vs
+    out[DI_OUT.vbar_s] = vbar_s
+    out[DI_OUT.vad_s] = vad_s
+    out[DI_OUT.vach_s] = vach_s
+    out[DI_OUT.psi_unwrapped] = psi
+    out[DI_OUT.heading_ref] = ref[REF.heading_ref]
+    out[DI_OUT.xm_psi] = xmp0
+    out[DI_OUT.xmd_psi] = xmp1
+    out[DI_OUT.e_psi] = ep
+    out[DI_OUT.ed_psi] = edp
+    out[DI_OUT.v_psi] = vp
+    out[DI_OUT.vbar_psi] = vbar_p
+    out[DI_OUT.vad_psi] = vad_p
+    out[DI_OUT.vach_psi] = vach_p
+    out[DI_OUT.w_norm_s] = _norm(w_s, has_s)
+    out[DI_OUT.w_norm_psi] = _norm(w_p, has_p)
+    out[DI_OUT.adapt_s] = act_s
+    out[DI_OUT.adapt_psi] = act_p
+    out[DI_OUT.e_along] = ref[REF.e_along]
+    out[DI_OUT.e_cross] = ref[REF.e_cross]
+    out[DI_OUT.north_ref] = d[TRAJ.north]
+    out[DI_OUT.east_ref] = d[TRAJ.east]
+    out[DI_OUT.current_north_est] = ref[REF.current_north]
+    out[DI_OUT.current_east_est] = ref[REF.current_east]
+    out[DI_OUT.w_change_s], _ = learned_kernel(w_s, sp.element.w0, beta_s, has_s)
+    out[DI_OUT.w_change_psi], _ = learned_kernel(w_p, hd.element.w0, beta_p, has_p)
+    out[DI_OUT.vad_learned_s] = learned_s
+    out[DI_OUT.vad_learned_psi] = learned_p
 
 
 @jit
-def pid_update(t, y, c, cs, gs, work, cmd, out):
-    """One sample of :class:`PIDController` (see there); state ``cs``, ``gs`` in place."""
-    d = work[0:8]
-    ref = work[8:21]
+def pid_update(t, y, c, st, sc, cmd, out):
+    """One sample of :class:`PIDController` (see there): ``cmd`` (``INPUT``) and ``out``
+    (``PID_OUT``) written, the state ``st`` (its ``cs`` and ``gs``) updated in place; ``sc``
+    scratch (its ``traj`` and ``ref``)."""
+    d, ref = sc.traj, sc.ref
+    cs, gs = st.cs, st.gs
     period = c.period
     g = c.pid
     nm = c.nominal
     guidance_kernel(t, y, c.trajectory, c.guidance, period, gs, d, ref)
-    psi = cs[CS_PSI] + wrap_pi(y[2] - cs[CS_PSI])
-    e = ref[5] - psi
-    ed = ref[6] - y[5]
+    psi = cs[CS.psi] + wrap_pi(y[MEAS.psi] - cs[CS.psi])
+    e = ref[REF.heading_ref] - psi
+    ed = ref[REF.heading_rate_ff] - y[MEAS.r]
     lim = g.int_limit
-    int_psi = min(max(cs[CS_INTPSI] + e * period, -lim), lim)
+    int_psi = min(max(cs[CS.int_psi] + e * period, -lim), lim)
     rudder = -(g.kp * e + g.ki * int_psi + g.kd * ed)
     rlim = nm.rudder_limit
     rudder = min(max(rudder, -rlim), rlim)
-    u_ref = max(0.0, ref[10] - g.k_along * ref[8])
-    eu = u_ref - y[3]
+    u_ref = max(0.0, ref[REF.water_speed_ref] - g.k_along * ref[REF.e_along])
+    eu = u_ref - y[MEAS.u]
     n_trim = math.sqrt(max(0.0, -nm.x_uu * u_ref * u_ref) / nm.thrust_coefficient)
     ulim = g.int_u_limit
-    int_u = min(max(cs[CS_INTU] + eu * period, -ulim), ulim)
+    int_u = min(max(cs[CS.int_u] + eu * period, -ulim), ulim)
     shaft = n_trim + g.kp_u * eu + g.ki_u * int_u
     nmax = nm.max_shaft_speed
     shaft = min(max(shaft, -nmax), nmax)
     if c.guidance.mode != 0:  # tracking: the guidance left the plan at t in d
         trajectory_kernel(t, c.trajectory, d)
-    cmd[0] = shaft
-    cmd[1] = rudder
-    out[0] = psi
-    out[1] = ref[5]
-    out[2] = e
-    out[3] = u_ref
-    out[4] = eu
-    out[5] = ref[8]
-    out[6] = ref[9]
-    out[7] = d[0]
-    out[8] = d[1]
-    cs[CS_PSI] = psi
-    cs[CS_INTPSI] = int_psi
-    cs[CS_INTU] = int_u
+    cmd[INPUT.shaft_speed_cmd] = shaft
+    cmd[INPUT.rudder_angle_cmd] = rudder
+    out[PID_OUT.psi_unwrapped] = psi
+    out[PID_OUT.heading_ref] = ref[REF.heading_ref]
+    out[PID_OUT.e_psi_pid] = e
+    out[PID_OUT.speed_ref] = u_ref
+    out[PID_OUT.e_u_pid] = eu
+    out[PID_OUT.e_along] = ref[REF.e_along]
+    out[PID_OUT.e_cross] = ref[REF.e_cross]
+    out[PID_OUT.north_ref] = d[TRAJ.north]
+    out[PID_OUT.east_ref] = d[TRAJ.east]
+    cs[CS.psi] = psi
+    cs[CS.int_psi] = int_psi
+    cs[CS.int_u] = int_u
 
 
 @jit
-def controller_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work, cmd,
-                      out):
+def controller_update(t, y, c, st, sc, cmd, out):
     """:func:`di_update` or :func:`pid_update` by ``c.kind``."""
     if c.kind == 1:
-        di_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work, cmd, out)
+        di_update(t, y, c, st, sc, cmd, out)
     else:
-        pid_update(t, y, c, cs, gs, work, cmd, out)
+        pid_update(t, y, c, st, sc, cmd, out)
 
 
 @dataclass(frozen=True)
@@ -470,48 +596,45 @@ class DIController:
         pr = self.trajectory.profile
         wf = float(self.wave_filter_s)
         return ControllerRecord(
-            1, self.nominal.record, guidance_record(self.guidance, float(self.period)),
-            self.trajectory.record, channel_record(self.speed, self._ref_s),
-            channel_record(self.heading, self._ref_psi), float(self.period),
-            bool(self.hedging), wf, min(1.0, self.period / wf) if wf > 0 else 0.0,
-            float(self.loop.thrust_critical_margin), float(self.loop.thrust_critical_lead_m),
-            float(pr.peak_speed), float(pr.accel_time), float(pr.accel_time + pr.cruise_time),
-            NO_PID)
+            kind=1, nominal=self.nominal.record,
+            guidance=guidance_record(self.guidance, float(self.period)),
+            trajectory=self.trajectory.record, period=float(self.period),
+            speed=channel_record(self.speed, self._ref_s),
+            heading=channel_record(self.heading, self._ref_psi), hedging=bool(self.hedging),
+            wave_filter_s=wf, wave_a=min(1.0, self.period / wf) if wf > 0 else 0.0,
+            tc_margin=float(self.loop.thrust_critical_margin),
+            tc_lead=float(self.loop.thrust_critical_lead_m), v_peak=float(pr.peak_speed),
+            t_ramp=float(pr.accel_time), t_stop=float(pr.accel_time + pr.cruise_time))
 
     def initial_state(self, t0: float, y0: np.ndarray) -> DIState:
         d = self.trajectory.at(t0)
-        psi0 = d.heading + wrap_pi(y0[2] - d.heading)
+        psi0 = d.heading + wrap_pi(y0[MEAS.psi] - d.heading)
         gs = GuidanceState()
         ref = guidance_references(t0, y0, self.trajectory, self.guidance, gs, self.period)
         w_s = None if self.speed.element is None else self.speed.element.weights0.copy()
         w_psi = None if self.heading.element is None else self.heading.element.weights0.copy()
         yf = np.array(y0, dtype=float)
-        yf[2] = psi0
-        return DIState(guidance=gs, xm_s=(ref.s_vehicle, ref.s_rate_vehicle), xm_psi=(psi0, y0[5]),
-                       psi=psi0, w_s=w_s, w_psi=w_psi, y_filtered=yf)
+        yf[MEAS.psi] = psi0
+        return DIState(guidance=gs, xm_s=(ref.s_vehicle, ref.s_rate_vehicle),
+                       xm_psi=(psi0, y0[MEAS.r]), psi=psi0, w_s=w_s, w_psi=w_psi, y_filtered=yf)
 
     def update(self, t: float, y: np.ndarray, st: DIState):
         """One sample (one kernel call, :func:`di_update`): (command, new state, outputs)."""
-        rec = self.record
-        cs, gs, yf, w_s, w_p = state_arrays(st)
-        nmax = max(w_s.shape[0], w_p.shape[0])
-        cmd, out = np.empty(2), np.empty(len(DI_OUTPUT_LABELS))
-        di_update(float(t), np.ascontiguousarray(y, dtype=np.float64), rec, cs, gs, yf, w_s,
-                  w_p, np.empty(w_s.shape[0]), np.empty(w_p.shape[0]), np.empty(nmax),
-                  np.empty(nmax, dtype=np.int64), np.empty(48), cmd, out)
-        st.guidance.set_from(gs)  # the guidance state is shared, as the loop expects
-        new = DIState(guidance=st.guidance, xm_s=(float(cs[CS_XMS0]), float(cs[CS_XMS1])),
-                      xm_psi=(float(cs[CS_XMP0]), float(cs[CS_XMP1])), psi=float(cs[CS_PSI]),
-                      w_s=None if st.w_s is None else w_s,
-                      w_psi=None if st.w_psi is None else w_p,
-                      y_filtered=None if st.y_filtered is None else yf)
+        ks = make_controller_state(st)
+        cmd, out = np.empty(N_INPUT), np.empty(len(DI_OUT))
+        di_update(float(t), np.ascontiguousarray(y, dtype=np.float64), self.record, ks,
+                  make_controller_scratch(ks), cmd, out)
+        cs = ks.cs
+        st.guidance.set_from(ks.gs)  # the guidance state is shared, as the loop expects
+        new = DIState(guidance=st.guidance, xm_s=(float(cs[CS.xm_s]), float(cs[CS.xmd_s])),
+                      xm_psi=(float(cs[CS.xm_psi]), float(cs[CS.xmd_psi])),
+                      psi=float(cs[CS.psi]), w_s=None if st.w_s is None else ks.w_s,
+                      w_psi=None if st.w_psi is None else ks.w_p,
+                      y_filtered=None if st.y_filtered is None else ks.yf)
         return cmd, new, out
 
 
 # ----- PID baseline ----------------------------------------------------------------------------
-PID_OUTPUT_LABELS = ("psi_unwrapped", "heading_ref", "e_psi_pid", "speed_ref", "e_u_pid",
-                     "e_along", "e_cross", "north_ref", "east_ref")
-PID_OUTPUT_UNITS = ("rad", "rad", "rad", "m/s", "m/s", "m", "m", "m", "m")
 
 
 @dataclass(frozen=True)
@@ -537,22 +660,6 @@ class PIDState:
     int_u: float
 
 
-def state_arrays(st: DIState | PIDState):
-    """A built-in controller's state as the kernels' arrays (cs, gs, yf, w_s, w_p), copies."""
-    cs = np.zeros(7)
-    cs[CS_PSI] = st.psi
-    gs = st.guidance.to_array()
-    if isinstance(st, PIDState):
-        cs[CS_INTPSI], cs[CS_INTU] = st.int_psi, st.int_u
-        return cs, gs, np.zeros(10), np.zeros(1), np.zeros(1)
-    cs[CS_XMS0], cs[CS_XMS1] = st.xm_s
-    cs[CS_XMP0], cs[CS_XMP1] = st.xm_psi
-    yf = np.zeros(10) if st.y_filtered is None else np.array(st.y_filtered, dtype=float)
-    w_s = np.zeros(1) if st.w_s is None else np.array(st.w_s, dtype=float)
-    w_p = np.zeros(1) if st.w_psi is None else np.array(st.w_psi, dtype=float)
-    return cs, gs, yf, w_s, w_p
-
-
 @dataclass(frozen=True)
 class PIDController:
     """PID heading autopilot with PI speed control on the same guidance."""
@@ -568,28 +675,29 @@ class PIDController:
 
     def initial_state(self, t0, y0) -> PIDState:
         d = self.trajectory.at(t0)
-        return PIDState(GuidanceState(), d.heading + wrap_pi(y0[2] - d.heading), 0.0, 0.0)
+        return PIDState(GuidanceState(), d.heading + wrap_pi(y0[MEAS.psi] - d.heading), 0.0,
+                        0.0)
 
     @cached_property
     def record(self) -> ControllerRecord:
         """The kernels' typed record of this controller (:class:`ControllerRecord`)."""
         g = self.gains
-        rm = ReferenceModel(ChannelGains(1.0, 1.0), self.period)
-        dummy = ChannelDesign(ChannelGains(1.0, 1.0))
         return ControllerRecord(
-            2, self.nominal.record, guidance_record(self.guidance, float(self.period)),
-            self.trajectory.record, channel_record(dummy, rm), channel_record(dummy, rm),
-            float(self.period), False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-            PIDRecord(float(g.kp), float(g.ki), float(g.kd), float(g.kp_u), float(g.ki_u),
-                      float(g.k_along), g.integral_limit / g.ki if g.ki > 0 else 0.0,
-                      100.0 / g.ki_u if g.ki_u > 0 else 0.0))
+            kind=2, nominal=self.nominal.record,
+            guidance=guidance_record(self.guidance, float(self.period)),
+            trajectory=self.trajectory.record, period=float(self.period),
+            pid=PIDRecord(kp=float(g.kp), ki=float(g.ki), kd=float(g.kd), kp_u=float(g.kp_u),
+                          ki_u=float(g.ki_u), k_along=float(g.k_along),
+                          int_limit=g.integral_limit / g.ki if g.ki > 0 else 0.0,
+                          int_u_limit=100.0 / g.ki_u if g.ki_u > 0 else 0.0))
 
     def update(self, t, y, st: PIDState):
         """One sample (one kernel call, :func:`pid_update`)."""
-        cs, gs = state_arrays(st)[:2]
-        cmd, out = np.empty(2), np.empty(len(PID_OUTPUT_LABELS))
-        pid_update(float(t), np.ascontiguousarray(y, dtype=np.float64), self.record, cs, gs,
-                   np.empty(48), cmd, out)
-        st.guidance.set_from(gs)
-        return cmd, PIDState(st.guidance, float(cs[CS_PSI]), float(cs[CS_INTPSI]),
-                             float(cs[CS_INTU])), out
+        ks = make_controller_state(st)
+        cmd, out = np.empty(N_INPUT), np.empty(len(PID_OUT))
+        pid_update(float(t), np.ascontiguousarray(y, dtype=np.float64), self.record, ks,
+                   make_controller_scratch(ks), cmd, out)
+        cs = ks.cs
+        st.guidance.set_from(ks.gs)
+        return cmd, PIDState(st.guidance, float(cs[CS.psi]), float(cs[CS.int_psi]),
+                             float(cs[CS.int_u])), out

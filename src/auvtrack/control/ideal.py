@@ -14,9 +14,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auvtrack._layout import layout
 from auvtrack.control.controllers import DIController, DIState
+from auvtrack.vehicles.measurements import MEAS
 
 __all__ = ["IdealCompensator"]
+
+# what the compensator keeps of the last period: the two channel rates (along-track ground
+# speed, yaw rate) and the nominal model's accelerations at the actual actuator positions
+MEMORY = layout("IdealMemory", "along_rate along_accel_nominal yaw_rate yaw_accel_nominal",
+                units="m/s m/s^2 rad/s rad/s^2")
 
 
 @dataclass(frozen=True)
@@ -62,11 +69,17 @@ class IdealCompensator:
             # this period's along-track rate, from a throw-away update (the guidance state moves)
             _, _, probe = self.inner.update(t, y, copy.deepcopy(st))
             period = self.inner.period
-            delta_s = (probe[i_rate] - prev[0]) / period - prev[1]
-            delta_p = (float(y[5]) - prev[2]) / period - prev[3]
+            delta_s = ((probe[i_rate] - prev[MEMORY.along_rate]) / period
+                       - prev[MEMORY.along_accel_nominal])
+            delta_p = ((float(y[MEAS.r]) - prev[MEMORY.yaw_rate]) / period
+                       - prev[MEMORY.yaw_accel_nominal])
             st = dataclasses.replace(st, w_s=np.array([-delta_s]), w_psi=np.array([-delta_p]))
         cmd, new, out = self.inner.update(t, y, st)
-        u, v, r, shaft, rudder = (float(y[i]) for i in (3, 4, 5, 8, 9))
-        memory = np.array([out[i_rate], nom.speed_accel(u, shaft), r,
-                           nom.yaw_accel(u, v, r, rudder)])
+        u, v, r, shaft, rudder = (float(y[i]) for i in (MEAS.u, MEAS.v, MEAS.r, MEAS.shaft_speed,
+                                                        MEAS.rudder_angle))
+        memory = np.empty(len(MEMORY))
+        memory[MEMORY.along_rate] = out[i_rate]
+        memory[MEMORY.along_accel_nominal] = nom.speed_accel(u, shaft)
+        memory[MEMORY.yaw_rate] = r
+        memory[MEMORY.yaw_accel_nominal] = nom.yaw_accel(u, v, r, rudder)
         return cmd, (new, memory), out

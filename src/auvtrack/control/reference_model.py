@@ -112,9 +112,9 @@ class ReferenceModel:
     def record(self) -> RefModelRecord:
         """The kernels' typed record: the gains and the discretisation Phi, Gamma."""
         p, g = self._phi, self._gam
-        return RefModelRecord(float(self.gains.k_p), float(self.gains.k_d), float(p[0, 0]),
-                              float(p[0, 1]), float(p[1, 0]), float(p[1, 1]), float(g[0]),
-                              float(g[1]))
+        return RefModelRecord(kp=float(self.gains.k_p), kd=float(self.gains.k_d),
+                              p00=float(p[0, 0]), p01=float(p[0, 1]), p10=float(p[1, 0]),
+                              p11=float(p[1, 1]), g0=float(g[0]), g1=float(g[1]))
 
     def step(self, xm: tuple[float, float], r: float, hedge: float = 0.0) -> tuple[float, float]:
         """x_m at the next sample for input r (and hedge) held over the period."""

@@ -195,13 +195,17 @@ class RobustLaw:
     @cached_property
     def record(self) -> LawRecord:
         """The kernels' typed record of this law (:class:`LawRecord`)."""
+        p12, p22 = self._pb
         return LawRecord(
-            True, float(self.gamma), float(self.dead_zone), self._pb[0], self._pb[1],
-            BASES.index(self.base), float(self.sigma), float(self.kappa),
-            float(self.projection_radius), float(self.projection_epsilon),
-            -1.0 if self.smooth_dead_zone_delta is None else float(self.smooth_dead_zone_delta),
-            self.freeze_when_saturated, self.normalise, not self.adapt_during_ramp,
-            np.zeros(0) if self._inv_scale is None else np.ascontiguousarray(self._inv_scale))
+            has=True, gamma=float(self.gamma), dead_zone=float(self.dead_zone), p12=p12, p22=p22,
+            base=BASES.index(self.base), sigma=float(self.sigma), kappa=float(self.kappa),
+            radius=float(self.projection_radius), eps=float(self.projection_epsilon),
+            dz_delta=(-1.0 if self.smooth_dead_zone_delta is None
+                      else float(self.smooth_dead_zone_delta)),
+            freeze=self.freeze_when_saturated, normalise=self.normalise,
+            ramp_hold=not self.adapt_during_ramp,
+            inv_scale=(np.zeros(0) if self._inv_scale is None
+                       else np.ascontiguousarray(self._inv_scale)))
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,7 @@ from typing import NamedTuple
 import numpy as np
 
 from auvtrack._jit import inline, jit
+from auvtrack._layout import layout
 
 __all__ = [
     "CurrentParams",
@@ -171,6 +172,15 @@ class CurrentSample(NamedTuple):
     direction_to_rad: float | np.ndarray
 
 
+# the kernels' arrays: the velocity (north, east) [m/s] at one time, a CurrentSample row, and a
+# step change's row of CurrentRecord.steps (applied while start <= t < end; ``direction`` is
+# the direction [rad] where the base current is zero)
+CURRENT = layout("CurrentVelocity", "north east", units="m/s m/s")
+SAMPLE = layout("CurrentSampleRow", CurrentSample._fields)
+CURRENT_STEP = layout("CurrentStep", "start end delta_speed delta_direction direction",
+                      units="s s m/s rad rad")
+
+
 def _readonly(a: np.ndarray) -> np.ndarray:
     a = np.array(a, dtype=np.float64, copy=True)
     a.flags.writeable = False
@@ -261,11 +271,12 @@ class CurrentRealisation:
         array([0.5, 0.5])
         """
         times = np.asarray(t, dtype=np.float64)
-        out = np.empty((times.size, 6))
+        out = np.empty((times.size, len(SAMPLE)))
         current_samples(np.ascontiguousarray(times.reshape(-1)), self.record, out)
         if times.ndim == 0:
-            return CurrentSample(*(float(v) for v in out[0]))
-        return CurrentSample(*(out[:, q].reshape(times.shape) for q in range(6)))
+            return CurrentSample(**{f: float(out[0, q]) for f, q in SAMPLE._asdict().items()})
+        return CurrentSample(**{f: out[:, q].reshape(times.shape)
+                                for f, q in SAMPLE._asdict().items()})
 
     def velocity_ned(self, t):
         """Current velocity ``(v_north, v_east)`` [m/s] at time ``t`` [s] (float or array).
@@ -285,9 +296,9 @@ class CurrentRealisation:
     @cached_property
     def record(self) -> CurrentRecord:
         """The kernels' typed record of this realisation (:class:`CurrentRecord`)."""
-        return CurrentRecord(True, np.ascontiguousarray(self.speed),
-                             np.ascontiguousarray(self.direction_to_rad), float(self.dt_s),
-                             NO_STEPS)
+        return CurrentRecord(has=True, speed=np.ascontiguousarray(self.speed),
+                             direction=np.ascontiguousarray(self.direction_to_rad),
+                             dt=float(self.dt_s), steps=NO_STEPS)
 
     def acceleration_ned(self, t):
         """Current acceleration ``(a_north, a_east)`` [m/s^2] at time ``t`` [s].
@@ -305,13 +316,14 @@ class CurrentRealisation:
         return sample.a_north, sample.a_east
 
 
-NO_STEPS = np.zeros((0, 5))
+NO_STEPS = np.zeros((0, len(CURRENT_STEP)))
 
 
 class CurrentRecord(NamedTuple):
     """A current as the kernels read it: the realisation's grid (``has`` false: no current)
-    and step changes, rows (start [s], end [s], delta speed [m/s], delta direction [rad],
-    direction [rad] where the base current is zero), applied while start <= t < end."""
+    and step changes, rows in the ``CURRENT_STEP`` layout (start [s], end [s], delta speed
+    [m/s], delta direction [rad], direction [rad] where the base current is zero), applied
+    while start <= t < end."""
 
     has: bool
     speed: np.ndarray
@@ -320,7 +332,8 @@ class CurrentRecord(NamedTuple):
     steps: np.ndarray
 
 
-NO_CURRENT = CurrentRecord(False, np.zeros(2), np.zeros(2), 1.0, NO_STEPS)
+NO_CURRENT = CurrentRecord(has=False, speed=np.zeros(2), direction=np.zeros(2), dt=1.0,
+                           steps=NO_STEPS)
 
 
 def current_record(current) -> CurrentRecord:
@@ -352,52 +365,52 @@ def _grid_at(t, c):
 
 @jit
 def current_samples(times, c, out):
-    """:class:`CurrentSample` rows (v_north, v_east, a_north, a_east, speed, direction) of the
-    grid of record ``c`` at every time of ``times`` into ``out`` (n, 6); the exact derivative
-    of the velocity (at a node, that of the interval starting there)."""
+    """:class:`CurrentSample` rows (``SAMPLE``: v_north, v_east, a_north, a_east, speed,
+    direction) of the grid of record ``c`` at every time of ``times`` into ``out`` (n, 6); the
+    exact derivative of the velocity (at a node, that of the interval starting there)."""
     for i in range(times.shape[0]):
         sp, di, dsp, ddi = _grid_at(times[i], c)
         co, si = math.cos(di), math.sin(di)
-        out[i, 0] = sp * co
-        out[i, 1] = sp * si
-        out[i, 2] = dsp * co - sp * ddi * si
-        out[i, 3] = dsp * si + sp * ddi * co
-        out[i, 4] = sp
-        out[i, 5] = di
+        out[i, SAMPLE.v_north] = sp * co
+        out[i, SAMPLE.v_east] = sp * si
+        out[i, SAMPLE.a_north] = dsp * co - sp * ddi * si
+        out[i, SAMPLE.a_east] = dsp * si + sp * ddi * co
+        out[i, SAMPLE.speed] = sp
+        out[i, SAMPLE.direction_to_rad] = di
 
 
 @jit
 def current_kernel(t, c, out):
-    """The current's velocity (north, east) [m/s] at ``t`` into ``out`` (2,)."""
+    """The current's velocity at ``t`` into ``out`` (``CURRENT``: north, east [m/s])."""
     vn = 0.0
     ve = 0.0
     if c.has:
-        sp, di = _grid_at(t, c)[:2]
+        sp, di, _, _ = _grid_at(t, c)
         vn = sp * math.cos(di)
         ve = sp * math.sin(di)
     steps = c.steps
     active = False
     for i in range(steps.shape[0]):
-        if steps[i, 0] <= t < steps[i, 1]:
+        if steps[i, CURRENT_STEP.start] <= t < steps[i, CURRENT_STEP.end]:
             active = True
     if active:
         speed = math.hypot(vn, ve)
-        direction = math.atan2(ve, vn) if speed > 1e-12 else steps[0, 4]
+        direction = math.atan2(ve, vn) if speed > 1e-12 else steps[0, CURRENT_STEP.direction]
         for i in range(steps.shape[0]):
-            if steps[i, 0] <= t < steps[i, 1]:
-                speed = max(0.0, speed + steps[i, 2])
-                direction += steps[i, 3]
+            if steps[i, CURRENT_STEP.start] <= t < steps[i, CURRENT_STEP.end]:
+                speed = max(0.0, speed + steps[i, CURRENT_STEP.delta_speed])
+                direction += steps[i, CURRENT_STEP.delta_direction]
         vn = speed * math.cos(direction)
         ve = speed * math.sin(direction)
-    out[0] = vn
-    out[1] = ve
+    out[CURRENT.north] = vn
+    out[CURRENT.east] = ve
 
 
 def current_velocity(t: float, c: CurrentRecord) -> tuple[float, float]:
     """(north, east) [m/s] of record ``c`` at ``t`` [s] (one kernel call)."""
-    out = np.empty(2)
+    out = np.empty(len(CURRENT))
     current_kernel(float(t), c, out)
-    return float(out[0]), float(out[1])
+    return float(out[CURRENT.north]), float(out[CURRENT.east])
 
 
 def realise_current(

@@ -39,6 +39,8 @@ from typing import NamedTuple
 import numpy as np
 
 from auvtrack._jit import inline, jit
+from auvtrack._layout import layout
+from auvtrack.vehicles.remus100 import LOAD
 
 __all__ = [
     "GRAVITY",
@@ -47,10 +49,12 @@ __all__ = [
     "JonswapValidityWarning",
     "WaveField",
     "WaveParams",
+    "WaveScratch",
     "cylinder_strips",
     "encounter_frequency",
     "jonswap",
     "jonswap_validity_ratio",
+    "make_wave_scratch",
     "pierson_moskowitz",
     "realise_waves",
 ]
@@ -564,21 +568,30 @@ class WaveField:
         """
         w = wave_record(self, depth, strip_x, strip_volume, added_mass_coefficient,
                         axial_added_mass_coefficient, rho)
-        out = np.zeros(3)
+        out = np.zeros(len(LOAD))
         if w.has:
             wave_kernel(float(t), float(x_n), float(y_e), float(psi), w, True,
-                        np.empty((9, w.wv.shape[1])), np.zeros(3), out)
+                        make_wave_scratch(w), out)
         return out
 
+
+
+# the rows of WaveRecord.wv, one column per component: omega [rad/s], the acceleration
+# amplitude -omega^2 A e^{-k z} at the hull's depth z [m/s^2], the wavenumber's north and east
+# parts [rad/m], the phase [rad], cos and sin of the direction toward
+WV = layout("WaveComponent", "omega acc_amplitude kx ky phase cos_dir sin_dir",
+                   units="rad/s m/s^2 rad/m rad/m rad - -")
+# the point (t [s], x_n [m], y_e [m]) where the wave kernel last evaluated the phases afresh
+ANCHOR = layout("WaveAnchor", "t x_n y_e", units="s m m")
 
 
 class WaveRecord(NamedTuple):
     """A wave field on a hull as the kernels read it (:meth:`WaveField.record`).
 
-    ``wv`` (7, N) rows: omega, -omega^2 A e^{-k z} (the acceleration amplitude at the hull's
-    depth z), k_x, k_y, phase, cos(beta), sin(beta); the strips' x, volume and volume * x;
-    ``uniform`` whether the strips are equally spaced (by ``strip_dx``); ``coef_axial`` =
-    rho (1 + C_ax), ``coef_lateral`` = rho (1 + C_a). ``has`` false: no waves.
+    ``wv`` (7, N) rows (``WV``): omega, -omega^2 A e^{-k z} (the acceleration amplitude
+    at the hull's depth z), k_x, k_y, phase, cos(beta), sin(beta); the strips' x, volume and
+    volume * x; ``uniform`` whether the strips are equally spaced (by ``strip_dx``);
+    ``coef_axial`` = rho (1 + C_ax), ``coef_lateral`` = rho (1 + C_a). ``has`` false: no waves.
     """
 
     has: bool
@@ -590,6 +603,39 @@ class WaveRecord(NamedTuple):
     strip_dx: float
     coef_axial: float
     coef_lateral: float
+
+
+class WaveScratch(NamedTuple):
+    """The wave kernel's scratch (:func:`make_wave_scratch`): per component (N,) the sin and
+    cos of the phase at the current strip, of the strip-to-strip step, the sums over the strips
+    of sin * volume and sin * volume * x, the anchor's sin and cos of the strip-0 phase and its
+    axial wavenumber; and the anchor's point (``ANCHOR``)."""
+
+    sin_phase: np.ndarray
+    cos_phase: np.ndarray
+    sin_step: np.ndarray
+    cos_step: np.ndarray
+    sum_vol: np.ndarray
+    sum_volx: np.ndarray
+    sin_anchor: np.ndarray
+    cos_anchor: np.ndarray
+    k_axial_anchor: np.ndarray
+    anchor: np.ndarray
+
+
+def make_wave_scratch(w: WaveRecord) -> WaveScratch:
+    """Scratch for :func:`wave_kernel` on record ``w`` (at least one slot per array).
+
+    Examples
+    --------
+    >>> ws = make_wave_scratch(wave_record(WaveField.regular(0.1, 2.0), 2.0, [0.5, -0.5],
+    ...                                    [0.01, 0.01]))
+    >>> ws.sin_phase.shape, ws.anchor.shape
+    ((1,), (3,))
+    """
+    n = max(w.wv.shape[1], 1)
+    return WaveScratch(*(np.empty(n) for _ in range(len(WaveScratch._fields) - 1)),
+                       anchor=np.zeros(len(ANCHOR)))
 
 
 def wave_record(field_, depth: float, strip_x, strip_volume, added_mass_coefficient: float = 1.0,
@@ -607,16 +653,18 @@ def wave_record(field_, depth: float, strip_x, strip_volume, added_mass_coeffici
     dx = float(sx[1] - sx[0]) if sx.size > 1 else 0.0
     # the rotation recurrence needs equal spacing (hull_strips makes it so)
     uniform = bool(sx.size > 1 and np.allclose(np.diff(sx), dx, rtol=1e-12, atol=0.0))
-    coefs = (rho * (1.0 + axial_added_mass_coefficient), rho * (1.0 + added_mass_coefficient))
+    strips = {"strip_x": sx, "strip_vol": sv, "strip_volx": sv * sx, "uniform": uniform,
+              "strip_dx": dx, "coef_axial": rho * (1.0 + axial_added_mass_coefficient),
+              "coef_lateral": rho * (1.0 + added_mass_coefficient)}
     if field_ is None or field_.n_components == 0:
-        return WaveRecord(False, np.zeros((7, 0)), sx, sv, sv * sx, uniform, dx, *coefs)
+        return WaveRecord(has=False, wv=np.zeros((len(WV), 0)), **strips)
     f = field_
-    wv = np.empty((7, f.n_components))
-    wv[0] = f.omega
-    wv[1] = -f._acc_amplitude * np.exp(-f.wavenumber * float(depth))
-    wv[2], wv[3], wv[4] = f._kx, f._ky, f.phase
-    wv[5], wv[6] = f.cos_direction, f.sin_direction
-    return WaveRecord(True, wv, sx, sv, sv * sx, uniform, dx, *coefs)
+    wv = np.empty((len(WV), f.n_components))
+    wv[WV.omega] = f.omega
+    wv[WV.acc_amplitude] = -f._acc_amplitude * np.exp(-f.wavenumber * float(depth))
+    wv[WV.kx], wv[WV.ky], wv[WV.phase] = f._kx, f._ky, f.phase
+    wv[WV.cos_dir], wv[WV.sin_dir] = f.cos_direction, f.sin_direction
+    return WaveRecord(has=True, wv=wv, **strips)
 
 
 # 1/((2m)(2m+1)) and 1/((2m-1)(2m)), m = 11..1: Horner form of the sine and cosine series
@@ -661,21 +709,23 @@ _sincos_small = inline(_sincos_small)  # inlined into its callers (cached with t
 
 
 @jit
-def wave_kernel(t, x_n, y_e, psi, w, anchor, wbuf, wa, out):
-    """The wave load (X, Y, N) on the hull into ``out`` (3,), record ``w`` (:class:`WaveRecord`).
+def wave_kernel(t, x_n, y_e, psi, w, anchor, ws, out):
+    """The wave load on the hull into ``out`` (``LOAD``: X, Y, N), record ``w``
+    (:class:`WaveRecord`), scratch ``ws`` (:class:`WaveScratch`).
 
     Strip j feels rho (1 + C) V_j a_w(x_j, t), C the lateral or axial added-mass coefficient
     (``coef_lateral``, ``coef_axial``) on the component of the water acceleration a_w; each
     harmonic's phase along the hull is theta_i - k_ax,i x_j, k_ax,i = k_i cos(beta_i - psi).
 
-    ``w.wv`` rows: omega, g = -omega^2 A e^{-k z}, kx, ky, phase, cos(beta), sin(beta); ``wbuf``
-    is scratch (9, N), ``wa`` (3,) the anchor's (t, x_n, y_e). With uniformly spaced strips
+    ``w.wv`` rows (``WV``): omega, g = -omega^2 A e^{-k z}, kx, ky, phase, cos(beta),
+    sin(beta); ``ws.anchor`` the anchor's (t, x_n, y_e). With uniformly spaced strips
     (``hull_strips`` makes them so) sin(theta_i - k_ax,i x_j) is advanced strip to strip by a
     rotation (angle addition), the rotation's sin/cos of the small step angle by its Taylor
     series, and the strip loop runs over all components at once (SIMD).
 
     Anchoring: with ``anchor`` true the strip-0 phases theta_a,i are evaluated with libm and kept
-    (rows 6-8 of ``wbuf``, the point in ``wa``); a later call with ``anchor`` false (the other
+    (``ws.sin_anchor``, ``ws.cos_anchor``, ``ws.k_axial_anchor``, the point in ``ws.anchor``); a
+    later call with ``anchor`` false (the other
     RK4 stages of the same step) rotates them by the small phase change
     d_i = omega_i (t - t_a) - kx_i (x - x_a) - ky_i (y - y_a) - (k_ax,i - k_ax,a,i) x_0, again
     by the series (no libm call), or falls back to libm if some |d_i| exceeds SMALL_ANGLE. Two
@@ -691,22 +741,25 @@ def wave_kernel(t, x_n, y_e, psi, w, anchor, wbuf, wa, out):
     fx = 0.0
     fy = 0.0
     fn = 0.0
-    sa, ca, sb, cb, sv, svx = wbuf[0], wbuf[1], wbuf[2], wbuf[3], wbuf[4], wbuf[5]
-    s_an, c_an, k_an = wbuf[6], wbuf[7], wbuf[8]
+    sa, ca, sb, cb = ws.sin_phase, ws.cos_phase, ws.sin_step, ws.cos_step
+    sv, svx = ws.sum_vol, ws.sum_volx
+    s_an, c_an, k_an = ws.sin_anchor, ws.cos_anchor, ws.k_axial_anchor
+    wa = ws.anchor
     if uniform:
         x0 = strip_x[0]
         bmax = 0.0
         dmax = 0.0
-        dt = t - wa[0]
-        dxn = x_n - wa[1]
-        dye = y_e - wa[2]
+        dt = t - wa[ANCHOR.t]
+        dxn = x_n - wa[ANCHOR.x_n]
+        dye = y_e - wa[ANCHOR.y_e]
         for i in range(n_comp):
-            k_axial = wv[2, i] * c + wv[3, i] * s
+            k_axial = wv[WV.kx, i] * c + wv[WV.ky, i] * s
             if anchor:
-                sa[i] = wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i] - k_axial * x0
+                sa[i] = (wv[WV.omega, i] * t - wv[WV.kx, i] * x_n - wv[WV.ky, i] * y_e
+                         + wv[WV.phase, i] - k_axial * x0)
                 k_an[i] = k_axial
             else:  # phase change since the anchor
-                d = wv[0, i] * dt - wv[2, i] * dxn - wv[3, i] * dye - (k_axial - k_an[i]) * x0
+                d = wv[WV.omega, i] * dt - wv[WV.kx, i] * dxn - wv[WV.ky, i] * dye - (k_axial - k_an[i]) * x0
                 sa[i] = d
                 dmax = max(dmax, abs(d))
             sb[i] = k_axial * strip_dx  # theta_{j+1} = theta_j - b
@@ -722,8 +775,8 @@ def wave_kernel(t, x_n, y_e, psi, w, anchor, wbuf, wa, out):
         if anchor or dmax > SMALL_ANGLE:
             for i in range(n_comp):
                 if not anchor:  # fallback: the phase itself
-                    sa[i] = (wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i]
-                             - (wv[2, i] * c + wv[3, i] * s) * x0)
+                    sa[i] = (wv[WV.omega, i] * t - wv[WV.kx, i] * x_n - wv[WV.ky, i] * y_e + wv[WV.phase, i]
+                             - (wv[WV.kx, i] * c + wv[WV.ky, i] * s) * x0)
                 a = sa[i]
                 sa[i] = math.sin(a)
                 ca[i] = math.cos(a)
@@ -731,9 +784,9 @@ def wave_kernel(t, x_n, y_e, psi, w, anchor, wbuf, wa, out):
                 for i in range(n_comp):
                     s_an[i] = sa[i]
                     c_an[i] = ca[i]
-                wa[0] = t
-                wa[1] = x_n
-                wa[2] = y_e
+                wa[ANCHOR.t] = t
+                wa[ANCHOR.x_n] = x_n
+                wa[ANCHOR.y_e] = y_e
         else:
             for i in range(n_comp):  # vectorisable: rotate the anchor by d
                 sn, cs = _sincos_small(sa[i])
@@ -753,8 +806,8 @@ def wave_kernel(t, x_n, y_e, psi, w, anchor, wbuf, wa, out):
                 ca[i] = ci * cb[i] + si * sb[i]
     else:
         for i in range(n_comp):
-            theta0 = wv[0, i] * t - wv[2, i] * x_n - wv[3, i] * y_e + wv[4, i]
-            k_axial = wv[2, i] * c + wv[3, i] * s
+            theta0 = wv[WV.omega, i] * t - wv[WV.kx, i] * x_n - wv[WV.ky, i] * y_e + wv[WV.phase, i]
+            k_axial = wv[WV.kx, i] * c + wv[WV.ky, i] * s
             acc = 0.0
             accx = 0.0
             for j in range(m):
@@ -764,16 +817,16 @@ def wave_kernel(t, x_n, y_e, psi, w, anchor, wbuf, wa, out):
             sv[i] = acc
             svx[i] = accx
     for i in range(n_comp):
-        g = wv[1, i]
-        cos_rel = wv[5, i] * c + wv[6, i] * s
-        sin_rel = wv[6, i] * c - wv[5, i] * s
+        g = wv[WV.acc_amplitude, i]
+        cos_rel = wv[WV.cos_dir, i] * c + wv[WV.sin_dir, i] * s
+        sin_rel = wv[WV.sin_dir, i] * c - wv[WV.cos_dir, i] * s
         g_lat = g * sin_rel
         fx += g * cos_rel * sv[i]
         fy += g_lat * sv[i]
         fn += g_lat * svx[i]
-    out[0] = w.coef_axial * fx
-    out[1] = w.coef_lateral * fy
-    out[2] = w.coef_lateral * fn
+    out[LOAD.X] = w.coef_axial * fx
+    out[LOAD.Y] = w.coef_lateral * fy
+    out[LOAD.N] = w.coef_lateral * fn
 
 
 

@@ -58,17 +58,30 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from auvtrack._layout import layout
+from auvtrack.environment.current import CURRENT
 from auvtrack.simulation.faults import command_faults
 from auvtrack.simulation.loop import run_draws, sense
 from auvtrack.simulation.plant import PlantStepper
+from auvtrack.vehicles.measurements import MEAS, N_MEAS
+from auvtrack.vehicles.remus100 import INPUT, N_INPUT, STATE
 
 __all__ = ["TrackingEnv"]
 
-
-# observation bounds (far outside any run that has not diverged); observations are clipped to them
-_OBS_BOUND = np.array([1e4, 1e4, math.pi, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 10.0, 10.0, 1.0],
-                      dtype=np.float32)
-_OBS_LOW = np.array([1.0] * 11 + [0.0], dtype=np.float32)  # time runs from 0
+# the action: shaft-speed and rudder commands as fractions of their limits
+ACTION = layout("TrackingAction", "shaft_fraction rudder_fraction")
+# the observation (the module docstring's table), name and bound (far outside any run that has
+# not diverged; observations are clipped to [-bound, bound], the time to [0, 1])
+_OBSERVATION = (
+    ("ref_ahead", 1e4), ("ref_starboard", 1e4), ("heading_error", math.pi), ("u", 50.0),
+    ("v", 50.0), ("r", 50.0), ("ref_velocity_ahead", 50.0), ("ref_velocity_starboard", 50.0),
+    ("ref_yaw_rate", 50.0), ("shaft_fraction", 10.0), ("rudder_fraction", 10.0),
+    ("time_fraction", 1.0),
+)
+OBS = layout("TrackingObservation", [n for n, _ in _OBSERVATION])
+_OBS_BOUND = np.array([b for _, b in _OBSERVATION], dtype=np.float32)
+_OBS_LOW = np.ones(len(OBS), dtype=np.float32)
+_OBS_LOW[OBS.time_fraction] = 0.0  # time runs from 0
 
 
 def _nonneg(name: str, value: float) -> float:
@@ -127,7 +140,7 @@ class TrackingEnv(gymnasium.Env):
         p = vehicle_of(self.scenario)
         self.max_shaft_speed = float(p.max_shaft_speed)
         self.rudder_limit = float(p.rudder_limit)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(len(ACTION),), dtype=np.float32)
         self.observation_space = spaces.Box(-_OBS_BOUND * _OBS_LOW, _OBS_BOUND, dtype=np.float32)
         self._x: np.ndarray | None = None
 
@@ -157,9 +170,9 @@ class TrackingEnv(gymnasium.Env):
         self._fstate = np.zeros((5, max(10, self._faults.shape[0])))
         self._fptr = 0
         self._plant = PlantStepper(plant.record)
-        self._cbuf = np.empty(2)
-        self._y = np.empty(10)
-        self._cmd = np.empty(2)
+        self._cbuf = np.empty(len(CURRENT))
+        self._y = np.empty(N_MEAS)
+        self._cmd = np.empty(N_INPUT)
         self._x = np.array(x, dtype=np.float64)
         self._step = 0
         self.run_seed = run_seed
@@ -175,20 +188,26 @@ class TrackingEnv(gymnasium.Env):
     def _observation(self, y: np.ndarray) -> np.ndarray:
         t = self._step * self.period
         d = self.trajectory.at(t)
-        psi = y[2]
+        psi = y[MEAS.psi]
         c, s = math.cos(psi), math.sin(psi)
-        dn, de = d.north - y[0], d.east - y[1]
+        dn, de = d.north - y[MEAS.x_n], d.east - y[MEAS.y_e]
         vn, ve = d.speed * math.cos(d.heading), d.speed * math.sin(d.heading)
-        err = (d.heading - psi + math.pi) % (2.0 * math.pi) - math.pi
-        return np.array([c * dn + s * de, -s * dn + c * de, err, y[3], y[4], y[5],
-                         c * vn + s * ve, -s * vn + c * ve, d.yaw_rate,
-                         y[8] / self.max_shaft_speed, y[9] / self.rudder_limit,
-                         t / self.duration], dtype=np.float32).clip(
-                             -_OBS_BOUND * _OBS_LOW, _OBS_BOUND)
+        obs = np.empty(len(OBS))
+        obs[OBS.ref_ahead] = c * dn + s * de
+        obs[OBS.ref_starboard] = -s * dn + c * de
+        obs[OBS.heading_error] = (d.heading - psi + math.pi) % (2.0 * math.pi) - math.pi
+        obs[OBS.u], obs[OBS.v], obs[OBS.r] = y[MEAS.u], y[MEAS.v], y[MEAS.r]
+        obs[OBS.ref_velocity_ahead] = c * vn + s * ve
+        obs[OBS.ref_velocity_starboard] = -s * vn + c * ve
+        obs[OBS.ref_yaw_rate] = d.yaw_rate
+        obs[OBS.shaft_fraction] = y[MEAS.shaft_speed] / self.max_shaft_speed
+        obs[OBS.rudder_fraction] = y[MEAS.rudder_angle] / self.rudder_limit
+        obs[OBS.time_fraction] = t / self.duration
+        return obs.astype(np.float32).clip(-_OBS_BOUND * _OBS_LOW, _OBS_BOUND)
 
     def _position_error(self) -> float:
         pn, pe = self.trajectory.position(self._step * self.period)
-        return math.hypot(self._x[0] - pn, self._x[1] - pe)
+        return math.hypot(self._x[STATE.x_n] - pn, self._x[STATE.y_e] - pe)
 
     @property
     def state(self) -> np.ndarray:
@@ -211,10 +230,11 @@ class TrackingEnv(gymnasium.Env):
     def step(self, action):
         if self._x is None:
             raise RuntimeError("call reset() before step()")
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(2), -1.0, 1.0)
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(len(ACTION)), -1.0, 1.0)
         t = self._step * self.period
-        self._cmd[0] = a[0] * self.max_shaft_speed
-        self._cmd[1] = a[1] * self.rudder_limit
+        sh, ru = a[ACTION.shaft_fraction], a[ACTION.rudder_fraction]
+        self._cmd[INPUT.shaft_speed_cmd] = sh * self.max_shaft_speed
+        self._cmd[INPUT.rudder_angle_cmd] = ru * self.rudder_limit
         if self._faults.shape[0]:
             command_faults(t, self._cmd, self._faults)
         self._plant.step(t, self._x, self._cmd, self.period / self.substeps, self.substeps)
@@ -224,12 +244,12 @@ class TrackingEnv(gymnasium.Env):
         status = "ok"
         if not finite:
             status = "nonfinite"
-            obs = np.zeros(12, dtype=np.float32)
+            obs = np.zeros(len(OBS), dtype=np.float32)
             reward = -1e6
         else:
             obs = self._observation(self._measure())
             reward = -(self.position_weight * err * err
-                       + self.actuator_penalty * float(a[0] * a[0] + a[1] * a[1]))
+                       + self.actuator_penalty * float(sh * sh + ru * ru))
             bound = self.scenario.simulation.divergence_bound_m
             if bound is not None and err > bound:
                 status = "diverged"

@@ -35,18 +35,22 @@ Guidance modes (``GuidanceParams.mode``):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
 
 from auvtrack._jit import jit
+from auvtrack._layout import layout
+from auvtrack.guidance.paths import POINT
 from auvtrack.guidance.trajectory import (
+    TRAJ,
     Trajectory,
     TrapezoidalSpeedProfile,
     path_kernel,
     trajectory_kernel,
 )
+from auvtrack.vehicles.measurements import MEAS
 
 GUIDANCE_MODES = ("tracking", "los", "ilos")
 PROJECTION_STEPS = 3  # Newton steps on the arc length per sample (path following)
@@ -116,20 +120,33 @@ class GuidanceState:
     y_int: float = 0.0  # ILOS integral state [m]
 
     def to_array(self) -> np.ndarray:
-        """The state as the kernels hold it (float64 (6,), ``GS_*`` order)."""
-        return np.array([self.current_north, self.current_east, self.drift,
-                         float(self.initialised), self.s_path, self.y_int])
+        """The state as the kernels hold it (float64, the ``GS`` layout; ``initialised`` as
+        0.0 or 1.0).
+
+        Examples
+        --------
+        >>> GuidanceState(current_east=0.1, initialised=True).to_array()[[GS.current_east,
+        ...                                                                 GS.initialised]]
+        array([0.1, 1. ])
+        """
+        return np.array([float(getattr(self, f)) for f in GS._fields])
 
     def set_from(self, gs: np.ndarray) -> None:
         """Take the values of a kernel state array (in place)."""
-        self.current_north, self.current_east, self.drift = (float(v) for v in gs[:3])
-        self.initialised = bool(gs[GS_INIT] != 0.0)
-        self.s_path, self.y_int = float(gs[GS_SPATH]), float(gs[GS_YINT])
+        for f, q in GS._asdict().items():
+            setattr(self, f, float(gs[q]))
+        self.initialised = bool(gs[GS.initialised] != 0.0)
+
+
+# the estimator state as the kernels hold it, a float64 array (GuidanceState's fields in order)
+GS = layout("GuidanceEstimator", tuple(f.name for f in fields(GuidanceState)))
+GS_CN, GS_CE, GS_DRIFT, GS_INIT, GS_SPATH, GS_YINT = GS  # the older names of its slots
 
 
 @dataclass(frozen=True)
 class ChannelReferences:
-    """What the guidance hands to the two channels at one sample."""
+    """What the guidance hands to the two channels at one sample (the kernels write it as an
+    array in the ``REF`` layout, these fields in order)."""
 
     s_vehicle: float  # [m]
     s_rate_vehicle: float  # [m/s]
@@ -144,6 +161,10 @@ class ChannelReferences:
     water_speed_ref: float  # planned speed through the water along the path [m/s]
     current_north: float  # estimated current [m/s]
     current_east: float
+
+
+# the channel references as the kernels write them, a float64 array (ChannelReferences' fields)
+REF = layout("ChannelReferenceVector", tuple(f.name for f in fields(ChannelReferences)))
 
 
 class GuidanceRecord(NamedTuple):
@@ -164,28 +185,27 @@ class GuidanceRecord(NamedTuple):
 
 def guidance_record(params: GuidanceParams, dt: float) -> GuidanceRecord:
     """The record of ``params`` for controller period ``dt`` [s]."""
-    return GuidanceRecord(float(params.lookahead_m), math.sin(math.radians(params.max_crab_deg)),
-                          float(params.fade_start_m_s), float(params.fade_speed_m_s),
-                          min(1.0, dt / params.current_filter_s),
-                          min(1.0, dt / params.drift_filter_s),
-                          bool(params.current_compensation), bool(params.drift_compensation),
-                          GUIDANCE_MODES.index(params.mode), float(params.ilos_kappa))
-
-
-# the estimator state as the kernels hold it, a float64 array (GuidanceState's fields in order)
-GS_CN, GS_CE, GS_DRIFT, GS_INIT, GS_SPATH, GS_YINT = range(6)
+    return GuidanceRecord(lookahead=float(params.lookahead_m),
+                          smax=math.sin(math.radians(params.max_crab_deg)),
+                          fade_start=float(params.fade_start_m_s),
+                          fade_speed=float(params.fade_speed_m_s),
+                          a_current=min(1.0, dt / params.current_filter_s),
+                          a_drift=min(1.0, dt / params.drift_filter_s),
+                          current_compensation=bool(params.current_compensation),
+                          drift_compensation=bool(params.drift_compensation),
+                          mode=GUIDANCE_MODES.index(params.mode), kappa=float(params.ilos_kappa))
 
 
 @jit
 def project_kernel(xn, ye, pa, s, total, pbuf):
-    """:func:`project_on_path` on path record ``pa`` (``pbuf`` scratch of 4)."""
+    """:func:`project_on_path` on path record ``pa`` (``pbuf`` scratch, ``POINT``)."""
     for _ in range(PROJECTION_STEPS):
         path_kernel(s, pa, pbuf)
-        ch, sh = math.cos(pbuf[2]), math.sin(pbuf[2])
-        dn, de = xn - pbuf[0], ye - pbuf[1]
+        ch, sh = math.cos(pbuf[POINT.heading]), math.sin(pbuf[POINT.heading])
+        dn, de = xn - pbuf[POINT.north], ye - pbuf[POINT.east]
         along = dn * ch + de * sh
         cross = -dn * sh + de * ch
-        step = along / max(1.0 - pbuf[3] * cross, 0.5)
+        step = along / max(1.0 - pbuf[POINT.curvature] * cross, 0.5)
         step = min(max(step, -MAX_PROJECTION_STEP_M), MAX_PROJECTION_STEP_M)
         s = min(max(s + step, 0.0), total)
     return s
@@ -212,59 +232,60 @@ def path_speed_kernel(t, s, pr):
 
 @jit
 def guidance_kernel(t, y, tr, g, period, gs, d, ref):
-    """The channel references (see :func:`guidance_references`) into ``ref`` (13,), in the
-    order of :class:`ChannelReferences`' fields; the estimator state ``gs`` (6,) is updated in
-    place; ``d`` scratch (8,), trajectory record ``tr``, guidance record ``g``."""
-    xn, ye, psi, u, v = y[0], y[1], y[2], y[3], y[4]
-    vgn, vge = y[6], y[7]
+    """The channel references (see :func:`guidance_references`) into ``ref`` (``REF``) from
+    the measurement ``y`` (``MEAS``); the estimator state ``gs`` (``GS``) is updated in place;
+    ``d`` scratch (``TRAJ``: the plan at ``t`` when tracking, else the path's point),
+    trajectory record ``tr``, guidance record ``g``."""
+    xn, ye, psi, u, v = y[MEAS.x_n], y[MEAS.y_e], y[MEAS.psi], y[MEAS.u], y[MEAS.v]
+    vgn, vge = y[MEAS.vel_north], y[MEAS.vel_east]
     mode = g.mode
     if mode == 0:
         trajectory_kernel(t, tr, d)
-        ch, sh = math.cos(d[2]), math.sin(d[2])
-        dn, de = xn - d[0], ye - d[1]
+        ch, sh = math.cos(d[TRAJ.heading]), math.sin(d[TRAJ.heading])
+        dn, de = xn - d[TRAJ.north], ye - d[TRAJ.east]
         e_along = dn * ch + de * sh
         e_cross = -dn * sh + de * ch
-        speed = d[4]
-        accel = d[5]
-        s_ref = d[3]
-        s_veh = d[3] + e_along
-        k_rate = d[6]
-        k_acc = d[7]
-        heading_path = d[2]
+        speed = d[TRAJ.speed]
+        accel = d[TRAJ.accel]
+        s_ref = d[TRAJ.s]
+        s_veh = d[TRAJ.s] + e_along
+        k_rate = d[TRAJ.yaw_rate]
+        k_acc = d[TRAJ.yaw_accel]
+        heading_path = d[TRAJ.heading]
     else:  # path following
-        s_ref = project_kernel(xn, ye, tr.path, gs[GS_SPATH], tr.profile.length, d)
-        gs[GS_SPATH] = s_ref
+        s_ref = project_kernel(xn, ye, tr.path, gs[GS.s_path], tr.profile.length, d)
+        gs[GS.s_path] = s_ref
         path_kernel(s_ref, tr.path, d)
-        ch, sh = math.cos(d[2]), math.sin(d[2])
-        dn, de = xn - d[0], ye - d[1]
+        ch, sh = math.cos(d[POINT.heading]), math.sin(d[POINT.heading])
+        dn, de = xn - d[POINT.north], ye - d[POINT.east]
         e_cross = -dn * sh + de * ch
         e_along = 0.0
         speed, accel = path_speed_kernel(t, s_ref, tr.profile)
         s_veh = s_ref
-        k_rate = d[3] * speed
-        k_acc = d[3] * accel
-        heading_path = d[2]
+        k_rate = d[POINT.curvature] * speed
+        k_acc = d[POINT.curvature] * accel
+        heading_path = d[POINT.heading]
     # current = ground velocity - water-relative velocity in NED, low-pass filtered
     cpsi, spsi = math.cos(psi), math.sin(psi)
     cn = vgn - (cpsi * u - spsi * v)
     ce = vge - (spsi * u + cpsi * v)
     beta = math.atan2(v, u) if u > 0.2 else 0.0
-    if gs[GS_INIT] == 0.0:
-        gs[GS_CN], gs[GS_CE], gs[GS_DRIFT] = cn, ce, beta
-        gs[GS_INIT] = 1.0
+    if gs[GS.initialised] == 0.0:
+        gs[GS.current_north], gs[GS.current_east], gs[GS.drift] = cn, ce, beta
+        gs[GS.initialised] = 1.0
     else:
         a = g.a_current
-        gs[GS_CN] += a * (cn - gs[GS_CN])
-        gs[GS_CE] += a * (ce - gs[GS_CE])
+        gs[GS.current_north] += a * (cn - gs[GS.current_north])
+        gs[GS.current_east] += a * (ce - gs[GS.current_east])
         b = g.a_drift
-        gs[GS_DRIFT] += b * (beta - gs[GS_DRIFT])
-    c_par = gs[GS_CN] * ch + gs[GS_CE] * sh
-    c_perp = -gs[GS_CN] * sh + gs[GS_CE] * ch
+        gs[GS.drift] += b * (beta - gs[GS.drift])
+    c_par = gs[GS.current_north] * ch + gs[GS.current_east] * sh
+    c_perp = -gs[GS.current_north] * sh + gs[GS.current_east] * ch
     water_speed = speed - c_par
     fade = min(1.0, max(0.0, (speed - g.fade_start) / (g.fade_speed - g.fade_start)))
     look = g.lookahead
     kappa = g.kappa if mode == 2 else 0.0
-    y_int = gs[GS_YINT]
+    y_int = gs[GS.y_int]
     if mode == 0:
         heading = heading_path - fade * math.atan(e_cross / look)
     else:
@@ -274,23 +295,23 @@ def guidance_kernel(t, y, tr, g, period, gs, d, ref):
         ratio = -c_perp / max(water_speed, g.fade_speed)
         heading += fade * math.asin(min(max(ratio, -smax), smax))
     if g.drift_compensation:
-        heading -= fade * gs[GS_DRIFT]
+        heading -= fade * gs[GS.drift]
     if mode == 2:
         q = e_cross + kappa * y_int
-        gs[GS_YINT] = y_int + period * look * e_cross / (look * look + q * q)
-    ref[0] = s_veh
-    ref[1] = vgn * ch + vge * sh
-    ref[2] = s_ref
-    ref[3] = speed
-    ref[4] = accel
-    ref[5] = heading
-    ref[6] = k_rate
-    ref[7] = k_acc
-    ref[8] = e_along
-    ref[9] = e_cross
-    ref[10] = water_speed
-    ref[11] = gs[GS_CN]
-    ref[12] = gs[GS_CE]
+        gs[GS.y_int] = y_int + period * look * e_cross / (look * look + q * q)
+    ref[REF.s_vehicle] = s_veh
+    ref[REF.s_rate_vehicle] = vgn * ch + vge * sh
+    ref[REF.s_ref] = s_ref
+    ref[REF.s_rate_ref] = speed
+    ref[REF.s_accel_ref] = accel
+    ref[REF.heading_ref] = heading
+    ref[REF.heading_rate_ff] = k_rate
+    ref[REF.heading_accel_ff] = k_acc
+    ref[REF.e_along] = e_along
+    ref[REF.e_cross] = e_cross
+    ref[REF.water_speed_ref] = water_speed
+    ref[REF.current_north] = gs[GS.current_north]
+    ref[REF.current_east] = gs[GS.current_east]
 
 
 def guidance_references(t: float, y, traj: Trajectory, params: GuidanceParams,
@@ -300,11 +321,11 @@ def guidance_references(t: float, y, traj: Trajectory, params: GuidanceParams,
     Updates the estimator ``state`` in place (it belongs to the controller's state).
     """
     gs = state.to_array()
-    ref = np.empty(13)
+    ref = np.empty(len(REF))
     guidance_kernel(float(t), np.ascontiguousarray(y, dtype=np.float64), traj.record,
-                    guidance_record(params, dt), float(dt), gs, np.empty(8), ref)
+                    guidance_record(params, dt), float(dt), gs, np.empty(len(TRAJ)), ref)
     state.set_from(gs)
-    return ChannelReferences(*(float(v) for v in ref))
+    return ChannelReferences(**{f: float(ref[q]) for f, q in REF._asdict().items()})
 
 
 def path_speed(t: float, s: float, profile: TrapezoidalSpeedProfile) -> tuple[float, float]:
@@ -334,4 +355,4 @@ def project_on_path(xn: float, ye: float, path, s: float, total: float) -> float
     3.926991
     """
     return float(project_kernel(float(xn), float(ye), path.record, float(s), float(total),
-                                np.empty(4)))
+                                np.empty(len(POINT))))

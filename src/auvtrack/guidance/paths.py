@@ -28,6 +28,7 @@ from typing import NamedTuple
 import numpy as np
 
 from auvtrack._jit import jit
+from auvtrack._layout import layout
 
 TABLE_SPACING_M = 0.05  # target arc-length spacing of the path tables [m]
 MAX_TABLE_ROWS = 400_000
@@ -46,9 +47,13 @@ def _positive(name: str, value) -> float:
     return v
 
 
+# a point of a path: what path_kernel writes, and the columns of a path's table
+POINT = layout("PathPoint", "north east heading curvature", units="m m rad 1/m")
+
+
 class PathRecord(NamedTuple):
     """A path as the kernels read it: the circle in closed form (``tabulated`` false) or a
-    table (n, 4) of north, east, heading, curvature at s_i = i ``ds``.
+    table (n, 4) of north, east, heading, curvature (``POINT`` columns) at s_i = i ``ds``.
 
     Examples
     --------
@@ -71,21 +76,21 @@ class PathRecord(NamedTuple):
     table: np.ndarray
 
 
-_NO_TABLE = np.zeros((2, 4))
+_NO_TABLE = np.zeros((2, len(POINT)))
 
 
 @jit
 def path_kernel(s, pa, out):
     """North, east, heading (unwrapped), curvature of path record ``pa`` at arc length ``s``
-    into out[0:4]: the circle in closed form, a table by linear interpolation (a closed path
-    adds its heading change per lap for each lap)."""
+    into ``out`` (``POINT``): the circle in closed form, a table by linear interpolation (a
+    closed path adds its heading change per lap for each lap)."""
     if not pa.tabulated:
         sign = pa.sign
         phi = pa.phi0 + sign * s / pa.radius
-        out[0] = pa.cn + pa.radius * math.cos(phi)
-        out[1] = pa.ce + pa.radius * math.sin(phi)
-        out[2] = phi + sign * 0.5 * math.pi
-        out[3] = pa.curvature
+        out[POINT.north] = pa.cn + pa.radius * math.cos(phi)
+        out[POINT.east] = pa.ce + pa.radius * math.sin(phi)
+        out[POINT.heading] = phi + sign * 0.5 * math.pi
+        out[POINT.curvature] = pa.curvature
         return
     tab = pa.table
     length = pa.length
@@ -98,10 +103,11 @@ def path_kernel(s, pa, out):
     x = s / pa.ds
     i = min(int(x), n - 2)
     f = x - i
-    out[0] = tab[i, 0] + f * (tab[i + 1, 0] - tab[i, 0])
-    out[1] = tab[i, 1] + f * (tab[i + 1, 1] - tab[i, 1])
-    out[2] = tab[i, 2] + f * (tab[i + 1, 2] - tab[i, 2]) + q * pa.lap_heading
-    out[3] = tab[i, 3] + f * (tab[i + 1, 3] - tab[i, 3])
+    nn, ee, hh, kk = POINT.north, POINT.east, POINT.heading, POINT.curvature
+    out[nn] = tab[i, nn] + f * (tab[i + 1, nn] - tab[i, nn])
+    out[ee] = tab[i, ee] + f * (tab[i + 1, ee] - tab[i, ee])
+    out[hh] = tab[i, hh] + f * (tab[i + 1, hh] - tab[i, hh]) + q * pa.lap_heading
+    out[kk] = tab[i, kk] + f * (tab[i + 1, kk] - tab[i, kk])
 
 
 def path_at(path, s: float) -> tuple[float, float, float, float]:
@@ -112,9 +118,9 @@ def path_at(path, s: float) -> tuple[float, float, float, float]:
     >>> path_at(LinePath((0.0, 0.0), 90.0, 10.0), 4.0)[1]
     4.0
     """
-    out = np.empty(4)
+    out = np.empty(len(POINT))
     path_kernel(float(s), path.record, out)
-    return float(out[0]), float(out[1]), float(out[2]), float(out[3])
+    return tuple(float(out[c]) for c in POINT)
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,15 +144,17 @@ class _TablePath:
 
     def curvature(self, s: float = 0.0) -> float:
         """Signed curvature [1/m] at arc length ``s`` (> 0: turning to starboard)."""
-        return path_at(self, s)[3]
+        return path_at(self, s)[POINT.curvature]
 
     @property
     def record(self) -> PathRecord:
         """The kernels' typed record of this path (the table, interpolated linearly)."""
         rec = self.__dict__.get("_record")
         if rec is None:
-            rec = PathRecord(True, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, self.length, bool(self.closed),
-                             float(self.lap_heading), float(self.ds), self.table)
+            rec = PathRecord(tabulated=True, phi0=0.0, sign=1.0, radius=0.0, cn=0.0, ce=0.0,
+                             curvature=0.0, length=self.length, closed=bool(self.closed),
+                             lap_heading=float(self.lap_heading), ds=float(self.ds),
+                             table=self.table)
             self.__dict__["_record"] = rec
         return rec
 
@@ -158,15 +166,17 @@ class _TablePath:
                              f"{(MAX_TABLE_ROWS - 1) * TABLE_SPACING_M:.4g} m are supported")
         s = np.linspace(0.0, length, n)
         north, east, heading, curv = fn(s)
-        tab = np.ascontiguousarray(np.column_stack([north, east, np.unwrap(heading), curv]),
-                                   dtype=np.float64)
+        tab = np.empty((n, len(POINT)))
+        tab[:, POINT.north], tab[:, POINT.east] = north, east
+        tab[:, POINT.heading], tab[:, POINT.curvature] = np.unwrap(heading), curv
         if not np.all(np.isfinite(tab)):
             raise ValueError("the path geometry gives non-finite points")
         object.__setattr__(self, "ds", float(length / (n - 1)))
         object.__setattr__(self, "table", tab)
         if self.closed:
             object.__setattr__(self, "lap_heading", float(
-                2.0 * math.pi * round((tab[-1, 2] - tab[0, 2]) / (2.0 * math.pi))))
+                2.0 * math.pi * round((tab[-1, POINT.heading] - tab[0, POINT.heading])
+                                      / (2.0 * math.pi))))
 
 
 # ----- line and arc pieces -------------------------------------------------------------------------
@@ -488,7 +498,7 @@ def max_abs_curvature(path, n: int | None = None) -> tuple[float, float]:
     (0.0, 0.0)
     """
     if hasattr(path, "table") and path.table is not None:
-        k = np.abs(path.table[:, 3])
+        k = np.abs(path.table[:, POINT.curvature])
         i = int(np.argmax(k))
         return float(k[i]), float(i * path.ds)
     k = abs(path.curvature(0.0))
@@ -497,7 +507,7 @@ def max_abs_curvature(path, n: int | None = None) -> tuple[float, float]:
 
 @jit
 def path_many(s, pa, out):
-    """:func:`path_kernel` at every arc length of ``s`` into the rows of ``out`` (n, 4)."""
+    """:func:`path_kernel` at every arc length of ``s`` into the rows of ``out`` (n, ``POINT``)."""
     for k in range(s.shape[0]):
         path_kernel(s[k], pa, out[k])
 
@@ -513,9 +523,9 @@ def sample_path(path, total_length: float, ds: float = TABLE_SPACING_M):
     """
     n = max(2, int(math.ceil(total_length / ds)) + 1)
     s = np.linspace(0.0, total_length, n)
-    out = np.empty((n, 4))
+    out = np.empty((n, len(POINT)))
     path_many(s, path.record, out)
-    return s, out[:, 0], out[:, 1], out[:, 2]
+    return s, out[:, POINT.north], out[:, POINT.east], out[:, POINT.heading]
 
 
 @jit

@@ -3,20 +3,44 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 
 from auvtrack._jit import jit
-from auvtrack.guidance.paths import _NO_TABLE, PathRecord, path_at, path_kernel
+from auvtrack._layout import layout
+from auvtrack.guidance.paths import _NO_TABLE, POINT, PathRecord, path_at, path_kernel
+
+# a sample of a speed profile (what profile_kernel writes, and the columns of a profile table):
+# arc length [m], speed ds/dt [m/s], acceleration d2s/dt2 [m/s^2]
+PROFILE = layout("ProfileSample", "s speed accel", units="m m/s m/s^2")
+
+
+@dataclass(frozen=True)
+class TrajectorySample:
+    """Desired motion at one time."""
+
+    north: float
+    east: float
+    heading: float  # path tangent [rad], unwrapped
+    s: float  # arc length [m]
+    speed: float  # ds/dt [m/s]
+    accel: float  # d2s/dt2 [m/s^2]
+    yaw_rate: float  # d heading / dt [rad/s]
+    yaw_accel: float  # [rad/s^2]
+
+
+# the desired motion at one time as the kernels write it (TrajectorySample's fields in order)
+TRAJ = layout("TrajectorySample", tuple(f.name for f in fields(TrajectorySample)))
 
 
 class ProfileRecord(NamedTuple):
     """A speed profile as the kernels read it: a trapezoid (``timed`` false; accel ``a``,
     decel ``d``, peak speed ``vp``, accel and cruise times, duration, accel distance, length)
-    or a table ``table`` (m, 3) of s, ds/dt, d2s/dt2 every ``dt`` [s] (``timed`` true)."""
+    or a table ``table`` (m, 3) of s, ds/dt, d2s/dt2 (``PROFILE`` columns) every ``dt`` [s]
+    (``timed`` true)."""
 
     timed: bool
     a: float
@@ -40,22 +64,24 @@ class TrajectoryRecord(NamedTuple):
 
 @jit
 def profile_kernel(t, pr, out):
-    """s [m], ds/dt [m/s], d2s/dt2 [m/s^2] of profile record ``pr`` at ``t`` into out[0:3]."""
+    """s [m], ds/dt [m/s], d2s/dt2 [m/s^2] of profile record ``pr`` at ``t`` into ``out``
+    (``PROFILE``)."""
+    S, SPEED, ACCEL = PROFILE.s, PROFILE.speed, PROFILE.accel
     if pr.timed:
         tab = pr.table
         n = tab.shape[0]
         if t <= 0.0:
-            out[0], out[1], out[2] = tab[0, 0], 0.0, 0.0
+            out[S], out[SPEED], out[ACCEL] = tab[0, S], 0.0, 0.0
             return
         if t >= pr.dt * (n - 1):
-            out[0], out[1], out[2] = tab[n - 1, 0], 0.0, 0.0
+            out[S], out[SPEED], out[ACCEL] = tab[n - 1, S], 0.0, 0.0
             return
         x = t / pr.dt
         i = min(int(x), n - 2)
         f = x - i
-        out[0] = tab[i, 0] + f * (tab[i + 1, 0] - tab[i, 0])
-        out[1] = tab[i, 1] + f * (tab[i + 1, 1] - tab[i, 1])
-        out[2] = tab[i, 2] + f * (tab[i + 1, 2] - tab[i, 2])
+        out[S] = tab[i, S] + f * (tab[i + 1, S] - tab[i, S])
+        out[SPEED] = tab[i, SPEED] + f * (tab[i + 1, SPEED] - tab[i, SPEED])
+        out[ACCEL] = tab[i, ACCEL] + f * (tab[i + 1, ACCEL] - tab[i, ACCEL])
         return
     a, d, vp = pr.a, pr.d, pr.vp
     ta, tc = pr.ta, pr.tc
@@ -72,36 +98,46 @@ def profile_kernel(t, pr, out):
         dds = -d
     else:
         s, ds, dds = pr.length, 0.0, 0.0
-    out[0] = s
-    out[1] = ds
-    out[2] = dds
+    out[S] = s
+    out[SPEED] = ds
+    out[ACCEL] = dds
+
+
+# The trajectory's sample writes the profile's sample into its s..accel slots and the path's
+# point over its first four (curvature in the slot of s, read before s is written there).
+if TRAJ._fields[TRAJ.s:TRAJ.accel + 1] != PROFILE._fields \
+        or TRAJ._fields[:POINT.curvature] != POINT._fields[:POINT.curvature] \
+        or POINT.curvature != TRAJ.s:  # pragma: no cover - a layout edit that breaks the reuse
+    raise ImportError("the TRAJ, PROFILE and POINT layouts no longer line up")
 
 
 @jit
 def trajectory_kernel(t, tr, out):
-    """north, east, heading, s, speed, accel, yaw_rate, yaw_accel at ``t`` into out[0:8]."""
-    profile_kernel(t, tr.profile, out[3:6])
-    s, ds, dds = out[3], out[4], out[5]
+    """north, east, heading, s, speed, accel, yaw_rate, yaw_accel at ``t`` into ``out``
+    (``TRAJ``)."""
+    profile_kernel(t, tr.profile, out[TRAJ.s:TRAJ.accel + 1])
+    s, ds, dds = out[TRAJ.s], out[TRAJ.speed], out[TRAJ.accel]
     path_kernel(s, tr.path, out)
-    k = out[3]
-    out[3] = s
-    out[4] = ds
-    out[5] = dds
-    out[6] = k * ds
-    out[7] = k * dds
+    k = out[POINT.curvature]
+    out[TRAJ.s] = s
+    out[TRAJ.speed] = ds
+    out[TRAJ.accel] = dds
+    out[TRAJ.yaw_rate] = k * ds
+    out[TRAJ.yaw_accel] = k * dds
 
 
 @jit
 def trajectory_many(times, tr, out):
-    """:func:`trajectory_kernel` at every time of ``times`` into the rows of ``out`` (n, 8)."""
+    """:func:`trajectory_kernel` at every time of ``times`` into the rows of ``out``
+    (n, ``TRAJ``)."""
     for k in range(times.shape[0]):
         trajectory_kernel(times[k], tr, out[k])
 
 
 def _profile_at(profile, t: float) -> tuple[float, float, float]:
-    out = np.empty(3)
+    out = np.empty(len(PROFILE))
     profile_kernel(float(t), profile.record, out)
-    return float(out[0]), float(out[1]), float(out[2])
+    return tuple(float(out[c]) for c in PROFILE)
 
 
 def _positive(name: str, value: float) -> None:
@@ -195,10 +231,11 @@ class TrapezoidalSpeedProfile:
     @cached_property
     def record(self) -> ProfileRecord:
         """The kernels' typed record of this profile."""
-        return ProfileRecord(False, float(self.accel), float(self._dec), float(self.peak_speed),
-                             float(self.accel_time), float(self.cruise_time), float(self.duration),
-                             float(self.accel_distance), float(self.length), 0.0,
-                             np.zeros((2, 3)))
+        return ProfileRecord(timed=False, a=float(self.accel), d=float(self._dec),
+                             vp=float(self.peak_speed), ta=float(self.accel_time),
+                             tc=float(self.cruise_time), dur=float(self.duration),
+                             accd=float(self.accel_distance), length=float(self.length), dt=0.0,
+                             table=np.zeros((2, len(PROFILE))))
 
 
 @dataclass(frozen=True)
@@ -236,15 +273,18 @@ class CirclePath:
 
     def point(self, s: float) -> tuple[float, float, float]:
         """North, east [m] and path heading [rad, unwrapped] at arc length s [m]."""
-        return path_at(self, s)[:3]
+        north, east, heading, _ = path_at(self, s)
+        return north, east, heading
 
     @cached_property
     def record(self) -> PathRecord:
         """The kernels' typed record of this path."""
-        return PathRecord(False, math.radians(self.start_angle_deg),
-                          1.0 if self.clockwise else -1.0, float(self.radius),
-                          float(self.centre[0]), float(self.centre[1]), self.curvature(0.0),
-                          self.length, True, 0.0, 0.0, _NO_TABLE)
+        north, east = self.centre
+        return PathRecord(tabulated=False, phi0=math.radians(self.start_angle_deg),
+                          sign=1.0 if self.clockwise else -1.0, radius=float(self.radius),
+                          cn=float(north), ce=float(east), curvature=self.curvature(0.0),
+                          length=self.length, closed=True, lap_heading=0.0, ds=0.0,
+                          table=_NO_TABLE)
 
 
 @dataclass(frozen=True, eq=False)
@@ -265,18 +305,20 @@ class TimedProfile:
     """
 
     dt: float
-    table: np.ndarray  # (n, 3): s [m], ds/dt [m/s], d2s/dt2 [m/s^2] at t_j = j dt
+    table: np.ndarray  # (n, PROFILE): s [m], ds/dt [m/s], d2s/dt2 [m/s^2] at t_j = j dt
 
     @classmethod
     def from_samples(cls, t, s, speed, accel) -> TimedProfile:
         """From samples at equally spaced times ``t`` starting at 0."""
         t = np.asarray(t, dtype=float)
         dt = float(t[1] - t[0])
-        return cls(dt, np.ascontiguousarray(np.column_stack([s, speed, accel]), dtype=float))
+        table = np.empty((np.shape(s)[0], len(PROFILE)))
+        table[:, PROFILE.s], table[:, PROFILE.speed], table[:, PROFILE.accel] = s, speed, accel
+        return cls(dt, table)
 
     @property
     def length(self) -> float:
-        return float(self.table[-1, 0])
+        return float(self.table[-1, PROFILE.s])
 
     @property
     def duration(self) -> float:
@@ -284,10 +326,10 @@ class TimedProfile:
 
     @property
     def peak_speed(self) -> float:
-        return float(np.max(self.table[:, 1]))
+        return float(np.max(self.table[:, PROFILE.speed]))
 
     def _cruise_span(self) -> tuple[float, float]:
-        v = self.table[:, 1]
+        v = self.table[:, PROFILE.speed]
         fast = np.flatnonzero(v >= 0.98 * self.peak_speed)
         return float(fast[0] * self.dt), float(fast[-1] * self.dt)
 
@@ -326,23 +368,10 @@ class TimedProfile:
     @cached_property
     def record(self) -> ProfileRecord:
         """The kernels' typed record of this profile."""
-        return ProfileRecord(True, 0.0, 0.0, self.peak_speed, self.accel_time, self.cruise_time,
-                             self.duration, 0.0, self.length, float(self.dt),
-                             np.ascontiguousarray(self.table, dtype=np.float64))
-
-
-@dataclass(frozen=True)
-class TrajectorySample:
-    """Desired motion at one time."""
-
-    north: float
-    east: float
-    heading: float  # path tangent [rad], unwrapped
-    s: float  # arc length [m]
-    speed: float  # ds/dt [m/s]
-    accel: float  # d2s/dt2 [m/s^2]
-    yaw_rate: float  # d heading / dt [rad/s]
-    yaw_accel: float  # [rad/s^2]
+        return ProfileRecord(timed=True, a=0.0, d=0.0, vp=self.peak_speed, ta=self.accel_time,
+                             tc=self.cruise_time, dur=self.duration, accd=0.0, length=self.length,
+                             dt=float(self.dt),
+                             table=np.ascontiguousarray(self.table, dtype=np.float64))
 
 
 @dataclass(frozen=True, eq=False)
@@ -434,17 +463,17 @@ class Trajectory:
                 raise TypeError(f"{what} {type(obj).__name__} has no kernel record; give it a "
                                 f"`record` (auvtrack.guidance.trajectory.PathRecord / "
                                 f"ProfileRecord) to fly it")
-        return TrajectoryRecord(self.path.record, self.profile.record)
+        return TrajectoryRecord(path=self.path.record, profile=self.profile.record)
 
     def at(self, t: float) -> TrajectorySample:
         """The desired motion at time ``t`` [s]."""
-        out = np.empty(8)
+        out = np.empty(len(TRAJ))
         trajectory_kernel(float(t), self.record, out)
-        return TrajectorySample(*(float(v) for v in out))
+        return TrajectorySample(**{f: float(out[c]) for f, c in TRAJ._asdict().items()})
 
     def sample(self, times) -> np.ndarray:
         """The desired motion at every time of ``times``: (n, 8) rows of north, east, heading,
-        s, speed, accel, yaw_rate, yaw_accel (the fields of :class:`TrajectorySample`).
+        s, speed, accel, yaw_rate, yaw_accel (``TRAJ``: the fields of :class:`TrajectorySample`).
 
         Examples
         --------
@@ -454,7 +483,7 @@ class Trajectory:
         ((2, 8), [0.0, 0.0])
         """
         t = np.ascontiguousarray(times, dtype=np.float64).reshape(-1)
-        out = np.empty((t.shape[0], 8))
+        out = np.empty((t.shape[0], len(TRAJ)))
         trajectory_many(t, self.record, out)
         return out
 

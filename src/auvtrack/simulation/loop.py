@@ -21,20 +21,48 @@ from typing import Any, Protocol
 import numpy as np
 
 from auvtrack._jit import engine_name, jit
-from auvtrack.control.controllers import ControllerRecord, controller_update, state_arrays
-from auvtrack.environment.current import current_kernel
-from auvtrack.guidance.trajectory import Trajectory
+from auvtrack._layout import field_slice, layout, units
+from auvtrack.control.controllers import (
+    ControllerRecord,
+    controller_update,
+    make_controller_scratch,
+    make_controller_state,
+)
+from auvtrack.environment.current import CURRENT, current_kernel
+from auvtrack.guidance.trajectory import TRAJ, Trajectory
 from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
 from auvtrack.simulation.integrators import rk4_step
-from auvtrack.simulation.plant import Plant, PlantStepper, plant_steps
+from auvtrack.simulation.plant import Plant, PlantStepper, make_plant_scratch, plant_steps
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import (
+    MEAS,
     MEASUREMENT_LABELS,
     MEASUREMENT_UNITS,
+    N_MEAS,
     SensorParams,
     measure_kernel,
 )
-from auvtrack.vehicles.remus100 import INPUT_LABELS, INPUT_UNITS, STATE_LABELS, STATE_UNITS
+from auvtrack.vehicles.remus100 import (
+    INPUT,
+    INPUT_LABELS,
+    INPUT_UNITS,
+    N_INPUT,
+    N_STATE,
+    STATE,
+    STATE_LABELS,
+    STATE_UNITS,
+)
+
+# a log row: the plant state, the command and the measurement (prefixed meas_), then the
+# controller's outputs (from column N_LOG on)
+LOG = layout("LogColumns", STATE._fields + INPUT._fields + tuple("meas_" + m for m in MEAS._fields),
+             units=STATE_UNITS + INPUT_UNITS + MEASUREMENT_UNITS)
+N_LOG = len(LOG)
+LOG_STATE = field_slice(LOG, "x_n", "rudder_angle")
+LOG_INPUT = field_slice(LOG, "shaft_speed_cmd", "rudder_angle_cmd")
+LOG_MEAS = field_slice(LOG, "meas_x_n", "meas_rudder_angle")
+# the reference positions of the divergence check, one row per sample
+REF_POSITION = layout("ReferencePosition", "north east", units="m m")
 
 
 class Controller(Protocol):
@@ -96,14 +124,15 @@ def check_timing(duration_s: float, controller_period_s: float, substeps: int) -
 
 def run_draws(n: int, period: float, std: np.ndarray, rng, hooks):
     """The run's random draws, made before the loop in the loop's order: (noisy, the sensor
-    noise rows (one ``standard_normal(10)`` per sample), the fault rows, the noise bursts'
-    draws (sample by sample, fault by fault)). ``hooks`` a FaultHooks, other hooks or None."""
+    noise rows (``MEAS``, one ``standard_normal(N_MEAS)`` per sample), the fault rows, the noise
+    bursts' draws (sample by sample, fault by fault)). ``hooks`` a FaultHooks, other hooks or
+    None."""
     noisy = bool(rng is not None and np.any(std > 0))
-    noise = np.zeros((1, 10))
+    noise = np.zeros((1, N_MEAS))
     if noisy:
-        noise = np.empty((n + 1, 10))
+        noise = np.empty((n + 1, N_MEAS))
         for k in range(n + 1):  # one call per sample, in order
-            noise[k] = rng.standard_normal(10)
+            noise[k] = rng.standard_normal(N_MEAS)
     faults, fnoise = np.zeros((0, 5)), np.zeros(1)
     if isinstance(hooks, FaultHooks):
         faults = hooks.rows
@@ -113,42 +142,36 @@ def run_draws(n: int, period: float, std: np.ndarray, rng, hooks):
 
 @jit
 def sense(t, x, current, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y):
-    """One sample's measurement into ``y``: the current record at ``t`` (``cur`` (2,)
-    scratch), the sensors, then the measurement faults; returns the faults' new draw pointer."""
+    """One sample's measurement into ``y`` (``MEAS``): the current record at ``t`` (``cur``
+    scratch, ``CURRENT``), the sensors, then the measurement faults; returns the faults' new
+    draw pointer."""
     current_kernel(t, current, cur)
-    measure_kernel(x, cur[0], cur[1], bias, std, noisy, noise_row, y)
+    measure_kernel(x, cur[CURRENT.north], cur[CURRENT.east], bias, std, noisy, noise_row, y)
     if faults.shape[0] > 0:
         ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
     return ptr
 
 
 @jit
-def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fnoise, c, cs, gs,
-                yf, w_s, w_p, div_mode, div_bound, div_ref, log):
+def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults, fnoise, c, st,
+                sc, div_mode, div_bound, div_ref, log):
     """The whole loop compiled: ``n`` + 1 samples of sensors, faults, controller record ``c``
     (:func:`~auvtrack.control.controllers.controller_update`) and the plant record ``p``
-    (:func:`~auvtrack.simulation.plant.plant_steps`), one ``log`` row per sample.
+    (:func:`~auvtrack.simulation.plant.plant_steps`, scratch ``ps``), one ``log`` row
+    (``LOG``, then the controller's outputs) per sample.
 
-    ``noise`` (n + 1, 10) the sensor draws (if ``noisy``), ``faults`` / ``fnoise`` the fault
-    rows and the noise bursts' draws (``faults.measurement_faults``); the controller state
-    ``cs``, ``gs``, ``yf``, ``w_s``, ``w_p`` is updated in place. ``div_mode``: 0 none, 1 the
-    reference positions ``div_ref`` (n + 1, 2). Returns (last index,
-    status: 0 ok, 1 nonfinite, 2 diverged, error).
+    ``noise`` (n + 1, ``MEAS``) the sensor draws (if ``noisy``), ``faults`` / ``fnoise`` the
+    fault rows and the noise bursts' draws (``faults.measurement_faults``); the controller
+    state ``st`` (a ``ControllerState``) is updated in place, ``sc`` its scratch.
+    ``div_mode``: 0 none, 1 the reference positions ``div_ref`` (n + 1, ``REF_POSITION``).
+    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, error).
     """
     x = x0.copy()
-    y = np.empty(10)
-    cmd = np.empty(2)
-    cur = np.empty(2)
-    work = np.empty(48)
-    pwork = np.empty(45)
-    wbuf = np.empty((9, max(p.waves.wv.shape[1], 1)))
-    wa = np.zeros(3)
-    n_out = log.shape[1] - 20
+    y = np.empty(N_MEAS)
+    cmd = np.empty(N_INPUT)
+    cur = np.empty(len(CURRENT))
+    n_out = log.shape[1] - N_LOG
     out = np.empty(n_out)
-    beta_s = np.empty(w_s.shape[0])
-    beta_p = np.empty(w_p.shape[0])
-    ebuf = np.empty(max(w_s.shape[0], w_p.shape[0]))
-    kbits = np.empty(ebuf.shape[0], dtype=np.int64)
     h = period / substeps
     has_faults = faults.shape[0] > 0
     fstate = np.zeros((5, max(10, faults.shape[0])))
@@ -157,30 +180,29 @@ def closed_loop(n, period, substeps, x0, p, bias, std, noisy, noise, faults, fno
         t = k * period
         ptr = sense(t, x, p.current, bias, std, noisy, noise[k if noisy else 0], faults, fstate,
                     fnoise, ptr, cur, y)
-        controller_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work,
-                          cmd, out)
+        controller_update(t, y, c, st, sc, cmd, out)
         if has_faults:
             command_faults(t, cmd, faults)
         row = log[k]
-        for q in range(8):
-            row[q] = x[q]
-        row[8] = cmd[0]
-        row[9] = cmd[1]
-        for q in range(10):
-            row[10 + q] = y[q]
+        for q in range(N_STATE):
+            row[LOG.x_n + q] = x[q]
+        for q in range(N_INPUT):
+            row[LOG.shaft_speed_cmd + q] = cmd[q]
+        for q in range(N_MEAS):
+            row[LOG.meas_x_n + q] = y[q]
         for q in range(n_out):
-            row[20 + q] = out[q]
-        for q in range(20 + n_out):
+            row[N_LOG + q] = out[q]
+        for q in range(N_LOG + n_out):
             if not math.isfinite(row[q]):
                 return k, 1, 0.0
         if div_mode != 0:
-            xr, yr = div_ref[k, 0], div_ref[k, 1]
-            err = math.hypot(x[0] - xr, x[1] - yr)
+            xr, yr = div_ref[k, REF_POSITION.north], div_ref[k, REF_POSITION.east]
+            err = math.hypot(x[STATE.x_n] - xr, x[STATE.y_e] - yr)
             if err > div_bound:
                 return k, 2, err
         if k == n:
             break
-        plant_steps(t, x, cmd, h, substeps, p, wbuf, wa, pwork)
+        plant_steps(t, x, cmd, h, substeps, p, ps)
     return n, 0, 0.0
 
 
@@ -206,7 +228,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         Noise and bias; noiseless by default.
     rng : numpy.random.Generator, optional
         The run's generator (sensor noise). Required if the sensors are noisy; drawn
-        ``standard_normal(10)`` once per sample, in order, before the loop (a run that stops
+        ``standard_normal(N_MEAS)`` once per sample, in order, before the loop (a run that stops
         early has consumed the remaining samples' draws too).
     divergence_bound_m : float, optional
         With ``reference(t) -> (x_n, y_e)``, end the run as ``"diverged"`` when the position
@@ -220,7 +242,8 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     Returns
     -------
     SimulationResult
-        Signals: plant state, commands, measurements (prefixed ``meas_``) and controller outputs.
+        Signals (``LOG``, then the controller's outputs): plant state, commands, measurements
+        (prefixed ``meas_``) and controller outputs.
         A run that meets a NaN/inf or diverges keeps every sample up to that point, with
         ``status`` and ``message`` saying which signal and when. ``engine`` is ``"compiled"``
         or ``"python"`` (which driver ran the loop).
@@ -240,38 +263,40 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     noisy, noise, faults, fnoise = run_draws(n, period, std, rng, hooks)
     prec = plant.record
     n_out = len(controller.output_labels)
-    log = np.full((n + 1, 20 + n_out), np.nan)
+    log = np.full((n + 1, N_LOG + n_out), np.nan)
     time = np.arange(n + 1) * period
     # sample 0, measured for initial_state (the compiled loop redoes it identically; the Python
     # loop starts from it, hooks and fault state included)
-    y0 = np.empty(10)
+    y0 = np.empty(N_MEAS)
     fstate = np.zeros((5, max(10, faults.shape[0])))
     ptr = sense(0.0, x, prec.current, bias, std, noisy, noise[0], faults, fstate, fnoise, 0,
-                np.empty(2), y0)
+                np.empty(len(CURRENT)), y0)
     if py_hooks is not None:
         y0 = np.array(py_hooks.measurement(0.0, y0.copy()), dtype=np.float64)
     cstate = controller.initial_state(0.0, y0)
     crec = getattr(controller, "record", None)
     compiled = (isinstance(crec, ControllerRecord) and plant.extra_load is None
                 and py_hooks is None)
-    div_mode, div_ref = 0, np.zeros((1, 2))
+    div_mode, div_ref = 0, np.zeros((1, len(REF_POSITION)))
     if divergence_bound_m is not None and reference is not None:
         owner = getattr(reference, "__self__", None)
         div_mode = 1
         if isinstance(owner, Trajectory) and getattr(reference, "__func__", None) is \
                 Trajectory.position:  # the plan's positions, compiled, all at once
-            div_ref = np.ascontiguousarray(owner.sample(time)[:, :2])
-        else:
-            div_ref = np.array([reference(t) for t in time], dtype=float).reshape(n + 1, 2)
+            div_ref = np.ascontiguousarray(owner.sample(time)[:, [TRAJ.north, TRAJ.east]])
+        else:  # reference(t) -> (north, east)
+            div_ref = np.array([reference(t) for t in time], dtype=float).reshape(
+                n + 1, len(REF_POSITION))
     weights = None
     if compiled:
-        cs, gs, yf, w_s, w_p = state_arrays(cstate)
+        st = make_controller_state(cstate)
         last, code, err = closed_loop(
-            n, period, substeps, x, prec, bias, std, noisy, noise, faults, fnoise, crec, cs, gs,
-            yf, w_s, w_p, div_mode, float(divergence_bound_m or 0.0), div_ref, log)
+            n, period, substeps, x, prec, make_plant_scratch(prec), bias, std, noisy, noise,
+            faults, fnoise, crec, st, make_controller_scratch(st), div_mode,
+            float(divergence_bound_m or 0.0), div_ref, log)
         if crec.kind == 1:
-            weights = {"speed": w_s if controller.speed.element is not None else None,
-                       "heading": w_p if controller.heading.element is not None else None}
+            weights = {"speed": st.w_s if controller.speed.element is not None else None,
+                       "heading": st.w_p if controller.heading.element is not None else None}
         engine = engine_name()
     else:
         last, code, err, cstate = _python_loop(plant, controller, cstate, x, y0, n, period,
@@ -284,7 +309,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     status, message = "ok", ""
     if code == 1:
         row = log[last]
-        bad = _first_nonfinite(row, row[:8], row[8:10], row[10:20], row[20:],
+        bad = _first_nonfinite(row, row[LOG_STATE], row[LOG_INPUT], row[LOG_MEAS], row[N_LOG:],
                                controller.output_labels)
         status, message = "nonfinite", f"non-finite {bad} at t = {time[last]:.3f} s"
     elif code == 2:
@@ -301,8 +326,8 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
     ``hooks`` other than FaultHooks have ``measurement(t, y)`` and ``command(t, cmd, x)``."""
     prec = plant.record
     stepper = PlantStepper(prec)
-    y = np.empty(10)
-    cur = np.empty(2)
+    y = np.empty(N_MEAS)
+    cur = np.empty(len(CURRENT))
     h = period / substeps
     f = plant.derivative
     for k in range(n + 1):
@@ -321,15 +346,15 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
         if hooks is not None:
             cmd = np.array(hooks.command(t, cmd, x), dtype=np.float64)
         row = log[k]
-        row[:8] = x
-        row[8:10] = cmd
-        row[10:20] = y
-        row[20:] = out
+        row[LOG_STATE] = x
+        row[LOG_INPUT] = cmd
+        row[LOG_MEAS] = y
+        row[N_LOG:] = out
         if not np.all(np.isfinite(row)):
             return k, 1, 0.0, cstate
         if div_mode:
-            xr, yr = div_ref[k]
-            err = math.hypot(x[0] - xr, x[1] - yr)
+            xr, yr = div_ref[k, REF_POSITION.north], div_ref[k, REF_POSITION.east]
+            err = math.hypot(x[STATE.x_n] - xr, x[STATE.y_e] - yr)
             if err > bound:
                 return k, 2, err, cstate
         if k == n:
@@ -367,15 +392,14 @@ def make_result(time, log, last: int, controller, config, controller_period_s: f
     """The labelled result of a loop's log up to sample ``last`` (shared by both engines);
     ``engine`` names the loop that ran (``"python"`` or ``"compiled"``), ``final_weights`` the
     DI controller's element weights W at the end, per channel."""
-    labels = (STATE_LABELS + INPUT_LABELS + tuple("meas_" + s for s in MEASUREMENT_LABELS)
-              + tuple(controller.output_labels))
-    units = (STATE_UNITS + INPUT_UNITS + MEASUREMENT_UNITS + tuple(controller.output_units))
+    labels = LOG._fields + tuple(controller.output_labels)
+    units_ = units(LOG) + tuple(controller.output_units)
     cfg = dict(config or {})
     cfg.setdefault("controller_period_s", controller_period_s)
     cfg.setdefault("substeps", substeps)
     cfg.setdefault("duration_s", duration_s)
     return SimulationResult(time=time[:last + 1], data=log[:last + 1], labels=labels,
-                            units=units, config=cfg, seed=seed, status=status, message=message,
+                            units=units_, config=cfg, seed=seed, status=status, message=message,
                             engine=engine, final_weights=final_weights)
 
 

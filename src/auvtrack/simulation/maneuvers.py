@@ -30,7 +30,8 @@ from auvtrack.vehicles.envelope import (
     steady_turn_at_shaft_speed,
     straight_shaft_speed,
 )
-from auvtrack.vehicles.remus100 import PSI, SHAFT, Remus100Params, U
+from auvtrack.vehicles.measurements import MEAS
+from auvtrack.vehicles.remus100 import N_STATE, STATE, Remus100Params
 
 _MAX_DURATION_S = 1200.0
 
@@ -93,8 +94,8 @@ def _turn_sign(params: Remus100Params, rudder_rad: float) -> float:
 
 def _approach_state(params: Remus100Params, speed: float) -> tuple[np.ndarray, float]:
     n = straight_shaft_speed(params, speed)
-    x0 = np.zeros(8)
-    x0[U], x0[SHAFT] = speed, n
+    x0 = np.zeros(N_STATE)
+    x0[STATE.u], x0[STATE.shaft_speed] = speed, n
     return x0, n
 
 
@@ -291,12 +292,12 @@ class ZigzagController:
         self.execute_time_s = execute_time_s
 
     def initial_state(self, t0: float, y0: np.ndarray):
-        return (1.0, float(y0[PSI]), False, float(y0[PSI]))
+        return (1.0, float(y0[MEAS.psi]), False, float(y0[MEAS.psi]))
 
     def update(self, t: float, y: np.ndarray, state):
         side, psi0, executed, psi_prev = state
         # unwrap the measured heading against the previous sample
-        psi = psi_prev + math.remainder(float(y[PSI]) - psi_prev, 2 * math.pi)
+        psi = psi_prev + math.remainder(float(y[MEAS.psi]) - psi_prev, 2 * math.pi)
         if not executed and t >= self.execute_time_s:
             executed, psi0 = True, psi
         change = self.turn_sign * (psi - psi0)

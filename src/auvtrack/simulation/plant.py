@@ -16,9 +16,23 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from auvtrack._jit import jit
-from auvtrack.environment.current import CurrentRecord, current_kernel, current_record
-from auvtrack.environment.waves import WaveRecord, wave_kernel, wave_record
+from auvtrack.environment.current import (
+    CURRENT,
+    CurrentRecord,
+    current_kernel,
+    current_record,
+)
+from auvtrack.environment.waves import (
+    WaveRecord,
+    WaveScratch,
+    make_wave_scratch,
+    wave_kernel,
+    wave_record,
+)
 from auvtrack.vehicles.remus100 import (
+    LOAD,
+    N_STATE,
+    STATE,
     HullStrips,
     Remus100Params,
     VehicleRecord,
@@ -38,52 +52,78 @@ class PlantRecord(NamedTuple):
     waves: WaveRecord
 
 
+class PlantScratch(NamedTuple):
+    """Scratch of the plant's kernels (:func:`make_plant_scratch`): RK4's stage state ``xs``
+    and slopes ``k1``..``k4`` (``STATE``), the current at a stage (``CURRENT``), the wave load
+    (``LOAD``) and the wave kernel's scratch."""
+
+    xs: np.ndarray
+    k1: np.ndarray
+    k2: np.ndarray
+    k3: np.ndarray
+    k4: np.ndarray
+    cur: np.ndarray
+    tau: np.ndarray
+    waves: WaveScratch
+
+
+def make_plant_scratch(record: PlantRecord) -> PlantScratch:
+    """Scratch for :func:`plant_steps` and :func:`plant_derivative` on plant record ``record``.
+
+    Examples
+    --------
+    >>> from auvtrack.vehicles import Remus100Params
+    >>> ps = make_plant_scratch(Plant(Remus100Params()).record)
+    >>> ps.k1.shape, ps.tau.shape
+    ((8,), (3,))
+    """
+    return PlantScratch(xs=np.empty(N_STATE), k1=np.empty(N_STATE), k2=np.empty(N_STATE),
+                        k3=np.empty(N_STATE), k4=np.empty(N_STATE), cur=np.empty(len(CURRENT)),
+                        tau=np.empty(len(LOAD)), waves=make_wave_scratch(record.waves))
+
+
 @jit
-def plant_derivative(t, x, cmd, p, v, anchor, wbuf, wa, work, ex, ey, en, out):
-    """x' into ``out`` (8,) with vehicle record ``v``, the current and waves of plant record
-    ``p`` at ``t``, and an extra body-frame load (ex, ey, en). ``anchor``: evaluate the wave
-    phases afresh (an RK4 step's first stage; see ``waves.wave_kernel``); ``wbuf`` (9, N) and
-    ``wa`` (3,) the wave kernel's scratch, ``work`` (>= 5) scratch."""
-    cur = work[0:2]
-    tau = work[2:5]
+def plant_derivative(t, x, cmd, p, v, anchor, ps, ex, ey, en, out):
+    """x' into ``out`` (``STATE``) with vehicle record ``v``, the current and waves of plant
+    record ``p`` at ``t``, and an extra body-frame load (ex, ey, en). ``anchor``: evaluate the
+    wave phases afresh (an RK4 step's first stage; see ``waves.wave_kernel``); ``ps`` scratch
+    (:class:`PlantScratch`: its ``cur``, ``tau`` and ``waves``)."""
+    cur = ps.cur
+    tau = ps.tau
     if p.waves.has:
-        wave_kernel(t, x[0], x[1], x[2], p.waves, anchor, wbuf, wa, tau)
+        wave_kernel(t, x[STATE.x_n], x[STATE.y_e], x[STATE.psi], p.waves, anchor, ps.waves, tau)
     else:
-        tau[0] = 0.0
-        tau[1] = 0.0
-        tau[2] = 0.0
+        tau[LOAD.X] = 0.0
+        tau[LOAD.Y] = 0.0
+        tau[LOAD.N] = 0.0
     current_kernel(t, p.current, cur)
-    dynamics_kernel(x, cmd, v, cur[0], cur[1], tau[0] + ex, tau[1] + ey, tau[2] + en, out)
+    dynamics_kernel(x, cmd, v, cur[CURRENT.north], cur[CURRENT.east], tau[LOAD.X] + ex,
+                    tau[LOAD.Y] + ey, tau[LOAD.N] + en, out)
 
 
 @jit
-def plant_steps(t, x, cmd, h, substeps, p, wbuf, wa, work):
+def plant_steps(t, x, cmd, h, substeps, p, ps):
     """``substeps`` RK4 steps of ``h`` [s] from ``t`` with ``cmd`` held, ``x`` in place; every
-    stage uses the vehicle of its own time. ``work`` (>= 45) scratch."""
-    xs = work[0:8]
-    k1 = work[8:16]
-    k2 = work[16:24]
-    k3 = work[24:32]
-    k4 = work[32:40]
-    sc = work[40:45]
+    stage uses the vehicle of its own time. ``ps`` scratch (:class:`PlantScratch`)."""
+    xs, k1, k2, k3, k4 = ps.xs, ps.k1, ps.k2, ps.k3, ps.k4
     for i in range(substeps):
         ti = t + i * h
         hh = 0.5 * h
         v0 = p.vehicle if ti < p.t_change else p.changed
         vm = p.vehicle if ti + hh < p.t_change else p.changed
         v1 = p.vehicle if ti + h < p.t_change else p.changed
-        plant_derivative(ti, x, cmd, p, v0, True, wbuf, wa, sc, 0.0, 0.0, 0.0, k1)
-        for q in range(8):
+        plant_derivative(ti, x, cmd, p, v0, True, ps, 0.0, 0.0, 0.0, k1)
+        for q in range(N_STATE):
             xs[q] = x[q] + hh * k1[q]
-        plant_derivative(ti + hh, xs, cmd, p, vm, False, wbuf, wa, sc, 0.0, 0.0, 0.0, k2)
-        for q in range(8):
+        plant_derivative(ti + hh, xs, cmd, p, vm, False, ps, 0.0, 0.0, 0.0, k2)
+        for q in range(N_STATE):
             xs[q] = x[q] + hh * k2[q]
-        plant_derivative(ti + hh, xs, cmd, p, vm, False, wbuf, wa, sc, 0.0, 0.0, 0.0, k3)
-        for q in range(8):
+        plant_derivative(ti + hh, xs, cmd, p, vm, False, ps, 0.0, 0.0, 0.0, k3)
+        for q in range(N_STATE):
             xs[q] = x[q] + h * k3[q]
-        plant_derivative(ti + h, xs, cmd, p, v1, False, wbuf, wa, sc, 0.0, 0.0, 0.0, k4)
+        plant_derivative(ti + h, xs, cmd, p, v1, False, ps, 0.0, 0.0, 0.0, k4)
         h6 = h / 6.0
-        for q in range(8):
+        for q in range(N_STATE):
             x[q] = x[q] + h6 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
 
 
@@ -94,22 +134,19 @@ class PlantStepper:
     --------
     >>> from auvtrack.vehicles import Remus100Params
     >>> st = PlantStepper(Plant(Remus100Params()).record)
-    >>> x = np.zeros(8)
+    >>> x = np.zeros(N_STATE)
     >>> st.step(0.0, x, np.array([100.0, 0.0]), 0.025, 2)
-    >>> bool(x[6] > 0)
+    >>> bool(x[STATE.shaft_speed] > 0)
     True
     """
 
     def __init__(self, record: PlantRecord) -> None:
         self.record = record
-        self.wbuf = np.empty((9, max(record.waves.wv.shape[1], 1)))
-        self.wa = np.zeros(3)
-        self.work = np.empty(45)
+        self.scratch = make_plant_scratch(record)
 
     def step(self, t: float, x: np.ndarray, cmd: np.ndarray, h: float, substeps: int) -> None:
-        """Advance ``x`` (float64 (8,), in place) by ``substeps`` RK4 steps of ``h``."""
-        plant_steps(float(t), x, cmd, float(h), int(substeps), self.record, self.wbuf, self.wa,
-                    self.work)
+        """Advance ``x`` (float64 ``STATE``, in place) by ``substeps`` RK4 steps of ``h``."""
+        plant_steps(float(t), x, cmd, float(h), int(substeps), self.record, self.scratch)
 
 
 @dataclass(frozen=True)
@@ -156,21 +193,20 @@ class Plant:
         """The kernels' typed record of this plant (:class:`PlantRecord`)."""
         changed = self.vehicle if self.changed is None else self.changed
         t_change = math.inf if self.changed is None else float(self.change_start_s)
-        return PlantRecord(self.vehicle.record, changed.record, t_change,
-                           current_record(self.current),
-                           wave_record(self.waves, float(self.depth_m), self.strips.x,
-                                       self.strips.volume))
+        return PlantRecord(vehicle=self.vehicle.record, changed=changed.record,
+                           t_change=t_change, current=current_record(self.current),
+                           waves=wave_record(self.waves, float(self.depth_m), self.strips.x,
+                                             self.strips.volume))
 
     def derivative(self, t: float, x: np.ndarray, cmd: np.ndarray) -> np.ndarray:
         """x' = f(t, x, u) with the environment evaluated at this stage."""
         e = (0.0, 0.0, 0.0) if self.extra_load is None else self.extra_load(t, x)
         p = self.record
-        out = np.empty(8)
+        out = np.empty(N_STATE)
         plant_derivative(float(t), np.asarray(x, dtype=np.float64),
                          np.asarray(cmd, dtype=np.float64), p,
-                         p.vehicle if t < p.t_change else p.changed, True,
-                         np.empty((9, max(p.waves.wv.shape[1], 1))), np.zeros(3), np.empty(5),
-                         float(e[0]), float(e[1]), float(e[2]), out)
+                         p.vehicle if t < p.t_change else p.changed, True, make_plant_scratch(p),
+                         float(e[LOAD.X]), float(e[LOAD.Y]), float(e[LOAD.N]), out)
         return out
 
     def vehicle_at(self, t: float) -> Remus100Params:

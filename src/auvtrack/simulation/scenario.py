@@ -39,7 +39,7 @@ from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
 from auvtrack.simulation.user_controller import ControllerParts, build_user_controller
-from auvtrack.vehicles.remus100 import Remus100Params, get_vehicle
+from auvtrack.vehicles.remus100 import N_STATE, STATE, Remus100Params, get_vehicle
 
 if TYPE_CHECKING:  # the learning stack (scikit-learn, pandas: ~70 MB) loads only to train
     from auvtrack.control.training import TrainingReport
@@ -171,8 +171,8 @@ def initial_state(sc: Scenario) -> np.ndarray:
     """At rest in the water at the start of the path, heading along it."""
     traj = trajectory_of(sc)
     d = traj.at(0.0)
-    x0 = np.zeros(8)
-    x0[0], x0[1], x0[2] = d.north, d.east, d.heading
+    x0 = np.zeros(N_STATE)
+    x0[STATE.x_n], x0[STATE.y_e], x0[STATE.psi] = d.north, d.east, d.heading
     return x0
 
 

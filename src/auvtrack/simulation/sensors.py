@@ -17,7 +17,13 @@ import numpy as np
 from auvtrack._jit import jit
 
 # the layout lives with the vehicle (below the scenario schema, which checks signal names)
-from auvtrack.vehicles.measurements import MEASUREMENT_LABELS, MEASUREMENT_UNITS  # noqa: F401
+from auvtrack.vehicles.measurements import (  # noqa: F401
+    MEAS,
+    MEASUREMENT_LABELS,
+    MEASUREMENT_UNITS,
+    N_MEAS,
+)
+from auvtrack.vehicles.remus100 import STATE
 
 
 def _check_signals(name: str, d: dict[str, float]) -> dict[str, float]:
@@ -60,25 +66,26 @@ class SensorParams:
 
 @jit
 def measure_kernel(x, cn, ce, bias, std, noisy, noise_row, y):
-    """The measurement of state ``x`` into ``y`` (10,): position, heading, water-relative
-    velocities and yaw rate, ground velocity (with the current (cn, ce)), shaft speed, rudder
-    angle; plus ``bias`` and, if ``noisy``, ``std`` times the standard normal ``noise_row``."""
-    psi, u, v = x[2], x[3], x[4]
+    """The measurement of state ``x`` (``STATE``) into ``y`` (``MEAS``): position, heading,
+    water-relative velocities and yaw rate, ground velocity (with the current (cn, ce)), shaft
+    speed, rudder angle; plus ``bias`` and, if ``noisy``, ``std`` times the standard normal
+    ``noise_row`` (all three in the ``MEAS`` layout)."""
+    psi, u, v = x[STATE.psi], x[STATE.u], x[STATE.v]
     c, s = math.cos(psi), math.sin(psi)
-    y[0] = x[0]
-    y[1] = x[1]
-    y[2] = psi
-    y[3] = u
-    y[4] = v
-    y[5] = x[5]
-    y[6] = c * u - s * v + cn
-    y[7] = s * u + c * v + ce
-    y[8] = x[6]
-    y[9] = x[7]
-    for q in range(10):
+    y[MEAS.x_n] = x[STATE.x_n]
+    y[MEAS.y_e] = x[STATE.y_e]
+    y[MEAS.psi] = psi
+    y[MEAS.u] = u
+    y[MEAS.v] = v
+    y[MEAS.r] = x[STATE.r]
+    y[MEAS.vel_north] = c * u - s * v + cn
+    y[MEAS.vel_east] = s * u + c * v + ce
+    y[MEAS.shaft_speed] = x[STATE.shaft_speed]
+    y[MEAS.rudder_angle] = x[STATE.rudder_angle]
+    for q in range(N_MEAS):
         y[q] += bias[q]
     if noisy:
-        for q in range(10):
+        for q in range(N_MEAS):
             y[q] += std[q] * noise_row[q]
 
 
@@ -87,21 +94,21 @@ def measure(t: float, x: np.ndarray, current_ned: tuple[float, float], params: S
             bias: np.ndarray | None = None) -> np.ndarray:
     """Measurement of plant state ``x`` at time ``t`` (:func:`measure_kernel`).
 
-    Noise is drawn from ``rng`` (``standard_normal(10)``) only if some standard deviation is
+    Noise is drawn from ``rng`` (``standard_normal(N_MEAS)``) only if some standard deviation is
     non-zero, so a noiseless run consumes no random numbers.
 
     Examples
     --------
     >>> y = measure(0.0, np.array([1.0, 2.0, 0.0, 1.5, 0.0, 0.0, 100.0, 0.0]), (0.1, 0.0),
     ...             SensorParams(), None)
-    >>> y[6], y[8]
+    >>> y[MEAS.vel_north], y[MEAS.shaft_speed]
     (np.float64(1.6), np.float64(100.0))
     """
     if std is None or bias is None:
         std, bias = params.vectors()
     noisy = bool(rng is not None and np.any(std > 0))
-    row = rng.standard_normal(10) if noisy else np.zeros(10)
-    y = np.empty(10)
+    row = rng.standard_normal(N_MEAS) if noisy else np.zeros(N_MEAS)
+    y = np.empty(N_MEAS)
     measure_kernel(np.asarray(x, dtype=np.float64), float(current_ned[0]), float(current_ned[1]),
                    bias, std, noisy, row, y)
     return y

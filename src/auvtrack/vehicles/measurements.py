@@ -19,3 +19,4 @@ from auvtrack._layout import layout, units
 MEAS = layout("Measurement", "x_n y_e psi u v r vel_north vel_east shaft_speed rudder_angle",
               units="m m rad m/s m/s rad/s m/s m/s rad/s rad")
 MEASUREMENT_LABELS, MEASUREMENT_UNITS = MEAS._fields, units(MEAS)
+N_MEAS = len(MEAS)

@@ -52,9 +52,12 @@ STATE = layout("PlantState", "x_n y_e psi u v r shaft_speed rudder_angle",
 STATE_LABELS, STATE_UNITS = STATE._fields, units(STATE)
 INPUT = layout("PlantInput", "shaft_speed_cmd rudder_angle_cmd", units="rad/s rad")
 INPUT_LABELS, INPUT_UNITS = INPUT._fields, units(INPUT)
+N_STATE, N_INPUT = len(STATE), len(INPUT)
+# a load on the hull in the body frame: surge force, sway force, yaw moment
+LOAD = layout("BodyLoad", "X Y N", units=("N", "N", "N m"))
 
 # Index constants, so that code reads as the equations do (the STATE layout's slots).
-X_N, Y_E, PSI, U, V, R, SHAFT, RUDDER = range(8)
+X_N, Y_E, PSI, U, V, R, SHAFT, RUDDER = STATE
 
 _D = shipped_defaults("remus100")  # the shipped vehicle file, read once
 
@@ -412,10 +415,12 @@ def vehicle_record(p: Remus100Params) -> VehicleRecord:
     m22, m23 = m - p.y_vdot, -p.y_rdot
     m32, m33 = -p.n_vdot, p.izz - p.n_rdot
     return VehicleRecord(
-        float(m), p.x_uu, p.x_vr, p.x_rr, p.y_vv, p.y_rr, p.y_uv, p.y_ur, p.y_uudr, p.n_vv,
-        p.n_rr, p.n_uv, p.n_ur, p.n_uudr, p.fin_lift_scale, p.thrust_coefficient,
-        m - p.x_udot, m22, m23, m32, m33, m22 * m33 - m23 * m32, p.max_shaft_speed,
-        p.shaft_time_constant_s, p.rudder_limit, p.rudder_time_constant_s, p.rudder_rate_limit)
+        m=float(m), x_uu=p.x_uu, x_vr=p.x_vr, x_rr=p.x_rr, y_vv=p.y_vv, y_rr=p.y_rr,
+        y_uv=p.y_uv, y_ur=p.y_ur, y_uudr=p.y_uudr, n_vv=p.n_vv, n_rr=p.n_rr, n_uv=p.n_uv,
+        n_ur=p.n_ur, n_uudr=p.n_uudr, fin_scale=p.fin_lift_scale, kt=p.thrust_coefficient,
+        m11=m - p.x_udot, m22=m22, m23=m23, m32=m32, m33=m33, det=m22 * m33 - m23 * m32,
+        n_max=p.max_shaft_speed, t_shaft=p.shaft_time_constant_s, rudder_limit=p.rudder_limit,
+        t_rudder=p.rudder_time_constant_s, rudder_rate=p.rudder_rate_limit)
 
 
 @jit
@@ -433,25 +438,26 @@ def forces_kernel(u, v, r, delta, p):
 
 @jit
 def dynamics_kernel(x, cmd, p, cn, ce, tx, ty, tn, out):
-    """x' of the plant into ``out`` (8,): record ``p``, current (cn, ce), external load
-    (tx, ty, tn) in the body frame."""
-    psi, u, v, r, delta = x[2], x[3], x[4], x[5], x[7]
+    """x' of the plant into ``out`` (``STATE``): record ``p``, current (cn, ce), external load
+    (tx, ty, tn) in the body frame; ``cmd`` in the ``INPUT`` layout."""
+    psi, u, v, r, delta = x[PSI], x[U], x[V], x[R], x[RUDDER]
+    n = x[SHAFT]
     cpsi, spsi = math.cos(psi), math.sin(psi)
     fx, fy, fn = forces_kernel(u, v, r, delta, p)
-    fx += p.kt * x[6] * abs(x[6]) + tx
+    fx += p.kt * n * abs(n) + tx
     fy += ty
     fn += tn
-    out[0] = cpsi * u - spsi * v + cn
-    out[1] = spsi * u + cpsi * v + ce
-    out[2] = r
-    out[3] = fx / p.m11
-    out[4] = (p.m33 * fy - p.m23 * fn) / p.det
-    out[5] = (p.m22 * fn - p.m32 * fy) / p.det
-    n_cmd = min(max(cmd[0], -p.n_max), p.n_max)
-    out[6] = (n_cmd - x[6]) / p.t_shaft
-    d_cmd = min(max(cmd[1], -p.rudder_limit), p.rudder_limit)
+    out[X_N] = cpsi * u - spsi * v + cn
+    out[Y_E] = spsi * u + cpsi * v + ce
+    out[PSI] = r
+    out[U] = fx / p.m11
+    out[V] = (p.m33 * fy - p.m23 * fn) / p.det
+    out[R] = (p.m22 * fn - p.m32 * fy) / p.det
+    n_cmd = min(max(cmd[INPUT.shaft_speed_cmd], -p.n_max), p.n_max)
+    out[SHAFT] = (n_cmd - n) / p.t_shaft
+    d_cmd = min(max(cmd[INPUT.rudder_angle_cmd], -p.rudder_limit), p.rudder_limit)
     rate = p.rudder_rate
-    out[7] = min(max((d_cmd - x[7]) / p.t_rudder, -rate), rate)
+    out[RUDDER] = min(max((d_cmd - delta) / p.t_rudder, -rate), rate)
 
 
 def hydrodynamic_forces(u: float, v: float, r: float, delta: float, p: Remus100Params
@@ -476,16 +482,19 @@ def hydrodynamic_forces(u: float, v: float, r: float, delta: float, p: Remus100P
         return float(fx), float(fy), float(fn)
     b = [np.ascontiguousarray(a, dtype=np.float64).ravel()
          for a in np.broadcast_arrays(u, v, r, delta)]
-    out = np.empty((3, b[0].shape[0]))
+    out = np.empty((len(LOAD), b[0].shape[0]))
     _forces_many(b[0], b[1], b[2], b[3], p.record, out)
     shape = np.broadcast_shapes(*(np.shape(a) for a in (u, v, r, delta)))
-    return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
+    return tuple(out[q].reshape(shape) for q in LOAD)
 
 
 @jit
 def _forces_many(u, v, r, delta, p, out):
+    """:func:`forces_kernel` at every (u[i], v[i], r[i], delta[i]) into column i of ``out``
+    (rows ``LOAD``)."""
     for i in range(u.shape[0]):
-        out[0, i], out[1, i], out[2, i] = forces_kernel(u[i], v[i], r[i], delta[i], p)
+        out[LOAD.X, i], out[LOAD.Y, i], out[LOAD.N, i] = forces_kernel(u[i], v[i], r[i],
+                                                                       delta[i], p)
 
 
 def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
@@ -502,9 +511,9 @@ def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
     ----------
     t : float
         Time [s] (the vehicle itself is time-invariant).
-    x : ndarray, shape (8,)
+    x : ndarray, shape (N_STATE,)
         Plant state, see ``STATE_LABELS``.
-    cmd : ndarray, shape (2,)
+    cmd : ndarray, shape (N_INPUT,)
         Shaft-speed command [rad/s] and rudder-angle command [rad].
     p : Remus100Params
     current_ned : (float, float)
@@ -514,17 +523,17 @@ def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
 
     Returns
     -------
-    ndarray, shape (8,)
+    ndarray, shape (N_STATE,)
 
     Examples
     --------
     >>> import numpy as np
     >>> p = Remus100Params()
-    >>> xdot = dynamics(0.0, np.zeros(8), np.zeros(2), p, current_ned=(0.2, 0.0))
+    >>> xdot = dynamics(0.0, np.zeros(N_STATE), np.zeros(N_INPUT), p, current_ned=(0.2, 0.0))
     >>> float(xdot[0])  # a vehicle at rest in the water drifts with the current
     0.2
     """
-    out = np.empty(8)
+    out = np.empty(N_STATE)
     dynamics_kernel(np.asarray(x, dtype=np.float64), np.asarray(cmd, dtype=np.float64),
                     p.record, float(current_ned[0]), float(current_ned[1]), float(tau_ext[0]),
                     float(tau_ext[1]), float(tau_ext[2]), out)
