@@ -80,7 +80,7 @@ class NominalModel:
     @cached_property
     def record(self) -> NominalRecord:
         """The kernels' typed record of this model."""
-        return NominalRecord(*(float(getattr(self, f)) for f in NominalRecord._fields))
+        return NominalRecord(**{f: float(getattr(self, f)) for f in NominalRecord._fields})
 
     # speed channel ------------------------------------------------------------------------
     def speed_accel(self, u: float, shaft: float) -> float:

@@ -634,8 +634,8 @@ def make_wave_scratch(w: WaveRecord) -> WaveScratch:
     ((1,), (3,))
     """
     n = max(w.wv.shape[1], 1)
-    return WaveScratch(*(np.empty(n) for _ in range(len(WaveScratch._fields) - 1)),
-                       anchor=np.zeros(len(ANCHOR)))
+    per_component = {f: np.empty(n) for f in WaveScratch._fields if f != "anchor"}
+    return WaveScratch(**per_component, anchor=np.zeros(len(ANCHOR)))
 
 
 def wave_record(field_, depth: float, strip_x, strip_volume, added_mass_coefficient: float = 1.0,

@@ -37,7 +37,15 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq, root
 
-from auvtrack.vehicles.remus100 import Remus100Params, dynamics, hydrodynamic_forces
+from auvtrack.vehicles.remus100 import (
+    INPUT,
+    N_INPUT,
+    N_STATE,
+    STATE,
+    Remus100Params,
+    dynamics,
+    hydrodynamic_forces,
+)
 
 SPEC_MIN_SPEED_M_S = 0.25  # REMUS 100 vehicle spec, lower end of the speed range [m/s]
 
@@ -193,15 +201,19 @@ def _rudder_on_grid(r_grid: np.ndarray, speed: float, p: Remus100Params
 
 def _linearised_eigenvalues(u, v, r, delta, shaft, p: Remus100Params) -> np.ndarray:
     """Eigenvalues of d(u', v', r')/d(u, v, r) with rudder and shaft speed held."""
-    x = np.array([0.0, 0.0, 0.0, u, v, r, shaft, delta])
-    cmd = np.array([shaft, delta])
-    jac = np.empty((3, 3))
-    for j, idx in enumerate((3, 4, 5)):
+    x = np.zeros(N_STATE)
+    x[STATE.u], x[STATE.v], x[STATE.r] = u, v, r
+    x[STATE.shaft_speed], x[STATE.rudder_angle] = shaft, delta
+    cmd = np.empty(N_INPUT)
+    cmd[INPUT.shaft_speed_cmd], cmd[INPUT.rudder_angle_cmd] = shaft, delta
+    nu = [STATE.u, STATE.v, STATE.r]
+    jac = np.empty((len(nu), len(nu)))
+    for j, idx in enumerate(nu):
         h = 1e-6 * max(1.0, abs(x[idx]))
         xp, xm = x.copy(), x.copy()
         xp[idx] += h
         xm[idx] -= h
-        jac[:, j] = (dynamics(0.0, xp, cmd, p)[3:6] - dynamics(0.0, xm, cmd, p)[3:6]) / (2 * h)
+        jac[:, j] = (dynamics(0.0, xp, cmd, p)[nu] - dynamics(0.0, xm, cmd, p)[nu]) / (2 * h)
     return np.linalg.eigvals(jac)
 
 
