@@ -38,7 +38,7 @@ EXEMPT_ARRAYS = {
     "strip_x": "the hull strips' positions, one per strip; strip_x[0] is the first strip",
 }
 ROW_TABLES = {
-    "steps": "CurrentRecord.steps: one row per current step, CURRENT_STEP columns",
+    "steps": "CurrentRecord.steps: one row per current step, STEP_ROW columns",
     "tab": "a path's (POINT columns) or a timed profile's (PROFILE columns) table, one row "
            "per arc length or time",
 }

@@ -172,13 +172,9 @@ class CurrentSample(NamedTuple):
     direction_to_rad: float | np.ndarray
 
 
-# the kernels' arrays: the velocity (north, east) [m/s] at one time, a CurrentSample row, and a
-# step change's row of CurrentRecord.steps (applied while start <= t < end; ``direction`` is
-# the direction [rad] where the base current is zero)
+# the kernels' arrays: the velocity (north, east) [m/s] at one time, a CurrentSample row
 CURRENT = layout("CurrentVelocity", "north east", units="m/s m/s")
 SAMPLE = layout("CurrentSampleRow", CurrentSample._fields)
-CURRENT_STEP = layout("CurrentStep", "start end delta_speed delta_direction direction",
-                      units="s s m/s rad rad")
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -316,14 +312,17 @@ class CurrentRealisation:
         return sample.a_north, sample.a_east
 
 
-NO_STEPS = np.zeros((0, len(CURRENT_STEP)))
+#: a step change of the current as the kernels read it (a row of ``CurrentRecord.steps``):
+#: its window, the changes of speed and direction (toward), and the direction to use where the
+#: base current is zero; applied while start <= t < end
+STEP_ROW = layout("StepRow", "start end delta_speed delta_direction direction",
+                  units="s s m/s rad rad")
+NO_STEPS = np.zeros((0, len(STEP_ROW)))
 
 
 class CurrentRecord(NamedTuple):
     """A current as the kernels read it: the realisation's grid (``has`` false: no current)
-    and step changes, rows in the ``CURRENT_STEP`` layout (start [s], end [s], delta speed
-    [m/s], delta direction [rad], direction [rad] where the base current is zero), applied
-    while start <= t < end."""
+    and step changes, rows of ``STEP_ROW``."""
 
     has: bool
     speed: np.ndarray
@@ -391,15 +390,15 @@ def current_kernel(t, c, out):
     steps = c.steps
     active = False
     for i in range(steps.shape[0]):
-        if steps[i, CURRENT_STEP.start] <= t < steps[i, CURRENT_STEP.end]:
+        if steps[i, STEP_ROW.start] <= t < steps[i, STEP_ROW.end]:
             active = True
     if active:
         speed = math.hypot(vn, ve)
-        direction = math.atan2(ve, vn) if speed > 1e-12 else steps[0, CURRENT_STEP.direction]
+        direction = math.atan2(ve, vn) if speed > 1e-12 else steps[0, STEP_ROW.direction]
         for i in range(steps.shape[0]):
-            if steps[i, CURRENT_STEP.start] <= t < steps[i, CURRENT_STEP.end]:
-                speed = max(0.0, speed + steps[i, CURRENT_STEP.delta_speed])
-                direction += steps[i, CURRENT_STEP.delta_direction]
+            if steps[i, STEP_ROW.start] <= t < steps[i, STEP_ROW.end]:
+                speed = max(0.0, speed + steps[i, STEP_ROW.delta_speed])
+                direction += steps[i, STEP_ROW.delta_direction]
         vn = speed * math.cos(direction)
         ve = speed * math.sin(direction)
     out[CURRENT.north] = vn
