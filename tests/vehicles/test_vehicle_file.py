@@ -85,7 +85,7 @@ def test_shipped_file_holds_prestero_values_and_is_the_default():
 def test_the_file_holds_every_parameter_of_the_plant():
     from dataclasses import fields
 
-    from auvtrack.vehicles.vehicle_file import FILE_KEYS
+    from auvtrack.vehicles.remus100 import FILE_KEYS
 
     in_file = {f for f, _ in FILE_KEYS.values()} | {"name", "hull", "provenance"}
     assert in_file == {f.name for f in fields(Remus100Params)}

@@ -36,12 +36,11 @@ from auvtrack._jit import jit
 from auvtrack._layout import layout, units
 from auvtrack.vehicles.hull import MyringHull, TableHull
 from auvtrack.vehicles.vehicle_file import (
-    _FIELD_TO_KEY,
     OVERRIDE_KEYS,
     VehicleFileError,
     _number,
+    field_to_key,
     read_vehicle_file,
-    shipped_defaults,
 )
 
 G = 9.81  # [m/s^2]
@@ -59,7 +58,47 @@ LOAD = layout("BodyLoad", "X Y N", units=("N", "N", "N m"))
 # Index constants, so that code reads as the equations do (the STATE layout's slots).
 X_N, Y_E, PSI, U, V, R, SHAFT, RUDDER = STATE
 
-_D = shipped_defaults("remus100")  # the shipped vehicle file, read once
+# The vehicle file's keys: (table, key) -> (Remus100Params field, unit), table "" the top level;
+# the one list of the model's parameters (a parameter is its line here, its field below and,
+# if the kernels read it, its VehicleRecord field). A key of OPTIONAL_KEYS may be left out of a
+# file and then has that value.
+FILE_KEYS: dict[tuple[str, str], tuple[str, str]] = {
+    ("", "water_density_kg_m3"): ("rho", "kg/m^3"),
+    ("rigid_body", "weight_n"): ("weight_n", "N"),
+    ("rigid_body", "buoyancy_n"): ("buoyancy_n", "N"),
+    ("rigid_body", "izz_kg_m2"): ("izz", "kg m^2"),
+    ("rigid_body", "length_m"): ("length_m", "m"),
+    ("rigid_body", "diameter_m"): ("diameter_m", "m"),
+    ("hydrodynamics", "X_uu"): ("x_uu", "kg/m"),
+    ("hydrodynamics", "X_udot"): ("x_udot", "kg"),
+    ("hydrodynamics", "X_vr"): ("x_vr", "kg/rad"),
+    ("hydrodynamics", "X_rr"): ("x_rr", "kg m/rad"),
+    ("hydrodynamics", "Y_vv"): ("y_vv", "kg/m"),
+    ("hydrodynamics", "Y_rr"): ("y_rr", "kg m/rad^2"),
+    ("hydrodynamics", "Y_uv"): ("y_uv", "kg/m"),
+    ("hydrodynamics", "Y_ur"): ("y_ur", "kg/rad"),
+    ("hydrodynamics", "Y_vdot"): ("y_vdot", "kg"),
+    ("hydrodynamics", "Y_rdot"): ("y_rdot", "kg m/rad"),
+    ("hydrodynamics", "Y_uudr"): ("y_uudr", "kg/(m rad)"),
+    ("hydrodynamics", "N_vv"): ("n_vv", "kg"),
+    ("hydrodynamics", "N_rr"): ("n_rr", "kg m^2/rad^2"),
+    ("hydrodynamics", "N_uv"): ("n_uv", "kg"),
+    ("hydrodynamics", "N_ur"): ("n_ur", "kg m/rad"),
+    ("hydrodynamics", "N_vdot"): ("n_vdot", "kg m"),
+    ("hydrodynamics", "N_rdot"): ("n_rdot", "kg m^2/rad"),
+    ("hydrodynamics", "N_uudr"): ("n_uudr", "kg/rad"),
+    ("propulsion", "thrust_coefficient"): ("thrust_coefficient", "N/(rad/s)^2"),
+    ("propulsion", "top_speed_m_s"): ("top_speed_m_s", "m/s"),
+    ("propulsion", "shaft_time_constant_s"): ("shaft_time_constant_s", "s"),
+    ("actuators", "rudder_limit_deg"): ("rudder_limit_deg", "deg"),
+    ("actuators", "rudder_rate_limit_deg_s"): ("rudder_rate_limit_deg_s", "deg/s"),
+    ("actuators", "rudder_time_constant_s"): ("rudder_time_constant_s", "s"),
+    ("actuators", "fin_lift_scale"): ("fin_lift_scale", "-"),
+}
+OPTIONAL_KEYS = {("actuators", "fin_lift_scale"): 1.0}
+_FIELD_TO_KEY = field_to_key(FILE_KEYS)
+
+_D = read_vehicle_file("remus100", FILE_KEYS, OPTIONAL_KEYS)[0]  # the shipped file, read once
 
 
 def _require(name: str, value: float, *, positive: bool = False, nonneg: bool = False) -> None:
@@ -571,7 +610,7 @@ def load_vehicle(name_or_path: str | os.PathLike, overrides: dict[str, float] | 
     >>> p.name, p.fin_lift_scale, dict(p.provenance)["source"][:11]
     ('remus100', 2.0, 'T. Prestero')
     """
-    fields, label = read_vehicle_file(name_or_path)
+    fields, label = read_vehicle_file(name_or_path, FILE_KEYS, OPTIONAL_KEYS)
     for k, v in (overrides or {}).items():
         if k not in OVERRIDE_KEYS:
             raise VehicleFileError(f"vehicle override {k!r} is not one of {', '.join(OVERRIDE_KEYS)}")

@@ -2,7 +2,9 @@
 
 A vehicle file has a top-level ``name`` and ``water_density_kg_m3`` and the tables
 ``[rigid_body]``, ``[hydrodynamics]``, ``[propulsion]``, ``[actuators]``, ``[hull]`` and
-``[provenance]``; :data:`FILE_KEYS` lists every key with its unit. The shipped REMUS 100
+``[provenance]``; the vehicle model declares its keys, each with its unit and field
+(:data:`auvtrack.vehicles.remus100.FILE_KEYS`: the one list of the model's parameters), and
+this module reads and checks a file against them. The shipped REMUS 100
 (``auvtrack/vehicles/remus100.toml``) is the model to copy, and the single source of
 :class:`~auvtrack.vehicles.remus100.Remus100Params`' defaults. Every value is checked; a bad one
 raises :class:`VehicleFileError` (a ``ValueError``) in one line naming the file, the key and the
@@ -12,6 +14,7 @@ value.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -24,47 +27,11 @@ class VehicleFileError(ValueError):
     """A vehicle file (or a vehicle override) that does not validate."""
 
 
-# (table, key) -> (Remus100Params field, unit); table "" is the top level
-FILE_KEYS: dict[tuple[str, str], tuple[str, str]] = {
-    ("", "water_density_kg_m3"): ("rho", "kg/m^3"),
-    ("rigid_body", "weight_n"): ("weight_n", "N"),
-    ("rigid_body", "buoyancy_n"): ("buoyancy_n", "N"),
-    ("rigid_body", "izz_kg_m2"): ("izz", "kg m^2"),
-    ("rigid_body", "length_m"): ("length_m", "m"),
-    ("rigid_body", "diameter_m"): ("diameter_m", "m"),
-    ("hydrodynamics", "X_uu"): ("x_uu", "kg/m"),
-    ("hydrodynamics", "X_udot"): ("x_udot", "kg"),
-    ("hydrodynamics", "X_vr"): ("x_vr", "kg/rad"),
-    ("hydrodynamics", "X_rr"): ("x_rr", "kg m/rad"),
-    ("hydrodynamics", "Y_vv"): ("y_vv", "kg/m"),
-    ("hydrodynamics", "Y_rr"): ("y_rr", "kg m/rad^2"),
-    ("hydrodynamics", "Y_uv"): ("y_uv", "kg/m"),
-    ("hydrodynamics", "Y_ur"): ("y_ur", "kg/rad"),
-    ("hydrodynamics", "Y_vdot"): ("y_vdot", "kg"),
-    ("hydrodynamics", "Y_rdot"): ("y_rdot", "kg m/rad"),
-    ("hydrodynamics", "Y_uudr"): ("y_uudr", "kg/(m rad)"),
-    ("hydrodynamics", "N_vv"): ("n_vv", "kg"),
-    ("hydrodynamics", "N_rr"): ("n_rr", "kg m^2/rad^2"),
-    ("hydrodynamics", "N_uv"): ("n_uv", "kg"),
-    ("hydrodynamics", "N_ur"): ("n_ur", "kg m/rad"),
-    ("hydrodynamics", "N_vdot"): ("n_vdot", "kg m"),
-    ("hydrodynamics", "N_rdot"): ("n_rdot", "kg m^2/rad"),
-    ("hydrodynamics", "N_uudr"): ("n_uudr", "kg/rad"),
-    ("propulsion", "thrust_coefficient"): ("thrust_coefficient", "N/(rad/s)^2"),
-    ("propulsion", "top_speed_m_s"): ("top_speed_m_s", "m/s"),
-    ("propulsion", "shaft_time_constant_s"): ("shaft_time_constant_s", "s"),
-    ("actuators", "rudder_limit_deg"): ("rudder_limit_deg", "deg"),
-    ("actuators", "rudder_rate_limit_deg_s"): ("rudder_rate_limit_deg_s", "deg/s"),
-    ("actuators", "rudder_time_constant_s"): ("rudder_time_constant_s", "s"),
-    ("actuators", "fin_lift_scale"): ("fin_lift_scale", "-"),
-}
-OPTIONAL_KEYS = {("actuators", "fin_lift_scale"): 1.0}
 MYRING_KEYS = ("nose_length_m", "midbody_length_m", "tail_length_m", "nose_shape_exponent",
                "tail_semi_angle_rad", "max_diameter_m", "nose_offset_m", "tail_offset_m")
 TABLES = ("rigid_body", "hydrodynamics", "propulsion", "actuators", "hull", "provenance")
 # the scenario's [vehicle] keys that override a file's value, spelled as in the file
 OVERRIDE_KEYS = ("fin_lift_scale", "rudder_limit_deg", "rudder_rate_limit_deg_s", "top_speed_m_s")
-_FIELD_TO_KEY = {f: (f"{t}.{k}" if t else k) for (t, k), (f, _) in FILE_KEYS.items()}
 _ROOT = "auvtrack.vehicles"
 
 
@@ -120,15 +87,24 @@ def _hull(label: str, table: Any):
         raise VehicleFileError(f"vehicle file {label}: hull.{exc}") from None
 
 
-def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
-    """The ``Remus100Params`` fields of a parsed vehicle file, every key checked.
+def field_to_key(keys: Mapping[tuple[str, str], tuple[str, str]]) -> dict[str, str]:
+    """The file key (``table.key``) of each field of ``keys`` (see :func:`vehicle_fields`)."""
+    return {f: (f"{t}.{k}" if t else k) for (t, k), (f, _) in keys.items()}
+
+
+def vehicle_fields(data: dict[str, Any], label: str, keys: Mapping[tuple[str, str], tuple[str, str]],
+                   optional: Mapping[tuple[str, str], float]) -> dict[str, Any]:
+    """The fields of a parsed vehicle file, every key checked: ``keys`` maps (table, key)
+    (table ``""`` the top level) to the field and its unit, ``optional`` the keys a file may
+    leave out to their defaults (the model's ``FILE_KEYS`` and ``OPTIONAL_KEYS``).
 
     Examples
     --------
     >>> import tomllib
     >>> from importlib import resources
+    >>> from auvtrack.vehicles.remus100 import FILE_KEYS, OPTIONAL_KEYS
     >>> text = resources.files("auvtrack.vehicles").joinpath("remus100.toml").read_text()
-    >>> vehicle_fields(tomllib.loads(text))["y_uudr"]
+    >>> vehicle_fields(tomllib.loads(text), "remus100", FILE_KEYS, OPTIONAL_KEYS)["y_uudr"]
     9.64
     """
     label = repr(label) if label else "(unnamed)"
@@ -150,17 +126,17 @@ def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
         raise VehicleFileError(f"vehicle file {label}: name={name!r}: expected a non-empty string")
     out["name"] = name
     for t in ("rigid_body", "hydrodynamics", "propulsion", "actuators"):
-        known = {k for (tt, k) in FILE_KEYS if tt == t}
+        known = {k for (tt, k) in keys if tt == t}
         for k in data[t]:
             if k not in known:
                 raise VehicleFileError(f"vehicle file {label}: unknown key '{t}.{k}' (expected "
                                        f"{', '.join(sorted(known))})")
-    for (t, k), (fname, _) in FILE_KEYS.items():
+    for (t, k), (fname, _) in keys.items():
         table = data if t == "" else data[t]
         key = f"{t}.{k}" if t else k
         if k not in table:
-            if (t, k) in OPTIONAL_KEYS:
-                out[fname] = OPTIONAL_KEYS[(t, k)]
+            if (t, k) in optional:
+                out[fname] = optional[(t, k)]
                 continue
             raise VehicleFileError(f"vehicle file {label}: missing key {key!r}")
         out[fname] = _number(label, key, table[k])
@@ -184,26 +160,18 @@ def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
     return out
 
 
-def read_vehicle_file(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
-    """The checked fields of a shipped vehicle name or a vehicle file, and a label.
+def read_vehicle_file(name_or_path: str | Path, keys: Mapping[tuple[str, str], tuple[str, str]],
+                      optional: Mapping[tuple[str, str], float]) -> tuple[dict[str, Any], str]:
+    """The checked fields (:func:`vehicle_fields`) of a shipped vehicle name or a vehicle
+    file, and a label.
 
     Examples
     --------
-    >>> fields, label = read_vehicle_file("remus100")
+    >>> from auvtrack.vehicles.remus100 import FILE_KEYS, OPTIONAL_KEYS
+    >>> fields, label = read_vehicle_file("remus100", FILE_KEYS, OPTIONAL_KEYS)
     >>> label, fields["n_uudr"]
     ('remus100', -6.15)
     """
     data, label, _ = read_named_toml(str(name_or_path), resources.files(_ROOT),
                                      shipped_vehicles(), "vehicle", VehicleFileError)
-    return vehicle_fields(data, label), label
-
-
-def shipped_defaults(name: str = "remus100") -> dict[str, Any]:
-    """The fields of a shipped vehicle file (``Remus100Params``' defaults come from here).
-
-    Examples
-    --------
-    >>> shipped_defaults()["rudder_limit_deg"]
-    13.6
-    """
-    return read_vehicle_file(name)[0]
+    return vehicle_fields(data, label, keys, optional), label
