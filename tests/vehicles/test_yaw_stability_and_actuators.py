@@ -1,6 +1,7 @@
 """Open-loop yaw instability, a closed-loop heading PD, and the actuator models."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -110,6 +111,40 @@ def test_rudder_rate_limit():
     # (13.6 - delta)/0.1 > 40 while delta < 9.6 deg, i.e. for t < 0.24 s
     k = int(np.searchsorted(t, 0.2))
     assert math.degrees(d[k]) == pytest.approx(40.0 * t[k], rel=1e-9)
+
+
+def test_low_speed_rudder_rate_limit_against_a_hand_computation(tmp_path):
+    from auvtrack.vehicles import VehicleFileError, load_vehicle
+
+    slow = Remus100Params(rudder_rate_limit_low_speed_deg_s=10.0, low_speed_m_s=0.5)
+    cmd = np.array([0.0, math.radians(10.0)])  # the lag asks for 100 deg/s: rate-limited
+    for u, limit_deg_s in ((0.3, 10.0), (-0.3, 10.0), (0.5, 40.0), (1.0, 40.0)):
+        x = straight(0.0)
+        x[3] = u
+        assert dynamics(0.0, x, cmd, slow)[7] == math.radians(limit_deg_s), u
+        assert dynamics(0.0, x, -cmd, slow)[7] == -math.radians(limit_deg_s), u
+    # flown: at u = 0.3 m/s (no thrust, u decays but stays < 0.5) the rudder ramps at exactly
+    # 10 deg/s, so after 0.5 s it stands at 5 deg (the lag would give 100 deg/s)
+    res = run_cmd(straight(0.3), (0.0, math.radians(10.0)), 0.5, params=slow)
+    assert res["u"].max() < 0.5
+    assert math.degrees(res["rudder_angle"][-1]) == pytest.approx(5.0, rel=1e-12)
+    # the shipped default (low_speed_m_s = 0) never applies it: the same run as before
+    x = straight(0.3)
+    assert np.array_equal(dynamics(0.0, x, cmd, P), dynamics(0.0, x, cmd,
+                          Remus100Params(rudder_rate_limit_low_speed_deg_s=1.0)))
+    # a vehicle file may set it, or leave it out (then none)
+    text = (Path(__file__).parents[2] / "src/auvtrack/vehicles/remus100.toml").read_text()
+    mine = tmp_path / "slow.toml"
+    mine.write_text(text.replace("low_speed_m_s = 0.0", "low_speed_m_s = 0.5").replace(
+        "rudder_rate_limit_low_speed_deg_s = 40.0", "rudder_rate_limit_low_speed_deg_s = 10.0"))
+    assert load_vehicle(mine).record == slow.record
+    old = tmp_path / "old.toml"
+    old.write_text("\n".join(ln for ln in text.splitlines() if "low_speed" not in ln))
+    assert load_vehicle(old).low_speed_m_s == 0.0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("low_speed_m_s = 0.0", "low_speed_m_s = -1.0"))
+    with pytest.raises(VehicleFileError, match=r"actuators\.low_speed_m_s must be >= 0, got -1\.0"):
+        load_vehicle(bad)
 
 
 def test_rudder_first_order_lag():

@@ -92,10 +92,15 @@ FILE_KEYS: dict[tuple[str, str], tuple[str, str]] = {
     ("propulsion", "shaft_time_constant_s"): ("shaft_time_constant_s", "s"),
     ("actuators", "rudder_limit_deg"): ("rudder_limit_deg", "deg"),
     ("actuators", "rudder_rate_limit_deg_s"): ("rudder_rate_limit_deg_s", "deg/s"),
+    ("actuators", "rudder_rate_limit_low_speed_deg_s"): ("rudder_rate_limit_low_speed_deg_s",
+                                                         "deg/s"),
+    ("actuators", "low_speed_m_s"): ("low_speed_m_s", "m/s"),
     ("actuators", "rudder_time_constant_s"): ("rudder_time_constant_s", "s"),
     ("actuators", "fin_lift_scale"): ("fin_lift_scale", "-"),
 }
-OPTIONAL_KEYS = {("actuators", "fin_lift_scale"): 1.0}
+OPTIONAL_KEYS = {("actuators", "fin_lift_scale"): 1.0,  # a low_speed_m_s of 0: no low-speed limit
+                 ("actuators", "rudder_rate_limit_low_speed_deg_s"): 40.0,
+                 ("actuators", "low_speed_m_s"): 0.0}
 _FIELD_TO_KEY = field_to_key(FILE_KEYS)
 
 _D = read_vehicle_file("remus100", FILE_KEYS, OPTIONAL_KEYS)[0]  # the shipped file, read once
@@ -163,6 +168,9 @@ class Remus100Params:
     # rudder servo
     rudder_time_constant_s: float = _D["rudder_time_constant_s"]  # [s] (assumed)
     rudder_rate_limit_deg_s: float = _D["rudder_rate_limit_deg_s"]  # [deg/s] (assumed)
+    # [deg/s] the rudder rate limit while |u| < low_speed_m_s [m/s] (0: never)
+    rudder_rate_limit_low_speed_deg_s: float = _D["rudder_rate_limit_low_speed_deg_s"]
+    low_speed_m_s: float = _D["low_speed_m_s"]
     rudder_limit_deg: float = _D["rudder_limit_deg"]  # stock fin limit [deg]
     fin_lift_scale: float = _D["fin_lift_scale"]  # multiplies Y_uudr, N_uudr
     name: str = field(default=_D["name"])
@@ -190,8 +198,9 @@ class Remus100Params:
         for name in ("weight_n", "buoyancy_n", "izz", "length_m", "diameter_m", "rho",
                      "thrust_coefficient", "shaft_time_constant_s", "top_speed_m_s",
                      "rudder_time_constant_s", "rudder_rate_limit_deg_s", "rudder_limit_deg",
-                     "fin_lift_scale"):
+                     "fin_lift_scale", "rudder_rate_limit_low_speed_deg_s"):
             _require(name, getattr(self, name), positive=True)
+        _require("low_speed_m_s", self.low_speed_m_s, nonneg=True)
         if self.rudder_limit_deg >= 60.0:
             raise ValueError(f"rudder_limit_deg must be < 60 (fins stall), got {self.rudder_limit_deg}")
         if self.x_uu >= 0:
@@ -446,6 +455,8 @@ class VehicleRecord(NamedTuple):
     rudder_limit: float
     t_rudder: float
     rudder_rate: float
+    rudder_rate_low: float
+    low_speed: float
 
 
 def vehicle_record(p: Remus100Params) -> VehicleRecord:
@@ -459,7 +470,9 @@ def vehicle_record(p: Remus100Params) -> VehicleRecord:
         n_ur=p.n_ur, n_uudr=p.n_uudr, fin_scale=p.fin_lift_scale, kt=p.thrust_coefficient,
         m11=m - p.x_udot, m22=m22, m23=m23, m32=m32, m33=m33, det=m22 * m33 - m23 * m32,
         n_max=p.max_shaft_speed, t_shaft=p.shaft_time_constant_s, rudder_limit=p.rudder_limit,
-        t_rudder=p.rudder_time_constant_s, rudder_rate=p.rudder_rate_limit)
+        t_rudder=p.rudder_time_constant_s, rudder_rate=p.rudder_rate_limit,
+        rudder_rate_low=math.radians(p.rudder_rate_limit_low_speed_deg_s),
+        low_speed=p.low_speed_m_s)
 
 
 @jit
@@ -496,6 +509,8 @@ def dynamics_kernel(x, cmd, p, cn, ce, tx, ty, tn, out):
     out[SHAFT] = (n_cmd - n) / p.t_shaft
     d_cmd = min(max(cmd[INPUT.rudder_angle_cmd], -p.rudder_limit), p.rudder_limit)
     rate = p.rudder_rate
+    if abs(u) < p.low_speed:  # the servo's low-speed rate limit
+        rate = p.rudder_rate_low
     out[RUDDER] = min(max((d_cmd - delta) / p.t_rudder, -rate), rate)
 
 
@@ -544,7 +559,9 @@ def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
     Rigid body and hydrodynamics (:func:`hydrodynamic_forces`), thrust k_T n|n|, the mass
     matrix solved (surge decoupled, a 2x2 sway-yaw block), and the actuators: a first-order
     shaft lag toward the command clipped to the maximum shaft speed, a rate-limited
-    first-order rudder servo toward the command clipped to the angle limit.
+    first-order rudder servo toward the command clipped to the angle limit (the rate limit
+    ``rudder_rate_limit_low_speed_deg_s`` while the surge speed through the water
+    |u| < ``low_speed_m_s``, else ``rudder_rate_limit_deg_s``).
 
     Parameters
     ----------
