@@ -17,7 +17,7 @@ import numpy as np
 from auvtrack._jit import jit
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.result import SimulationResult
-from auvtrack.vehicles.remus100 import INPUT, STATE, Remus100Params, dynamics_kernel
+from auvtrack.vehicles.remus100 import Remus100Params, thrust_kernel
 
 __all__ = ["COMPLETION_TOLERANCE_M", "RunSignals", "desired_positions", "lap_of_samples",
            "n_laps", "per_lap_cruise_rms", "planned_arc_length", "propeller_thrust",
@@ -56,20 +56,14 @@ def trapezoid(y: np.ndarray, x: np.ndarray) -> float:
 
 
 @jit
-def _surge_forces_at_rest(shaft_speed, rec, x, cmd, xdot, out):
+def _thrust_many(shaft_speed, rec, out):
     for i in range(shaft_speed.shape[0]):
-        x[STATE.shaft_speed] = shaft_speed[i]
-        dynamics_kernel(x, cmd, rec, 0.0, 0.0, 0.0, 0.0, 0.0, xdot)
-        out[i] = xdot[STATE.u]
+        out[i] = thrust_kernel(shaft_speed[i], rec)
 
 
 def propeller_thrust(shaft_speed: np.ndarray, vehicle: Remus100Params) -> np.ndarray:
-    """The plant's propeller thrust [N] at each shaft speed [rad/s] (the thrust law of
-    :func:`auvtrack.vehicles.remus100.dynamics_kernel`, k_T n|n|, not written a second time).
-
-    The plant's kernel is evaluated at rest in the water (u = v = r = 0, rudder amidships, no
-    current or load), where the thrust is the only surge force, on the vehicle's record with
-    a unit surge mass, so that its surge acceleration is that force, exactly.
+    """The plant's propeller thrust [N] at each shaft speed [rad/s]: the plant's own thrust
+    law (:func:`auvtrack.vehicles.remus100.thrust_kernel`, k_T n|n|), not written a second time.
 
     Examples
     --------
@@ -80,8 +74,7 @@ def propeller_thrust(shaft_speed: np.ndarray, vehicle: Remus100Params) -> np.nda
     """
     n = np.ascontiguousarray(shaft_speed, dtype=np.float64)
     out = np.empty(n.shape[0])
-    _surge_forces_at_rest(n, vehicle.record._replace(m11=1.0), np.zeros(len(STATE)),
-                          np.zeros(len(INPUT)), np.empty(len(STATE)), out)
+    _thrust_many(n, vehicle.record, out)
     return out
 
 

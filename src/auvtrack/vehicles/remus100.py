@@ -489,6 +489,19 @@ def forces_kernel(u, v, r, delta, p):
 
 
 @jit
+def thrust_kernel(n, p):
+    """The propeller thrust k_T n|n| [N] at shaft speed ``n`` [rad/s] of record ``p``.
+
+    Examples
+    --------
+    >>> p = Remus100Params()
+    >>> thrust_kernel(100.0, p.record) == p.thrust_coefficient * 100.0 * 100.0
+    True
+    """
+    return p.kt * n * abs(n)
+
+
+@jit
 def dynamics_kernel(x, cmd, p, cn, ce, tx, ty, tn, out):
     """x' of the plant into ``out`` (``STATE``): record ``p``, current (cn, ce), external load
     (tx, ty, tn) in the body frame; ``cmd`` in the ``INPUT`` layout."""
@@ -496,7 +509,7 @@ def dynamics_kernel(x, cmd, p, cn, ce, tx, ty, tn, out):
     n = x[SHAFT]
     cpsi, spsi = math.cos(psi), math.sin(psi)
     fx, fy, fn = forces_kernel(u, v, r, delta, p)
-    fx += p.kt * n * abs(n) + tx
+    fx += thrust_kernel(n, p) + tx
     fy += ty
     fn += tn
     out[X_N] = cpsi * u - spsi * v + cn
