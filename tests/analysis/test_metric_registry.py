@@ -1,7 +1,9 @@
 """The metric registry (``analysis.metrics.METRICS``): every list of metrics is derived from it,
 the outputs it drives keep their names and order, and any number of summary metrics works."""
 
+import html
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -24,7 +26,7 @@ COLUMNS_BEFORE_THE_REGISTRY = (
     "lssvm_test_rmse_heading", "envelope_feasible", "envelope_required_rudder_deg",
 )
 #: Bookkeeping the simulation layer adds to every record (not metrics of the registry).
-BOOKKEEPING = {"seed", "controller", "engine", "is_bound", "envelope", "lssvm_target_std_speed",
+BOOKKEEPING = {"seed", "controller", "engine", "is_reference", "envelope", "lssvm_target_std_speed",
                "lssvm_C_speed", "lssvm_sigma_speed", "lssvm_target_std_heading",
                "lssvm_C_heading", "lssvm_sigma_heading"}
 
@@ -40,7 +42,13 @@ def test_old_columns_and_views_are_kept():
     assert [k for k, _ in SUMMARY_KEYS] == [
         "max_abs_error_x_m", "max_abs_error_y_m", "rms_position_error_cruise_m",
         "rms_cross_track_error_cruise_m", "distance_to_reach_speed_m", "heading_change_deg",
-        "max_abs_rudder_deg", "rudder_saturated_fraction"]
+        "max_abs_rudder_deg", "rudder_saturated_fraction", "max_cross_track_error_m"]
+    # every summary metric of before keeps its place; the cross-track ones come after them
+    assert SUMMARY_METRICS[:10] == (
+        "max_abs_error_x_m", "max_abs_error_y_m", "rms_position_error_cruise_m",
+        "max_position_error_m", "iae_position_m_s", "ise_position_m2_s", "itae_position_m_s2",
+        "rudder_total_variation_deg", "shaft_total_variation_rpm", "propulsion_energy_j")
+    assert SUMMARY_METRICS[10:] == ("rms_cross_track_error_cruise_m", "max_cross_track_error_m")
     assert dict(SUMMARY_KEYS)["max_abs_error_x_m"] == "max |e_x| over the path [m]"
 
 
@@ -168,12 +176,16 @@ def test_the_html_headline_is_the_registry_table(tmp_path):
     from auvtrack.analysis.html_report import render_report
 
     (tmp_path / "metrics.json").write_text(json.dumps(
-        {"status": "ok", "max_abs_error_x_m": 0.25, "heading_change_deg": 360.0}))
+        {"status": "ok", "controller": "pid", "max_abs_error_x_m": 0.25,
+         "heading_change_deg": 360.0}))
     page = render_report(tmp_path)
     head = page.split("<h3>Headline</h3>", 1)[1].split("</table>", 1)[0]
-    assert "<th>max |e_x| over the path [m]</th><td>0.25</td>" in head
-    assert "<th>heading change over the path [deg]</th><td>360</td>" in head
-    assert "cruise RMS" not in head  # not in this record: no row
+    thead = head.split("<thead>", 1)[1].split("</thead>")[0]
+    cols = [html.unescape(c) for c in re.findall(r"<th[^>]*>([^<]*)</th>", thead)]
+    assert cols == ["controller", "max |e_x| over the path [m]",
+                    "heading change over the path [deg]", "status"]
+    assert "<tr><th>pid</th><td>0.25</td><td>360</td><td>ok</td></tr>" in head
+    assert "cruise RMS" not in thead  # not in this record: no column
 
 
 def test_a_campaign_begun_before_metrics_were_added_resumes_with_its_own_columns(tmp_path):

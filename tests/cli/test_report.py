@@ -92,7 +92,9 @@ def _check_self_contained_and_images(page, folder):
 
 
 def _same(cell: str, value) -> bool:
-    if isinstance(value, bool) or value is None or isinstance(value, str):
+    if value is None:  # a value the run does not have: an en dash, never Python's None
+        return cell == "–"
+    if isinstance(value, bool) or isinstance(value, str):
         return cell == str(value)
     if isinstance(value, (int, float)):
         x = float(cell)
@@ -100,7 +102,8 @@ def _same(cell: str, value) -> bool:
             return math.isnan(x)
         return x == pytest.approx(value, rel=1e-5, abs=1e-12)
     if isinstance(value, list):
-        return cell == ", ".join(str(v) if not isinstance(v, float) else f"{v:.6g}" for v in value)
+        return cell == ", ".join("–" if v is None else str(v) if not isinstance(v, float)
+                                 else f"{v:.6g}" for v in value)
     return False
 
 
