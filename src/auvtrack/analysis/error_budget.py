@@ -76,7 +76,7 @@ def _run_ideal(sc, seed: int) -> dict[str, Any]:
     from auvtrack.simulation import scenario as S
 
     streams = S.rngs(seed)
-    plant = S.make_plant(sc, streams["current"], streams["waves"], S.duration_of(sc),
+    plant = S.make_plant(sc, streams["current"], streams["waves"], S.run_duration(sc),
                          S.faults_of(sc), changed=True)
     return evaluate_controller(sc, ideal_compensator(sc), seed, streams, plant)[1]
 

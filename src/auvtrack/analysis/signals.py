@@ -15,6 +15,7 @@ from functools import cached_property
 import numpy as np
 
 from auvtrack._jit import jit
+from auvtrack.guidance.paths import COMPLETION_TOLERANCE_M  # the path's end [m]
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.vehicles.remus100 import Remus100Params, thrust_kernel
@@ -23,7 +24,6 @@ __all__ = ["COMPLETION_TOLERANCE_M", "RunSignals", "desired_positions", "lap_of_
            "n_laps", "per_lap_cruise_rms", "planned_arc_length", "propeller_thrust",
            "trapezoid"]
 
-COMPLETION_TOLERANCE_M = 0.1  # the path counts as complete this close to its end [m]
 
 
 def desired_positions(traj: Trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

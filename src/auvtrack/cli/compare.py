@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from auvtrack.cli.run import _out_dir, _progress, add_scenario_args, vehicle_lines
+from auvtrack.cli.run import _out_dir, _progress, add_scenario_args, report_ends, vehicle_lines
 
 
 def register(sub) -> None:
@@ -61,4 +61,5 @@ def main(args) -> int:
     write_run(outcome, out, figures=not args.no_figures)
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
+    report_ends(outcome, out)  # a comparison reports every run, whatever its end
     return 0

@@ -114,8 +114,24 @@ def main(args) -> int:
                   f"sigma={rep.sigma:.3g}")
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
-    failed = [(n, r) for n, r in outcome.results.items() if r.status != "ok"]
-    for n, r in failed:  # issue 7: the outputs above hold every sample up to the stop
-        msg = " ".join(f"{n}: run {r.status}: {r.message}".split())
+    return report_ends(outcome, out)
+
+
+def report_ends(outcome, out: Path) -> int:
+    """One line on stderr per run that did not end ok: a warning for a path left incomplete
+    at the time limit (path following), an error for a run that stopped; the exit code (1 if
+    any run stopped)."""
+    from auvtrack.analysis.formatting import controller_label
+
+    failed = 0
+    for n, r in outcome.results.items():
+        if r.status == "ok":
+            continue
+        msg = " ".join(f"{controller_label(n)}: run {r.status}: {r.message}".split())
+        if r.status == "incomplete":
+            print(f"warning: {msg} (raise trajectory.time_limit_factor to fly on)",
+                  file=sys.stderr)
+            continue
+        failed += 1  # issue 7: the outputs above hold every sample up to the stop
         print(f"error: {msg} (samples up to then saved in {out}/)", file=sys.stderr)
     return 1 if failed else 0

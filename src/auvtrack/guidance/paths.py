@@ -529,7 +529,7 @@ def sample_path(path, total_length: float, ds: float = TABLE_SPACING_M):
 
 
 @jit
-def _project_kernel(s_tab, n_tab, e_tab, ds, north, east, s_start, back, ahead, s_out, e_out):
+def track_kernel(s_tab, n_tab, e_tab, ds, north, east, s_start, back, ahead, s_out, e_out):
     """The loop of :func:`project_track`; returns the index of a sample whose search window is
     not finite (-1 if none)."""
     prev = s_start
@@ -570,6 +570,21 @@ def _project_kernel(s_tab, n_tab, e_tab, ds, north, east, s_start, back, ahead, 
     return -1
 
 
+#: A path counts as completed once the projection of the position comes this close to its end
+#: [m] (the run's stop in path following, the metrics' completion time).
+COMPLETION_TOLERANCE_M = 0.1
+
+
+def projection_table(path, total_length: float):
+    """(s, north, east, ds): the table :func:`project_track` searches, ``total_length`` of
+    ``path`` at spacing ds = min(``TABLE_SPACING_M``, total / 4) (the loop's stop at the path's
+    end searches the same table, sample by sample, with :func:`track_kernel`)."""
+    ds = min(TABLE_SPACING_M, total_length / 4.0)
+    s_tab, n_tab, e_tab, _ = sample_path(path, total_length, ds)
+    return (np.ascontiguousarray(s_tab), np.ascontiguousarray(n_tab),
+            np.ascontiguousarray(e_tab), float(ds))
+
+
 def project_track(path, total_length: float, north: np.ndarray, east: np.ndarray,
                   s_start: float = 0.0, window_back_m: float = 2.0,
                   window_ahead_m: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
@@ -586,15 +601,13 @@ def project_track(path, total_length: float, north: np.ndarray, east: np.ndarray
     >>> np.round(s, 9).tolist(), np.round(e, 9).tolist()
     ([0.0, 1.0, 2.0], [0.5, 0.5, -0.5])
     """
-    ds = min(TABLE_SPACING_M, total_length / 4.0)
-    s_tab, n_tab, e_tab, _ = sample_path(path, total_length, ds)
+    s_tab, n_tab, e_tab, ds = projection_table(path, total_length)
     north = np.ascontiguousarray(north, dtype=float)
     east = np.ascontiguousarray(east, dtype=float)
     s_out = np.empty(north.shape[0])
     e_out = np.empty(north.shape[0])
-    bad = _project_kernel(s_tab, np.ascontiguousarray(n_tab), np.ascontiguousarray(e_tab),
-                          float(ds), north, east, float(s_start), float(window_back_m),
-                          float(window_ahead_m), s_out, e_out)
+    bad = track_kernel(s_tab, n_tab, e_tab, ds, north, east, float(s_start),
+                         float(window_back_m), float(window_ahead_m), s_out, e_out)
     if bad == 0:
         raise ValueError(f"project_track: s_start={s_start!r}, window_back_m={window_back_m!r} "
                          f"and window_ahead_m={window_ahead_m!r} must be finite")

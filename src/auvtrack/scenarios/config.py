@@ -100,7 +100,7 @@ _KIND_KEYS = {
 _KIND_NEEDS = {"line": ("length_m",), "waypoints": ("waypoints", "fillet_radius_m"),
                "lawnmower": ("lane_length_m", "lane_spacing_m", "turn_radius_m"),
                "figure-eight": ("size_m",), "csv": ("file",)}
-_COMMON_KEYS = ("kind", "cruise_speed_m_s", "accel_m_s2", "laps")
+_COMMON_KEYS = ("kind", "cruise_speed_m_s", "accel_m_s2", "laps", "time_limit_factor")
 _KIND_DEFAULTS: dict[str, dict[str, Any]] = {
     "circle": {"radius_m": 4.8, "centre_north_m": 0.0, "centre_east_m": 4.8,
                "start_angle_deg": -90.0, "clockwise": True},
@@ -126,6 +126,9 @@ class TrajectoryConfig(_Section):
     cruise_speed_m_s: float = Field(1.4, gt=0, le=2.6, allow_inf_nan=False)
     accel_m_s2: float = Field(0.2, gt=0, le=5, allow_inf_nan=False)
     laps: int = Field(1, ge=1, le=1000)
+    # path following (guidance los/ilos): a run ends at the path's end, or at this many times
+    # the planned time (plus simulation.settle_s) as "incomplete"
+    time_limit_factor: float = Field(1.5, ge=1, le=100, allow_inf_nan=False)
     # line, lawnmower: start point and heading of the (first) line
     start_north_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
     start_east_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)

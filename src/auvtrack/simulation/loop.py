@@ -16,7 +16,7 @@ with the same kernels (``engine`` ``"python"``); so does a plant with a Python `
 from __future__ import annotations
 
 import math
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -29,6 +29,7 @@ from auvtrack.control.controllers import (
     make_controller_state,
 )
 from auvtrack.environment.current import CURRENT, current_kernel
+from auvtrack.guidance.paths import COMPLETION_TOLERANCE_M, projection_table, track_kernel
 from auvtrack.guidance.trajectory import TRAJ, Trajectory
 from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
 from auvtrack.simulation.integrators import rk4_step
@@ -152,9 +153,60 @@ def sense(t, x, current, bias, std, noisy, noise_row, faults, fstate, fnoise, pt
     return ptr
 
 
+class PathEnd(NamedTuple):
+    """Path following's end (:func:`path_end`): the run ends ``settle`` samples after the
+    projection of the true position onto the path first reaches ``end_s`` [m] (the path's
+    length less ``COMPLETION_TOLERANCE_M``), found sample by sample as the metrics find it
+    (:func:`~auvtrack.guidance.paths.track_kernel` on the table of
+    :func:`~auvtrack.guidance.paths.projection_table`, a window of ``back``/``ahead`` [m]
+    around the previous sample's arc length); a run that has not by its last sample (the time
+    limit) ends ``"incomplete"``. ``active`` False: tracking, no such end."""
+
+    active: bool
+    s_tab: np.ndarray
+    n_tab: np.ndarray
+    e_tab: np.ndarray
+    ds: float
+    back: float
+    ahead: float
+    end_s: float
+    settle: int
+
+
+NO_PATH_END = PathEnd(False, np.zeros(2), np.zeros(2), np.zeros(2), 1.0, 2.0, 5.0, 0.0, 0)
+
+
+def path_end(traj: Trajectory, settle_s: float, period: float) -> PathEnd:
+    """The :class:`PathEnd` of following ``traj``'s path: its end reached, ``settle_s`` [s]
+    more at controller period ``period`` [s].
+
+    Examples
+    --------
+    >>> from auvtrack.guidance.paths import LinePath
+    >>> pe = path_end(Trajectory.along(LinePath((0.0, 0.0), 0.0, 20.0), 1.0, 0.5), 1.0, 0.05)
+    >>> pe.active, round(pe.end_s, 9), pe.settle
+    (True, 19.9, 20)
+    """
+    total = float(traj.profile.length)
+    s_tab, n_tab, e_tab, ds = projection_table(traj.path, total)
+    return PathEnd(True, s_tab, n_tab, e_tab, ds, 2.0, 5.0, total - COMPLETION_TOLERANCE_M,
+                   int(round(settle_s / period)))
+
+
+@jit
+def path_progress(pe, x, s_prev, buf):
+    """The arc length of the true position's projection onto the path (``buf`` (4,) scratch:
+    north, east, s, cross-track); returns it, ``buf[3]`` the signed cross-track error [m]."""
+    buf[0] = x[STATE.x_n]
+    buf[1] = x[STATE.y_e]
+    track_kernel(pe.s_tab, pe.n_tab, pe.e_tab, pe.ds, buf[0:1], buf[1:2], s_prev, pe.back,
+                 pe.ahead, buf[2:3], buf[3:4])
+    return buf[2]
+
+
 @jit
 def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults, fnoise, c, st,
-                sc, div_mode, div_bound, div_ref, log):
+                sc, div_mode, div_bound, div_ref, log, pe):
     """The whole loop compiled: ``n`` + 1 samples of sensors, faults, controller record ``c``
     (:func:`~auvtrack.control.controllers.controller_update`) and the plant record ``p``
     (:func:`~auvtrack.simulation.plant.plant_steps`, scratch ``ps``), one ``log`` row
@@ -163,8 +215,11 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     ``noise`` (n + 1, ``MEAS``) the sensor draws (if ``noisy``), ``faults`` / ``fnoise`` the
     fault rows and the noise bursts' draws (``faults.measurement_faults``); the controller
     state ``st`` (a ``ControllerState``) is updated in place, ``sc`` its scratch.
-    ``div_mode``: 0 none, 1 the reference positions ``div_ref`` (n + 1, ``REF_POSITION``).
-    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, error).
+    ``div_mode``: 0 none, 1 the reference positions ``div_ref`` (n + 1, ``REF_POSITION``),
+    2 the distance from the path (path following). ``pe``: the :class:`PathEnd` of path
+    following (``NO_PATH_END`` when tracking).
+    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, 3 incomplete, error; for
+    incomplete the progress along the path [m]).
     """
     x = x0.copy()
     y = np.empty(N_MEAS)
@@ -176,6 +231,7 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     has_faults = faults.shape[0] > 0
     fstate = np.zeros((5, max(10, faults.shape[0])))
     ptr = 0
+    s_path, end_k, pbuf = 0.0, -1, np.empty(4)
     for k in range(n + 1):
         t = k * period
         ptr = sense(t, x, p.current, bias, std, noisy, noise[k if noisy else 0], faults, fstate,
@@ -195,14 +251,24 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
         for q in range(N_LOG + n_out):
             if not math.isfinite(row[q]):
                 return k, 1, 0.0
-        if div_mode != 0:
+        if div_mode == 1:
             xr, yr = div_ref[k, REF_POSITION.north], div_ref[k, REF_POSITION.east]
             err = math.hypot(x[STATE.x_n] - xr, x[STATE.y_e] - yr)
             if err > div_bound:
                 return k, 2, err
+        if pe.active:
+            s_path = path_progress(pe, x, s_path, pbuf)
+            if div_mode == 2 and abs(pbuf[3]) > div_bound:
+                return k, 2, abs(pbuf[3])
+            if end_k < 0 and s_path >= pe.end_s:
+                end_k = k + pe.settle
+            if k == end_k:
+                return k, 0, 0.0
         if k == n:
             break
         plant_steps(t, x, cmd, h, substeps, p, ps)
+    if pe.active and end_k < 0:
+        return n, 3, s_path
     return n, 0, 0.0
 
 
@@ -211,7 +277,8 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
              sensors: SensorParams | None = None, rng: np.random.Generator | None = None,
              divergence_bound_m: float | None = None, reference=None,
              config: dict | None = None, seed: int | None = None,
-             hooks: FaultHooks | None = None) -> SimulationResult:
+             hooks: FaultHooks | None = None, path_end: PathEnd | None = None
+             ) -> SimulationResult:
     """Run the closed loop and return the labelled logs.
 
     Parameters
@@ -232,12 +299,17 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         early has consumed the remaining samples' draws too).
     divergence_bound_m : float, optional
         With ``reference(t) -> (x_n, y_e)``, end the run as ``"diverged"`` when the position
-        error exceeds this bound.
+        error exceeds this bound; with ``path_end`` and no reference, when the distance from
+        the path (the cross-track error of the projection) does.
     hooks : FaultHooks or object, optional
         Fault injection: :class:`~auvtrack.simulation.faults.FaultHooks` (every fault kind runs
         compiled; the noise bursts are drawn from the hooks' generator, sample by sample, fault
         by fault, before the loop), or any object with ``measurement(t, y)`` and
         ``command(t, cmd, x)`` methods, called from the Python loop.
+    path_end : PathEnd, optional
+        Path following (:func:`path_end`): the run ends once the vehicle has reached the
+        path's end (and its settle time has passed); ``duration_s`` is then the time limit,
+        and a run that reaches it first ends ``"incomplete"``.
 
     Returns
     -------
@@ -245,8 +317,9 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         Signals (``LOG``, then the controller's outputs): plant state, commands, measurements
         (prefixed ``meas_``) and controller outputs.
         A run that meets a NaN/inf or diverges keeps every sample up to that point, with
-        ``status`` and ``message`` saying which signal and when. ``engine`` is ``"compiled"``
-        or ``"python"`` (which driver ran the loop).
+        ``status`` and ``message`` saying which signal and when; one that did not reach the
+        path's end by the time limit is ``"incomplete"``, the message saying how far it got.
+        ``engine`` is ``"compiled"`` or ``"python"`` (which driver ran the loop).
 
     Examples
     --------
@@ -277,7 +350,10 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     crec = getattr(controller, "record", None)
     compiled = (isinstance(crec, ControllerRecord) and plant.extra_load is None
                 and py_hooks is None)
+    pe = NO_PATH_END if path_end is None else path_end
     div_mode, div_ref = 0, np.zeros((1, len(REF_POSITION)))
+    if divergence_bound_m is not None and reference is None and pe.active:
+        div_mode = 2  # the distance from the path
     if divergence_bound_m is not None and reference is not None:
         owner = getattr(reference, "__self__", None)
         div_mode = 1
@@ -293,7 +369,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         last, code, err = closed_loop(
             n, period, substeps, x, prec, make_plant_scratch(prec), bias, std, noisy, noise,
             faults, fnoise, crec, st, make_controller_scratch(st), div_mode,
-            float(divergence_bound_m or 0.0), div_ref, log)
+            float(divergence_bound_m or 0.0), div_ref, log, pe)
         if crec.kind == 1:
             weights = {"speed": st.w_s if controller.speed.element is not None else None,
                        "heading": st.w_p if controller.heading.element is not None else None}
@@ -302,7 +378,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         last, code, err, cstate = _python_loop(plant, controller, cstate, x, y0, n, period,
                                                substeps, bias, std, noisy, noise, faults,
                                                fnoise, fstate, ptr, div_mode,
-                                               divergence_bound_m, div_ref, log, py_hooks)
+                                               divergence_bound_m, div_ref, log, py_hooks, pe)
         if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
             weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
         engine = "python"
@@ -314,13 +390,20 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         status, message = "nonfinite", f"non-finite {bad} at t = {time[last]:.3f} s"
     elif code == 2:
         status = "diverged"
-        message = divergence_message(err, divergence_bound_m, time[last])
+        message = divergence_message(err, divergence_bound_m, time[last],
+                                     "cross-track error" if div_mode == 2 else "position error")
+    elif code == 3:
+        status = "incomplete"
+        message = (f"the path's end was not reached within the time limit of "
+                   f"{time[last]:.1f} s (progress {err:.1f} of "
+                   f"{pe.end_s + COMPLETION_TOLERANCE_M:.1f} m)")
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
                        duration_s, seed, status, message, engine, final_weights=weights)
 
 
 def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, std, noisy, noise,
-                 faults, fnoise, fstate, ptr, div_mode, bound, div_ref, log, hooks=None):
+                 faults, fnoise, fstate, ptr, div_mode, bound, div_ref, log, hooks=None,
+                 pe=NO_PATH_END):
     """The loop with a controller (or plant load, or hooks) in Python, on the compiled plant,
     from sample 0's measurement ``y0`` (faults and hooks applied) and the fault state after it;
     ``hooks`` other than FaultHooks have ``measurement(t, y)`` and ``command(t, cmd, x)``."""
@@ -330,6 +413,7 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
     cur = np.empty(len(CURRENT))
     h = period / substeps
     f = plant.derivative
+    s_path, end_k, pbuf = 0.0, -1, np.empty(4)
     for k in range(n + 1):
         t = k * period
         if k == 0:
@@ -352,11 +436,19 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
         row[N_LOG:] = out
         if not np.all(np.isfinite(row)):
             return k, 1, 0.0, cstate
-        if div_mode:
+        if div_mode == 1:
             xr, yr = div_ref[k, REF_POSITION.north], div_ref[k, REF_POSITION.east]
             err = math.hypot(x[STATE.x_n] - xr, x[STATE.y_e] - yr)
             if err > bound:
                 return k, 2, err, cstate
+        if pe.active:
+            s_path = path_progress(pe, x, s_path, pbuf)
+            if div_mode == 2 and abs(pbuf[3]) > bound:
+                return k, 2, abs(pbuf[3]), cstate
+            if end_k < 0 and s_path >= pe.end_s:
+                end_k = k + pe.settle
+            if k == end_k:
+                return k, 0, 0.0, cstate
         if k == n:
             break
         if plant.extra_load is None:
@@ -364,6 +456,8 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
         else:
             for i in range(substeps):
                 x = rk4_step(f, t + i * h, x, cmd, h)
+    if pe.active and end_k < 0:
+        return n, 3, s_path, cstate
     return n, 0, 0.0, cstate
 
 
@@ -382,8 +476,8 @@ def check_run_inputs(duration_s, controller_period_s, substeps, x0, sensors, rng
     return n, sensors, std, bias, x
 
 
-def divergence_message(err: float, bound: float, t: float) -> str:
-    return f"position error {err:.2f} m exceeds the divergence bound {bound} m at t = {t:.3f} s"
+def divergence_message(err: float, bound: float, t: float, what: str = "position error") -> str:
+    return f"{what} {err:.2f} m exceeds the divergence bound {bound} m at t = {t:.3f} s"
 
 
 def make_result(time, log, last: int, controller, config, controller_period_s: float,

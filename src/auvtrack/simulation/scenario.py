@@ -34,7 +34,7 @@ from auvtrack.scenarios.config import (
     Scenario,
     check_controller_name,
 )
-from auvtrack.simulation.loop import simulate
+from auvtrack.simulation.loop import path_end, simulate
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
@@ -107,7 +107,25 @@ def _min_turn_radius(p: Remus100Params, speed: float) -> float | None:
 
 
 def duration_of(sc: Scenario) -> float:
+    """The planned time of the scenario's path plus its settle time [s] (a tracking run's
+    length)."""
     return trajectory_of(sc).duration + sc.simulation.settle_s
+
+
+def following(sc: Scenario) -> bool:
+    """Whether the scenario follows its path (guidance ``los``/``ilos``) rather than tracking
+    the timed reference."""
+    return sc.controller.guidance.mode != "tracking"
+
+
+def run_duration(sc: Scenario) -> float:
+    """How long an evaluation run may last [s]: :func:`duration_of` when tracking; in path
+    following the time limit, ``trajectory.time_limit_factor`` times the planned time plus the
+    settle time (a run ends earlier, at the path's end: :func:`~auvtrack.simulation.loop
+    .path_end`)."""
+    if not following(sc):
+        return duration_of(sc)
+    return sc.trajectory.time_limit_factor * trajectory_of(sc).duration + sc.simulation.settle_s
 
 
 def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
@@ -457,12 +475,18 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
     traj = trajectory_of(sc)
     name = getattr(ctrl, "name", type(ctrl).__name__)
     sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
-    res = simulate(plant, ctrl, initial_state(sc), duration_of(sc),
+    # path following ends at the path's end (or at the time limit, "incomplete"), and is
+    # judged against the path there: the timed reference does not apply
+    follow = following(sc)
+    end = path_end(traj, sc.simulation.settle_s, sc.simulation.controller_period_s) \
+        if follow else None
+    res = simulate(plant, ctrl, initial_state(sc), run_duration(sc),
                    sc.simulation.controller_period_s, sc.simulation.substeps, sensors_of(sc),
                    np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
-                   traj.position, config={"scenario": sc.model_dump(mode="json"),
-                                          "controller": name, "seed": seed},
-                   seed=seed, hooks=fault_hooks(sc, streams))
+                   None if follow else traj.position,
+                   config={"scenario": sc.model_dump(mode="json"), "controller": name,
+                           "seed": seed},
+                   seed=seed, hooks=fault_hooks(sc, streams), path_end=end)
     m = dict(metrics(res, traj, sc)) if metrics is not None else {}
     m["seed"] = seed
     m["controller"] = name
@@ -513,8 +537,8 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     if progress and not env.get("feasible", False):
         progress("warning: the path is beyond the vehicle's steady-turn envelope: "
                  + "; ".join(env.get("reasons", [])))
-    plant = make_plant(sc, streams["current"], streams["waves"], duration_of(sc), faults_of(sc),
-                       changed=True)
+    plant = make_plant(sc, streams["current"], streams["waves"], run_duration(sc),
+                       faults_of(sc), changed=True)
     collection, elements, reports, models = None, None, {}, {}
     if any(n in LSSVM_CONTROLLERS for n in controllers):
         collection, elements, reports, models = collect_and_train(sc, streams, progress)
