@@ -23,6 +23,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/griffe_values.py:VehicleDefaults
             docstring_style: numpy
             show_source: false
             show_root_heading: true
@@ -43,3 +45,4 @@ nav:
   - Theory: theory.md
   - Reproducing the paper: reproduction.md
   - API reference: api.md
+  - Cite: cite.md

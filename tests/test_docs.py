@@ -32,11 +32,20 @@ def test_mkdocs_build_strict(tmp_path):
     # the reference is generated from the docstrings, not written by hand
     assert 'id="auvtrack.simulation.user_controller.ControllerParts"' in api
     assert "Least-squares support vector regression" in api
+    # defaults as the values they take, not the expression that reads them from the file
+    assert "_D[" not in api and "weight_n=299.0" in api
+    for obj in ("auvtrack.guidance.outer_loop.ChannelReferences",
+                "auvtrack.campaigns.runner.run_campaign", "auvtrack.environment.WaveParams",
+                "auvtrack.analysis.metrics.MetricSpec"):
+        assert f'id="{obj}"' in api, obj
+    cite = (tmp_path / "site" / "cite" / "index.html").read_text()
+    assert "Research on adaptive AUV tracking control system" in cite
 
 
 def test_every_page_has_a_nav_entry_and_the_required_pages_exist():
     nav = (ROOT / "mkdocs.yml").read_text()
-    for page in ("index.md", "paths.md", "controllers.md", "vehicles.md", "lssvm.md", "api.md"):
+    for page in ("index.md", "paths.md", "controllers.md", "vehicles.md", "lssvm.md", "api.md",
+                 "cite.md"):
         assert (ROOT / "docs" / page).is_file(), page
     for page in PAGES:
         assert page.name in nav, page.name

@@ -71,6 +71,10 @@ def test_failure_bound_applies_to_the_headline_error():
                       "max_cross_track_error_m": 12.5}, 10.0)
     assert row["status"] == "diverged"
     assert row["error"] == "max |cross-track error| 12.500 m exceeds failure_bound_m=10"
+    # a run that never came within 0.02 m/s of the cruise speed is not broken ("NaN if never")
+    row = metric_row({**base, "headline_metric": "rms_cross_track_error_cruise_m",
+                      "distance_to_reach_speed_m": math.nan}, 10.0)
+    assert row["status"] == "ok"
     # tracking (and a record written before headline_metric): the position error, as before
     for rec in (base, {**base, "headline_metric": "rms_position_error_cruise_m"}):
         row = metric_row(rec, 10.0)

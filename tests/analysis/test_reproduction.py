@@ -78,10 +78,27 @@ def test_claims_table_and_verdicts(reproduced):
         assert (c["holds_on"], c["holds_on_about"]) == (strict, about)
         for r in c["readings"]:
             assert r in page
+    # DI + PD beside each claim, judged by the same rule on its own runs
+    dpd = doc["runs"]["as configured"]["di-pd"].values()
+    dpd_measured = {
+        "max_error": [max(r["max_abs_error_x_m"], r["max_abs_error_y_m"]) for r in dpd],
+        "speed_distance": [r["distance_to_reach_speed_m"] for r in dpd],
+        "heading_360": [r["heading_360_time_s"] for r in dpd],
+        "robustness": [r["max_position_error_m"] for r in dpd],
+    }
+    dpd_rows = [ln for ln in claims.splitlines() if ln.startswith("| | DI + PD |")]
+    assert len(dpd_rows) == 4
+    for c, row in zip(doc["claims"], dpd_rows, strict=True):
+        strict = sum(v <= bounds[c["id"]] for v in dpd_measured[c["id"]])
+        assert f"| {strict} of 2 seeds |" in row
+    assert "separate" in claims  # the page says whether the scenario separates the two
     a = doc["summary"]["as configured"]["adaptive-lssvm"]
     assert f"max \\|e_x\\| {a['max_abs_error_x_m']['mean']:.3f} m" in rows[0]
     assert "auvtrack reproduce --out" in page and "--seeds 2" in page
     assert "least squares support vector machine" in page
+    # written outside docs/: the theory link is not a bare theory.md that would not resolve
+    link = re.search(r"\[the theory page\]\(([^)]+)\)", page)
+    assert link is None or link.group(1).endswith("docs/theory.md")
 
 
 def test_runs_are_physical(reproduced):

@@ -114,6 +114,8 @@ class MetricSpec:
     modes : tuple of str
         The guidance modes (:data:`MODES`) whose views show it: ``("tracking",)`` for a metric
         of the timed reference, which path following does not have.
+    nan_ok : bool
+        NaN is one of its values ("never"): a campaign run with it is not ``"nonfinite"``.
 
     Examples
     --------
@@ -137,6 +139,7 @@ class MetricSpec:
     table: int = 0
     compare: int = 0
     modes: tuple[str, ...] = MODES
+    nan_ok: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -303,10 +306,10 @@ def _registry() -> tuple[MetricSpec, ...]:
           "Ground distance flown until the ground speed (central differences of the true "
           "position) first comes within the tolerance (0.02 m/s) of the profile's peak speed "
           "(NaN if never).", "tracking", lambda s: _reached(s, s.travelled), column=True,
-          table=5),
+          table=5, nan_ok=True),
         M("time_to_reach_speed_s", "time to reach cruise speed", "s",
           "Time of that first sample (NaN if never).", "tracking",
-          lambda s: _reached(s, s.t), column=True),
+          lambda s: _reached(s, s.t), column=True, nan_ok=True),
         M("heading_change_deg", "heading change over the path", "deg",
           "Unwrapped heading at the end of the lap minus at the start (closed paths; None "
           "for an open one).", "tracking", _heading_change, column=True, table=6),

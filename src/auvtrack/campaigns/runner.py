@@ -47,6 +47,8 @@ from auvtrack.scenarios.config import ScenarioError
 _DROPPED = ("status", "message", "seed", "controller", "envelope")
 #: Column metrics whose value is read from elsewhere in the record (the envelope check's)
 _READ = tuple(m for m in METRICS if m.column and m.read is not None)
+#: metrics whose NaN is a value ("never reached"), not a sign of a broken run
+_NAN_OK = frozenset(m.name for m in METRICS if m.nan_ok)
 _TAIL = ["extra_metrics", "status", "error"]
 
 
@@ -149,7 +151,7 @@ def metric_row(metrics: dict[str, Any], failure_bound_m: float | None,
     status = str(metrics.get("status", "ok"))
     error = _one_line(metrics.get("message", ""))
     if status == "ok":
-        bad = [k for k in metric_columns if isinstance(row.get(k), float)
+        bad = [k for k in metric_columns if isinstance(row.get(k), float) and k not in _NAN_OK
                and not math.isfinite(row[k])]
         if bad:
             status, error = "nonfinite", f"metric {bad[0]} is not finite ({row[bad[0]]!r})"

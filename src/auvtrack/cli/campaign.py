@@ -41,10 +41,15 @@ def main(args) -> int:
         raise ValueError("--workers applies to --executor local only")
     out = args.out if args.out is not None else Path("auvtrack-out") / f"campaign-{spec.name}"
     executor = make_executor(args.executor, args.workers, args.scheduler, args.local_workers)
+    from auvtrack.analysis.formatting import controller_title
+
+    # the title first, then the work (its progress bar), then what it found
+    print(f"auvtrack campaign {spec.name}: {spec.runs} runs of {spec.scenario}, controllers "
+          + ", ".join(controller_title(c) for c in spec.controllers), flush=True)
     res = run_campaign(spec, out, executor, max_runs=args.max_runs, quiet=args.quiet,
                        figures=not args.no_figures)
-    print(f"auvtrack campaign {spec.name}: {res.n_complete}/{res.n_runs} runs complete "
-          f"({res.n_skipped} already done) in {out}")
+    print(f"{res.n_complete}/{res.n_runs} runs complete ({res.n_skipped} already done) in "
+          f"{out}")
     if res.complete:
         print(res.summary)
     else:

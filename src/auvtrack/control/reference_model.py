@@ -29,6 +29,14 @@ class ChannelGains:
 
     ``natural_frequency`` [rad/s] and ``damping_ratio`` give K_m1 = w^2, K_m2 = 2 zeta w.
 
+    Attributes
+    ----------
+    k_p : float
+        The proportional gain K_p = K_m1 [1/s^2] (on the arc-length error [m] in the speed
+        channel, on the heading error [rad] in the heading channel).
+    k_d : float
+        The derivative gain K_D = K_m2 [1/s].
+
     Examples
     --------
     >>> g = ChannelGains.from_frequency(2.0, 1.0)

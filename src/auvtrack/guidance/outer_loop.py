@@ -110,7 +110,23 @@ class GuidanceParams:
 
 @dataclass
 class GuidanceState:
-    """Estimator states owned by the controller's state."""
+    """Estimator states owned by the controller's state (a plug-in keeps one in its own state:
+    :meth:`auvtrack.simulation.user_controller.ControllerParts.new_guidance_state`).
+
+    Attributes
+    ----------
+    current_north, current_east : float
+        The filtered current estimate [m/s].
+    drift : float
+        The filtered drift angle atan2(v, u) [rad].
+    initialised : bool
+        False until the first sample has set the filters.
+    s_path : float
+        Path following: the arc length of the vehicle's last projection onto the path [m]
+        (the next one is searched from it).
+    y_int : float
+        ILOS: the integral state [m].
+    """
 
     current_north: float = 0.0
     current_east: float = 0.0
@@ -146,7 +162,53 @@ GS_CN, GS_CE, GS_DRIFT, GS_INIT, GS_SPATH, GS_YINT = GS  # the older names of it
 @dataclass(frozen=True)
 class ChannelReferences:
     """What the guidance hands to the two channels at one sample (the kernels write it as an
-    array in the ``REF`` layout, these fields in order)."""
+    array in the ``REF`` layout, these fields in order; a plug-in controller gets it from
+    :meth:`auvtrack.simulation.user_controller.ControllerParts.references`).
+
+    The speed channel flies the arc length s along the path, the heading channel the heading.
+    When tracking (guidance ``"tracking"``) the reference is the timed point p_d(t) of the plan;
+    in path following (``"los"``, ``"ilos"``) it is the vehicle's own projection onto the path,
+    so that ``s_vehicle == s_ref`` and ``e_along == 0`` there by construction.
+
+    Attributes
+    ----------
+    s_vehicle : float
+        The vehicle's arc length along the path [m]: s_d(t) + ``e_along`` when tracking, the
+        projection's arc length in path following.
+    s_rate_vehicle : float
+        Its rate [m/s]: the measured ground velocity along the path tangent.
+    s_ref : float
+        The reference arc length [m]: the plan's s_d(t) when tracking, the projection's in path
+        following.
+    s_rate_ref : float
+        The reference speed along the path [m/s] (over ground): the plan's speed at t when
+        tracking; in path following the speed profile at the vehicle's progress (the start
+        ramp in time, the cruise speed, then the braking curve sqrt(2 d (L - s)) that stops at
+        the path's end).
+    s_accel_ref : float
+        Its rate [m/s^2].
+    heading_ref : float
+        The heading reference [rad], unwrapped like the path heading: the path tangent, minus
+        the line-of-sight angle atan((e_cross [+ kappa y_int]) / lookahead), plus the crab
+        angle against the estimated current, minus the filtered drift angle (each faded in
+        with the planned speed).
+    heading_rate_ff : float
+        The path's yaw rate at the reference [rad/s]: curvature [1/m] times the reference
+        speed (the heading channel's feedforward).
+    heading_accel_ff : float
+        Its rate [rad/s^2].
+    e_along : float
+        Along-track error [m], > 0 ahead of the reference point (0 in path following).
+    e_cross : float
+        Cross-track error [m], the signed distance from the path, > 0 to starboard of its
+        tangent (from the measured position).
+    water_speed_ref : float
+        The reference speed through the water along the path [m/s]: ``s_rate_ref`` less the
+        estimated current along the tangent.
+    current_north, current_east : float
+        The estimated current [m/s] (ground velocity minus the water-relative velocity rotated
+        to north-east, low-pass filtered over ``GuidanceParams.current_filter_s``).
+    """
 
     s_vehicle: float  # [m]
     s_rate_vehicle: float  # [m/s]
