@@ -4,6 +4,7 @@ import base64
 import io
 import json
 import math
+import re
 import shutil
 import tomllib
 from html.parser import HTMLParser
@@ -151,6 +152,15 @@ def test_compare_report(tmp_path, capsys):
     page = _report(folder, capsys)
     _check_self_contained_and_images(page, folder)
     metrics = json.loads((folder / "metrics.json").read_text())["controllers"]
+    html = (folder / "report.html").read_text(encoding="utf-8")
+    # the headline first: controllers as rows, the registry's table view with units
+    head = next(t for t in page.tables if t[0][0] == "controller")
+    assert [r[0] for r in head[1:]] == ["di-pd", "pid"]
+    assert head[0][1:3] == ["max |e_x| over the path [m]", "max |e_y| over the path [m]"]
+    assert html.index("<h3>Headline</h3>") < html.index("Figures (")
+    figs = re.findall(r'alt="([^"]+)"', html)
+    kinds = [f.startswith("compare_") for f in figs]  # comparisons before anything else
+    assert kinds[0] and kinds == sorted(kinds, reverse=True)
     wide = next(t for t in page.tables if t[0][:3] == ["metric", "di-pd", "pid"])
     table = {r[0]: r[1:] for r in wide[1:]}
     n = 0
@@ -184,6 +194,16 @@ def test_campaign_report(tmp_path, capsys):
                 assert _same(rows[key], value), (c, key)
                 checked += 1
     assert checked >= 2 * len(flatten(summary["di-pd"]))
+    html = (folder / "report.html").read_text(encoding="utf-8")
+    # a reviewer's order: the status counts, the headline per controller, the paired
+    # comparisons, then the figures; the raw summary behind <details>
+    marks = [html.index(m) for m in ("<h3>Runs</h3>", "<h3>Headline (the successful runs)",
+                                     "<h3>Paired comparisons of the headline error",
+                                     "Figures (", "<summary>The summary as written")]
+    assert marks == sorted(marks)
+    assert "campaign campaign" not in html and "<title>Campaign tiny-report" in html
+    head = next(t for t in page.tables if t[0][0] == "controller" and "runs" in t[0])
+    assert [r[0] for r in head[1:]] == ["di-pd", "pid"] and head[1][2] == "100 %"
     runs = next(t for t in page.tables if "run" in t[0] and "controller" in t[0])
     assert len(runs) - 1 == 4  # 2 runs x 2 controllers, the rows of results.csv
     toml = page.pre[0]

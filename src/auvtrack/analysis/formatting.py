@@ -70,17 +70,22 @@ def controller_label(name: str) -> str:
     return name.rsplit(":", 1)[-1] if ":" in name else name
 
 
-def controller_title(name: str, cwd: str | Path | None = None) -> str:
-    """A controller's name as the user gave it: a plug-in file under the working directory
-    ``cwd`` (default the current one) relative to it, anything else as it is.
+def controller_title(name: str, cwd: str | Path | None = None, given: str | None = None
+                     ) -> str:
+    """A controller's name as the user gave it: ``given`` if recorded (``controller_given``
+    of a comparison's metrics), else a plug-in file under the working directory ``cwd``
+    (default the current one) relative to it, one elsewhere by its file's name
+    (``file.py:Class``; the full path is in metrics.json), anything else as it is.
 
     Examples
     --------
     >>> controller_title("/work/plugins/bs.py:Backstepping", "/work")
     'plugins/bs.py:Backstepping'
     >>> controller_title("/elsewhere/bs.py:Backstepping", "/work"), controller_title("pid")
-    ('/elsewhere/bs.py:Backstepping', 'pid')
+    ('bs.py:Backstepping', 'pid')
     """
+    if given:
+        return given
     if ":" not in name:
         return name
     where, cls = name.rsplit(":", 1)
@@ -90,7 +95,7 @@ def controller_title(name: str, cwd: str | Path | None = None) -> str:
     try:
         rel = Path(where).resolve().relative_to(base)
     except ValueError:
-        return name
+        return f"{Path(where).name}:{cls}"
     return f"{rel.as_posix()}:{cls}"
 
 

@@ -174,13 +174,25 @@ def _headline(records: dict[str, dict[str, Any]]) -> str:
     rows = []
     for n in names:
         r = records[n]
-        title = controller_title(str(r.get("controller", n)) if n == "run" else n)
+        title = controller_title(str(r.get("controller", n)) if n == "run" else n,
+                                 given=r.get("controller_given"))
         if is_reference(r):
             title += " (reference)"
         rows.append([title] + [r.get(m.name) for m in specs] + [r.get("status", "")])
     return ("<h3>Headline</h3>" + _mode_note(mode)
             + _table(head, rows, "headline", fmt_cell=fmt,
                      titles=[""] + [m.description for m in specs] + [""]) + _legend(specs))
+
+
+def _percent(x: Any) -> str:
+    """A fraction as a percentage (three significant digits).
+
+    Examples
+    --------
+    >>> _percent(1.0), _percent(0.75), _percent(None)
+    ('100 %', '75 %', '–')
+    """
+    return f"{fmt(100.0 * x)} %" if isinstance(x, (int, float)) else fmt(x)
 
 
 def _campaign_headline(summary: dict[str, Any]) -> str:
@@ -200,7 +212,7 @@ def _campaign_headline(summary: dict[str, Any]) -> str:
                       key=lambda k: (k != "ok", k))
     parts.append(_table(["controller", "runs", "success rate"] + statuses,
                         [[controller_title(c), summary[c].get("n_runs"),
-                          summary[c].get("success_rate")]
+                          _percent(summary[c].get("success_rate"))]
                          + [summary[c].get("status_counts", {}).get(k, 0) for k in statuses]
                          for c in ctrls], "headline", fmt_cell=fmt))
     for mode in modes:
@@ -233,15 +245,23 @@ def _campaign_headline(summary: dict[str, Any]) -> str:
                 if st:
                     pairs.append((s, a, b, st))
     if pairs:
-        parts.append("<h3>Paired comparisons (the same runs; a - b)</h3>")
-        rows = [[f"{controller_label(a)} − {controller_label(b)}", s.axis_label,
-                 f"{fmt(st.get('paired_mean_diff'))} [{fmt(st.get('paired_ci95_low'))}, "
-                 f"{fmt(st.get('paired_ci95_high'))}]", st.get("n_pairs"),
-                 fmt(st.get("wilcoxon_p"))]
-                for s, a, b, st in sorted(pairs, key=lambda p: (p[0] not in lead,
-                                                                 shown.index(p[0])))]
-        parts.append(_table(["pair", "metric [unit]", "mean difference [95 % CI]",
-                             "paired runs", "Wilcoxon p"], rows, "headline", fmt_cell=str))
+        def pair_rows(sel):
+            return [[f"{controller_label(a)} − {controller_label(b)}", s.axis_label,
+                     f"{fmt(st.get('paired_mean_diff'))} [{fmt(st.get('paired_ci95_low'))}, "
+                     f"{fmt(st.get('paired_ci95_high'))}]", st.get("n_pairs"),
+                     fmt(st.get("wilcoxon_p"))]
+                    for s, a, b, st in sorted(sel, key=lambda p: shown.index(p[0]))]
+
+        head = ["pair", "metric [unit]", "mean difference [95 % CI]", "paired runs",
+                "Wilcoxon p"]
+        parts.append("<h3>Paired comparisons of the headline error (the same runs; a − b)"
+                     "</h3>")
+        parts.append(_table(head, pair_rows([p for p in pairs if p[0] in lead]), "headline",
+                            fmt_cell=str))
+        rest = [p for p in pairs if p[0] not in lead]
+        if rest:
+            parts.append(_details("Paired comparisons of the other summary metrics",
+                                  _table(head, pair_rows(rest), "headline", fmt_cell=str)))
     parts.append("<h3>Every summary metric (the successful runs)</h3>")
     rows = []
     for s in shown:

@@ -42,8 +42,14 @@ def controllers_option(value: str | None) -> tuple[str, ...]:
     return tuple(out)
 
 
+def given_names(value: str | None, controllers: tuple[str, ...]) -> tuple[str, ...]:
+    """The ``--controllers`` names as the user typed them, one per resolved controller."""
+    if value is None:
+        return controllers
+    return tuple(n.strip() for n in value.split(","))
+
+
 def main(args) -> int:
-    from auvtrack.analysis.formatting import controller_title
     from auvtrack.analysis.report import summary_table, write_run
     from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
@@ -55,9 +61,12 @@ def main(args) -> int:
     out = _out_dir(args, sc, "-compare")
     seed = sc.seed if args.seed is None else args.seed
     print(f"auvtrack compare {sc.name}: seed {seed}, controllers "
-          + ", ".join(controller_title(c) for c in controllers), flush=True)
+          + ", ".join(given_names(args.controllers, controllers)), flush=True)
     vehicle_lines(sc)
     outcome = run_scenario(sc, args.seed, controllers=controllers, progress=_progress(args))
+    for c, given in zip(controllers, given_names(args.controllers, controllers), strict=True):
+        if given != c:  # a plug-in named by a relative path: the report shows it so
+            outcome.metrics[c]["controller_given"] = given
     write_run(outcome, out, figures=not args.no_figures)
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
