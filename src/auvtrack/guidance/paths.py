@@ -578,7 +578,14 @@ COMPLETION_TOLERANCE_M = 0.1
 def projection_table(path, total_length: float):
     """(s, north, east, ds): the table :func:`project_track` searches, ``total_length`` of
     ``path`` at spacing ds = min(``TABLE_SPACING_M``, total / 4) (the loop's stop at the path's
-    end searches the same table, sample by sample, with :func:`track_kernel`)."""
+    end searches the same table, sample by sample, with :func:`track_kernel`).
+
+    Examples
+    --------
+    >>> s, n, e, ds = projection_table(LinePath((0.0, 0.0), 90.0, 2.0), 2.0)  # east, 2 m
+    >>> ds, len(s), float(s[-1]), round(float(e[-1]), 9), round(float(np.max(np.abs(n))), 9)
+    (0.05, 41, 2.0, 2.0, 0.0)
+    """
     ds = min(TABLE_SPACING_M, total_length / 4.0)
     s_tab, n_tab, e_tab, _ = sample_path(path, total_length, ds)
     return (np.ascontiguousarray(s_tab), np.ascontiguousarray(n_tab),

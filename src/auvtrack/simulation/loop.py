@@ -173,7 +173,11 @@ class PathEnd(NamedTuple):
     settle: int
 
 
-NO_PATH_END = PathEnd(False, np.zeros(2), np.zeros(2), np.zeros(2), 1.0, 2.0, 5.0, 0.0, 0)
+NO_PATH_END = PathEnd(active=False, s_tab=np.zeros(2), n_tab=np.zeros(2), e_tab=np.zeros(2),
+                      ds=1.0, back=2.0, ahead=5.0, end_s=0.0, settle=0)
+#: the scratch of :func:`path_progress`: the position, its projection's arc length and the
+#: cross-track error, each a one-sample array for ``track_kernel``
+PROGRESS = layout("PathProgress", "north east s cross", units="m m m m")
 
 
 def path_end(traj: Trajectory, settle_s: float, period: float) -> PathEnd:
@@ -189,19 +193,23 @@ def path_end(traj: Trajectory, settle_s: float, period: float) -> PathEnd:
     """
     total = float(traj.profile.length)
     s_tab, n_tab, e_tab, ds = projection_table(traj.path, total)
-    return PathEnd(True, s_tab, n_tab, e_tab, ds, 2.0, 5.0, total - COMPLETION_TOLERANCE_M,
-                   int(round(settle_s / period)))
+    return PathEnd(active=True, s_tab=s_tab, n_tab=n_tab, e_tab=e_tab, ds=ds, back=2.0,
+                   ahead=5.0, end_s=total - COMPLETION_TOLERANCE_M,
+                   settle=int(round(settle_s / period)))
 
 
 @jit
 def path_progress(pe, x, s_prev, buf):
-    """The arc length of the true position's projection onto the path (``buf`` (4,) scratch:
-    north, east, s, cross-track); returns it, ``buf[3]`` the signed cross-track error [m]."""
-    buf[0] = x[STATE.x_n]
-    buf[1] = x[STATE.y_e]
-    track_kernel(pe.s_tab, pe.n_tab, pe.e_tab, pe.ds, buf[0:1], buf[1:2], s_prev, pe.back,
-                 pe.ahead, buf[2:3], buf[3:4])
-    return buf[2]
+    """The arc length of the true position's projection onto the path (``buf`` scratch in the
+    ``PROGRESS`` layout); returns it, ``buf[PROGRESS.cross]`` the signed cross-track error
+    [m]."""
+    buf[PROGRESS.north] = x[STATE.x_n]
+    buf[PROGRESS.east] = x[STATE.y_e]
+    track_kernel(pe.s_tab, pe.n_tab, pe.e_tab, pe.ds,
+                 buf[PROGRESS.north:PROGRESS.north + 1], buf[PROGRESS.east:PROGRESS.east + 1],
+                 s_prev, pe.back, pe.ahead, buf[PROGRESS.s:PROGRESS.s + 1],
+                 buf[PROGRESS.cross:PROGRESS.cross + 1])
+    return buf[PROGRESS.s]
 
 
 @jit
@@ -231,7 +239,7 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     has_faults = faults.shape[0] > 0
     fstate = np.zeros((5, max(10, faults.shape[0])))
     ptr = 0
-    s_path, end_k, pbuf = 0.0, -1, np.empty(4)
+    s_path, end_k, pbuf = 0.0, -1, np.empty(len(PROGRESS))
     for k in range(n + 1):
         t = k * period
         ptr = sense(t, x, p.current, bias, std, noisy, noise[k if noisy else 0], faults, fstate,
@@ -258,8 +266,8 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
                 return k, 2, err
         if pe.active:
             s_path = path_progress(pe, x, s_path, pbuf)
-            if div_mode == 2 and abs(pbuf[3]) > div_bound:
-                return k, 2, abs(pbuf[3])
+            if div_mode == 2 and abs(pbuf[PROGRESS.cross]) > div_bound:
+                return k, 2, abs(pbuf[PROGRESS.cross])
             if end_k < 0 and s_path >= pe.end_s:
                 end_k = k + pe.settle
             if k == end_k:
@@ -413,7 +421,7 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
     cur = np.empty(len(CURRENT))
     h = period / substeps
     f = plant.derivative
-    s_path, end_k, pbuf = 0.0, -1, np.empty(4)
+    s_path, end_k, pbuf = 0.0, -1, np.empty(len(PROGRESS))
     for k in range(n + 1):
         t = k * period
         if k == 0:
@@ -443,8 +451,8 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
                 return k, 2, err, cstate
         if pe.active:
             s_path = path_progress(pe, x, s_path, pbuf)
-            if div_mode == 2 and abs(pbuf[3]) > bound:
-                return k, 2, abs(pbuf[3]), cstate
+            if div_mode == 2 and abs(pbuf[PROGRESS.cross]) > bound:
+                return k, 2, abs(pbuf[PROGRESS.cross]), cstate
             if end_k < 0 and s_path >= pe.end_s:
                 end_k = k + pe.settle
             if k == end_k:
