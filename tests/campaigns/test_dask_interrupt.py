@@ -2,7 +2,7 @@
 returns within 5 s, and what finished is on disk, so the campaign resumes.
 
 The interrupt is raised in this process, where Ctrl-C lands: in the caller's loop (the progress
-bar's update) or inside the executor's wait for the next run (Dask's ``as_completed``). The
+bar's update) or inside the executor's wait for the next run (Dask's ``wait``). The
 cluster is in-process (``processes=False``), so no worker processes are started.
 """
 
@@ -19,7 +19,7 @@ from auvtrack.campaigns.spec import load_campaign
 
 distributed = pytest.importorskip("distributed")
 
-RUNS = 6
+RUNS = 12
 
 
 @pytest.fixture
@@ -39,12 +39,15 @@ class _InterruptingBar:
         pass
 
 
-def _interrupting_as_completed(real):
-    def as_completed(futures, *a, **kw):
-        it = real(futures, *a, **kw)
-        yield next(it)  # one run finishes, then Ctrl-C while waiting for the next
-        raise KeyboardInterrupt
-    return as_completed
+def _interrupting_wait(real):
+    calls = []
+
+    def wait(futures, *a, **kw):  # one run finishes, then Ctrl-C while waiting for the next
+        calls.append(1)
+        if len(calls) > 1:
+            raise KeyboardInterrupt
+        return real(futures, return_when="FIRST_COMPLETED")
+    return wait
 
 
 @pytest.mark.parametrize("where", ["caller", "executor"])
@@ -55,8 +58,7 @@ def test_ctrl_c_cancels_the_dask_runs_returns_and_resumes(where, cluster, tiny_c
     if where == "caller":
         monkeypatch.setattr(runner, "_progress_bar", lambda *a: _InterruptingBar())
     else:
-        monkeypatch.setattr(distributed, "as_completed",
-                            _interrupting_as_completed(distributed.as_completed))
+        monkeypatch.setattr(distributed, "wait", _interrupting_wait(distributed.wait))
     ex = DaskExecutor(address=cluster.scheduler_address)
     futures, cancels, at_close = [], [], []
     submit, cancel, close = ex.client.submit, ex.client.cancel, ex.close
@@ -82,9 +84,10 @@ def test_ctrl_c_cancels_the_dask_runs_returns_and_resumes(where, cluster, tiny_c
     took = time.monotonic() - t0
     # the whole call, runs included, in well under the 5 s allowed after the interrupt
     assert took < 5.0, f"interrupted campaign took {took:.1f} s"
-    # the runs not finished were cancelled before the executor closed, in one message
-    assert len(futures) == RUNS and "pending" not in at_close, at_close
-    assert len(cancels) == 1 and 1 <= cancels[0] < RUNS, cancels
+    # a window of runs was submitted (not all: 2 per worker thread, at least 4); the runs not
+    # finished were cancelled before the executor closed, in one message
+    assert 4 <= len(futures) < RUNS and "pending" not in at_close, at_close
+    assert len(cancels) == 1 and 1 <= cancels[0] < len(futures), cancels
     deadline = time.monotonic() + 5.0  # cancelled: the scheduler forgets the runs not done
     while cluster.scheduler.tasks and time.monotonic() < deadline:
         time.sleep(0.05)

@@ -15,11 +15,15 @@ Floats are written with ``repr`` so that they read back bit for bit (pandas need
 from __future__ import annotations
 
 import csv
+import errno
 import io
+import itertools
 import json
 import math
 import os
 import sys
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -177,7 +181,10 @@ def saved_campaign(spec: CampaignSpec) -> dict[str, Any]:
     from auvtrack.scenarios.config import scenario_from_dict
 
     base, label = base_scenario_dict(spec)
-    doc = {"format": 1, "campaign": spec.model_dump(mode="json"), "base_scenario": base,
+    campaign = spec.model_dump(mode="json")
+    if campaign.get("timeout_s") is None:  # as saved before the field existed: such folders
+        campaign.pop("timeout_s", None)  # resume
+    doc = {"format": 1, "campaign": campaign, "base_scenario": base,
            "scenario_label": label,
            # issue 13: the base scenario's vehicle, its file and provenance
            "vehicle": vehicle_record(scenario_from_dict(base, label))}
@@ -197,25 +204,161 @@ def load_saved_campaign(out: Path) -> tuple[CampaignSpec, dict[str, Any], str]:
         raise CampaignError(f"{str(path)!r} is damaged: {_one_line(exc)}") from None
 
 
-def _read_raw(path: Path, cols: list[str]) -> list[list[str]]:
+def _read_raw(path: Path, cols: list[str]) -> tuple[list[list[str]], bool]:
+    """The whole rows of ``results.csv`` and whether the file holds anything else (a line cut
+    by a kill, a row of the wrong length)."""
     text = path.read_text(encoding="utf-8")
-    if text and not text.endswith("\n"):
+    torn = bool(text) and not text.endswith("\n")
+    if torn:
         text = text[: text.rfind("\n") + 1]  # a line cut by a kill: that run is redone
     rows = list(csv.reader(io.StringIO(text)))
     if not rows:
-        return []
+        return [], torn
     if rows[0] != cols:
         raise CampaignError(f"{str(path)!r} has other columns than this campaign writes; use "
                             f"another --out folder")
-    return [r for r in rows[1:] if len(r) == len(cols)]
+    whole = [r for r in rows[1:] if len(r) == len(cols)]
+    return whole, torn or len(whole) != len(rows) - 1
 
 
-def _complete_runs(rows: list[list[str]], controllers: list[str]) -> dict[int, list[list[str]]]:
+def _run_index(text: str, runs: int) -> int | None:
+    """The run index of a row, or ``None`` if it is not one of ``0..runs-1``."""
+    try:
+        k = int(text)
+    except ValueError:
+        return None
+    return k if 0 <= k < runs else None
+
+
+def _complete_runs(rows: list[list[str]], controllers: list[str], runs: int
+                   ) -> tuple[dict[int, list[list[str]]], str]:
+    """The complete runs' rows (sorted by controller), and one line on the rows ignored: a run
+    index outside ``0..runs-1``, a controller not in the campaign, a second copy of a row."""
+    wanted = set(controllers)
     by_run: dict[int, dict[str, list[str]]] = {}
+    outside: list[str] = []
+    unknown: list[str] = []
+    copies = 0
     for r in rows:
-        by_run.setdefault(int(r[0]), {}).setdefault(r[2], r)  # first copy wins
-    return {k: [v[c] for c in sorted(v)] for k, v in by_run.items()
+        k = _run_index(r[0], runs)
+        if k is None:
+            outside.append(r[0])
+        elif r[2] not in wanted:
+            unknown.append(r[2])
+        elif r[2] in by_run.setdefault(k, {}):
+            copies += 1  # the first copy wins
+        else:
+            by_run[k][r[2]] = r
+    parts = []
+    if outside:
+        parts.append(f"{len(outside)} row(s) with a run index outside 0..{runs - 1} "
+                     f"(first: {outside[0]!r})")
+    if unknown:
+        parts.append(f"{len(unknown)} row(s) of a controller not in the campaign "
+                     f"(first: {unknown[0]!r})")
+    if copies:
+        parts.append(f"{copies} duplicate row(s) of a run and controller")
+    done = {k: [v[c] for c in sorted(v)] for k, v in by_run.items()
             if all(c in v for c in controllers)}
+    return done, "; ".join(parts)
+
+
+def _pending(runs: int, done: bytearray):
+    """The run indices not done, in order, one at a time (``runs`` may be ten million)."""
+    return (k for k in range(runs) if not done[k])
+
+
+def timeout_rows(task: RunTask, timeout_s: float) -> list[dict[str, Any]]:
+    """The rows of a run stopped after ``timeout_s`` seconds (status ``"timeout"``)."""
+    plan = task.plan
+    head = {"run": plan.index, "run_seed": plan.run_seed, **plan.parameters}
+    return [{**head, "controller": c, "status": "timeout",
+             "error": f"the run took longer than timeout_s={timeout_s:g} s and was stopped"}
+            for c in task.controllers]
+
+
+#: the lock file of a campaign folder (held while a campaign runs in it)
+LOCK_NAME = "campaign.lock"
+_locked_here: set[str] = set()  # folders locked by this process (POSIX locks are per process)
+_locked_here_guard = threading.Lock()
+
+
+@contextmanager
+def folder_lock(out: Path):
+    """Hold ``out/campaign.lock`` while a campaign runs in ``out``.
+
+    A second campaign on the same folder (in this process or another) gets a
+    :class:`CampaignError`; the lock of a process that ended, however it ended, is released by
+    the operating system, so it never blocks. A folder where the lock file cannot be written
+    (read-only) is not locked: nothing can be written there either.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d, folder_lock(Path(d)):
+    ...     try:
+    ...         with folder_lock(Path(d)):
+    ...             pass
+    ...     except CampaignError as exc:
+    ...         print(str(exc).split(";")[0][-38:])
+    is in use by another campaign (pid ...)
+    """
+    key = os.path.realpath(out)
+    with _locked_here_guard:
+        if key in _locked_here:
+            raise CampaignError(f"{str(out)!r} is in use by another campaign (pid {os.getpid()}, "
+                                "this process); wait for it to end or use another --out folder")
+        _locked_here.add(key)
+    try:
+        try:
+            fd = os.open(Path(out) / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError:
+            yield
+            return
+        try:
+            if not _try_lock(fd):
+                try:
+                    os.lseek(fd, 0, os.SEEK_SET)
+                    holder = os.read(fd, 32).decode("ascii", "replace").strip() or "?"
+                except OSError:
+                    holder = "?"
+                raise CampaignError(f"{str(out)!r} is in use by another campaign (pid {holder}); "
+                                    "wait for it to end or use another --out folder")
+            try:
+                os.ftruncate(fd, 0)
+                os.lseek(fd, 0, os.SEEK_SET)
+                os.write(fd, f"{os.getpid()}\n".encode("ascii"))
+            except OSError:
+                pass
+            yield
+        finally:
+            os.close(fd)  # releases the lock
+    finally:
+        with _locked_here_guard:
+            _locked_here.discard(key)
+
+
+def _try_lock(fd: int) -> bool:
+    """An exclusive lock on ``fd`` without waiting (POSIX record lock: not inherited by the
+    worker processes, so it ends with this process)."""
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        import msvcrt
+
+        try:
+            os.lseek(fd, 0, os.SEEK_SET)
+            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+            return True
+        except OSError:
+            return False
+    try:
+        fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return True
+    except OSError as exc:
+        if exc.errno in (errno.EACCES, errno.EAGAIN):
+            return False
+        return True  # a file system without locks (some network mounts): run unlocked
 
 
 @dataclass
@@ -253,20 +396,32 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
     ``lost`` and left for a later call. The summary and figures are written once every run is
     complete.
 
+    The runs are planned one at a time as the executor asks for them (a run's inputs depend on
+    nothing but the campaign and its index), so memory does not grow with ``spec.runs``. While
+    it runs, the folder is locked (:func:`folder_lock`). Rows of ``results.csv`` that are not
+    this campaign's (a run index outside ``0..runs-1``, an unknown controller, a second copy)
+    are reported in one warning line on stderr and dropped.
+
     Examples
     --------
     >>> from auvtrack.campaigns.spec import load_campaign
     >>> res = run_campaign(load_campaign("paper-mc"), Path("mc"))  # doctest: +SKIP
     """
-    from auvtrack.campaigns.executors import LocalExecutor
-
     if max_runs is not None and max_runs < 0:
         raise ValueError(f"max_runs must be >= 0, got {max_runs}")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise CampaignError(f"--out {str(out)!r} exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
     doc = saved_campaign(spec)
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):
+        return _run_locked(spec, out, doc, executor, max_runs, quiet, figures)
+
+
+def _run_locked(spec: CampaignSpec, out: Path, doc: dict[str, Any], executor, max_runs,
+                quiet: bool, figures: bool) -> CampaignOutcome:
+    from auvtrack.campaigns.executors import LocalExecutor
+
     saved_path = out / "campaign.json"
     if saved_path.is_file():
         try:
@@ -287,23 +442,35 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
 
     cols = columns(spec)
     results = out / "results.csv"
-    raw = _read_raw(results, cols) if results.is_file() else []
-    done = _complete_runs(raw, spec.controllers)
-    kept = [r for k in sorted(done) for r in done[k]]
-    if not results.is_file() or len(kept) != len(raw):
-        atomic_write_text(results, _csv_lines([cols, *kept]))  # drop partial runs
-    pending = [k for k in range(spec.runs) if k not in done]
-    if max_runs is not None:
-        pending = pending[:max_runs]
+    raw, untidy = _read_raw(results, cols) if results.is_file() else ([], False)
+    complete, ignored = _complete_runs(raw, spec.controllers, spec.runs)
+    if ignored:
+        from auvtrack.campaigns.executors import _warn
+
+        _warn(f"{str(results)!r}: {ignored}; ignored and dropped from the file")
+    kept = [r for k in sorted(complete) for r in complete[k]]
+    if not results.is_file() or untidy or len(kept) != len(raw):
+        atomic_write_text(results, _csv_lines([cols, *kept]))  # drop partial runs and strays
+    del raw, kept
+    done = bytearray(spec.runs)  # one byte a run: 10 MB at the largest campaign
+    for k in complete:
+        done[k] = 1
+    n_done = n_skipped = len(complete)
+    del complete
     base, label = doc["base_scenario"], doc["scenario_label"]
-    tasks = [RunTask(plan_run(spec, k), base, label, tuple(spec.controllers), spec.failure_bound_m)
-             for k in pending]
+    controllers = tuple(spec.controllers)
+    tasks = (RunTask(plan_run(spec, k), base, label, controllers, spec.failure_bound_m)
+             for k in itertools.islice(_pending(spec.runs, done), max_runs))
 
     executor = executor or LocalExecutor()
-    n_skipped = len(done)
+    options: dict[str, Any] = {}
+    if spec.timeout_s is not None:  # only then: an executor need not know about timeouts
+        timeout_s = spec.timeout_s
+        options = {"timeout_s": timeout_s,
+                   "on_timeout": lambda task: timeout_rows(task, timeout_s)}
     lost: list[str] = []
-    bar = _progress_bar(spec.runs, len(done), quiet)
-    runs = executor.map_unordered(execute_run, tasks)
+    bar = _progress_bar(spec.runs, n_done, quiet)
+    runs = executor.map_unordered(execute_run, tasks, **options)
     try:
         with open(results, "a", encoding="utf-8", newline="") as f:
             for task, rows, err in runs:
@@ -315,7 +482,10 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
                 f.write(_csv_lines(lines))  # one write per run: whole lines only
                 f.flush()
                 os.fsync(f.fileno())
-                done[task.plan.index] = lines
+                k = task.plan.index
+                if not done[k]:
+                    done[k] = 1
+                    n_done += 1
                 bar.update(1)
     finally:
         # interrupted (Ctrl-C) or not, the executor's own clean-up runs now, before close():
@@ -326,9 +496,14 @@ def run_campaign(spec: CampaignSpec, out: Path, executor=None, *, max_runs: int 
         bar.close()
         executor.close()
 
-    outcome = CampaignOutcome(out, spec.runs, len(done), n_skipped, lost=lost)
+    outcome = CampaignOutcome(out, spec.runs, n_done, n_skipped, lost=lost)
     if outcome.complete:
-        atomic_write_text(results, _csv_lines([cols, *[r for k in sorted(done) for r in done[k]]]))
+        final, _ = _read_raw(results, cols)
+        final.sort(key=lambda r: (int(r[0]), r[2]))  # by run, then controller (stable)
+        final = [r for i, r in enumerate(final)
+                 if i == 0 or (r[0], r[2]) != (final[i - 1][0], final[i - 1][2])]
+        atomic_write_text(results, _csv_lines([cols, *final]))
+        del final
         from auvtrack.campaigns.summary import write_summary
 
         outcome.summary, outcome.files = write_summary(spec, out, figures=figures)

@@ -7,6 +7,7 @@ A campaign file is TOML::
     runs = 24
     seed = 2024
     failure_bound_m = 10.0              # optional: a run beyond this position error diverged
+    timeout_s = 600.0                   # optional: a run still going after this is stopped
 
     [parameters]                        # dotted scenario path -> distribution
     "current.speed_m_s" = {dist = "uniform", low = 0.0, high = 0.3}
@@ -185,6 +186,9 @@ class CampaignSpec(BaseModel):
     runs: int = Field(ge=1, le=10_000_000)
     seed: int = Field(ge=0, le=2**63 - 1)
     failure_bound_m: float | None = Field(None, gt=0, allow_inf_nan=False)
+    #: wall time a run may take in its worker [s]; a run still going then is stopped and
+    #: recorded with status ``"timeout"`` (``None``: no limit)
+    timeout_s: float | None = Field(None, gt=0, allow_inf_nan=False)
     parameters: dict[str, Distribution] = {}
     scenario_overrides: dict[str, Any] = {}
 
