@@ -39,6 +39,7 @@ nav:
   - Paths and guidance: paths.md
   - Controllers: controllers.md
   - Vehicles: vehicles.md
+  - Campaigns: campaigns.md
   - LSSVM estimator: lssvm.md
   - Theory: theory.md
   - Reproducing the paper: reproduction.md

@@ -26,6 +26,7 @@ import sys
 import threading
 import time
 import uuid
+from asyncio import CancelledError
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -200,7 +201,7 @@ class LocalExecutor:
     Examples
     --------
     >>> ex = LocalExecutor(workers=2)
-    >>> sorted(r for _, r, _ in ex.map_unordered(abs, [-3, 1, -2]))  # doctest: +SKIP
+    >>> sorted(r for _, r, _ in ex.map_unordered(abs, [-3, 1, -2]))
     [1, 2, 3]
     """
 
@@ -492,7 +493,8 @@ class DaskExecutor:
         topic = f"auvtrack-run-start-{uuid.uuid4().hex}" if timeout_s is not None else None
         started: dict[str, float] = {}
         if topic is not None:
-            self.client.subscribe_topic(topic, lambda event: started.setdefault(
+            # a run started again (its worker died) starts its clock again
+            self.client.subscribe_topic(topic, lambda event: started.__setitem__(
                 str(event[1]), time.monotonic()))
         in_flight: dict[str, tuple[Any, Any]] = {}  # key -> (future, task)
         self._outstanding = in_flight
@@ -523,7 +525,8 @@ class DaskExecutor:
                     started.pop(str(fut.key), None)
                     try:
                         result, elapsed = fut.result()
-                    except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: not a result
+                    except (Exception, CancelledError) as exc:  # noqa: BLE001 - KilledWorker,
+                        # cancelled by another client: not a result, a resume retries it
                         yield task, None, f"{type(exc).__name__}: {exc}"
                     else:
                         if timeout_s is not None and on_timeout is not None and (

@@ -300,8 +300,8 @@ def folder_lock(out: Path):
     ...         with folder_lock(Path(d)):
     ...             pass
     ...     except CampaignError as exc:
-    ...         print(str(exc).split(";")[0][-38:])
-    is in use by another campaign (pid ...)
+    ...         print("refused:", "is in use by another campaign" in str(exc))
+    refused: True
     """
     key = os.path.realpath(out)
     with _locked_here_guard:
