@@ -37,6 +37,8 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from auvtrack._safe import BOOL_FOR_NUMBER, NoBoolNumbers
+
 from auvtrack.scenarios.config import (
     CONTROLLER_NAMES,
     Scenario,
@@ -55,7 +57,7 @@ class CampaignError(ValueError):
     """A campaign file or campaign folder that cannot be used; the message is one line."""
 
 
-class _Dist(BaseModel):
+class _Dist(NoBoolNumbers):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     def sample(self, rng: np.random.Generator, k: int) -> Any:  # pragma: no cover - abstract
@@ -173,7 +175,7 @@ def _section_type(annotation: Any) -> Any:
     return annotation
 
 
-class CampaignSpec(BaseModel):
+class CampaignSpec(NoBoolNumbers):
     """A validated campaign file. Build it with :func:`load_campaign` or :func:`campaign_from_dict`."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -245,6 +247,8 @@ def _format_error(exc: ValidationError, source: str) -> str:
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             parts.append(f"unknown key {loc!r}")
+        elif err["type"] == BOOL_FOR_NUMBER:  # the message names the field below loc
+            parts.append(msg if loc == "(top level)" else f"{loc}.{msg}")
         elif err["type"] == "missing":
             parts.append(f"missing key {loc!r}")
         elif "input" in err and not isinstance(err["input"], dict):

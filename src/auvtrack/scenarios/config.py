@@ -16,6 +16,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from auvtrack._safe import BOOL_FOR_NUMBER, NoBoolNumbers
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
@@ -25,7 +26,7 @@ class ScenarioError(ValueError):
     """A scenario file or override that does not validate."""
 
 
-class _Section(BaseModel):
+class _Section(NoBoolNumbers):  # a number field refuses true/false (docs/trust.md)
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
@@ -527,6 +528,8 @@ def _format_error(exc: ValidationError, source: str) -> str:
             msg = f"expected a table (the [{loc}] section), not a value"
         if err["type"] == "extra_forbidden":
             parts.append(f"unknown key {loc!r}")
+        elif err["type"] == BOOL_FOR_NUMBER:  # the message names the field below loc
+            parts.append(msg if loc == "(top level)" else f"{loc}.{msg}")
         elif "input" in err and err["type"] not in ("missing",) and not isinstance(
                 err["input"], dict):
             parts.append(f"{loc}={err['input']!r}: {msg}")
