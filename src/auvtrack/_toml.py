@@ -7,6 +7,11 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+#: The largest TOML file read (scenario, campaign, vehicle) [bytes]: the shipped ones are a few
+#: kB; a larger file is refused before it is parsed (parsing and validating a 50 MB table of
+#: unknown keys would take minutes and gigabytes).
+MAX_TOML_BYTES = 1024 * 1024
+
 
 def read_named_toml(name_or_path: str, root, names: list[str], kind: str,
                     error: type[ValueError]) -> tuple[dict[str, Any], str, Path | None]:
@@ -31,7 +36,12 @@ def read_named_toml(name_or_path: str, root, names: list[str], kind: str,
             raise error(f"{kind} {name_or_path!r} is neither a shipped {kind} "
                         f"({', '.join(names)}) nor a file")
         try:
-            text = path.read_text(encoding="utf-8")
+            with open(path, "rb") as fh:
+                raw = fh.read(MAX_TOML_BYTES + 1)
+            if len(raw) > MAX_TOML_BYTES:
+                raise error(f"{kind} file {str(path)!r} is larger than {MAX_TOML_BYTES} bytes "
+                            f"(1 MiB): not a {kind} file")
+            text = raw.decode("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise error(f"cannot read {kind} file {str(path)!r}: {exc}") from None
         label = str(path)

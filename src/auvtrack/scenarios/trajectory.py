@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import stat
 from functools import lru_cache
 from pathlib import Path
 
@@ -19,6 +20,7 @@ _TIME_NAMES = ("t", "t_s", "time", "time_s")
 _NORTH_NAMES = ("north", "north_m", "x_n")
 _EAST_NAMES = ("east", "east_m", "y_e")
 MAX_CSV_ROWS = 100_000
+MAX_CSV_BYTES = 16 * 1024 * 1024  # 100 000 rows of three long numbers fit well below
 
 
 def read_path_csv(path: str | Path) -> tuple[list[float] | None, list[tuple[float, float]]]:
@@ -40,7 +42,7 @@ def read_path_csv(path: str | Path) -> tuple[list[float] | None, list[tuple[floa
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise ValueError(f"trajectory.file {label!r}: cannot read it ({exc})") from None
     if not rows:
         raise ValueError(f"trajectory.file {label!r} is empty")
@@ -97,6 +99,11 @@ def build_trajectory(tc) -> Trajectory:
         except OSError as exc:
             raise ValueError(f"trajectory.file {tc.file!r}: cannot read it ({exc.strerror})") \
                 from None
+        if not stat.S_ISREG(st.st_mode):  # a pipe or a device would hang or never end
+            raise ValueError(f"trajectory.file {tc.file!r} is not a regular file")
+        if st.st_size > MAX_CSV_BYTES:
+            raise ValueError(f"trajectory.file {tc.file!r} is {st.st_size} bytes; expected at "
+                             f"most {MAX_CSV_BYTES} ({MAX_CSV_ROWS} points)")
         stamp = (st.st_mtime_ns, st.st_size)
     return _build(tc, stamp)
 
