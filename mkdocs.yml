@@ -42,4 +42,5 @@ nav:
   - LSSVM estimator: lssvm.md
   - Theory: theory.md
   - Reproducing the paper: reproduction.md
+  - Trust and received files: trust.md
   - API reference: api.md

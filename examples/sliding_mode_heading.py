@@ -6,8 +6,9 @@ Fly it from any folder (this file need not be inside the package):
     auvtrack compare paper --controllers di-pd,pid,examples/sliding_mode_heading.py:SlidingModeHeading
 
 or name it in a scenario, ``controller.name = "sliding_mode_heading.py:SlidingModeHeading"``
-(relative to the scenario file). Settings go in the scenario's ``[controller.options]`` table
-(keys of ``DEFAULTS``).
+(relative to the scenario file) and run that with ``auvtrack run my.toml --allow-code`` (a
+scenario that names code is flown only when you allow it; see docs/trust.md). Settings go in
+the scenario's ``[controller.options]`` table (keys of ``DEFAULTS``).
 
 Heading channel: the sliding surface s = e' + lambda e, e = psi - psi_ref, with the reaching law
 s' = -k sat(s / phi) (a boundary layer of width phi against chattering; Slotine & Li 1991,

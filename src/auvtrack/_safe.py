@@ -18,8 +18,9 @@ from typing import Any
 from pydantic import BaseModel, model_validator
 from pydantic_core import PydanticCustomError
 
-__all__ = ["FolderError", "NoBoolNumbers", "is_inside_file", "printable", "read_inside",
-           "safe_component", "walk_inside"]
+__all__ = ["FolderError", "NoBoolNumbers", "check_no_link", "inside_status", "is_inside_file",
+           "one_line", "open_inside", "printable", "read_inside", "safe_component",
+           "walk_inside"]
 
 #: The characters a name keeps in a file or folder name; any run of others becomes one ``_``.
 SAFE_CHARS = "A-Za-z0-9._-"
@@ -148,6 +149,62 @@ def is_inside_file(folder: str | os.PathLike, rel: str | os.PathLike) -> bool:
     return inside_status(folder, rel) == "file"
 
 
+def _open_fd(folder, rel, label: str) -> int | None:
+    """A read-only descriptor of the regular file ``folder/rel`` reached without following a
+    link below ``folder``; ``None`` if there is none; :class:`FolderError` otherwise."""
+    parts = _parts(rel)
+    status = inside_status(folder, rel)
+    if status == "missing":
+        return None
+    if status != "file":
+        raise FolderError(f"{label} is {status}: only regular files inside the folder are read")
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | _NOFOLLOW
+    dirs: list[int] = []
+    fd = -1
+    try:
+        if _DIRFD:
+            dirs.append(os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)))
+            for p in parts[:-1]:
+                dirs.append(os.open(p, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | _NOFOLLOW,
+                                    dir_fd=dirs[-1]))
+            fd = os.open(parts[-1], flags, dir_fd=dirs[-1])
+        else:  # pragma: no cover - platforms without dir_fd: the lstat walk above stands
+            fd = os.open(Path(folder, *parts), flags)
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):  # swapped in since the walk
+            raise FolderError(f"{label} is {_kind(st.st_mode)}: only regular files inside the "
+                              "folder are read")
+        return fd
+    except BaseException as exc:
+        if fd >= 0:
+            os.close(fd)
+        if isinstance(exc, FolderError) or not isinstance(exc, OSError):
+            raise
+        if exc.errno in (getattr(os, "ELOOP", -1), getattr(os, "EMLINK", -1),
+                         getattr(os, "ENOTDIR", -1)):
+            raise FolderError(f"{label} is a symbolic link: only regular files inside the "
+                              "folder are read") from None
+        raise FolderError(f"cannot read {label}: {exc.strerror or exc}") from None
+    finally:
+        for d in reversed(dirs):
+            os.close(d)
+
+
+def open_inside(folder: str | os.PathLike, rel: str | os.PathLike, what: str = ""):
+    """:func:`read_inside` as a binary file object to stream (no size limit), or ``None``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = Path(tempfile.mkdtemp()); _ = (d / "a.csv").write_text("x,y\\n")
+    >>> with open_inside(d, "a.csv") as fh:
+    ...     fh.read()
+    b'x,y\\n'
+    """
+    fd = _open_fd(folder, rel, what or str(Path(folder) / rel))
+    return None if fd is None else os.fdopen(fd, "rb")
+
+
 def read_inside(folder: str | os.PathLike, rel: str | os.PathLike, limit: int,
                 what: str = "") -> bytes | None:
     """The bytes of the regular file ``folder/rel``, ``None`` if there is none.
@@ -170,52 +227,18 @@ def read_inside(folder: str | os.PathLike, rel: str | os.PathLike, limit: int,
     auvtrack._safe.FolderError: .../leak.txt is a symbolic link: only regular files inside the folder are read
     """
     label = what or str(Path(folder) / rel)
-    parts = _parts(rel)
-    status = inside_status(folder, rel)
-    if status == "missing":
+    fd = _open_fd(folder, rel, label)
+    if fd is None:
         return None
-    if status != "file":
-        raise FolderError(f"{label} is {status}: only regular files inside the folder are read")
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | _NOFOLLOW
-    fds: list[int] = []
-    try:
-        if _DIRFD:
-            fds.append(os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)))
-            for p in parts[:-1]:
-                fds.append(os.open(p, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | _NOFOLLOW,
-                                   dir_fd=fds[-1]))
-            fd = os.open(parts[-1], flags, dir_fd=fds[-1])
-        else:  # pragma: no cover - platforms without dir_fd: the lstat walk above stands
-            fd = os.open(Path(folder, *parts), flags)
-        fds.append(fd)
-        st = os.fstat(fd)
-        if not stat.S_ISREG(st.st_mode):
-            raise FolderError(f"{label} is {_kind(st.st_mode)}: only regular files inside the "
-                              "folder are read")
-        if st.st_size > limit:
-            raise FolderError(f"{label} is {st.st_size} bytes, more than the {limit} bytes "
-                              f"auvtrack reads of such a file")
-        chunks, n = [], 0
-        while n <= limit:
-            b = os.read(fd, min(1 << 20, limit + 1 - n))
-            if not b:
-                break
-            chunks.append(b)
-            n += len(b)
-        if n > limit:
-            raise FolderError(f"{label} is more than the {limit} bytes auvtrack reads of such "
-                              "a file")
-        return b"".join(chunks)
-    except FolderError:
-        raise
-    except OSError as exc:
-        if exc.errno in (getattr(os, "ELOOP", -1), getattr(os, "EMLINK", -1)):
-            raise FolderError(f"{label} is a symbolic link: only regular files inside the "
-                              "folder are read") from None
-        raise FolderError(f"cannot read {label}: {exc.strerror or exc}") from None
-    finally:
-        for fd in reversed(fds):
-            os.close(fd)
+    with os.fdopen(fd, "rb") as fh:
+        size = os.fstat(fh.fileno()).st_size
+        if size > limit:
+            raise FolderError(f"{label} is {size} bytes, more than the {limit} bytes auvtrack "
+                              "reads of such a file")
+        data = fh.read(limit + 1)
+    if len(data) > limit:
+        raise FolderError(f"{label} is more than the {limit} bytes auvtrack reads of such a file")
+    return data
 
 
 def walk_inside(folder: str | os.PathLike, suffix: str) -> tuple[list[str], list[str]]:

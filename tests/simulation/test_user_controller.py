@@ -45,7 +45,9 @@ def _csv(path: Path) -> pd.DataFrame:
 
 def test_run_flies_a_user_controller_from_a_file_relative_to_the_scenario(user_dir, tmp_path):
     out = tmp_path / "run"
-    rc = main(["run", str(user_dir / "smc.toml"), "--out", str(out), "--quiet", *_args(CHEAP)])
+    # a scenario that names code flies it only when the user allows it (docs/trust.md)
+    rc = main(["run", str(user_dir / "smc.toml"), "--out", str(out), "--quiet", "--allow-code",
+               *_args(CHEAP)])
     assert rc == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["controller"] == f"{(user_dir / EXAMPLE.name).resolve()}:SlidingModeHeading"
@@ -112,16 +114,18 @@ def test_user_controller_errors_are_one_line(user_dir, tmp_path, capsys):
                    "    output_units = ()\n    def __init__(self, parts):\n        pass\n"
                    "    def initial_state(self, t0, y0):\n        return None\n"
                    "    def update(self, t, y, s):\n        return np.zeros(3), s, np.empty(0)\n")
-    cases = [("bad.py:Nope", "has no class 'Nope'"),
-             ("missing.py:X", "no file"),
-             ("bad.py:Wrong", "the command must be (shaft speed"),
-             ("not a spec:X", "neither a module path (package.module) nor a .py file")]
-    for spec, msg in cases:
+    # status 2: the controller cannot be built; 1: it was built and failed in flight (a run
+    # that failed, its samples up to then saved)
+    cases = [("bad.py:Nope", "has no class 'Nope'", 2),
+             ("missing.py:X", "no file", 2),
+             ("bad.py:Wrong", "the command must be (shaft speed", 1),
+             ("not a spec:X", "neither a module path (package.module) nor a .py file", 2)]
+    for spec, msg, code in cases:
         (user_dir / "e.toml").write_text(f'[controller]\nname = "{spec}"\n')
         rc = main(["run", str(user_dir / "e.toml"), "--out", str(tmp_path / "e"), "--quiet",
-                   "--no-figures", *_args(CHEAP)])
+                   "--no-figures", "--allow-code", *_args(CHEAP)])
         err = capsys.readouterr().err
-        assert rc == 2 and err.startswith("error:") and err.count("\n") == 1 and msg in err, err
+        assert rc == code and err.startswith("error:") and err.count("\n") == 1 and msg in err, err
     rc = main(["compare", "paper", "--controllers", "di-pd,,pid"])
     err = capsys.readouterr().err
     assert rc == 2 and "--controllers expects NAME[,NAME...]" in err

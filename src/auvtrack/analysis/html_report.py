@@ -6,6 +6,11 @@ scenario as TOML (``scenario.toml`` of a run or comparison; the campaign and its
 from ``campaign.json``), and the versions of auvtrack, Python and every dependency
 (:mod:`importlib.metadata`). It loads nothing from the network: no scripts, fonts or links.
 
+The folder is treated as received from someone else (``docs/trust.md``): only regular files
+inside it are read, no symbolic link is followed (a figure or ``scenario.toml`` that is a link is
+left out and listed as skipped), a named pipe is never opened for reading, and each file has a
+size limit; a damaged file is one ``error:`` line.
+
 JSON is rendered generically: entries of a table whose values share the same keys (the
 controllers of a comparison or a campaign summary) become the columns of one table, anything
 else a table of dotted keys and values, so fields added to ``summary.json`` later appear
@@ -30,6 +35,21 @@ __all__ = ["detect_kind", "flatten", "format_value", "render_report", "versions"
            "write_report"]
 
 
+#: the largest JSON file (metrics, summary, campaign) and figure read [bytes]
+MAX_JSON_BYTES = 64 * 1024 * 1024
+MAX_FIGURE_BYTES = 64 * 1024 * 1024
+
+
+def _status(folder: Path, name: str) -> str:
+    from auvtrack._safe import inside_status
+
+    st = inside_status(folder, name)
+    if st not in ("file", "missing"):
+        raise ValueError(f"{str(folder / name)!r} is {st}: auvtrack report reads only regular "
+                         "files inside DIR")
+    return st
+
+
 def detect_kind(folder: Path) -> str:
     """``"campaign"`` (``campaign.json``), ``"compare"`` (``metrics.json`` with ``controllers``)
     or ``"run"`` (``metrics.json``); ``ValueError`` for anything else.
@@ -44,22 +64,44 @@ def detect_kind(folder: Path) -> str:
     folder = Path(folder)
     if not folder.is_dir():
         raise ValueError(f"DIR {str(folder)!r} is not a folder")
-    if (folder / "campaign.json").is_file():
+    if _status(folder, "campaign.json") == "file":
         return "campaign"
-    m = folder / "metrics.json"
-    if m.is_file():
-        doc = _read_json(m)
-        return "compare" if isinstance(doc, dict) and isinstance(doc.get("controllers"), dict) \
-            else "run"
+    if _status(folder, "metrics.json") == "file":
+        doc = _read_json(folder, "metrics.json")
+        if not isinstance(doc, dict):
+            raise ValueError(f"{str(folder / 'metrics.json')!r} is damaged: expected a JSON "
+                             f"object, got {type(doc).__name__}")
+        return "compare" if isinstance(doc.get("controllers"), dict) else "run"
     raise ValueError(f"DIR {str(folder)!r} holds neither metrics.json (a run or a comparison) "
                      "nor campaign.json (a campaign)")
 
 
-def _read_json(path: Path) -> Any:
+def _read_json(folder: Path, name: str) -> Any:
+    """A JSON file of the folder (a regular file inside it, at most 64 MiB)."""
+    from auvtrack._safe import read_inside
+
+    path = Path(folder) / name
+    raw = read_inside(folder, name, MAX_JSON_BYTES, repr(str(path)))
+    if raw is None:
+        raise ValueError(f"cannot read {str(path)!r}: no such file")
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"cannot read {str(path)!r}: {exc}") from None
+    except RecursionError:
+        raise ValueError(f"cannot read {str(path)!r}: nested too deeply") from None
+
+
+def _table_of(doc: Any, key: str, path: str) -> dict[str, Any]:
+    """``doc[key]`` if it is a table (missing: empty); ValueError naming the file otherwise."""
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path!r} is damaged: expected a JSON object, got "
+                         f"{type(doc).__name__}")
+    v = doc.get(key, {})
+    if not isinstance(v, dict):
+        raise ValueError(f"{path!r} is damaged: expected {key!r} to be a JSON object, got "
+                         f"{type(v).__name__}")
+    return v
 
 
 def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
@@ -184,22 +226,51 @@ def versions() -> dict[str, str]:
     return out
 
 
-def _figures(folder: Path) -> list[tuple[str, str]]:
+def _figures(folder: Path) -> tuple[list[tuple[str, str]], list[str]]:
+    """Every PNG under the folder as (relative path, data URI), no link followed; and the ones
+    skipped, each with the reason."""
+    from auvtrack._safe import FolderError, read_inside, walk_inside
+
     out = []
-    for p in sorted(folder.rglob("*.png")):
-        data = p.read_bytes()
-        out.append((str(p.relative_to(folder)),
-                    "data:image/png;base64," + base64.b64encode(data).decode("ascii")))
-    return out
+    found, skipped = walk_inside(folder, ".png")
+    for rel in found:
+        try:
+            data = read_inside(folder, rel, MAX_FIGURE_BYTES)
+        except FolderError as exc:
+            skipped.append(f"{rel} ({exc})")
+            continue
+        if data is None:  # gone since the walk
+            continue
+        out.append((rel, "data:image/png;base64," + base64.b64encode(data).decode("ascii")))
+    return out, skipped
 
 
-def _results_table(path: Path, limit: int = 2000) -> str:
-    with path.open(encoding="utf-8", newline="") as fh:
-        rows = list(csv.reader(fh))
+def _results_table(folder: Path, name: str = "results.csv", limit: int = 2000) -> str:
+    """The first ``limit`` rows of a campaign's results (streamed: any number of rows)."""
+    import io
+
+    from auvtrack._safe import open_inside
+
+    path = Path(folder) / name
+    fh = open_inside(folder, name, repr(str(path)))
+    if fh is None:
+        return ""
+    rows, n = [], 0
+    with io.TextIOWrapper(fh, encoding="utf-8", errors="replace", newline="") as text:
+        reader = csv.reader(text)
+        try:
+            for r in reader:
+                if not r:  # a blank line
+                    continue
+                n += 1
+                if n <= limit + 1:
+                    rows.append(r)
+        except csv.Error as exc:
+            raise ValueError(f"{str(path)!r} line {reader.line_num}: {exc}") from None
     if len(rows) < 2:
         return ""
-    header, body = rows[0], rows[1:limit + 1]
-    more = f"<p>(first {limit} of {len(rows) - 1} rows)</p>" if len(rows) - 1 > limit else ""
+    header, body = rows[0], rows[1:]
+    more = f"<p>(first {limit} of {n - 1} rows)</p>" if n - 1 > limit else ""
 
     def cell(x: str) -> Any:
         try:  # integers (seeds) whole: a reviewer replays a run from its seed
@@ -211,8 +282,16 @@ def _results_table(path: Path, limit: int = 2000) -> str:
         except ValueError:
             return x
 
-    return (f"<h3>Runs ({html.escape(path.name)})</h3>" + more
+    return (f"<h3>Runs ({html.escape(name)})</h3>" + more
             + _table(header, [[r[0]] + [cell(x) for x in r[1:]] for r in body], "runs"))
+
+
+def _toml_or_json(doc: Any) -> str:
+    """TOML of a table read from a JSON file; the JSON itself where TOML cannot say it."""
+    try:
+        return _toml(doc)
+    except (TypeError, ValueError, RecursionError):
+        return json.dumps(doc, indent=2)
 
 
 _CSS = """
@@ -242,24 +321,27 @@ def render_report(folder: str | Path) -> str:
     kind = detect_kind(folder)
     esc = html.escape
     parts = []
-    toml_text = ""
+    toml_text = skipped_scenario = ""
     if kind == "campaign":
-        camp = _read_json(folder / "campaign.json")
-        name = camp.get("campaign", {}).get("name", folder.name)
+        cpath = str(folder / "campaign.json")
+        camp = _read_json(folder, "campaign.json")
+        campaign = _table_of(camp, "campaign", cpath)
+        base = _table_of(camp, "base_scenario", cpath)
+        name = campaign.get("name", folder.name)
         title = f"auvtrack campaign {name}"
-        if (folder / "summary.json").is_file():
+        if _status(folder, "summary.json") == "file":
             parts.append("<h2>Summary</h2>")
-            parts.append(_json_tables(_read_json(folder / "summary.json"), "summary.json"))
+            parts.append(_json_tables(_read_json(folder, "summary.json"), "summary.json"))
         else:
             parts.append("<h2>Summary</h2><p>No summary.json: the campaign is not complete "
                          "(run the same campaign command again to resume).</p>")
-        if (folder / "results.csv").is_file():
-            parts.append(_results_table(folder / "results.csv"))
-        toml_text = ("# the campaign\n" + _toml(camp.get("campaign", {}))
+        if _status(folder, "results.csv") == "file":
+            parts.append(_results_table(folder))
+        toml_text = ("# the campaign\n" + _toml_or_json(campaign)
                      + "\n# its base scenario (" + str(camp.get("scenario_label", "")) + ")\n"
-                     + _toml(camp.get("base_scenario", {})))
+                     + _toml_or_json(base))
     else:
-        m = _read_json(folder / "metrics.json")
+        m = _read_json(folder, "metrics.json")
         if kind == "compare":
             title = f"auvtrack compare (seed {m.get('seed')})"
             parts.append("<h2>Metrics</h2>")
@@ -270,16 +352,33 @@ def render_report(folder: str | Path) -> str:
             title = f"auvtrack run: {m.get('controller', '')} (seed {m.get('seed')})"
             parts.append("<h2>Metrics</h2>")
             parts.append(_json_tables(m, "metrics.json"))
-        if (folder / "scenario.toml").is_file():
-            toml_text = (folder / "scenario.toml").read_text(encoding="utf-8")
-    figs = _figures(folder)
+        from auvtrack._safe import FolderError, read_inside
+        from auvtrack._toml import MAX_TOML_BYTES
+
+        try:
+            raw = read_inside(folder, "scenario.toml", MAX_TOML_BYTES)
+        except FolderError as exc:
+            raw, skipped_scenario = None, str(exc)
+        else:
+            skipped_scenario = ""
+        if raw is not None:
+            toml_text = raw.decode("utf-8", errors="replace")
+    figs, skipped = _figures(folder)
     parts.append(f"<h2>Figures ({len(figs)})</h2>")
     for cap, uri in figs:
         parts.append(f'<figure><img src="{uri}" alt="{esc(cap)}"><figcaption>{esc(cap)}'
                      "</figcaption></figure>")
+    if skipped:
+        parts.append("<p>Not embedded (only regular files inside the folder are read): "
+                     + esc("; ".join(skipped)) + "</p>")
     parts.append("<h2>Scenario</h2>")
-    parts.append(f"<pre>{esc(toml_text)}</pre>" if toml_text else
-                 "<p>No scenario.toml in this folder (outputs written before it was added).</p>")
+    if toml_text:
+        parts.append(f"<pre>{esc(toml_text)}</pre>")
+    elif kind != "campaign" and skipped_scenario:
+        parts.append(f"<p>scenario.toml not shown: {esc(skipped_scenario)}</p>")
+    else:
+        parts.append("<p>No scenario.toml in this folder (outputs written before it was "
+                     "added).</p>")
     parts.append("<h2>Versions</h2>")
     parts.append(_table(["package", "version"], [[k, v] for k, v in versions().items()], "kv"))
     stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")

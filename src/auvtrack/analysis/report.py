@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -57,16 +58,54 @@ def vehicle_record(scenario) -> dict[str, Any]:
 
 
 def file_label(name: str) -> str:
-    """A controller name usable in a file name (a user controller's spec holds '/' and ':').
+    """A controller name usable in a file name (a user controller's spec holds '/' and ':'):
+    its last path part made one safe component (:func:`auvtrack._safe.safe_component`).
 
     Examples
     --------
     >>> file_label("/home/me/smc.py:Sliding")
     'smc.py_Sliding'
     """
-    import re
+    from auvtrack._safe import safe_component
 
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", name.rsplit("/", 1)[-1])
+    return safe_component(name.rsplit("/", 1)[-1], "controller")
+
+
+def file_labels(names) -> dict[str, str]:
+    """:func:`file_label` of each name, made distinct: names that would share a label (two
+    ``smc.py:Sliding`` in different folders) each get the first 8 hex digits of the SHA-1 of
+    the whole name appended.
+
+    Examples
+    --------
+    >>> file_labels(["di-pd", "/a/smc.py:S", "/b/smc.py:S"])
+    {'di-pd': 'di-pd', '/a/smc.py:S': 'smc.py_S_70d217d8', '/b/smc.py:S': 'smc.py_S_73b91cd7'}
+    """
+    import hashlib
+    from collections import Counter
+
+    labels = {n: file_label(n) for n in names}
+    count = Counter(labels.values())
+    return {n: lab if count[lab] == 1 else
+            f"{lab}_{hashlib.sha1(n.encode('utf-8', 'surrogatepass')).hexdigest()[:8]}"
+            for n, lab in labels.items()}
+
+
+@contextmanager
+def literal_figure_text():
+    """Figures drawn inside take every text literally: a ``$`` in a scenario, campaign or
+    controller name is a dollar sign, not matplotlib mathtext that fails to parse (auvtrack's
+    own labels use none).
+
+    Examples
+    --------
+    >>> with literal_figure_text():
+    ...     pass
+    """
+    import matplotlib
+
+    with matplotlib.rc_context({"text.parse_math": False}):
+        yield
 
 
 def write_scenario_toml(path: Path, scenario) -> Path:
@@ -88,6 +127,19 @@ def write_scenario_toml(path: Path, scenario) -> Path:
 
 
 def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
+    """Write a run's or a comparison's outputs into ``out``; returns the files written.
+
+    A controller's time series goes to ``timeseries_LABEL.csv`` (:func:`file_labels`: distinct
+    for distinct controllers); the subfolder of the adaptive run's figures must not be a link
+    out of ``out``; figure text is literal (:func:`literal_figure_text`)."""
+    if figures:
+        with literal_figure_text():
+            return _write_run(outcome, out, figures)
+    return _write_run(outcome, out, figures)
+
+
+def _write_run(outcome, out: Path, figures: bool) -> list[Path]:
+    from auvtrack._safe import check_no_link
     from auvtrack.simulation.scenario import trajectory_of
 
     out = Path(out)
@@ -116,8 +168,9 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
              "vehicle": vehicle_record(outcome.scenario),
              "controllers": outcome.metrics}
         written.append(atomic_write_json(out / "metrics.json", m))
+        labels = file_labels(outcome.results)
         for name, res in outcome.results.items():
-            written.append(res.write_csv(out / f"timeseries_{file_label(name)}.csv"))
+            written.append(res.write_csv(out / f"timeseries_{labels[name]}.csv"))
         if outcome.training:
             written.append(save_lssvm(out / "lssvm.npz", outcome))
         if figures:
@@ -131,6 +184,7 @@ def write_run(outcome, out: Path, figures: bool = True) -> list[Path]:
             else:  # one lap: no curve, and none left from an earlier run in this folder
                 (out / "learning_curve.png").unlink(missing_ok=True)
             if "adaptive-lssvm" in outcome.results:
+                check_no_link(out, "adaptive-lssvm")
                 written += run_figures(outcome.results["adaptive-lssvm"], traj,
                                        out / "adaptive-lssvm", outcome.training,
                                        title="adaptive-lssvm",

@@ -38,7 +38,6 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from auvtrack._safe import BOOL_FOR_NUMBER, NoBoolNumbers
-
 from auvtrack.scenarios.config import (
     CONTROLLER_NAMES,
     Scenario,
@@ -260,6 +259,44 @@ def _format_error(exc: ValidationError, source: str) -> str:
                                                                  else "")
 
 
+#: scenario keys naming a file (or a controller's file): relative to the campaign file
+_FILE_KEYS = ("controller.name", "vehicle.file", "trajectory.file")
+
+
+def _files_relative_to(data: dict[str, Any], base: Path) -> dict[str, Any]:
+    """The campaign table with the relative files its overrides and parameters name (a user
+    controller, a vehicle file, a path file) made absolute against ``base``, the campaign
+    file's folder: a file named in a file is relative to it, never to the working directory."""
+    from auvtrack.control.user import resolve_controller_spec
+
+    def fix(key: str, v: Any) -> Any:
+        if not isinstance(v, str) or not v:
+            return v
+        if key == "controller.name":
+            return resolve_controller_spec(v, base)
+        p = Path(v).expanduser()
+        return str(p if p.is_absolute() else (base / p).resolve())
+
+    out = dict(data)
+    over = out.get("scenario_overrides")
+    if isinstance(over, dict):
+        out["scenario_overrides"] = {k: fix(k, v) if k in _FILE_KEYS else v
+                                     for k, v in over.items()}
+    params = out.get("parameters")
+    if isinstance(params, dict):
+        new = {}
+        for k, d in params.items():
+            if k in _FILE_KEYS and isinstance(d, dict):
+                d = dict(d)
+                if isinstance(d.get("values"), list):
+                    d["values"] = [fix(k, v) for v in d["values"]]
+                if "value" in d:
+                    d["value"] = fix(k, d["value"])
+            new[k] = d
+        out["parameters"] = new
+    return out
+
+
 def shipped_campaigns() -> list[str]:
     """Names of the example campaigns shipped in the package."""
     root = resources.files("auvtrack.campaigns").joinpath("examples")
@@ -281,6 +318,8 @@ def campaign_from_dict(data: dict[str, Any], source: str = "", base_dir: Path | 
     for key, stop in (("parameters", True), ("scenario_overrides", False)):
         if isinstance(data.get(key), dict):
             data[key] = _flatten(data[key], stop_at_dist=stop)
+    if base_dir is not None:
+        data = _files_relative_to(data, base_dir)
     try:
         spec = CampaignSpec.model_validate(data)
     except ValidationError as exc:

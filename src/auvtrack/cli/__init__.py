@@ -2,18 +2,24 @@
 
 Each sub-command lives in its own module of this package and exposes ``register(subparsers)``,
 which adds its parser and sets ``func`` to a callable ``func(args) -> int``.  A user error
-(``ValueError``, ``FileNotFoundError``, ``UserError``) prints one line on stderr beginning
-``error:`` and exits with status 2; no traceback.
+(``ValueError``, ``FileNotFoundError``, ``UserError``, a damaged CSV file) prints one line on
+stderr beginning ``error:`` and exits with status 2; no traceback. A run that failed exits
+with status 1 and one ``error:`` line per failed controller.
+
+Everything the command prints goes through :func:`auvtrack._safe.printable`: a name read from a
+file cannot send terminal control sequences (``docs/trust.md``).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import importlib
 import sys
 
 from auvtrack import __version__
 from auvtrack._optional import MissingExtraError
+from auvtrack._safe import one_line, printable
 
 SUBCOMMAND_MODULES = ("maneuver", "envelope", "run", "compare", "budget", "campaign", "replay",
                       "example")
@@ -58,7 +64,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Printable:
+    """A text stream that writes :func:`~auvtrack._safe.printable` text (newlines and tabs
+    pass; on stderr carriage returns too, for the progress bar) and passes everything else on."""
+
+    def __init__(self, stream, keep: str):
+        self._stream, self._keep = stream, keep
+
+    def write(self, text):
+        return self._stream.write(printable(text, self._keep))
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
 def main(argv: list[str] | None = None) -> int:
+    out, err = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = _Printable(out, "\n\t"), _Printable(err, "\n\t\r")
+    try:
+        return _main(argv)
+    finally:
+        sys.stdout, sys.stderr = out, err
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
@@ -68,13 +97,15 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except (UserError, ValueError, FileNotFoundError, IsADirectoryError, NotADirectoryError,
             PermissionError, MissingExtraError) as exc:
-        msg = " ".join(str(exc).split()) or type(exc).__name__
-        print(f"error: {msg}", file=sys.stderr)
+        print(f"error: {one_line(exc) or type(exc).__name__}", file=sys.stderr)
+        return 2
+    except csv.Error as exc:  # a hand-made or damaged CSV file (a field over the size limit)
+        print(f"error: a CSV file cannot be read: {one_line(exc)}", file=sys.stderr)
         return 2
     except (OSError, KeyError, OverflowError, RecursionError, MemoryError) as exc:
         # issue 7: the remaining ways bad input can surface (file system, absurd sizes, nesting)
-        msg = " ".join(str(exc).split()) or type(exc).__name__
-        print(f"error: {type(exc).__name__}: {msg}", file=sys.stderr)
+        print(f"error: {type(exc).__name__}: {one_line(exc) or type(exc).__name__}",
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from auvtrack.cli.run import _out_dir, _progress, add_scenario_args
+from auvtrack.cli.run import _out_dir, _progress, add_scenario_args, report_failures
 
 
 def register(sub) -> None:
@@ -12,7 +12,8 @@ def register(sub) -> None:
                    help="the controllers to compare (default: every built-in controller): "
                    "built-in names and your own, 'package.module:ClassName' or "
                    "'path/to/file.py:ClassName' (a relative path is relative to the working "
-                   "directory)")
+                   "directory). Only these controllers fly: a controller the scenario names is "
+                   "not, so compare needs no --allow-code")
     p.set_defaults(func=main)
 
 
@@ -58,4 +59,5 @@ def main(args) -> int:
     print(f"auvtrack compare {sc.name}: seed {outcome.seed}")
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
-    return 0
+    # a controller whose code failed is an error; one that diverged is a result of the comparison
+    return 1 if report_failures(outcome, out, ("failed",)) else 0

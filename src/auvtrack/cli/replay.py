@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from auvtrack.cli._trust import add_allow_code
+
 
 def register(sub) -> None:
     p = sub.add_parser("replay", help="re-run one run of a campaign and write its time series",
@@ -15,14 +17,18 @@ def register(sub) -> None:
     p.add_argument("--run", type=int, required=True, metavar="K", help="run index")
     p.add_argument("--out", type=Path, default=None, help="output folder (default DIR/replay-K)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    add_allow_code(p)
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
-    from auvtrack.campaigns.replay import replay_run
+    from auvtrack.campaigns.replay import load_replay, replay_run
+    from auvtrack.cli._trust import refuse_code
 
+    spec, _, _ = load_replay(args.dir)  # regular files inside DIR only; nothing imported
+    refuse_code(spec.controllers, f"campaign folder {str(args.dir)!r}", args.allow_code)
     out = args.out if args.out is not None else args.dir / f"replay-{args.run}"
-    rep = replay_run(args.dir, args.run, out, figures=not args.no_figures)
+    rep = replay_run(args.dir, args.run, args.out, figures=not args.no_figures)
     print(f"auvtrack replay: run {args.run} (run seed {rep.plan.run_seed}) of {args.dir} -> {out}")
     for key, value in rep.plan.parameters.items():
         print(f"  {key} = {value!r}")

@@ -22,14 +22,21 @@ def add_scenario_args(p, out_suffix: str = "") -> None:
 
 
 def register(sub) -> None:
+    from auvtrack.cli._trust import add_allow_code
+
     p = sub.add_parser("run", help="run a scenario (offline LSSVM training + closed loop)")
     add_scenario_args(p)
+    add_allow_code(p)
     p.set_defaults(func=main)
 
 
 def _out_dir(args, sc, suffix: str = "") -> Path:
-    """The output folder, checked before any work is done (a file there is an error)."""
-    out = args.out if args.out is not None else Path("auvtrack-out") / (sc.name + suffix)
+    """The output folder, checked before any work is done (a file there is an error); by
+    default ``auvtrack-out/NAME`` with the scenario's name made one safe folder name."""
+    from auvtrack._safe import safe_component
+
+    out = args.out if args.out is not None else \
+        Path("auvtrack-out") / (safe_component(sc.name, "scenario") + suffix)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} exists and is not a folder")
     try:  # before the run, not after it
@@ -49,11 +56,15 @@ def _progress(args):
 def main(args) -> int:
     from auvtrack.analysis.report import summary_table, write_run
     from auvtrack.analysis.runs import run_scenario
+    from auvtrack.cli._trust import names_controller, refuse_code
     from auvtrack.scenarios.config import load_scenario
 
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     sc = load_scenario(args.scenario, args.overrides)
+    if not names_controller(args.overrides):  # a controller named by the file is its code
+        refuse_code([sc.controller.name], f"scenario {args.scenario!r}", args.allow_code,
+                    " (or name the controller yourself: --set controller.name=...)")
     out = _out_dir(args, sc)
     outcome = run_scenario(sc, args.seed, progress=_progress(args))
     write_run(outcome, out, figures=not args.no_figures)
@@ -87,8 +98,22 @@ def main(args) -> int:
               f"(target std {rep.target_std:.3g}), C={rep.C:.3g}, sigma={rep.sigma:.3g}")
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
-    failed = [(n, r) for n, r in outcome.results.items() if r.status != "ok"]
-    for n, r in failed:  # issue 7: the outputs above hold every sample up to the stop
-        msg = " ".join(f"{n}: run {r.status}: {r.message}".split())
-        print(f"error: {msg} (samples up to then saved in {out}/)", file=sys.stderr)
-    return 1 if failed else 0
+    return 1 if report_failures(outcome, out) else 0
+
+
+def report_failures(outcome, out: Path, statuses: tuple[str, ...] | None = None) -> int:
+    """One ``error:`` line per controller whose run did not end ``ok`` (or, with ``statuses``,
+    ended with one of them); returns how many. The outputs hold every sample up to the stop."""
+    from auvtrack._safe import one_line
+
+    n = 0
+    for name, r in outcome.results.items():
+        if r.status == "ok" or (statuses is not None and r.status not in statuses):
+            continue
+        n += 1
+        if r.status == "failed":  # the message names the controller and the time
+            msg = f"run failed: {r.message}"
+        else:
+            msg = f"{name.rsplit('/', 1)[-1]}: run {r.status}: {r.message}"
+        print(f"error: {one_line(msg)} (samples up to then saved in {out}/)", file=sys.stderr)
+    return n

@@ -14,7 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from auvtrack._safe import BOOL_FOR_NUMBER, NoBoolNumbers
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
@@ -386,8 +386,8 @@ def check_controller_name(name: str) -> str:
 
     Examples
     --------
-    >>> check_controller_name("pid"), check_controller_name("my_pkg.ctrl:Mine")
-    ('pid', 'my_pkg.ctrl:Mine')
+    >>> check_controller_name("pid"), check_controller_name("auvtrack.simulation.loop:OpenLoop")
+    ('pid', 'auvtrack.simulation.loop:OpenLoop')
     """
     from auvtrack.control.user import check_user_spec, is_user_spec
 
@@ -417,6 +417,8 @@ class ControllerConfig(_Section):
     adaptation: AdaptationConfig = AdaptationConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
+    # a user controller's wall-clock budget per run [s] (docs/trust.md); unused by the built-ins
+    plugin_timeout_s: float = Field(600.0, gt=0, le=1e7, allow_inf_nan=False)
     # handed to a user controller as ControllerParts.options (issue 13); unused by the built-ins
     options: dict[str, bool | int | float | str | list[float]] = Field(default_factory=dict)
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from auvtrack._jit import engine_name, jit
 from auvtrack.control.controllers import ControllerRecord, controller_update, state_arrays
+from auvtrack.control.user import PluginError
 from auvtrack.environment.current import current_kernel
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
@@ -250,7 +251,12 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
                 np.empty(2), y0)
     if py_hooks is not None:
         y0 = np.array(py_hooks.measurement(0.0, y0.copy()), dtype=np.float64)
-    cstate = controller.initial_state(0.0, y0)
+    try:
+        cstate = controller.initial_state(0.0, y0)
+    except PluginError as exc:  # a user controller's code failed: a run of its first sample
+        log[0, :8], log[0, 10:20] = x, y0
+        return make_result(time, log, 0, controller, config, controller_period_s, substeps,
+                           duration_s, seed, "failed", str(exc), "python")
     crec = getattr(controller, "record", None)
     compiled = (isinstance(crec, ControllerRecord) and plant.extra_load is None
                 and py_hooks is None)
@@ -290,6 +296,8 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     elif code == 2:
         status = "diverged"
         message = divergence_message(err, divergence_bound_m, time[last])
+    elif code == 3:  # a user controller's code failed (err: the message)
+        status, message = "failed", err
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
                        duration_s, seed, status, message, engine, final_weights=weights)
 
@@ -314,7 +322,11 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
                         fstate, fnoise, ptr, cur, y)
             if hooks is not None:
                 y[:] = hooks.measurement(t, y.copy())
-        cmd, cstate, out = controller.update(t, y.copy(), cstate)
+        try:
+            cmd, cstate, out = controller.update(t, y.copy(), cstate)
+        except PluginError as exc:  # the run ends here; the samples before it are kept
+            log[k, :8], log[k, 10:20] = x, y
+            return k, 3, str(exc), cstate
         cmd = np.array(cmd, dtype=np.float64)
         if faults.shape[0]:
             command_faults(t, cmd, faults)

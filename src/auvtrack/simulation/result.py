@@ -24,7 +24,8 @@ class SimulationResult:
     config : dict
         The run's full configuration (JSON-serialisable), including the seed.
     status : str
-        ``"ok"``, ``"diverged"`` or ``"nonfinite"``; ``message`` says why.
+        ``"ok"``, ``"diverged"``, ``"nonfinite"`` or ``"failed"`` (a user controller's code
+        failed); ``message`` says why.
     engine : str
         The loop that actually produced the run: ``"compiled"`` (the Numba fast path) or
         ``"python"`` (the reference loop, also where the fast path fell back to it).

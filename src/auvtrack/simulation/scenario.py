@@ -38,7 +38,7 @@ from auvtrack.simulation.loop import simulate
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
-from auvtrack.simulation.user_controller import ControllerParts, build_user_controller
+from auvtrack.simulation.user_controller import ControllerParts, build_user_controller, flight
 from auvtrack.vehicles.remus100 import Remus100Params, get_vehicle
 
 if TYPE_CHECKING:  # the learning stack (scikit-learn, pandas: ~70 MB) loads only to train
@@ -456,12 +456,14 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
     traj = trajectory_of(sc)
     name = getattr(ctrl, "name", type(ctrl).__name__)
     sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
-    res = simulate(plant, ctrl, initial_state(sc), duration_of(sc),
-                   sc.simulation.controller_period_s, sc.simulation.substeps, sensors_of(sc),
-                   np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
-                   traj.position, config={"scenario": sc.model_dump(mode="json"),
-                                          "controller": name, "seed": seed},
-                   seed=seed, hooks=fault_hooks(sc, streams))
+    with flight(ctrl):  # a user controller's wall-clock watchdog (none for the built-ins)
+        res = simulate(plant, ctrl, initial_state(sc), duration_of(sc),
+                       sc.simulation.controller_period_s, sc.simulation.substeps,
+                       sensors_of(sc), np.random.default_rng(sensor_seed),
+                       sc.simulation.divergence_bound_m, traj.position,
+                       config={"scenario": sc.model_dump(mode="json"), "controller": name,
+                               "seed": seed},
+                       seed=seed, hooks=fault_hooks(sc, streams))
     m = dict(metrics(res, traj, sc)) if metrics is not None else {}
     m["seed"] = seed
     m["controller"] = name
