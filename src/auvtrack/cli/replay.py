@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
+from auvtrack._safe import one_line
 from auvtrack.cli._trust import add_allow_code
 
 
@@ -33,13 +35,15 @@ def main(args) -> int:
     for key, value in rep.plan.parameters.items():
         print(f"  {key} = {value!r}")
     if rep.status == "invalid":
-        print(f"run {args.run} is not a valid scenario: {rep.error}")
+        print(f"error: run {args.run} is not a valid scenario: {one_line(rep.error)}",
+              file=sys.stderr)
         return 1
     if rep.campaign_row_missing:
         print("the campaign has no row for this run yet: nothing to compare")
         return 0
     if rep.mismatches:
-        print("metrics DIFFER from the campaign's rows: " + "; ".join(rep.mismatches[:5]))
+        print("error: metrics DIFFER from the campaign's rows: "
+              + one_line("; ".join(rep.mismatches[:5])), file=sys.stderr)
         return 1
     print(f"metrics equal the campaign's rows exactly ({len(rep.rows)} controllers, "
           f"{rep.n_compared} values)")
