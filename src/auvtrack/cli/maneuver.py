@@ -87,8 +87,10 @@ def _run(args: argparse.Namespace) -> int:
     files: list[str] = []
     if not args.no_figures:
         from auvtrack.analysis.maneuver_plots import plot_maneuver
+        from auvtrack.analysis.report import literal_figure_text
 
-        files += [str(p) for p in plot_maneuver(result, out_dir)]
+        with literal_figure_text():  # a '$' in a vehicle file's name is text
+            files += [str(p) for p in plot_maneuver(result, out_dir)]
     from auvtrack.simulation.io import atomic_write_json
 
     files.append(str(result["result"].save(out_dir / "timeseries.npz")))
