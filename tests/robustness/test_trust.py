@@ -425,3 +425,25 @@ def test_dollar_signs_in_names_are_text_in_the_figures(tmp_path):
     assert main(["compare", str(tmp_path / "m.toml"), "--controllers", "di-pd,pid", "--out",
                  str(tmp_path / "o"), "--quiet", *over]) == 0
     assert (tmp_path / "o" / "learning_curve.png").stat().st_size > 0
+
+
+def test_a_hanging_plugin_in_a_campaign_worker_is_a_failed_row(tmp_path):
+    """The local executor's workers fly runs in their main thread: the alarm works there too,
+    and the campaign goes on."""
+    from auvtrack.campaigns.executors import LocalExecutor
+    from auvtrack.campaigns.runner import read_results, run_campaign
+    from auvtrack.campaigns.spec import load_campaign
+
+    (tmp_path / "sleepy.py").write_text(SLEEPY)
+    camp = tmp_path / "c.toml"
+    camp.write_text('scenario = "paper"\ncontrollers = ["di-pd", "sleepy.py:C"]\nruns = 1\n'
+                    'seed = 1\n[scenario_overrides]\n"controller.plugin_timeout_s" = 1.0\n'
+                    + "".join(f'"{o.split("=")[0]}" = {o.split("=", 1)[1].replace(chr(39), chr(34))}\n'
+                              for o in CHEAP))
+    t0 = time.monotonic()
+    run_campaign(load_campaign(camp), tmp_path / "out", LocalExecutor(workers=1), figures=False)
+    assert time.monotonic() - t0 < 120
+    df = read_results(tmp_path / "out").set_index("controller")
+    assert df.loc["di-pd", "status"] == "ok"
+    row = df.loc[f"{tmp_path / 'sleepy.py'}:C"]
+    assert row["status"] == "failed" and "over its wall-clock budget" in row["error"]

@@ -42,8 +42,9 @@ def main(args) -> int:
         print("the campaign has no row for this run yet: nothing to compare")
         return 0
     if rep.mismatches:
-        print("error: metrics DIFFER from the campaign's rows: "
-              + one_line("; ".join(rep.mismatches[:5])), file=sys.stderr)
+        print("metrics DIFFER from the campaign's rows: " + "; ".join(rep.mismatches[:5]))
+        print(f"error: run {args.run} replayed differs from the campaign's rows in "
+              f"{len(rep.mismatches)} value(s)", file=sys.stderr)
         return 1
     print(f"metrics equal the campaign's rows exactly ({len(rep.rows)} controllers, "
           f"{rep.n_compared} values)")
