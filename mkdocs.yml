@@ -43,4 +43,5 @@ nav:
   - LSSVM estimator: lssvm.md
   - Theory: theory.md
   - Reproducing the paper: reproduction.md
+  - Trust and received files: trust.md
   - API reference: api.md

@@ -13,6 +13,8 @@ import threading
 from contextlib import contextmanager
 from pathlib import Path
 
+from auvtrack.cli._trust import add_allow_code
+
 
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised in the main thread; a ``KeyboardInterrupt`` so that every clean-up that
@@ -67,6 +69,7 @@ def register(sub) -> None:
                    help="execute at most N new runs now (resume later with the same command)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_allow_code(p)
     p.set_defaults(func=main)
 
 
@@ -88,11 +91,15 @@ def _sigterm_stops():
 
 
 def main(args) -> int:
+    from auvtrack._safe import safe_component
+    from auvtrack.analysis.report import literal_figure_text
     from auvtrack.campaigns.executors import make_executor
     from auvtrack.campaigns.runner import run_campaign
     from auvtrack.campaigns.spec import load_campaign
+    from auvtrack.cli._trust import refuse_code
 
     spec = load_campaign(args.campaign)
+    refuse_code(spec.controllers, f"campaign {args.campaign!r}", args.allow_code)
     tls = {k: v for k, v in (("ca_file", args.tls_ca_file), ("cert", args.tls_cert),
                              ("key", args.tls_key)) if v is not None}
     if args.executor != "dask" and (args.scheduler or args.local_workers is not None or tls
@@ -112,15 +119,17 @@ def main(args) -> int:
         from auvtrack.campaigns.executors import check_scheduler_address
 
         check_scheduler_address(args.scheduler, tls)  # before Dask is imported or connected
-    out = args.out if args.out is not None else Path("auvtrack-out") / f"campaign-{spec.name}"
+    out = args.out if args.out is not None else \
+        Path("auvtrack-out") / f"campaign-{safe_component(spec.name, 'campaign')}"
     warn_s = args.dask_no_worker_warning_s
     with _sigterm_stops():
         try:
             executor = make_executor(args.executor, args.workers, args.scheduler,
                                      args.local_workers, tls=tls or None,
                                      **({} if warn_s is None else {"no_worker_warning_s": warn_s}))
-            res = run_campaign(spec, out, executor, max_runs=args.max_runs, quiet=args.quiet,
-                               figures=not args.no_figures)
+            with literal_figure_text():  # a '$' in a name is text, not mathtext
+                res = run_campaign(spec, out, executor, max_runs=args.max_runs,
+                                   quiet=args.quiet, figures=not args.no_figures)
         except Terminated:
             print("error: terminated (SIGTERM); the runs finished are kept: run the same command "
                   "again to resume", file=sys.stderr)

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
+
+from auvtrack._safe import one_line
+from auvtrack.cli._trust import add_allow_code
 
 
 def register(sub) -> None:
@@ -15,25 +19,32 @@ def register(sub) -> None:
     p.add_argument("--run", type=int, required=True, metavar="K", help="run index")
     p.add_argument("--out", type=Path, default=None, help="output folder (default DIR/replay-K)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    add_allow_code(p)
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
-    from auvtrack.campaigns.replay import replay_run
+    from auvtrack.campaigns.replay import load_replay, replay_run
+    from auvtrack.cli._trust import refuse_code
 
+    spec, _, _ = load_replay(args.dir)  # regular files inside DIR only; nothing imported
+    refuse_code(spec.controllers, f"campaign folder {str(args.dir)!r}", args.allow_code)
     out = args.out if args.out is not None else args.dir / f"replay-{args.run}"
-    rep = replay_run(args.dir, args.run, out, figures=not args.no_figures)
+    rep = replay_run(args.dir, args.run, args.out, figures=not args.no_figures)
     print(f"auvtrack replay: run {args.run} (run seed {rep.plan.run_seed}) of {args.dir} -> {out}")
     for key, value in rep.plan.parameters.items():
         print(f"  {key} = {value!r}")
     if rep.status == "invalid":
-        print(f"run {args.run} is not a valid scenario: {rep.error}")
+        print(f"error: run {args.run} is not a valid scenario: {one_line(rep.error)}",
+              file=sys.stderr)
         return 1
     if rep.campaign_row_missing:
         print("the campaign has no row for this run yet: nothing to compare")
         return 0
     if rep.mismatches:
         print("metrics DIFFER from the campaign's rows: " + "; ".join(rep.mismatches[:5]))
+        print(f"error: run {args.run} replayed differs from the campaign's rows in "
+              f"{len(rep.mismatches)} value(s)", file=sys.stderr)
         return 1
     print(f"metrics equal the campaign's rows exactly ({len(rep.rows)} controllers, "
           f"{rep.n_compared} values)")

@@ -14,8 +14,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from auvtrack._safe import BOOL_FOR_NUMBER, NoBoolNumbers
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
@@ -25,7 +26,7 @@ class ScenarioError(ValueError):
     """A scenario file or override that does not validate."""
 
 
-class _Section(BaseModel):
+class _Section(NoBoolNumbers):  # a number field refuses true/false (docs/trust.md)
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
@@ -385,8 +386,8 @@ def check_controller_name(name: str) -> str:
 
     Examples
     --------
-    >>> check_controller_name("pid"), check_controller_name("my_pkg.ctrl:Mine")
-    ('pid', 'my_pkg.ctrl:Mine')
+    >>> check_controller_name("pid"), check_controller_name("auvtrack.simulation.loop:OpenLoop")
+    ('pid', 'auvtrack.simulation.loop:OpenLoop')
     """
     from auvtrack.control.user import check_user_spec, is_user_spec
 
@@ -416,6 +417,8 @@ class ControllerConfig(_Section):
     adaptation: AdaptationConfig = AdaptationConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
+    # a user controller's wall-clock budget per run [s] (docs/trust.md); unused by the built-ins
+    plugin_timeout_s: float = Field(600.0, gt=0, le=1e7, allow_inf_nan=False)
     # handed to a user controller as ControllerParts.options (issue 13); unused by the built-ins
     options: dict[str, bool | int | float | str | list[float]] = Field(default_factory=dict)
 
@@ -527,6 +530,8 @@ def _format_error(exc: ValidationError, source: str) -> str:
             msg = f"expected a table (the [{loc}] section), not a value"
         if err["type"] == "extra_forbidden":
             parts.append(f"unknown key {loc!r}")
+        elif err["type"] == BOOL_FOR_NUMBER:  # the message names the field below loc
+            parts.append(msg if loc == "(top level)" else f"{loc}.{msg}")
         elif "input" in err and err["type"] not in ("missing",) and not isinstance(
                 err["input"], dict):
             parts.append(f"{loc}={err['input']!r}: {msg}")
