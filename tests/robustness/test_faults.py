@@ -65,7 +65,7 @@ def test_sensor_dropout_holds_the_last_value_before_the_fault():
 
 def test_noise_burst_statistics_and_determinism():
     j = MEASUREMENT_LABELS.index("r")
-    f = Fault("noise-burst", 0.0, 1e9, signal="r", std=0.3)
+    f = Fault("noise-burst", 0.0, 1e6, signal="r", std=0.3)
     a = [FaultHooks([f], np.random.default_rng(5)).measurement(0.0, np.zeros(10))[j]]
     h = FaultHooks([f], np.random.default_rng(5))
     samples = np.array([h.measurement(float(k), np.zeros(10)) for k in range(4000)])
@@ -88,8 +88,9 @@ def test_current_step_rotates_and_adds_speed():
 
 @pytest.mark.parametrize("kwargs,needle", [
     (dict(kind="jam", start_s=0, duration_s=1), "kind"),
-    (dict(kind="rudder-jam", start_s=-1, duration_s=1), "start_s"),
-    (dict(kind="rudder-jam", start_s=0, duration_s=0), "duration_s"),
+    (dict(kind="rudder-jam", start_s=-1, duration_s=1, angle_deg=5), "start_s"),
+    (dict(kind="rudder-jam", start_s=0, duration_s=0, angle_deg=5), "duration_s"),
+    (dict(kind="rudder-jam", start_s=0, duration_s=1), "needs angle_deg"),
     (dict(kind="thrust-loss", start_s=0, duration_s=1, fraction=1.5), "fraction"),
     (dict(kind="sensor-dropout", start_s=0, duration_s=1, signal="compass"), "signal"),
 ])

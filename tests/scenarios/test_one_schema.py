@@ -29,7 +29,7 @@ from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.paths import FigureEightPath, LawnmowerPath, LinePath, WaypointPath
 from auvtrack.guidance.trajectory import CirclePath
 from auvtrack.scenarios import config as C
-from auvtrack.simulation.faults import Fault
+from auvtrack.scenarios.kinds import kinds
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.sensors import SensorParams
 from auvtrack.vehicles.remus100 import Remus100Params
@@ -42,11 +42,9 @@ def _section(model, **given):
 
 
 def _path(kind: str):
-    needs = {"radius_m": 5.0, "length_m": 50.0, "waypoints": ((0.0, 0.0), (50.0, 0.0)),
-             "fillet_radius_m": 5.0, "lane_length_m": 40.0, "lane_spacing_m": 10.0,
-             "turn_radius_m": 5.0, "size_m": 40.0}
-    given = {k: needs[k] for k in C._KIND_NEEDS.get(kind, ())}
-    return (lambda: C.TrajectoryConfig(kind=kind, **given)), set(given)
+    cls = kinds(C.TrajectoryConfig)[kind]  # the keys it needs, at their declared examples
+    given = {k: cls.model_fields[k].examples[0] for k in cls.needs()}
+    return (lambda: cls(**given)), set(given)
 
 
 #: (label, the section with every key left out, keys it had to be given, the dataclass)
@@ -69,8 +67,6 @@ PAIRS = [
     ("controller.adaptation", _section(C.AdaptationConfig, law="projection"), set(),
      ProjectionLaw),
     ("vehicle", _section(C.VehicleConfig), set(), Remus100Params),
-    ("faults", _section(C.FaultConfig, kind="thrust-loss", start_s=0.0, duration_s=1.0,
-                        fraction=0.5), {"kind", "start_s", "duration_s", "fraction"}, Fault),
     ("trajectory(circle)", *_path("circle"), CirclePath),
     ("trajectory(line)", *_path("line"), LinePath),
     ("trajectory(lawnmower)", *_path("lawnmower"), LawnmowerPath),
@@ -78,10 +74,9 @@ PAIRS = [
     ("trajectory(waypoints)", *_path("waypoints"), WaypointPath),
 ]
 
-#: sections whose left-out ``None`` the loader drops, so the dataclass's own default applies
-#: (a fault's inapplicable parameters); and single fields whose None the loader maps to the
-#: dataclass's default (``current.speed_max_m_s``: no upper bound, inf; test below)
-NONE_LEFT_TO_DATACLASS = {C.FaultConfig}
+#: (a fault's declaration, auvtrack.scenarios.faults, is the fault the loop flies: no dataclass)
+#: single fields whose None the loader maps to the dataclass's default
+#: (``current.speed_max_m_s``: no upper bound, inf; test below)
 NONE_FIELDS_LEFT_TO_DATACLASS = {(C.CurrentConfig, "speed_max_m_s")}
 
 #: an option a law does not take (the config shows RobustLaw's value; build_law ignores it)
@@ -120,8 +115,7 @@ def _shared_defaults(make, given, dc):
             # to be given is in ``given``; one its validator fills in is a default)
         if isinstance(a, BaseModel):
             continue  # a nested section: its own pair checks it
-        if a is None and (model in NONE_LEFT_TO_DATACLASS
-                          or (model, f.name) in NONE_FIELDS_LEFT_TO_DATACLASS):
+        if a is None and (model, f.name) in NONE_FIELDS_LEFT_TO_DATACLASS:
             continue
         if (dc.__name__, f.name) in NOT_TAKEN:
             continue
@@ -152,7 +146,6 @@ def test_the_check_sees_the_shared_fields():
     assert "rudder_limit_deg" in shared["Remus100Params"]  # filled in from the vehicle file
     assert shared["LawnmowerPath"]["lanes"] == (4, 4)  # a path kind's own default
     assert shared["CurrentParams"]["direction_to_deg"] == (0.0, 0.0)
-    assert "angle_deg" not in shared["Fault"]  # None: left to the dataclass
     # each law's section shows that law's defaults
     assert shared["PaperLaw"]["freeze_when_saturated"] == (False, False)  # eq. 23 as published
     assert shared["RobustLaw"]["projection_radius"] == (10.0, 10.0)

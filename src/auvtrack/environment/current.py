@@ -48,6 +48,7 @@ from typing import NamedTuple
 import numpy as np
 
 from auvtrack._jit import inline, jit
+from auvtrack._layout import layout
 
 __all__ = [
     "CurrentParams",
@@ -305,13 +306,17 @@ class CurrentRealisation:
         return sample.a_north, sample.a_east
 
 
-NO_STEPS = np.zeros((0, 5))
+#: a step change of the current as the kernels read it (a row of ``CurrentRecord.steps``):
+#: its window, the changes of speed and direction (toward), and the direction to use where the
+#: base current is zero; applied while start <= t < end
+STEP_ROW = layout("StepRow", "start end delta_speed delta_direction direction",
+                  units="s s m/s rad rad")
+NO_STEPS = np.zeros((0, len(STEP_ROW)))
 
 
 class CurrentRecord(NamedTuple):
     """A current as the kernels read it: the realisation's grid (``has`` false: no current)
-    and step changes, rows (start [s], end [s], delta speed [m/s], delta direction [rad],
-    direction [rad] where the base current is zero), applied while start <= t < end."""
+    and step changes, rows of ``STEP_ROW``."""
 
     has: bool
     speed: np.ndarray
@@ -378,15 +383,15 @@ def current_kernel(t, c, out):
     steps = c.steps
     active = False
     for i in range(steps.shape[0]):
-        if steps[i, 0] <= t < steps[i, 1]:
+        if steps[i, STEP_ROW.start] <= t < steps[i, STEP_ROW.end]:
             active = True
     if active:
         speed = math.hypot(vn, ve)
-        direction = math.atan2(ve, vn) if speed > 1e-12 else steps[0, 4]
+        direction = math.atan2(ve, vn) if speed > 1e-12 else steps[0, STEP_ROW.direction]
         for i in range(steps.shape[0]):
-            if steps[i, 0] <= t < steps[i, 1]:
-                speed = max(0.0, speed + steps[i, 2])
-                direction += steps[i, 3]
+            if steps[i, STEP_ROW.start] <= t < steps[i, STEP_ROW.end]:
+                speed = max(0.0, speed + steps[i, STEP_ROW.delta_speed])
+                direction += steps[i, STEP_ROW.delta_direction]
         vn = speed * math.cos(direction)
         ve = speed * math.sin(direction)
     out[0] = vn

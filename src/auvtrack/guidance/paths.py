@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -46,18 +47,34 @@ def _positive(name: str, value) -> float:
     return v
 
 
+class PathForm(IntEnum):
+    """How :func:`path_kernel` evaluates a :class:`PathRecord` (its ``form``): ``CIRCLE`` in
+    closed form from the centre, radius and start angle, ``TABLE`` by linear interpolation in
+    the record's table (every path of this module).
+
+    Examples
+    --------
+    >>> LinePath((0.0, 0.0), 0.0, 10.0).record.form == PathForm.TABLE
+    True
+    """
+
+    CIRCLE = 0
+    TABLE = 1
+
+
 class PathRecord(NamedTuple):
-    """A path as the kernels read it: the circle in closed form (``tabulated`` false) or a
-    table (n, 4) of north, east, heading, curvature at s_i = i ``ds``.
+    """A path as the kernels read it: its ``form`` (a :class:`PathForm` code), the circle's
+    parameters (``PathForm.CIRCLE``) or a table (n, 4) of north, east, heading, curvature at
+    s_i = i ``ds`` (``PathForm.TABLE``).
 
     Examples
     --------
     >>> rec = LinePath((0.0, 0.0), 0.0, 10.0).record
-    >>> rec.tabulated, rec.length, path_at(LinePath((0.0, 0.0), 0.0, 10.0), 2.5)[0]
-    (True, 10.0, 2.5)
+    >>> PathForm(rec.form).name, rec.length, path_at(LinePath((0.0, 0.0), 0.0, 10.0), 2.5)[0]
+    ('TABLE', 10.0, 2.5)
     """
 
-    tabulated: bool
+    form: int
     phi0: float
     sign: float
     radius: float
@@ -79,7 +96,7 @@ def path_kernel(s, pa, out):
     """North, east, heading (unwrapped), curvature of path record ``pa`` at arc length ``s``
     into out[0:4]: the circle in closed form, a table by linear interpolation (a closed path
     adds its heading change per lap for each lap)."""
-    if not pa.tabulated:
+    if pa.form == PathForm.CIRCLE:
         sign = pa.sign
         phi = pa.phi0 + sign * s / pa.radius
         out[0] = pa.cn + pa.radius * math.cos(phi)
@@ -145,8 +162,9 @@ class _TablePath:
         """The kernels' typed record of this path (the table, interpolated linearly)."""
         rec = self.__dict__.get("_record")
         if rec is None:
-            rec = PathRecord(True, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, self.length, bool(self.closed),
-                             float(self.lap_heading), float(self.ds), self.table)
+            rec = PathRecord(int(PathForm.TABLE), 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, self.length,
+                             bool(self.closed), float(self.lap_heading), float(self.ds),
+                             self.table)
             self.__dict__["_record"] = rec
         return rec
 

@@ -10,7 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 from auvtrack._jit import jit
-from auvtrack.guidance.paths import _NO_TABLE, PathRecord, path_at, path_kernel
+from auvtrack.guidance.paths import _NO_TABLE, PathForm, PathRecord, path_at, path_kernel
 
 
 class ProfileRecord(NamedTuple):
@@ -241,7 +241,7 @@ class CirclePath:
     @cached_property
     def record(self) -> PathRecord:
         """The kernels' typed record of this path."""
-        return PathRecord(False, math.radians(self.start_angle_deg),
+        return PathRecord(int(PathForm.CIRCLE), math.radians(self.start_angle_deg),
                           1.0 if self.clockwise else -1.0, float(self.radius),
                           float(self.centre[0]), float(self.centre[1]), self.curvature(0.0),
                           self.length, True, 0.0, 0.0, _NO_TABLE)

@@ -19,6 +19,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
+from auvtrack.scenarios.faults import FaultConfig
+from auvtrack.scenarios.kinds import default_of, error_parts
+from auvtrack.scenarios.trajectory import (  # noqa: F401  (TrajectoryConfig: the family's root)
+    CircleConfig,
+    PathConfig,
+    TrajectoryConfig,
+    build_trajectory,
+)
 
 
 class ScenarioError(ValueError):
@@ -29,14 +37,7 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
-def _default_of(cls, name: str) -> Any:
-    """The default of field ``name`` of dataclass ``cls``: a schema field that a dataclass also
-    declares takes its default from there, so the two cannot drift apart (issue 12;
-    tests/scenarios/test_one_schema.py checks every pair)."""
-    (f,) = (f for f in dataclasses.fields(cls) if f.name == name)
-    if f.default is dataclasses.MISSING:
-        raise TypeError(f"{cls.__name__}.{name} has no plain default")
-    return f.default
+_default_of = default_of  # a schema field's default is its dataclass's (issue 12)
 
 
 PositiveFloat = Field(gt=0, allow_inf_nan=False)
@@ -83,106 +84,6 @@ class VehicleConfig(_Section):
                                  "(or give vehicle.file)")
             base = get_vehicle(name or "remus100")
         return {**{k: getattr(base, k) for k in OVERRIDE_KEYS}, **data}
-
-
-PATH_KINDS = ("circle", "line", "waypoints", "lawnmower", "figure-eight", "csv")
-CLOSED_KINDS = ("circle", "figure-eight")
-# the keys of each path kind (beyond kind, cruise_speed_m_s, accel_m_s2, laps)
-_KIND_KEYS = {
-    "circle": ("radius_m", "centre_north_m", "centre_east_m", "start_angle_deg", "clockwise"),
-    "line": ("start_north_m", "start_east_m", "heading_deg", "length_m"),
-    "waypoints": ("waypoints", "fillet_radius_m"),
-    "lawnmower": ("start_north_m", "start_east_m", "heading_deg", "lanes", "lane_spacing_m",
-                  "lane_length_m", "turn_radius_m", "first_turn"),
-    "figure-eight": ("centre_north_m", "centre_east_m", "size_m", "heading_deg", "first_turn"),
-    "csv": ("file",),
-}
-_KIND_NEEDS = {"line": ("length_m",), "waypoints": ("waypoints", "fillet_radius_m"),
-               "lawnmower": ("lane_length_m", "lane_spacing_m", "turn_radius_m"),
-               "figure-eight": ("size_m",), "csv": ("file",)}
-_COMMON_KEYS = ("kind", "cruise_speed_m_s", "accel_m_s2", "laps")
-_KIND_DEFAULTS: dict[str, dict[str, Any]] = {
-    "circle": {"radius_m": 4.8, "centre_north_m": 0.0, "centre_east_m": 4.8,
-               "start_angle_deg": -90.0, "clockwise": True},
-    "line": {"start_north_m": 0.0, "start_east_m": 0.0, "heading_deg": 0.0},
-    "lawnmower": {"start_north_m": 0.0, "start_east_m": 0.0, "heading_deg": 0.0, "lanes": 4,
-                  "first_turn": "starboard"},
-    "figure-eight": {"centre_north_m": 0.0, "centre_east_m": 0.0, "heading_deg": 0.0,
-                     "first_turn": "starboard"},
-}
-
-
-class TrajectoryConfig(_Section):
-    """The path and its speed profile (``kind``: circle, line, waypoints, lawnmower,
-    figure-eight or csv; see :mod:`auvtrack.guidance.paths`). Each kind takes its own keys;
-    a key of another kind is an error. Lengths [m], angles [deg] clockwise from north."""
-
-    kind: Literal["circle", "line", "waypoints", "lawnmower", "figure-eight", "csv"] = "circle"
-    radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
-    centre_north_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
-    centre_east_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
-    start_angle_deg: float | None = Field(None, allow_inf_nan=False)
-    clockwise: bool | None = None
-    cruise_speed_m_s: float = Field(1.4, gt=0, le=2.6, allow_inf_nan=False)
-    accel_m_s2: float = Field(0.2, gt=0, le=5, allow_inf_nan=False)
-    laps: int = Field(1, ge=1, le=1000)
-    # line, lawnmower: start point and heading of the (first) line
-    start_north_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
-    start_east_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
-    heading_deg: float | None = Field(None, ge=-360, le=360, allow_inf_nan=False)
-    length_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
-    # waypoints: [[north, east], ...] joined by fillets of fillet_radius_m
-    waypoints: tuple[tuple[float, float], ...] | None = Field(None, min_length=2,
-                                                                max_length=10000)
-    fillet_radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
-    # lawnmower
-    lanes: int | None = Field(None, ge=1, le=1000)
-    lane_spacing_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
-    lane_length_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
-    turn_radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
-    first_turn: Literal["starboard", "port"] | None = None
-    # figure-eight (lemniscate of Bernoulli): tip-to-tip size along the axis heading_deg
-    size_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
-    # csv: a file of t,north,east or north,east rows with a header line; a relative path is
-    # relative to the scenario file
-    file: str | None = Field(None, min_length=1, max_length=4096)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _kind_defaults(cls, data):
-        if isinstance(data, dict):
-            kind = data.get("kind", "circle")
-            defaults = _KIND_DEFAULTS.get(kind, {}) if isinstance(kind, str) else {}
-            data = {**{k: v for k, v in defaults.items() if data.get(k) is None},
-                    **{k: v for k, v in data.items() if v is not None or k not in defaults}}
-        return data
-
-    @field_validator("waypoints")
-    @classmethod
-    def _finite_points(cls, v):
-        if v is not None and not all(math.isfinite(c) for p in v for c in p):
-            raise ValueError("waypoints must be finite [north, east] pairs")
-        return v
-
-    @model_validator(mode="after")
-    def _keys_of_kind(self):
-        own = _KIND_KEYS[self.kind]
-        for key in type(self).model_fields:
-            if key not in own and key not in _COMMON_KEYS and getattr(self, key) is not None:
-                raise ValueError(f"trajectory.{key} does not apply to kind {self.kind!r} (its "
-                                 f"keys: {', '.join(own)})")
-        for key in _KIND_NEEDS.get(self.kind, ()):
-            if getattr(self, key) is None:
-                raise ValueError(f"trajectory kind {self.kind!r} needs trajectory.{key}")
-        if self.laps > 1 and self.kind not in CLOSED_KINDS:
-            raise ValueError(f"trajectory.laps={self.laps}: only closed paths "
-                             f"({', '.join(CLOSED_KINDS)}) take laps")
-        return self
-
-    @property
-    def closed(self) -> bool:
-        """Whether the path is closed (laps apply)."""
-        return self.kind in CLOSED_KINDS
 
 
 class _Directional(_Section):
@@ -453,44 +354,6 @@ class PlantChangeConfig(_Section):
         return (self.fin_lift_factor, self.mass_factor, self.drag_factor) != (1.0, 1.0, 1.0)
 
 
-class FaultConfig(_Section):
-    """One ``[[faults]]`` entry (issue 7; see ``auvtrack.simulation.faults``)."""
-
-    kind: Literal["rudder-jam", "thrust-loss", "sensor-dropout", "noise-burst", "current-step"]
-    start_s: float = Field(ge=0, le=1e6, allow_inf_nan=False)
-    duration_s: float = Field(gt=0, le=1e6, allow_inf_nan=False)
-    angle_deg: float | None = Field(None, ge=-90, le=90, allow_inf_nan=False)
-    fraction: float | None = Field(None, ge=0, le=1, allow_inf_nan=False)
-    signal: str | None = None
-    std: float | None = Field(None, ge=0, le=1e3, allow_inf_nan=False)
-    delta_speed_m_s: float | None = Field(None, ge=-3, le=3, allow_inf_nan=False)
-    delta_direction_deg: float | None = Field(None, ge=-360, le=360, allow_inf_nan=False)
-
-    @model_validator(mode="after")
-    def _params_of_kind(self):
-        from auvtrack.vehicles.measurements import MEASUREMENT_LABELS
-
-        needs = {"rudder-jam": ("angle_deg",), "thrust-loss": ("fraction",),
-                 "sensor-dropout": ("signal",), "noise-burst": ("signal", "std"),
-                 "current-step": ()}[self.kind]
-        optional = ("delta_speed_m_s", "delta_direction_deg") if self.kind == "current-step" \
-            else ()
-        for key in ("angle_deg", "fraction", "signal", "std", "delta_speed_m_s",
-                    "delta_direction_deg"):
-            v = getattr(self, key)
-            if key in needs and v is None:
-                raise ValueError(f"a {self.kind!r} fault needs {key}")
-            if key not in needs and key not in optional and v is not None:
-                raise ValueError(f"{key} does not apply to a {self.kind!r} fault")
-        if self.kind == "current-step" and not (self.delta_speed_m_s or self.delta_direction_deg):
-            raise ValueError("a 'current-step' fault needs delta_speed_m_s or "
-                             "delta_direction_deg")
-        if self.signal is not None and self.signal not in MEASUREMENT_LABELS:
-            raise ValueError(f"signal={self.signal!r}: expected one of "
-                             f"{', '.join(MEASUREMENT_LABELS)}")
-        return self
-
-
 class Scenario(_Section):
     """A whole scenario. ``Scenario.model_validate(dict)`` or :func:`load_scenario`."""
 
@@ -498,7 +361,7 @@ class Scenario(_Section):
     description: str = ""
     seed: int = Field(1, ge=0, le=2**63 - 1)
     vehicle: VehicleConfig = VehicleConfig()
-    trajectory: TrajectoryConfig = TrajectoryConfig()
+    trajectory: PathConfig = CircleConfig()
     current: CurrentConfig = CurrentConfig()
     waves: WavesConfig = WavesConfig()
     environment: EnvironmentConfig = EnvironmentConfig()
@@ -519,22 +382,10 @@ class Scenario(_Section):
 
 # ----- loading ---------------------------------------------------------------------------------
 def _format_error(exc: ValidationError, source: str) -> str:
-    parts = []
-    for err in exc.errors()[:3]:
-        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
-        msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "model_type":  # a value where a section belongs
-            msg = f"expected a table (the [{loc}] section), not a value"
-        if err["type"] == "extra_forbidden":
-            parts.append(f"unknown key {loc!r}")
-        elif "input" in err and err["type"] not in ("missing",) and not isinstance(
-                err["input"], dict):
-            parts.append(f"{loc}={err['input']!r}: {msg}")
-        else:
-            parts.append(f"{loc}: {msg}")
-    more = len(exc.errors()) - 3
+    parts = error_parts(exc)
+    more = len(parts) - 3
     tail = f" (and {more} more)" if more > 0 else ""
-    return f"invalid scenario {source}: " + "; ".join(parts) + tail
+    return f"invalid scenario {source}: " + "; ".join(parts[:3]) + tail
 
 
 def shipped_scenarios() -> list[str]:
@@ -648,13 +499,11 @@ def _cross_checks(sc: Scenario) -> None:
     if sim.controller_period_s / sim.substeps < 1e-4:
         raise ScenarioError(f"simulation.controller_period_s / substeps = "
                             f"{sim.controller_period_s / sim.substeps:g} s is below 0.1 ms")
-    for i, f in enumerate(sc.faults):  # issue 7: a fin cannot jam beyond its stops
-        if f.kind == "rudder-jam" and abs(f.angle_deg) > sc.vehicle.rudder_limit_deg:
-            raise ScenarioError(f"faults.{i}.angle_deg={f.angle_deg}: expected within the rudder "
-                                f"limit +/-{sc.vehicle.rudder_limit_deg:g} deg")
-    from auvtrack.scenarios.trajectory import build_trajectory  # issue 7: bound the run length
-
-    try:
+    for i, f in enumerate(sc.faults):  # issue 7: e.g. a fin cannot jam beyond its stops
+        problem = f.cross_check(sc)
+        if problem:
+            raise ScenarioError(f"faults.{i}.{problem}")
+    try:  # issue 7: bound the run length
         traj = build_trajectory(sc.trajectory)
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None

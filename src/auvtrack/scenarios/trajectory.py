@@ -1,4 +1,13 @@
-"""From a scenario's ``[trajectory]`` table to a :class:`~auvtrack.guidance.trajectory.Trajectory`.
+"""The path kinds of a scenario's ``[trajectory]`` table, each one declaration, and the
+:class:`~auvtrack.guidance.trajectory.Trajectory` each builds.
+
+A kind (:class:`TrajectoryConfig`'s subclasses: ``circle``, ``line``, ``waypoints``,
+``lawnmower``, ``figure-eight``, ``csv``) carries its own keys (lengths [m], angles [deg]
+clockwise from north) with their defaults, which come from the path class it builds where that
+class declares them; whether it is ``closed`` (laps apply); the turn radii its parameters
+declare (checked against the vehicle); and its builder. A key of another kind is an error
+(:mod:`auvtrack.scenarios.kinds`). :data:`PathConfig` is their union, on ``kind`` (default
+``circle``).
 
 Paths are built once per distinct table (and, for a ``csv`` path, per version of its file):
 the tabulated paths sample their geometry at construction.
@@ -11,14 +20,31 @@ import math
 import os
 from functools import lru_cache
 from pathlib import Path
+from typing import Annotated, Any, ClassVar, Literal
 
-from auvtrack.guidance.paths import FigureEightPath, LawnmowerPath, LinePath, PointsPath, WaypointPath
-from auvtrack.guidance.trajectory import Trajectory
+from pydantic import Field, field_validator, model_validator
+
+from auvtrack.guidance.paths import (
+    FigureEightPath,
+    LawnmowerPath,
+    LinePath,
+    PointsPath,
+    WaypointPath,
+    max_abs_curvature,
+)
+from auvtrack.guidance.trajectory import CirclePath, Trajectory
+from auvtrack.scenarios.kinds import Kind, default_of, kinds, union
 
 _TIME_NAMES = ("t", "t_s", "time", "time_s")
 _NORTH_NAMES = ("north", "north_m", "x_n")
 _EAST_NAMES = ("east", "east_m", "y_e")
 MAX_CSV_ROWS = 100_000
+
+Coordinate = Annotated[float, Field(ge=-1e6, le=1e6, allow_inf_nan=False)]  # [m]
+Heading = Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)]  # [deg]
+Length = Annotated[float, Field(gt=0, le=1e5, allow_inf_nan=False)]  # [m]
+Radius = Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]  # [m]
+Side = Literal["starboard", "port"]
 
 
 def read_path_csv(path: str | Path) -> tuple[list[float] | None, list[tuple[float, float]]]:
@@ -80,68 +106,279 @@ def read_path_csv(path: str | Path) -> tuple[list[float] | None, list[tuple[floa
     return (times if timed else None), points
 
 
-def build_trajectory(tc) -> Trajectory:
-    """The trajectory of a :class:`~auvtrack.scenarios.config.TrajectoryConfig`.
+class TrajectoryConfig(Kind):
+    """The path and its speed profile: the family of the path kinds (its subclasses; see
+    :mod:`auvtrack.guidance.paths`). Every kind takes ``cruise_speed_m_s``, ``accel_m_s2``
+    and, if closed, ``laps``.
 
     Examples
     --------
-    >>> from auvtrack.scenarios.config import TrajectoryConfig
-    >>> traj = build_trajectory(TrajectoryConfig(kind="line", length_m=30.0))
+    >>> tc = TrajectoryConfig.of(kind="line", length_m=30.0)
+    >>> type(tc).__name__, tc.closed, round(tc.build().path.length, 6)
+    ('LineConfig', False, 30.0)
+    """
+
+    family = "trajectory"
+    default = "circle"
+    closed: ClassVar[bool] = False  # a closed path: laps apply
+
+    kind: str
+    cruise_speed_m_s: float = Field(1.4, gt=0, le=2.6, allow_inf_nan=False)
+    accel_m_s2: float = Field(0.2, gt=0, le=5, allow_inf_nan=False)
+    laps: int = Field(1, ge=1, le=1000)
+
+    @classmethod
+    def foreign_message(cls, key: str) -> str:
+        return (f"trajectory.{key} does not apply to kind {cls.tag()!r} (its keys: "
+                f"{', '.join(cls.own_keys())})")
+
+    @classmethod
+    def needs_message(cls, key: str) -> str:
+        return f"trajectory kind {cls.tag()!r} needs trajectory.{key}"
+
+    @model_validator(mode="after")
+    def _laps_of_a_closed_path(self):
+        if self.laps > 1 and not self.closed:
+            closed = ", ".join(k for k, c in kinds(TrajectoryConfig).items() if c.closed)
+            raise ValueError(f"trajectory.laps={self.laps}: only closed paths ({closed}) take "
+                             "laps")
+        return self
+
+    def path(self):
+        """The path object (:mod:`auvtrack.guidance.paths`)."""
+        raise NotImplementedError
+
+    def build(self) -> Trajectory:
+        """The trajectory: the path flown from rest to rest with the trapezoidal profile
+        (``laps`` times if closed)."""
+        return Trajectory.along(self.path(), self.cruise_speed_m_s, self.accel_m_s2, self.laps)
+
+    def declared_turns(self) -> tuple[tuple[str, float], ...]:
+        """The turns the kind's own parameters declare, as (what to name in a message,
+        radius [m]) pairs; the scenario refuses one tighter than the vehicle turns. None by
+        default."""
+        return ()
+
+    def envelope_speed(self, traj: Trajectory) -> float:
+        """The speed [m/s] the envelope check flies the worst turn at: the cruise speed."""
+        return self.cruise_speed_m_s
+
+    def worst_turn(self, traj: Trajectory) -> tuple[float, dict[str, float]]:
+        """(signed radius [m] of the tightest turn, the point: ``s_m``, ``north_m``,
+        ``east_m``, ``curvature_1_m``), from the path's curvature; a straight path's radius
+        is the envelope's 10 km."""
+        k, s_worst = max_abs_curvature(traj.path)
+        k_signed = traj.path.curvature(s_worst)
+        radius = math.copysign(min(1.0 / k, 1.0e4), k_signed or 1.0) if k > 0 else 1.0e4
+        n, e, _ = traj.path.point(s_worst)
+        return radius, {"s_m": s_worst, "north_m": n, "east_m": e, "curvature_1_m": k_signed}
+
+    def stamp(self) -> Any:
+        """What, besides the table, the built trajectory depends on (a file's version);
+        None."""
+        return None
+
+
+class CircleConfig(TrajectoryConfig):
+    """``kind = "circle"``: a circle of ``radius_m`` about (``centre_north_m``,
+    ``centre_east_m``), starting at the bearing ``start_angle_deg`` from the centre,
+    ``clockwise`` (a starboard turn) or not (:class:`~auvtrack.guidance.trajectory.CirclePath`).
+    The paper's path, and the default.
+
+    Examples
+    --------
+    >>> tc = CircleConfig()
+    >>> tc.radius_m, tc.centre_east_m, round(tc.build().duration, 2)
+    (4.8, 4.8, 28.54)
+    """
+
+    closed: ClassVar[bool] = True
+    kind: Literal["circle"] = "circle"
+    radius_m: Radius = 4.8
+    centre_north_m: Coordinate = 0.0
+    centre_east_m: Coordinate = 4.8
+    start_angle_deg: float = Field(default_of(CirclePath, "start_angle_deg"), allow_inf_nan=False)
+    clockwise: bool = default_of(CirclePath, "clockwise")
+
+    def build(self) -> Trajectory:
+        return Trajectory.circle(self.radius_m, (self.centre_north_m, self.centre_east_m),
+                                 self.cruise_speed_m_s, self.accel_m_s2, self.start_angle_deg,
+                                 self.clockwise, self.laps)
+
+    def worst_turn(self, traj: Trajectory) -> tuple[float, dict[str, float]]:
+        """The circle's own radius (signed: > 0 clockwise), everywhere on it."""
+        radius = self.radius_m if self.clockwise else -self.radius_m
+        return radius, {"s_m": 0.0, "curvature_1_m": 1.0 / radius}
+
+
+class LineConfig(TrajectoryConfig):
+    """``kind = "line"``: a straight line from (``start_north_m``, ``start_east_m``) on
+    ``heading_deg`` for ``length_m`` (:class:`~auvtrack.guidance.paths.LinePath`).
+
+    Examples
+    --------
+    >>> LineConfig(length_m=30.0).path().point(30.0)[:2]
+    (30.0, 0.0)
+    """
+
+    kind: Literal["line"] = "line"
+    start_north_m: Coordinate = 0.0
+    start_east_m: Coordinate = 0.0
+    heading_deg: Heading = default_of(LinePath, "heading_deg")
+    length_m: Length = Field(examples=[50.0])
+
+    def path(self) -> LinePath:
+        return LinePath((self.start_north_m, self.start_east_m), self.heading_deg, self.length_m)
+
+
+class WaypointsConfig(TrajectoryConfig):
+    """``kind = "waypoints"``: ``waypoints`` ([[north, east], ...]) joined by straight legs and
+    circular fillets of ``fillet_radius_m`` (:class:`~auvtrack.guidance.paths.WaypointPath`);
+    a fillet tighter than the vehicle turns is refused.
+
+    Examples
+    --------
+    >>> tc = WaypointsConfig(waypoints=[[0, 0], [9, 0], [9, 9]], fillet_radius_m=4.0)
+    >>> tc.declared_turns()
+    (('trajectory.fillet_radius_m=4', 4.0),)
+    """
+
+    kind: Literal["waypoints"] = "waypoints"
+    waypoints: tuple[tuple[float, float], ...] = Field(
+        min_length=2, max_length=10000, examples=[((0.0, 0.0), (50.0, 0.0), (50.0, 50.0))])
+    fillet_radius_m: Radius = Field(examples=[5.0])
+
+    @field_validator("waypoints")
+    @classmethod
+    def _finite_points(cls, v):
+        if not all(math.isfinite(c) for p in v for c in p):
+            raise ValueError("waypoints must be finite [north, east] pairs")
+        return v
+
+    def path(self) -> WaypointPath:
+        return WaypointPath(tuple(tuple(p) for p in self.waypoints), self.fillet_radius_m)
+
+    def declared_turns(self) -> tuple[tuple[str, float], ...]:
+        return ((f"trajectory.fillet_radius_m={self.fillet_radius_m:g}", self.fillet_radius_m),)
+
+
+class LawnmowerConfig(TrajectoryConfig):
+    """``kind = "lawnmower"``: ``lanes`` parallel lanes of ``lane_length_m``,
+    ``lane_spacing_m`` apart, the first from (``start_north_m``, ``start_east_m``) on
+    ``heading_deg``, joined by turns of ``turn_radius_m`` to ``first_turn`` first
+    (:class:`~auvtrack.guidance.paths.LawnmowerPath`); a turn tighter than the vehicle turns is
+    refused.
+
+    Examples
+    --------
+    >>> tc = LawnmowerConfig(lane_spacing_m=10.0, lane_length_m=40.0, turn_radius_m=5.0)
+    >>> tc.lanes, round(tc.path().length, 4) == round(4 * 40 + 3 * math.pi * 5, 4)
+    (4, True)
+    """
+
+    kind: Literal["lawnmower"] = "lawnmower"
+    start_north_m: Coordinate = 0.0
+    start_east_m: Coordinate = 0.0
+    heading_deg: Heading = default_of(LawnmowerPath, "heading_deg")
+    lanes: int = Field(default_of(LawnmowerPath, "lanes"), ge=1, le=1000)
+    lane_spacing_m: Radius = Field(examples=[10.0])
+    lane_length_m: Length = Field(examples=[40.0])
+    turn_radius_m: Radius = Field(examples=[5.0])
+    first_turn: Side = default_of(LawnmowerPath, "first_turn")
+
+    def path(self) -> LawnmowerPath:
+        return LawnmowerPath((self.start_north_m, self.start_east_m), self.heading_deg,
+                             self.lanes, self.lane_spacing_m, self.lane_length_m,
+                             self.turn_radius_m, self.first_turn)
+
+    def declared_turns(self) -> tuple[tuple[str, float], ...]:
+        if self.lanes == 1:
+            return ()
+        return ((f"trajectory.turn_radius_m={self.turn_radius_m:g}", self.turn_radius_m),)
+
+
+class FigureEightConfig(TrajectoryConfig):
+    """``kind = "figure-eight"``: a lemniscate of Bernoulli ``size_m`` tip to tip along
+    ``heading_deg``, centred at (``centre_north_m``, ``centre_east_m``), its first lobe turning
+    to ``first_turn`` (:class:`~auvtrack.guidance.paths.FigureEightPath`). Closed.
+
+    Examples
+    --------
+    >>> tc = FigureEightConfig(size_m=40.0, laps=2)
+    >>> tc.closed, round(tc.build().profile.length, 2)
+    (True, 209.76)
+    """
+
+    closed: ClassVar[bool] = True
+    kind: Literal["figure-eight"] = "figure-eight"
+    centre_north_m: Coordinate = 0.0
+    centre_east_m: Coordinate = 0.0
+    size_m: Length = Field(examples=[40.0])
+    heading_deg: Heading = default_of(FigureEightPath, "heading_deg")
+    first_turn: Side = default_of(FigureEightPath, "first_turn")
+
+    def path(self) -> FigureEightPath:
+        return FigureEightPath((self.centre_north_m, self.centre_east_m), self.size_m,
+                               self.heading_deg, self.first_turn)
+
+
+class CsvConfig(TrajectoryConfig):
+    """``kind = "csv"``: the path of a file (:func:`read_path_csv`) of ``t,north,east`` rows,
+    flown as given (:meth:`~auvtrack.guidance.trajectory.Trajectory.timed`), or of
+    ``north,east`` points, flown along the spline through them with the speed profile
+    (:class:`~auvtrack.guidance.paths.PointsPath`). A relative ``file`` is relative to the
+    scenario file.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> f = os.path.join(tempfile.mkdtemp(), "p.csv")
+    >>> _ = open(f, "w").write("t,north,east\\n0,0,0\\n5,5,0\\n10,10,0\\n")
+    >>> round(CsvConfig(file=f).build().duration, 6)
+    10.0
+    """
+
+    kind: Literal["csv"] = "csv"
+    file: str = Field(min_length=1, max_length=4096, examples=["path.csv"])
+
+    def build(self) -> Trajectory:
+        times, points = read_path_csv(self.file)
+        if times is not None:
+            return Trajectory.timed(points, times)
+        return Trajectory.along(PointsPath(tuple(points)), self.cruise_speed_m_s,
+                                self.accel_m_s2, self.laps)
+
+    def envelope_speed(self, traj: Trajectory) -> float:
+        """The top speed of the profile flown (a timed file's own)."""
+        return traj.profile.peak_speed
+
+    def stamp(self) -> Any:
+        """The file's modification time and size (a new version is built anew)."""
+        try:
+            st = os.stat(self.file)
+        except OSError as exc:
+            raise ValueError(f"trajectory.file {self.file!r}: cannot read it ({exc.strerror})") \
+                from None
+        return (st.st_mtime_ns, st.st_size)
+
+
+#: the ``[trajectory]`` table: one of the path kinds, by ``kind`` (default ``circle``)
+PathConfig = union(TrajectoryConfig)
+
+
+def build_trajectory(tc: TrajectoryConfig) -> Trajectory:
+    """The trajectory of a path kind (:meth:`TrajectoryConfig.build`), built once per distinct
+    table (and file version).
+
+    Examples
+    --------
+    >>> traj = build_trajectory(LineConfig(length_m=30.0))
     >>> round(traj.path.length, 6), traj.path.closed
     (30.0, False)
     """
-    stamp = None
-    if tc.kind == "csv":
-        try:
-            st = os.stat(tc.file)
-        except OSError as exc:
-            raise ValueError(f"trajectory.file {tc.file!r}: cannot read it ({exc.strerror})") \
-                from None
-        stamp = (st.st_mtime_ns, st.st_size)
-    return _build(tc, stamp)
+    return _build(tc, tc.stamp())
 
 
 @lru_cache(maxsize=32)
-def _build(tc, stamp) -> Trajectory:
-    k = tc.kind
-    if k == "circle":
-        return Trajectory.circle(tc.radius_m, (tc.centre_north_m, tc.centre_east_m),
-                                 tc.cruise_speed_m_s, tc.accel_m_s2, tc.start_angle_deg,
-                                 tc.clockwise, tc.laps)
-    if k == "csv":
-        times, points = read_path_csv(tc.file)
-        if times is not None:
-            return Trajectory.timed(points, times)
-        path = PointsPath(tuple(points))
-    elif k == "line":
-        path = LinePath((tc.start_north_m, tc.start_east_m), tc.heading_deg, tc.length_m)
-    elif k == "waypoints":
-        path = WaypointPath(tuple(tuple(p) for p in tc.waypoints), tc.fillet_radius_m)
-    elif k == "lawnmower":
-        path = LawnmowerPath((tc.start_north_m, tc.start_east_m), tc.heading_deg, tc.lanes,
-                             tc.lane_spacing_m, tc.lane_length_m, tc.turn_radius_m,
-                             tc.first_turn)
-    elif k == "figure-eight":
-        path = FigureEightPath((tc.centre_north_m, tc.centre_east_m), tc.size_m, tc.heading_deg,
-                               tc.first_turn)
-    else:  # pragma: no cover - the schema allows no other kind
-        raise ValueError(f"trajectory.kind={k!r} is not supported")
-    return Trajectory.along(path, tc.cruise_speed_m_s, tc.accel_m_s2, tc.laps)
-
-
-def turn_radii(tc) -> list[float]:
-    """The radii [m] the path's own parameters declare as turns (waypoint fillets, lawnmower
-    turns); empty for the other kinds.
-
-    Examples
-    --------
-    >>> from auvtrack.scenarios.config import TrajectoryConfig
-    >>> turn_radii(TrajectoryConfig(kind="waypoints", waypoints=[[0, 0], [9, 0], [9, 9]],
-    ...                             fillet_radius_m=4.0))
-    [4.0]
-    """
-    if tc.kind == "waypoints":
-        return [tc.fillet_radius_m]
-    if tc.kind == "lawnmower" and tc.lanes > 1:
-        return [tc.turn_radius_m]
-    return []
+def _build(tc: TrajectoryConfig, stamp) -> Trajectory:
+    return tc.build()

@@ -24,7 +24,7 @@ from auvtrack._jit import engine_name, jit
 from auvtrack.control.controllers import ControllerRecord, controller_update, state_arrays
 from auvtrack.environment.current import current_kernel
 from auvtrack.guidance.trajectory import Trajectory
-from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
+from auvtrack.simulation.faults import NO_FAULT_ROWS, FaultHooks, command_faults, measurement_faults
 from auvtrack.simulation.integrators import rk4_step
 from auvtrack.simulation.plant import Plant, PlantStepper, plant_steps
 from auvtrack.simulation.result import SimulationResult
@@ -104,7 +104,7 @@ def run_draws(n: int, period: float, std: np.ndarray, rng, hooks):
         noise = np.empty((n + 1, 10))
         for k in range(n + 1):  # one call per sample, in order
             noise[k] = rng.standard_normal(10)
-    faults, fnoise = np.zeros((0, 5)), np.zeros(1)
+    faults, fnoise = NO_FAULT_ROWS, np.zeros(1)
     if isinstance(hooks, FaultHooks):
         faults = hooks.rows
         fnoise = np.array([v for k in range(n + 1) for v in hooks.draws(k * period)] + [0.0])

@@ -78,20 +78,20 @@ def _named_vehicle(name: str, fin_lift_scale, rudder_limit_deg, rudder_rate_limi
 
 
 def trajectory_of(sc: Scenario) -> Trajectory:
-    """The scenario's trajectory (any path kind of ``auvtrack.guidance.paths``).
+    """The scenario's trajectory (any path kind of ``auvtrack.scenarios.trajectory``).
 
-    A waypoint fillet or a lawnmower turn tighter than the vehicle's smallest steady turn at
-    the cruise speed (``vehicles.envelope.min_feasible_radius``) is refused with a ValueError.
+    A turn the path's parameters declare (a waypoint fillet, a lawnmower turn:
+    ``declared_turns``) tighter than the vehicle's smallest steady turn at the cruise speed
+    (``vehicles.envelope.min_feasible_radius``) is refused with a ValueError.
     """
-    from auvtrack.scenarios.trajectory import build_trajectory, turn_radii
+    from auvtrack.scenarios.trajectory import build_trajectory
 
     t = sc.trajectory
-    for r in turn_radii(t):
+    for what, r in t.declared_turns():
         r_min = _min_turn_radius(vehicle_of(sc), t.cruise_speed_m_s)
-        key = "fillet_radius_m" if t.kind == "waypoints" else "turn_radius_m"
         if r_min is None or r < r_min:
             have = "no steady turn" if r_min is None else f"{r_min:.3g} m"
-            raise ValueError(f"trajectory.{key}={r:g}: the vehicle's smallest steady turn at "
+            raise ValueError(f"{what}: the vehicle's smallest steady turn at "
                              f"{t.cruise_speed_m_s:g} m/s is {have} (rudder +/-"
                              f"{sc.vehicle.rudder_limit_deg:g} deg, fin-lift scale "
                              f"{sc.vehicle.fin_lift_scale:g})")
@@ -131,7 +131,7 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
             wp = WaveParams(w.spectrum, w.significant_height_m, w.peak_period_s, w.gamma,
                             w.toward_deg, w.n_components, spreading=w.spreading)
         waves = realise_waves(wp, rng_waves)
-    steps = tuple(f for f in faults if f.kind == "current-step")
+    steps = tuple(f for f in faults if f.changes_current)
     if steps:  # issue 7: a step change of current wraps the realisation
         from auvtrack.simulation.faults import SteppedCurrent
 
@@ -145,11 +145,8 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
 
 
 def faults_of(sc: Scenario) -> tuple:
-    """The scenario's ``[[faults]]`` as :class:`auvtrack.simulation.faults.Fault` objects."""
-    from auvtrack.simulation.faults import Fault
-
-    return tuple(Fault(**{k: v for k, v in f.model_dump().items() if v is not None})
-                 for f in sc.faults)
+    """The scenario's ``[[faults]]`` (the fault kinds of :mod:`auvtrack.scenarios.faults`)."""
+    return tuple(sc.faults)
 
 
 def fault_hooks(sc: Scenario, streams: dict):
@@ -160,7 +157,7 @@ def fault_hooks(sc: Scenario, streams: dict):
     """
     from auvtrack.simulation.faults import FaultHooks
 
-    faults = tuple(f for f in faults_of(sc) if f.kind != "current-step")
+    faults = tuple(f for f in faults_of(sc) if f.to_row() is not None)
     if not faults:
         return None
     seed_seq = streams["faults"].bit_generator.seed_seq  # type: ignore[attr-defined]
@@ -334,22 +331,11 @@ class ScenarioOutcome:
 def envelope_check(sc: Scenario) -> dict[str, Any]:
     """Steady-turn envelope at the path's worst point (largest curvature; the circle's radius
     for a circle), from the steady-state equations, at the path's top speed."""
-    from auvtrack.guidance.paths import max_abs_curvature
     from auvtrack.vehicles.envelope import envelope
 
-    t = sc.trajectory
     traj = trajectory_of(sc)
-    speed = traj.profile.peak_speed if t.kind == "csv" else t.cruise_speed_m_s
-    if t.kind == "circle":
-        radius = t.radius_m if t.clockwise else -t.radius_m
-        worst = {"s_m": 0.0, "curvature_1_m": 1.0 / radius}
-    else:
-        k, s_worst = max_abs_curvature(traj.path)
-        k_signed = traj.path.curvature(s_worst)
-        # a straight path: the envelope's 10 km circle stands for it
-        radius = math.copysign(min(1.0 / k, 1.0e4), k_signed or 1.0) if k > 0 else 1.0e4
-        n, e, _ = traj.path.point(s_worst)
-        worst = {"s_m": s_worst, "north_m": n, "east_m": e, "curvature_1_m": k_signed}
+    speed = sc.trajectory.envelope_speed(traj)
+    radius, worst = sc.trajectory.worst_turn(traj)
     try:
         res = envelope(vehicle_of(sc), radius, speed).to_dict()
     except ValueError as exc:
