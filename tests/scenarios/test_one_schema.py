@@ -29,7 +29,7 @@ from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.paths import FigureEightPath, LawnmowerPath, LinePath, WaypointPath
 from auvtrack.guidance.trajectory import CirclePath
 from auvtrack.scenarios import config as C
-from auvtrack.scenarios.kinds import kinds
+from auvtrack.scenarios.kinds import Kind, kinds
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.sensors import SensorParams
 from auvtrack.vehicles.remus100 import Remus100Params
@@ -38,6 +38,9 @@ _REQUIRED = object()
 
 
 def _section(model, **given):
+    """The section ``model`` (a family of kinds: the kind ``given`` names, else its default)."""
+    if issubclass(model, Kind):
+        return lambda: model.of(**given)
     return lambda: model(**given)
 
 
@@ -50,6 +53,7 @@ def _path(kind: str):
 #: (label, the section with every key left out, keys it had to be given, the dataclass)
 PAIRS = [
     ("controller.guidance", _section(C.GuidanceConfig), set(), GuidanceParams),
+    ("controller.guidance", _section(C.GuidanceConfig, mode="ilos"), set(), GuidanceParams),
     ("current", _section(C.CurrentConfig), set(), CurrentParams),
     ("waves", _section(C.WavesConfig), set(), WaveParams),
     ("sensors", _section(C.SensorsConfig), set(), SensorParams),
@@ -109,6 +113,8 @@ def _shared_defaults(make, given, dc):
     for f in dataclasses.fields(dc):
         if f.name not in model.model_fields or f.name in given or not f.init:
             continue
+        if isinstance(section, Kind) and f.name == model.selector:
+            continue  # which kind it is (the dataclass's default is one of them)
         a, b = _config_default(section, f.name), _dataclass_default(f)
         if b is _REQUIRED:
             continue  # the dataclass requires it: no second default (a key the section had

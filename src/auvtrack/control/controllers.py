@@ -43,6 +43,7 @@ from auvtrack.control.reference_model import (
     ref_step,
 )
 from auvtrack.guidance.outer_loop import (
+    GuidanceMode,
     GuidanceParams,
     GuidanceRecord,
     GuidanceState,
@@ -345,7 +346,7 @@ def di_update(t, y, c, cs, gs, yf, w_s, w_p, beta_s, beta_p, ebuf, kbits, work, 
     cs[CS_XMS0], cs[CS_XMS1] = ref_step(sp.rm, xms0, xms1, rs, hs)
     cs[CS_XMP0], cs[CS_XMP1] = ref_step(hd.rm, xmp0, xmp1, rp, hp)
     cs[CS_PSI] = psi  # the unwrapped heading (filtered with the wave filter on)
-    if c.guidance.mode != 0:  # tracking: the guidance left the plan at t in d
+    if c.guidance.mode != GuidanceMode.TRACKING:  # tracking: the guidance left the plan at t in d
         trajectory_kernel(t, c.trajectory, d)
     cmd[0] = shaft_cmd
     cmd[1] = rudder_cmd
@@ -394,7 +395,7 @@ def pid_update(t, y, c, cs, gs, work, cmd, out):
     shaft = n_trim + g.kp_u * eu + g.ki_u * int_u
     nmax = nm.max_shaft_speed
     shaft = min(max(shaft, -nmax), nmax)
-    if c.guidance.mode != 0:  # tracking: the guidance left the plan at t in d
+    if c.guidance.mode != GuidanceMode.TRACKING:  # tracking: the guidance left the plan at t in d
         trajectory_kernel(t, c.trajectory, d)
     cmd[0] = shaft
     cmd[1] = rudder

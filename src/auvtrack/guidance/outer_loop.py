@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -48,7 +49,23 @@ from auvtrack.guidance.trajectory import (
     trajectory_kernel,
 )
 
-GUIDANCE_MODES = ("tracking", "los", "ilos")
+
+class GuidanceMode(IntEnum):
+    """The guidance mode as the kernels read it (``GuidanceRecord.mode``); its name, in lower
+    case, is ``GuidanceParams.mode``.
+
+    Examples
+    --------
+    >>> GuidanceMode["ILOS"].value, GUIDANCE_MODES
+    (2, ('tracking', 'los', 'ilos'))
+    """
+
+    TRACKING = 0
+    LOS = 1
+    ILOS = 2
+
+
+GUIDANCE_MODES = tuple(m.name.lower() for m in GuidanceMode)
 PROJECTION_STEPS = 3  # Newton steps on the arc length per sample (path following)
 MAX_PROJECTION_STEP_M = 2.0
 
@@ -148,7 +165,7 @@ class ChannelReferences:
 
 class GuidanceRecord(NamedTuple):
     """The guidance as the kernels read it (:func:`guidance_record`): the parameters with the
-    filters' gains for the controller period and the mode (0 tracking, 1 LOS, 2 ILOS)."""
+    filters' gains for the controller period and the mode (a :class:`GuidanceMode` code)."""
 
     lookahead: float
     smax: float
@@ -169,7 +186,7 @@ def guidance_record(params: GuidanceParams, dt: float) -> GuidanceRecord:
                           min(1.0, dt / params.current_filter_s),
                           min(1.0, dt / params.drift_filter_s),
                           bool(params.current_compensation), bool(params.drift_compensation),
-                          GUIDANCE_MODES.index(params.mode), float(params.ilos_kappa))
+                          int(GuidanceMode[params.mode.upper()]), float(params.ilos_kappa))
 
 
 # the estimator state as the kernels hold it, a float64 array (GuidanceState's fields in order)
@@ -218,7 +235,7 @@ def guidance_kernel(t, y, tr, g, period, gs, d, ref):
     xn, ye, psi, u, v = y[0], y[1], y[2], y[3], y[4]
     vgn, vge = y[6], y[7]
     mode = g.mode
-    if mode == 0:
+    if mode == GuidanceMode.TRACKING:
         trajectory_kernel(t, tr, d)
         ch, sh = math.cos(d[2]), math.sin(d[2])
         dn, de = xn - d[0], ye - d[1]
@@ -263,9 +280,9 @@ def guidance_kernel(t, y, tr, g, period, gs, d, ref):
     water_speed = speed - c_par
     fade = min(1.0, max(0.0, (speed - g.fade_start) / (g.fade_speed - g.fade_start)))
     look = g.lookahead
-    kappa = g.kappa if mode == 2 else 0.0
+    kappa = g.kappa if mode == GuidanceMode.ILOS else 0.0
     y_int = gs[GS_YINT]
-    if mode == 0:
+    if mode == GuidanceMode.TRACKING:
         heading = heading_path - fade * math.atan(e_cross / look)
     else:
         heading = heading_path - fade * math.atan((e_cross + kappa * y_int) / look)
@@ -275,7 +292,7 @@ def guidance_kernel(t, y, tr, g, period, gs, d, ref):
         heading += fade * math.asin(min(max(ratio, -smax), smax))
     if g.drift_compensation:
         heading -= fade * gs[GS_DRIFT]
-    if mode == 2:
+    if mode == GuidanceMode.ILOS:
         q = e_cross + kappa * y_int
         gs[GS_YINT] = y_int + period * look * e_cross / (look * look + q * q)
     ref[0] = s_veh

@@ -12,7 +12,7 @@ import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -20,7 +20,7 @@ from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spe
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.scenarios.faults import FaultConfig
-from auvtrack.scenarios.kinds import default_of, error_parts
+from auvtrack.scenarios.kinds import Kind, default_of, error_parts, union
 from auvtrack.scenarios.trajectory import (  # noqa: F401  (TrajectoryConfig: the family's root)
     CircleConfig,
     PathConfig,
@@ -168,20 +168,88 @@ class ModelErrorsConfig(_Section):
     sway_yaw_coupling: bool = False
 
 
-class GuidanceConfig(_Section):
-    # "tracking": follow p_d(t) (time-constrained); "los" / "ilos": path following, the speed
-    # from the profile at the vehicle's own progress along the path, no time constraint
-    mode: Literal["tracking", "los", "ilos"] = "tracking"
-    ilos_kappa: float = Field(0.3, gt=0, le=100, allow_inf_nan=False)  # ILOS integral gain
+class GuidanceConfig(Kind):
+    """The outer loop (``auvtrack.guidance.outer_loop``): the family of the guidance modes,
+    selected by ``mode`` (default ``tracking``). Every mode takes the line-of-sight lookahead,
+    the crab and drift corrections and their fade-in; a key of another mode (``ilos_kappa``
+    without ``mode = "ilos"``) is accepted and dropped, as every mode took it before.
+
+    Examples
+    --------
+    >>> g = GuidanceConfig.of(mode="ilos", ilos_kappa=0.5)
+    >>> type(g).__name__, g.build().ilos_kappa, g.follows_path
+    ('ILOSGuidance', 0.5, True)
+    """
+
+    family = "controller.guidance"
+    selector = "mode"
+    default = "tracking"
+    foreign = "ignore"
+    follows_path: ClassVar[bool] = False  # path following: needs a speed profile, not times
+
+    mode: str
     lookahead_m: float = Field(_default_of(GuidanceParams, "lookahead_m"), gt=0, le=1000,
                                allow_inf_nan=False)
-    max_crab_deg: float = Field(30.0, gt=0, lt=90, allow_inf_nan=False)
-    fade_start_m_s: float = Field(0.3, gt=0, allow_inf_nan=False)
-    fade_speed_m_s: float = Field(1.0, gt=0, allow_inf_nan=False)
-    current_filter_s: float = Field(3.0, gt=0, allow_inf_nan=False)
-    drift_filter_s: float = Field(1.0, gt=0, allow_inf_nan=False)
-    current_compensation: bool = True
-    drift_compensation: bool = True
+    max_crab_deg: float = Field(_default_of(GuidanceParams, "max_crab_deg"), gt=0, lt=90,
+                                allow_inf_nan=False)
+    fade_start_m_s: float = Field(_default_of(GuidanceParams, "fade_start_m_s"), gt=0,
+                                  allow_inf_nan=False)
+    fade_speed_m_s: float = Field(_default_of(GuidanceParams, "fade_speed_m_s"), gt=0,
+                                  allow_inf_nan=False)
+    current_filter_s: float = Field(_default_of(GuidanceParams, "current_filter_s"), gt=0,
+                                    allow_inf_nan=False)
+    drift_filter_s: float = Field(_default_of(GuidanceParams, "drift_filter_s"), gt=0,
+                                  allow_inf_nan=False)
+    current_compensation: bool = _default_of(GuidanceParams, "current_compensation")
+    drift_compensation: bool = _default_of(GuidanceParams, "drift_compensation")
+
+    def build(self) -> GuidanceParams:
+        """The outer loop's parameters (its mode and this mode's keys)."""
+        return GuidanceParams(**self.model_dump())
+
+
+class TrackingGuidance(GuidanceConfig):
+    """``mode = "tracking"``: follow the planned point p_d(t), a time constraint (the paper's).
+
+    Examples
+    --------
+    >>> TrackingGuidance().build().mode
+    'tracking'
+    """
+
+    mode: Literal["tracking"] = "tracking"
+
+
+class LOSGuidance(GuidanceConfig):
+    """``mode = "los"``: line-of-sight path following: the reference point is the vehicle's
+    projection onto the path, the speed the profile's at the vehicle's own progress; no time
+    constraint.
+
+    Examples
+    --------
+    >>> LOSGuidance(lookahead_m=3.0).build().lookahead_m
+    3.0
+    """
+
+    follows_path: ClassVar[bool] = True
+    mode: Literal["los"] = "los"
+
+
+class ILOSGuidance(GuidanceConfig):
+    """``mode = "ilos"``: integral line-of-sight path following, LOS with the integral of the
+    cross-track error (gain ``ilos_kappa``), which removes the steady offset a side current
+    leaves under LOS.
+
+    Examples
+    --------
+    >>> ILOSGuidance().ilos_kappa
+    0.3
+    """
+
+    follows_path: ClassVar[bool] = True
+    mode: Literal["ilos"] = "ilos"
+    ilos_kappa: float = Field(_default_of(GuidanceParams, "ilos_kappa"), gt=0, le=100,
+                              allow_inf_nan=False)
 
 
 class LSSVMConfig(_Section):
@@ -312,7 +380,7 @@ class ControllerConfig(_Section):
     wave_filter_s: float = Field(0.0, ge=0, le=10, allow_inf_nan=False)
     min_inversion_speed_m_s: float = Field(0.3, gt=0, le=3, allow_inf_nan=False)
     model_errors: ModelErrorsConfig = ModelErrorsConfig()
-    guidance: GuidanceConfig = GuidanceConfig()
+    guidance: union(GuidanceConfig) = TrackingGuidance()
     lssvm: LSSVMConfig = LSSVMConfig()
     adaptation: AdaptationConfig = AdaptationConfig()
     pid: PIDConfig = PIDConfig()
@@ -507,7 +575,7 @@ def _cross_checks(sc: Scenario) -> None:
         traj = build_trajectory(sc.trajectory)
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
-    if g.mode != "tracking" and traj.profile.__class__.__name__ == "TimedProfile":
+    if g.follows_path and traj.profile.__class__.__name__ == "TimedProfile":
         raise ScenarioError(f"controller.guidance.mode={g.mode!r} needs a speed profile; the "
                             f"path of {sc.trajectory.file!r} has times and is flown as given "
                             "(mode 'tracking')")

@@ -191,8 +191,20 @@ class Kind(BaseModel):
             elif key in out:
                 if cls.foreign == "error":
                     raise ValueError(cls.foreign_message(key))
-                del out[key]
+                _check_as_its_kind_would(cls.root(), key, out.pop(key))
         return out
+
+
+def _check_as_its_kind_would(root: type[Kind], key: str, value: Any) -> None:
+    """A key of another kind that is dropped (``foreign = "ignore"``) still has to be a value
+    its kind would take."""
+    owner = next(k for k in _KINDS[root].values() if key in k.own_keys())
+    field = owner.model_fields[key]
+    try:
+        TypeAdapter(Annotated[field.annotation, field]).validate_python(value)
+    except ValidationError as exc:
+        msg = exc.errors()[0]["msg"].removeprefix("Value error, ")
+        raise ValueError(f"{key}={value!r}: {msg}") from None
 
 
 def kinds(root: type[Kind]) -> dict[str, type[Kind]]:

@@ -25,7 +25,6 @@ from auvtrack.control.ideal import IdealCompensator
 from auvtrack.control.nominal import ModelErrors, NominalModel
 from auvtrack.control.reference_model import ChannelGains
 from auvtrack.environment import CurrentParams, WaveParams, realise_current, realise_waves
-from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.scenarios.config import (
     BOUNDS,
@@ -184,10 +183,7 @@ def _base_parts(sc: Scenario):
     nominal = NominalModel.from_vehicle(p, ModelErrors(e.damping, e.added_mass, e.rudder,
                                                        e.sway_yaw_coupling),
                                         c.min_inversion_speed_m_s)
-    g = c.guidance
-    guidance = GuidanceParams(g.lookahead_m, g.max_crab_deg, g.fade_start_m_s, g.fade_speed_m_s,
-                              g.current_filter_s, g.drift_filter_s, g.current_compensation,
-                              g.drift_compensation, mode=g.mode, ilos_kappa=g.ilos_kappa)
+    guidance = c.guidance.build()
     gs = ChannelGains.from_frequency(c.speed_natural_frequency, c.damping_ratio)
     gp = ChannelGains.from_frequency(c.heading_natural_frequency, c.damping_ratio)
     return nominal, guidance, gs, gp
