@@ -37,11 +37,11 @@ from auvtrack.vehicles.remus100 import Remus100Params
 _REQUIRED = object()
 
 
-def _section(model, **given):
-    """The section ``model`` (a family of kinds: the kind ``given`` names, else its default)."""
-    if issubclass(model, Kind):
-        return lambda: model.of(**given)
-    return lambda: model(**given)
+def _section(cls, /, **given):
+    """The section ``cls`` (a family of kinds: the kind ``given`` names, else its default)."""
+    if issubclass(cls, Kind):
+        return lambda: cls.of(**given)
+    return lambda: cls(**given)
 
 
 def _path(kind: str):
@@ -121,7 +121,8 @@ def _shared_defaults(make, given, dc):
             # to be given is in ``given``; one its validator fills in is a default)
         if isinstance(a, BaseModel):
             continue  # a nested section: its own pair checks it
-        if a is None and (model, f.name) in NONE_FIELDS_LEFT_TO_DATACLASS:
+        if a is None and any(issubclass(model, m) and f.name == n
+                             for m, n in NONE_FIELDS_LEFT_TO_DATACLASS):
             continue
         if (dc.__name__, f.name) in NOT_TAKEN:
             continue

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import IntEnum
 from functools import cached_property
 from typing import NamedTuple
 
@@ -241,9 +242,25 @@ class AdaptationContext:
 
 
 
+class Leakage(IntEnum):
+    """The leakage toward W0 of a law as the kernels read it (``LawRecord.base``): none,
+    sigma-modification or e-modification; its name, in lower case, is the robust laws'
+    ``base``.
+
+    Examples
+    --------
+    >>> Leakage["SIGMA"].value
+    1
+    """
+
+    NONE = 0
+    SIGMA = 1
+    EMOD = 2
+
+
 class LawRecord(NamedTuple):
     """An adaptation law as the kernels read it (:func:`adapt_kernel`); ``has`` false: no law
-    (frozen). ``base`` 0 none / 1 sigma / 2 emod leakage toward W0; ``radius`` of the
+    (frozen). ``base`` the :class:`Leakage` toward W0; ``radius`` of the
     projection (inf: none) with ``inv_scale`` the ellipsoid's D^-1 (empty: a ball);
     ``dz_delta`` the smooth dead zone's delta (< 0: the paper's hard one)."""
 
@@ -264,8 +281,8 @@ class LawRecord(NamedTuple):
     inv_scale: np.ndarray
 
 
-NO_LAW = LawRecord(False, 1.0, 0.0, 0.0, 0.0, 0, 0.0, 0.0, math.inf, 0.1, -1.0, False, False,
-                   False, np.zeros(0))
+NO_LAW = LawRecord(False, 1.0, 0.0, 0.0, 0.0, int(Leakage.NONE), 0.0, 0.0, math.inf, 0.1, -1.0,
+                   False, False, False, np.zeros(0))
 
 
 def law_record(law) -> LawRecord:
@@ -318,11 +335,11 @@ def adapt_kernel(law, w, w0, beta, e, ed, dt, saturated, ramp, dw):
     a = g * s if mu == 1.0 else g * mu * s
     for i in range(n):
         dw[i] = a * beta[i]
-    if law.base == 1 and law.sigma > 0.0:
+    if law.base == Leakage.SIGMA and law.sigma > 0.0:
         c = g * mu * law.sigma
         for i in range(n):
             dw[i] = dw[i] + c * (w[i] - w0[i])
-    elif law.base == 2 and law.kappa > 0.0:
+    elif law.base == Leakage.EMOD and law.kappa > 0.0:
         c = g * mu * law.kappa * abs(s)
         for i in range(n):
             dw[i] = dw[i] + c * (w[i] - w0[i])

@@ -46,6 +46,7 @@ import numpy as np
 from auvtrack.control.adaptive import (
     AdaptationContext,
     LawRecord,
+    Leakage,
     PaperLaw,
     check_law_options,
     dead_zone_activity,
@@ -53,7 +54,7 @@ from auvtrack.control.adaptive import (
 )
 from auvtrack.control.reference_model import ChannelGains, lyapunov_p
 
-BASES = ("none", "sigma", "emod")
+BASES = tuple(m.name.lower() for m in Leakage)  # ("none", "sigma", "emod")
 #: the options that turn a RobustLaw into the paper's law (eq. 23)
 PAPER_OPTIONS = dict(base="none", sigma=0.0, kappa=0.0, projection_radius=math.inf,
                      smooth_dead_zone_delta=None, freeze_when_saturated=False)
@@ -197,7 +198,7 @@ class RobustLaw:
         """The kernels' typed record of this law (:class:`LawRecord`)."""
         return LawRecord(
             True, float(self.gamma), float(self.dead_zone), self._pb[0], self._pb[1],
-            BASES.index(self.base), float(self.sigma), float(self.kappa),
+            int(Leakage[self.base.upper()]), float(self.sigma), float(self.kappa),
             float(self.projection_radius), float(self.projection_epsilon),
             -1.0 if self.smooth_dead_zone_delta is None else float(self.smooth_dead_zone_delta),
             self.freeze_when_saturated, self.normalise, not self.adapt_during_ramp,
@@ -303,9 +304,10 @@ class SmoothDeadZone:
 
 
 def build_law(law: str, gamma: float, dead_zone: float, gains: ChannelGains, **options):
-    """The law a scenario names, with its parameters (the scenario loader's one entry point).
-    An option not given is the law's own default (its dataclass's); one the law does not take
-    is ignored (``LAW_OPTIONS`` lists what each takes).
+    """The law named ``law``, with its parameters (a scenario's law is built by its declaration,
+    ``auvtrack.scenarios.config.AdaptationConfig``, which takes the same options). An option
+    not given is the law's own default (its dataclass's); one the law does not take is ignored
+    (``LAW_OPTIONS`` lists what each takes).
 
     ``paper`` is :class:`PaperLaw` (eq. 23; of the options it takes the ones every law has:
     ``normalise``, ``freeze_when_saturated``, ``adapt_during_ramp``). ``sigma``/``emod``/

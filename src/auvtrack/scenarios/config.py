@@ -7,7 +7,6 @@ and what was expected.  Angles are degrees here (the user-facing edge), radians 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 from importlib import resources
@@ -17,6 +16,8 @@ from typing import Annotated, Any, ClassVar, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
+from auvtrack.control.adaptive import PaperLaw
+from auvtrack.control.robust_laws import EModLaw, ProjectionLaw, RobustLaw, SigmaModLaw
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.scenarios.faults import FaultConfig
@@ -268,58 +269,149 @@ class LSSVMConfig(_Section):
     heading_v_saturation: float = Field(3.0, gt=0, allow_inf_nan=False)
 
 
-class AdaptationConfig(_Section):
-    """Online adaptation. ``law = "paper"`` is eq. 23 exactly as published; ``"robust"`` (the
-    default for a scenario that does not choose) is the combination measured in the one-hour
-    soak (benchmarks/soak.py): sigma-modification toward the offline weights, projection onto
-    ||W - W0|| <= 10, a smooth dead zone (delta 0.5) and no adaptation while the actuator
-    saturates. An option left out is the named law's own default: the defaults live in the law's
-    dataclass (``auvtrack.control.robust_laws``) and validation fills them in, so
-    ``scenario.controller.adaptation`` shows the values flown. An option the law does not take
-    (``robust_laws.LAW_OPTIONS``; e.g. ``sigma`` with ``law = "paper"``) is None, and giving
-    one is an error."""
+class AdaptationConfig(Kind):
+    """Online adaptation: the family of the adaptation laws, selected by ``law``. ``"paper"`` is
+    eq. 23 exactly as published; ``"robust"`` (the default for a scenario that does not choose)
+    is the combination measured in the one-hour soak (benchmarks/soak.py): sigma-modification
+    toward the offline weights, projection onto ||W - W0|| <= 10, a smooth dead zone (delta
+    0.5) and no adaptation while the actuator saturates. Each law (a subclass) takes its own
+    options; one left out is the law's own default, from the law's dataclass
+    (``auvtrack.control.adaptive.PaperLaw``, ``auvtrack.control.robust_laws``), so
+    ``scenario.controller.adaptation`` shows the values flown; an option the law does not take
+    (e.g. ``sigma`` with ``law = "paper"``) is an error. Every law takes the gains and dead
+    zones.
 
-    law: Literal["paper", "sigma", "emod", "projection", "robust"] = "robust"
+    Examples
+    --------
+    >>> a = AdaptationConfig.of(law="sigma", sigma=0.2)
+    >>> type(a).__name__, a.own_keys()[-1], a.freeze_when_saturated
+    ('SigmaLawConfig', 'sigma', True)
+    """
+
+    family = "controller.adaptation"
+    selector = "law"
+    default = "robust"
+    builds: ClassVar[type]  # the law's class
+
+    law: str
     speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     heading_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     # e_0 on ||(e, e')||, or "auto": the channel's sensor noise floor (0 with noise-free sensors)
     speed_dead_zone: DeadZone = 0.02
     heading_dead_zone: DeadZone = 0.02
-    # --- options of every law (auvtrack.control.adaptive.PaperLaw says what each does) ---
-    normalise: bool  # gain gamma / (1 + beta^T beta)
-    adapt_during_ramp: bool  # false: hold W outside the constant-speed part (ramps, stop)
-    freeze_when_saturated: bool  # hold W while the inversion saturates
-    # --- robust laws (auvtrack.control.robust_laws); None where the law does not take them ---
-    robust_base: Literal["none", "sigma", "emod"] | None  # leakage used by law = "robust"
-    sigma: float | None = Field(ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]
-    kappa: float | None = Field(ge=0, le=1e3, allow_inf_nan=False)
-    projection_radius: float | None = Field(gt=0, allow_inf_nan=False)  # ||W - W0|| <= R
-    projection_epsilon: float | None = Field(gt=0, le=10, allow_inf_nan=False)
-    smooth_dead_zone_delta: float | None = Field(ge=0, lt=1, allow_inf_nan=False)
 
-    @model_validator(mode="before")
     @classmethod
-    def _defaults_from_law(cls, data: Any) -> Any:
-        if not isinstance(data, dict):
-            return data
-        from auvtrack.control.robust_laws import LAW_OPTIONS
+    def foreign_message(cls, key: str) -> str:
+        return (f"{key} does not apply to law {cls.tag()!r} (its options: "
+                f"{', '.join(cls.own_keys())})")
 
-        law = data.get("law", "robust")
-        if not (isinstance(law, str) and law in LAW_OPTIONS):
-            return data  # the law's own validation says what is wrong
-        law_cls, own = LAW_OPTIONS[law]
+    def build(self, gamma: float, dead_zone: float, gains):
+        """The law of one channel: gain ``gamma``, dead zone e_0 ``dead_zone``, the channel's
+        ``gains`` (``auvtrack.control.reference_model.ChannelGains``) and this law's options."""
+        options = {("base" if k == "robust_base" else k): getattr(self, k)
+                   for k in self.own_keys()}
+        return self.builds(gamma, dead_zone, gains, **options)
 
-        def key(option: str) -> str:
-            return "robust_base" if option == "base" else option
 
-        for option in LAW_OPTIONS["robust"][1]:  # every option of any law
-            if option not in own and data.get(key(option)) is not None:
-                raise ValueError(f"{key(option)} does not apply to law {law!r} (its options: "
-                                 f"{', '.join(key(o) for o in own)})")
-        filled = {key(o): None for o in LAW_OPTIONS["robust"][1]}
-        filled |= {key(f.name): f.default for f in dataclasses.fields(law_cls)
-                   if f.name in own and f.default is not dataclasses.MISSING}
-        return {**filled, **data}
+class PaperLawConfig(AdaptationConfig):
+    """``law = "paper"``: eq. 23 as published (:class:`~auvtrack.control.adaptive.PaperLaw`;
+    it says what each option does).
+
+    Examples
+    --------
+    >>> PaperLawConfig().own_keys(), PaperLawConfig().freeze_when_saturated
+    (('freeze_when_saturated', 'normalise', 'adapt_during_ramp'), False)
+    """
+
+    builds: ClassVar[type] = PaperLaw
+    law: Literal["paper"] = "paper"
+    freeze_when_saturated: bool = _default_of(PaperLaw, "freeze_when_saturated")
+    normalise: bool = _default_of(PaperLaw, "normalise")  # gain gamma / (1 + beta^T beta)
+    # false: hold W outside the constant-speed part (ramps, stop)
+    adapt_during_ramp: bool = _default_of(PaperLaw, "adapt_during_ramp")
+
+
+class _RobustOptions(AdaptationConfig):
+    """The options every robust law takes (``auvtrack.control.robust_laws``), with the
+    defaults the robust laws share (:class:`~auvtrack.control.robust_laws.RobustLaw`'s)."""
+
+    freeze_when_saturated: bool = _default_of(RobustLaw, "freeze_when_saturated")
+    normalise: bool = _default_of(RobustLaw, "normalise")
+    adapt_during_ramp: bool = _default_of(RobustLaw, "adapt_during_ramp")
+    smooth_dead_zone_delta: float | None = Field(_default_of(RobustLaw, "smooth_dead_zone_delta"),
+                                                 ge=0, lt=1, allow_inf_nan=False)
+    projection_epsilon: float = Field(_default_of(RobustLaw, "projection_epsilon"), gt=0, le=10,
+                                      allow_inf_nan=False)
+
+
+Sigma = Annotated[float, Field(ge=0, le=1e3, allow_inf_nan=False)]  # [1/s per unit gamma]
+Kappa = Annotated[float, Field(ge=0, le=1e3, allow_inf_nan=False)]
+ProjectionRadius = Annotated[float, Field(gt=0, allow_inf_nan=False)]  # ||W - W0|| <= R
+
+
+class SigmaLawConfig(_RobustOptions):
+    """``law = "sigma"``: sigma-modification toward W0
+    (:class:`~auvtrack.control.robust_laws.SigmaModLaw`).
+
+    Examples
+    --------
+    >>> from auvtrack.control.reference_model import ChannelGains
+    >>> SigmaLawConfig(sigma=0.1).build(1.0, 0.02, ChannelGains(9.0, 6.0)).sigma
+    0.1
+    """
+
+    builds: ClassVar[type] = SigmaModLaw
+    law: Literal["sigma"] = "sigma"
+    sigma: Sigma = _default_of(SigmaModLaw, "sigma")
+
+
+class EModLawConfig(_RobustOptions):
+    """``law = "emod"``: e-modification toward W0
+    (:class:`~auvtrack.control.robust_laws.EModLaw`).
+
+    Examples
+    --------
+    >>> EModLawConfig().kappa
+    0.1
+    """
+
+    builds: ClassVar[type] = EModLaw
+    law: Literal["emod"] = "emod"
+    kappa: Kappa = _default_of(EModLaw, "kappa")
+
+
+class ProjectionLawConfig(_RobustOptions):
+    """``law = "projection"``: the gradient law projected onto ||W - W0|| <= R
+    (:class:`~auvtrack.control.robust_laws.ProjectionLaw`).
+
+    Examples
+    --------
+    >>> ProjectionLawConfig().projection_radius
+    10.0
+    """
+
+    builds: ClassVar[type] = ProjectionLaw
+    law: Literal["projection"] = "projection"
+    projection_radius: ProjectionRadius = _default_of(ProjectionLaw, "projection_radius")
+
+
+class RobustLawConfig(_RobustOptions):
+    """``law = "robust"``: leakage (``robust_base``) with projection and the shared options
+    (:class:`~auvtrack.control.robust_laws.RobustLaw`); the default law.
+
+    Examples
+    --------
+    >>> a = RobustLawConfig()
+    >>> a.robust_base, a.sigma, a.projection_radius, a.smooth_dead_zone_delta
+    ('sigma', 0.01, 10.0, 0.5)
+    """
+
+    builds: ClassVar[type] = RobustLaw
+    law: Literal["robust"] = "robust"
+    robust_base: Literal["none", "sigma", "emod"] = _default_of(RobustLaw, "base")  # leakage
+    sigma: Sigma = _default_of(RobustLaw, "sigma")
+    kappa: Kappa = _default_of(RobustLaw, "kappa")
+    projection_radius: ProjectionRadius = _default_of(RobustLaw, "projection_radius")
 
 
 class PIDConfig(_Section):
@@ -382,7 +474,7 @@ class ControllerConfig(_Section):
     model_errors: ModelErrorsConfig = ModelErrorsConfig()
     guidance: union(GuidanceConfig) = TrackingGuidance()
     lssvm: LSSVMConfig = LSSVMConfig()
-    adaptation: AdaptationConfig = AdaptationConfig()
+    adaptation: union(AdaptationConfig) = RobustLawConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
     # handed to a user controller as ControllerParts.options (issue 13); unused by the built-ins

@@ -238,19 +238,12 @@ def controller_parts(sc: Scenario, name: str = "") -> ControllerParts:
 def make_law(sc: Scenario, channel: str, gains: ChannelGains):
     """The channel's adaptation law, from ``controller.adaptation`` (``"auto"`` dead zones
     resolved by :func:`noise_floor`)."""
-    from auvtrack.control.robust_laws import build_law
-
     a = sc.controller.adaptation
     gamma = a.speed_gamma if channel == "speed" else a.heading_gamma
     dz = a.speed_dead_zone if channel == "speed" else a.heading_dead_zone
     if dz == "auto":
         dz = noise_floor(sc, channel)
-    return build_law(a.law, gamma, dz, gains, base=a.robust_base, sigma=a.sigma, kappa=a.kappa,
-                     projection_radius=a.projection_radius,
-                     projection_epsilon=a.projection_epsilon,
-                     smooth_dead_zone_delta=a.smooth_dead_zone_delta,
-                     freeze_when_saturated=a.freeze_when_saturated, normalise=a.normalise,
-                     adapt_during_ramp=a.adapt_during_ramp)
+    return a.build(gamma, dz, gains)
 
 
 def _loop_of(sc: Scenario) -> LoopOptions:
