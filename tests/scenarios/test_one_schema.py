@@ -55,6 +55,7 @@ PAIRS = [
     ("controller.guidance", _section(C.GuidanceConfig), set(), GuidanceParams),
     ("controller.guidance", _section(C.GuidanceConfig, mode="ilos"), set(), GuidanceParams),
     ("current", _section(C.CurrentConfig), set(), CurrentParams),
+    ("current", _section(C.CurrentConfig, model="gauss-markov"), set(), CurrentParams),
     ("waves", _section(C.WavesConfig), set(), WaveParams),
     ("sensors", _section(C.SensorsConfig), set(), SensorParams),
     ("environment", _section(C.EnvironmentConfig), set(), Plant),

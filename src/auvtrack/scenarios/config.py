@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
 from auvtrack.control.adaptive import PaperLaw
 from auvtrack.control.robust_laws import EModLaw, ProjectionLaw, RobustLaw, SigmaModLaw
+from auvtrack.environment.current import CurrentParams, realise_current
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.scenarios.faults import FaultConfig
@@ -108,15 +109,30 @@ class _Directional(_Section):
         return 0.0
 
 
-class CurrentConfig(_Directional):
+class CurrentConfig(_Directional, Kind):
+    """The water current (``auvtrack.environment.current``): the family of the current models,
+    selected by ``model`` (default ``constant``). Every model takes the nominal speed and
+    direction and the bounds of the speed; a key of another model (a Gauss-Markov process
+    parameter with ``model = "constant"``) is accepted and dropped, as every model took it
+    before.
+
+    Examples
+    --------
+    >>> c = CurrentConfig.of(model="gauss-markov", speed_m_s=0.2, speed_noise_std=0.05)
+    >>> type(c).__name__, c.build().speed_noise_std
+    ('GaussMarkovCurrentConfig', 0.05)
+    """
+
+    family = "current"
+    selector = "model"
+    default = "constant"
+    foreign = "ignore"
+
+    model: str
     speed_m_s: float = Field(0.0, ge=0, le=3, allow_inf_nan=False)
-    model: Literal["constant", "gauss-markov"] = "constant"
-    speed_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
-    speed_noise_std: float = Field(0.0, ge=0, allow_inf_nan=False)
-    speed_min_m_s: float = Field(0.0, ge=0, allow_inf_nan=False)
+    speed_min_m_s: float = Field(_default_of(CurrentParams, "speed_min_m_s"), ge=0,
+                                 allow_inf_nan=False)
     speed_max_m_s: float | None = Field(None, gt=0, allow_inf_nan=False)  # None: no upper bound
-    direction_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
-    direction_noise_std_deg: float = Field(0.0, ge=0, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _one_direction(self):
@@ -126,6 +142,57 @@ class CurrentConfig(_Directional):
             raise ValueError(f"current.speed_m_s={self.speed_m_s} must lie in [speed_min_m_s, "
                              f"speed_max_m_s] = [{self.speed_min_m_s}, {top}]")
         return self
+
+    def build(self) -> CurrentParams:
+        """The current's parameters (the model's own keys and the common ones)."""
+        own = {k: getattr(self, k) for k in self.own_keys()}
+        return CurrentParams(speed_m_s=self.speed_m_s, direction_to_deg=self.toward_deg,
+                             model=self.model, speed_min_m_s=self.speed_min_m_s,
+                             speed_max_m_s=math.inf if self.speed_max_m_s is None
+                             else self.speed_max_m_s, **own)
+
+    def realise(self, duration_s: float, dt_s: float, rng):
+        """One realisation on the grid ``0, dt_s, ... >= duration_s`` [s] (``rng`` draws a
+        random one), or None where there is no current."""
+        return realise_current(self.build(), duration_s, dt_s, rng)
+
+
+class ConstantCurrentConfig(CurrentConfig):
+    """``model = "constant"``: speed and direction fixed at the nominal values; none (no
+    realisation) at speed 0.
+
+    Examples
+    --------
+    >>> ConstantCurrentConfig().realise(10.0, 0.5, None) is None
+    True
+    """
+
+    model: Literal["constant"] = "constant"
+
+    def realise(self, duration_s: float, dt_s: float, rng):
+        return super().realise(duration_s, dt_s, rng) if self.speed_m_s > 0 else None
+
+
+class GaussMarkovCurrentConfig(CurrentConfig):
+    """``model = "gauss-markov"``: first-order Gauss-Markov processes of speed and direction
+    around the nominal values (time constants [s] and stationary standard deviations), the
+    speed saturated to its bounds (``auvtrack.environment.current`` gives the SDE).
+
+    Examples
+    --------
+    >>> GaussMarkovCurrentConfig(speed_m_s=0.2).speed_time_constant_s
+    300.0
+    """
+
+    model: Literal["gauss-markov"] = "gauss-markov"
+    speed_time_constant_s: float = Field(_default_of(CurrentParams, "speed_time_constant_s"),
+                                         gt=0, allow_inf_nan=False)
+    speed_noise_std: float = Field(_default_of(CurrentParams, "speed_noise_std"), ge=0,
+                                   allow_inf_nan=False)
+    direction_time_constant_s: float = Field(
+        _default_of(CurrentParams, "direction_time_constant_s"), gt=0, allow_inf_nan=False)
+    direction_noise_std_deg: float = Field(_default_of(CurrentParams, "direction_noise_std_deg"),
+                                           ge=0, allow_inf_nan=False)
 
 
 class WavesConfig(_Directional):
@@ -522,7 +589,7 @@ class Scenario(_Section):
     seed: int = Field(1, ge=0, le=2**63 - 1)
     vehicle: VehicleConfig = VehicleConfig()
     trajectory: PathConfig = CircleConfig()
-    current: CurrentConfig = CurrentConfig()
+    current: union(CurrentConfig) = ConstantCurrentConfig()
     waves: WavesConfig = WavesConfig()
     environment: EnvironmentConfig = EnvironmentConfig()
     sensors: SensorsConfig = SensorsConfig()

@@ -24,7 +24,7 @@ from auvtrack.control.controllers import ChannelDesign, DIController, LoopOption
 from auvtrack.control.ideal import IdealCompensator
 from auvtrack.control.nominal import ModelErrors, NominalModel
 from auvtrack.control.reference_model import ChannelGains
-from auvtrack.environment import CurrentParams, WaveParams, realise_current, realise_waves
+from auvtrack.environment import WaveParams, realise_waves
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.scenarios.config import (
     BOUNDS,
@@ -114,14 +114,7 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
     """The plant of one run; ``changed``: with the scenario's ``[plant_change]`` (evaluation
     runs only)."""
     c = sc.current
-    cp = CurrentParams(speed_m_s=c.speed_m_s, direction_to_deg=c.toward_deg, model=c.model,
-                       speed_time_constant_s=c.speed_time_constant_s,
-                       speed_noise_std=c.speed_noise_std, speed_min_m_s=c.speed_min_m_s,
-                       speed_max_m_s=math.inf if c.speed_max_m_s is None else c.speed_max_m_s,
-                       direction_time_constant_s=c.direction_time_constant_s,
-                       direction_noise_std_deg=c.direction_noise_std_deg)
-    current = realise_current(cp, duration + 1.0, 0.5, rng_current) if c.speed_m_s > 0 or \
-        c.model != "constant" else None
+    current = c.realise(duration + 1.0, 0.5, rng_current)
     w = sc.waves
     waves = None
     if w.spectrum != "none" and w.significant_height_m > 0:
