@@ -67,8 +67,8 @@ class FaultKind(Kind):
     changes_current: ClassVar[bool] = False  # acts on the plant's current, not in the loop
 
     kind: str
-    start_s: float = Field(ge=0, le=1e6, allow_inf_nan=False)
-    duration_s: float = Field(gt=0, le=1e6, allow_inf_nan=False)
+    start_s: float = Field(ge=0, le=1e6, allow_inf_nan=False, examples=[10.0])
+    duration_s: float = Field(gt=0, le=1e6, allow_inf_nan=False, examples=[5.0])
 
     @classmethod
     def foreign_message(cls, key: str) -> str:
@@ -221,7 +221,7 @@ class CurrentStep(FaultKind):
 
     changes_current: ClassVar[bool] = True
     kind: Literal["current-step"] = "current-step"
-    delta_speed_m_s: float = Field(0.0, ge=-3, le=3, allow_inf_nan=False)
+    delta_speed_m_s: float = Field(0.0, ge=-3, le=3, allow_inf_nan=False, examples=[0.2])
     delta_direction_deg: float = Field(0.0, ge=-360, le=360, allow_inf_nan=False)
 
     @model_validator(mode="after")
