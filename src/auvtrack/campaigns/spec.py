@@ -47,6 +47,7 @@ from auvtrack.scenarios.config import (
     scenario_from_dict,
     shipped_scenarios,
 )
+from auvtrack.scenarios.kinds import members
 
 Scalar = bool | int | float | str
 
@@ -150,19 +151,36 @@ def _check_dotted(key: str) -> list[str]:
         raise ValueError(f"expected a dotted scenario path like current.speed_m_s, got {key!r}")
     model: Any = Scenario
     for i, p in enumerate(parts):
-        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        fields = _fields_of(model)
+        if fields is None:
             if typing.get_origin(model) is dict:
                 break  # below a free-form table (e.g. sensors.noise_std): anything goes
             where = ".".join(parts[:i])
             kind = ("a list" if typing.get_origin(model) in (list, tuple)
                     else "a value, not a section")
             raise ValueError(f"{key!r} is not a scenario field: {where} is {kind}")
-        if p not in model.model_fields:
+        if p not in fields:
             where = ".".join(parts[:i]) or "the scenario"
             raise ValueError(f"{key!r} is not a scenario field ({where} has "
-                             f"{', '.join(model.model_fields)})")
-        model = _section_type(model.model_fields[p].annotation)
+                             f"{', '.join(fields)})")
+        model = _section_type(fields[p].annotation)
     return parts
+
+
+def _fields_of(model: Any) -> dict[str, Any] | None:
+    """The fields of a section: a model's, or those of any kind of a family of kinds (which
+    kind a run flies depends on its selector); None for a value."""
+    if isinstance(model, type) and issubclass(model, BaseModel):
+        return dict(model.model_fields)
+    if typing.get_origin(model) in (list, tuple):
+        return None
+    kinds = members(model)
+    if not kinds:
+        return None
+    fields: dict[str, Any] = {}
+    for k in kinds:
+        fields = {**k.model_fields, **fields}
+    return fields
 
 
 def _section_type(annotation: Any) -> Any:
