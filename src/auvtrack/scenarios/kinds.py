@@ -5,9 +5,10 @@ guidance ``mode``, an adaptation ``law``, a current ``model``) is a *family* of 
 is one frozen pydantic model, a subclass of its family's root (a subclass of :class:`Kind`), that
 carries its own keys with their defaults, its checks and its builder; the selecting key is a
 one-value ``Literal``. :func:`union` joins a family's kinds in a discriminated union on that
-key, which is what the scenario schema holds. Declaring the class is all it takes to add a kind:
-the union, the one-line errors and the round-trip test (``tests/scenarios/test_kinds.py``)
-find it from the family.
+key, which is what the scenario schema holds. Declaring the class is all the schema needs of a
+new kind: the union, the one-line errors and the round-trip test
+(``tests/scenarios/test_kinds.py``) find it from the family (a union holds the kinds declared
+before it was made: declare a kind beside its family's).
 
 The rules every family shares (messages are the family root's, see :meth:`Kind.foreign_message`
 and :meth:`Kind.needs_message`):
