@@ -2,34 +2,26 @@
 (``auvtrack.scenarios.config``) and the dataclass it is turned into declare has one default.
 
 The config side's default is the value a section gets when the key is left out (after its
-validators: a vehicle's values come from the vehicle file, a path kind's from its kind). A
-``None`` the loader drops (``faults_of`` leaves out a fault's inapplicable parameters, so the
-dataclass's default applies) declares nothing; nor does a field either side requires.
+validators: a vehicle's values come from the vehicle file). A kind of a family
+(``auvtrack.scenarios.kinds``: a path kind, a guidance mode, a law, a current model) is paired
+with the class it declares it ``builds``; a fault's declaration is the fault the loop flies (no
+second class). A field either side requires declares no default.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import typing
 
 from pydantic import BaseModel
 
-from auvtrack.control.adaptive import LSSVMElement, PaperLaw
+from auvtrack.control.adaptive import LSSVMElement
 from auvtrack.control.controllers import DIController, LoopOptions, PIDGains
 from auvtrack.control.nominal import ModelErrors
-from auvtrack.control.robust_laws import (
-    LAW_OPTIONS,
-    EModLaw,
-    ProjectionLaw,
-    RobustLaw,
-    SigmaModLaw,
-)
-from auvtrack.environment.current import CurrentParams
+from auvtrack.control.robust_laws import LAW_OPTIONS
 from auvtrack.environment.waves import WaveParams
-from auvtrack.guidance.outer_loop import GuidanceParams
-from auvtrack.guidance.paths import FigureEightPath, LawnmowerPath, LinePath, WaypointPath
-from auvtrack.guidance.trajectory import CirclePath
 from auvtrack.scenarios import config as C
-from auvtrack.scenarios.kinds import Kind, kinds
+from auvtrack.scenarios.kinds import Kind, kinds, members
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.sensors import SensorParams
 from auvtrack.vehicles.remus100 import Remus100Params
@@ -44,18 +36,28 @@ def _section(cls, /, **given):
     return lambda: cls(**given)
 
 
-def _path(kind: str):
-    cls = kinds(C.TrajectoryConfig)[kind]  # the keys it needs, at their declared examples
-    given = {k: cls.model_fields[k].examples[0] for k in cls.needs()}
+def _families(model: type[BaseModel]) -> list[type[Kind]]:
+    """The families of kinds in the scenario schema (found from its unions)."""
+    out: list[type[Kind]] = []
+    for field in model.model_fields.values():
+        found = members(field.annotation)
+        if found and found[0].root() not in out:
+            out.append(found[0].root())
+        for arg in (field.annotation, *typing.get_args(field.annotation)):
+            if isinstance(arg, type) and issubclass(arg, BaseModel) and not issubclass(arg, Kind):
+                out += [f for f in _families(arg) if f not in out]
+    return out
+
+
+def _kind(cls: type[Kind]):
+    """A kind with the keys it requires at their declared examples (the section each kind is
+    turned into is the one naming it)."""
+    given = {k: f.examples[0] for k, f in cls.model_fields.items() if f.is_required()}
     return (lambda: cls(**given)), set(given)
 
 
 #: (label, the section with every key left out, keys it had to be given, the dataclass)
 PAIRS = [
-    ("controller.guidance", _section(C.GuidanceConfig), set(), GuidanceParams),
-    ("controller.guidance", _section(C.GuidanceConfig, mode="ilos"), set(), GuidanceParams),
-    ("current", _section(C.CurrentConfig), set(), CurrentParams),
-    ("current", _section(C.CurrentConfig, model="gauss-markov"), set(), CurrentParams),
     ("waves", _section(C.WavesConfig), set(), WaveParams),
     ("sensors", _section(C.SensorsConfig), set(), SensorParams),
     ("environment", _section(C.EnvironmentConfig), set(), Plant),
@@ -64,19 +66,10 @@ PAIRS = [
     ("controller.loop", _section(C.LoopConfig), set(), LoopOptions),
     ("controller", _section(C.ControllerConfig), set(), DIController),
     ("controller.lssvm", _section(C.LSSVMConfig), set(), LSSVMElement),
-    # the section naming each law is the one turned into it
-    ("controller.adaptation", _section(C.AdaptationConfig, law="paper"), set(), PaperLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig), set(), RobustLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig, law="sigma"), set(), SigmaModLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig, law="emod"), set(), EModLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig, law="projection"), set(),
-     ProjectionLaw),
     ("vehicle", _section(C.VehicleConfig), set(), Remus100Params),
-    ("trajectory(circle)", *_path("circle"), CirclePath),
-    ("trajectory(line)", *_path("line"), LinePath),
-    ("trajectory(lawnmower)", *_path("lawnmower"), LawnmowerPath),
-    ("trajectory(figure-eight)", *_path("figure-eight"), FigureEightPath),
-    ("trajectory(waypoints)", *_path("waypoints"), WaypointPath),
+    # every kind of every family that is turned into a dataclass (its ``builds``)
+    *((f"{root.family}({tag})", *_kind(cls), cls.builds)
+      for root in _families(C.Scenario) for tag, cls in kinds(root).items() if cls.builds),
 ]
 
 #: (a fault's declaration, auvtrack.scenarios.faults, is the fault the loop flies: no dataclass)
@@ -161,6 +154,9 @@ def test_the_check_sees_the_shared_fields():
     assert shared["EModLaw"]["kappa"] == (0.1, 0.1)
     assert "sigma" not in shared["EModLaw"]  # not an option e-modification takes
     assert shared["LSSVMElement"]["inputs"] == ("stationary", "stationary")
+    # every family's kinds are paired
+    assert {"CirclePath", "LinePath", "WaypointPath", "LawnmowerPath", "FigureEightPath",
+            "GuidanceParams", "CurrentParams", "PaperLaw", "RobustLaw"} <= set(shared)
 
 
 def test_shipped_scenarios_set_the_keys_whose_default_came_from_the_dataclass():

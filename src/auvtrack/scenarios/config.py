@@ -127,6 +127,7 @@ class CurrentConfig(_Directional, Kind):
     selector = "model"
     default = "constant"
     foreign = "ignore"
+    builds = CurrentParams
 
     model: str
     speed_m_s: float = Field(0.0, ge=0, le=3, allow_inf_nan=False)
@@ -255,6 +256,8 @@ class GuidanceConfig(Kind):
     foreign = "ignore"
     follows_path: ClassVar[bool] = False  # path following: needs a speed profile, not times
 
+    builds = GuidanceParams
+
     mode: str
     lookahead_m: float = Field(_default_of(GuidanceParams, "lookahead_m"), gt=0, le=1000,
                                allow_inf_nan=False)
@@ -358,7 +361,6 @@ class AdaptationConfig(Kind):
     family = "controller.adaptation"
     selector = "law"
     default = "robust"
-    builds: ClassVar[type]  # the law's class
 
     law: str
     speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
@@ -390,7 +392,7 @@ class PaperLawConfig(AdaptationConfig):
     (('freeze_when_saturated', 'normalise', 'adapt_during_ramp'), False)
     """
 
-    builds: ClassVar[type] = PaperLaw
+    builds = PaperLaw
     law: Literal["paper"] = "paper"
     freeze_when_saturated: bool = _default_of(PaperLaw, "freeze_when_saturated")
     normalise: bool = _default_of(PaperLaw, "normalise")  # gain gamma / (1 + beta^T beta)
@@ -427,7 +429,7 @@ class SigmaLawConfig(_RobustOptions):
     0.1
     """
 
-    builds: ClassVar[type] = SigmaModLaw
+    builds = SigmaModLaw
     law: Literal["sigma"] = "sigma"
     sigma: Sigma = _default_of(SigmaModLaw, "sigma")
 
@@ -442,7 +444,7 @@ class EModLawConfig(_RobustOptions):
     0.1
     """
 
-    builds: ClassVar[type] = EModLaw
+    builds = EModLaw
     law: Literal["emod"] = "emod"
     kappa: Kappa = _default_of(EModLaw, "kappa")
 
@@ -457,7 +459,7 @@ class ProjectionLawConfig(_RobustOptions):
     10.0
     """
 
-    builds: ClassVar[type] = ProjectionLaw
+    builds = ProjectionLaw
     law: Literal["projection"] = "projection"
     projection_radius: ProjectionRadius = _default_of(ProjectionLaw, "projection_radius")
 
@@ -473,7 +475,7 @@ class RobustLawConfig(_RobustOptions):
     ('sigma', 0.01, 10.0, 0.5)
     """
 
-    builds: ClassVar[type] = RobustLaw
+    builds = RobustLaw
     law: Literal["robust"] = "robust"
     robust_base: Literal["none", "sigma", "emod"] = _default_of(RobustLaw, "base")  # leakage
     sigma: Sigma = _default_of(RobustLaw, "sigma")

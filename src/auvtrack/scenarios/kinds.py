@@ -113,6 +113,9 @@ class Kind(BaseModel):
     selector: ClassVar[str] = "kind"
     default: ClassVar[str | None] = None
     foreign: ClassVar[Literal["error", "ignore"]] = "error"
+    #: the class the kind becomes, if any: a key both declare takes its default from there
+    #: (``default_of``; tests/scenarios/test_one_schema.py checks every kind that sets it)
+    builds: ClassVar[type | None] = None
 
     @classmethod
     def __pydantic_init_subclass__(cls, **kwargs: Any) -> None:

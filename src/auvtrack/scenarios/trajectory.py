@@ -193,6 +193,7 @@ class CircleConfig(TrajectoryConfig):
     """
 
     closed: ClassVar[bool] = True
+    builds = CirclePath
     kind: Literal["circle"] = "circle"
     radius_m: Radius = 4.8
     centre_north_m: Coordinate = 0.0
@@ -221,6 +222,7 @@ class LineConfig(TrajectoryConfig):
     (30.0, 0.0)
     """
 
+    builds = LinePath
     kind: Literal["line"] = "line"
     start_north_m: Coordinate = 0.0
     start_east_m: Coordinate = 0.0
@@ -243,6 +245,7 @@ class WaypointsConfig(TrajectoryConfig):
     (('trajectory.fillet_radius_m=4', 4.0),)
     """
 
+    builds = WaypointPath
     kind: Literal["waypoints"] = "waypoints"
     waypoints: tuple[tuple[float, float], ...] = Field(
         min_length=2, max_length=10000, examples=[((0.0, 0.0), (50.0, 0.0), (50.0, 50.0))])
@@ -276,6 +279,7 @@ class LawnmowerConfig(TrajectoryConfig):
     (4, True)
     """
 
+    builds = LawnmowerPath
     kind: Literal["lawnmower"] = "lawnmower"
     start_north_m: Coordinate = 0.0
     start_east_m: Coordinate = 0.0
@@ -310,6 +314,7 @@ class FigureEightConfig(TrajectoryConfig):
     """
 
     closed: ClassVar[bool] = True
+    builds = FigureEightPath
     kind: Literal["figure-eight"] = "figure-eight"
     centre_north_m: Coordinate = 0.0
     centre_east_m: Coordinate = 0.0
@@ -338,6 +343,7 @@ class CsvConfig(TrajectoryConfig):
     10.0
     """
 
+    builds = PointsPath
     kind: Literal["csv"] = "csv"
     file: str = Field(min_length=1, max_length=4096, examples=["path.csv"])
 
