@@ -450,6 +450,64 @@ class FigureEightPath(_TablePath):
 
 
 @dataclass(frozen=True, eq=False)
+class SpiralPath(_TablePath):
+    """An Archimedean spiral about ``centre`` (north, east) [m]: the distance from the centre
+    changes linearly with the angle turned, r = r0 + b theta, from ``start_radius_m`` r0 to
+    ``end_radius_m`` over ``turns`` turns (b = (r1 - r0) / (2 pi turns) [m/rad]; inward if the
+    end radius is the smaller), starting at the bearing ``start_angle_deg`` from the centre and
+    turning ``clockwise`` (to starboard) or not. Its curvature at distance r from the centre is
+    (r^2 + 2 b^2) / (r^2 + b^2)^(3/2), largest at the inner end (:meth:`tightest_radius`).
+    Open; equal radii give a circle flown ``turns`` times.
+
+    Examples
+    --------
+    >>> p = SpiralPath((0.0, 0.0), 20.0, 10.0, 2.0)
+    >>> [round(v, 6) + 0.0 for v in p.point(0.0)[:2] + p.point(p.length)[:2]]
+    [20.0, 0.0, 10.0, 0.0]
+    >>> round(p.length, 4), round(SpiralPath.tightest_radius(20.0, 10.0, 2.0), 3)
+    (188.7711, 9.969)
+    """
+
+    centre: tuple[float, float] = (0.0, 0.0)
+    start_radius_m: float = 20.0
+    end_radius_m: float = 10.0
+    turns: float = 2.0
+    start_angle_deg: float = 0.0
+    clockwise: bool = True
+
+    def __post_init__(self) -> None:
+        cn, ce = (_finite("spiral centre", v) for v in self.centre)
+        r0 = _positive("trajectory.start_radius_m", self.start_radius_m)
+        r1 = _positive("trajectory.end_radius_m", self.end_radius_m)
+        turns = _positive("trajectory.turns", self.turns)
+        if not isinstance(self.clockwise, bool):
+            raise ValueError(f"trajectory.clockwise must be true or false, got {self.clockwise!r}")
+        phi0 = math.radians(_finite("trajectory.start_angle_deg", self.start_angle_deg))
+        sign = 1.0 if self.clockwise else -1.0
+        span = 2.0 * math.pi * turns
+        b = (r1 - r0) / span
+        # the parameter theta, the angle turned; the bearing from the centre is phi0 + sign theta
+        n = int(min(max(20_001, math.ceil(span * max(r0, r1) / 0.01) + 1), MAX_TABLE_ROWS))
+        theta = np.linspace(0.0, span, n)
+        r = r0 + b * theta
+        u = phi0 + sign * theta
+        cu, su = np.cos(u), np.sin(u)
+        north, east = cn + r * cu, ce + r * su
+        dn, de = b * cu - sign * r * su, b * su + sign * r * cu
+        ddn, dde = -2.0 * sign * b * su - r * cu, 2.0 * sign * b * cu - r * su
+        length, fn = _by_arc_length(north, east, dn, de, ddn, dde)
+        self._set_table(length, fn)
+
+    @staticmethod
+    def tightest_radius(start_radius_m: float, end_radius_m: float, turns: float) -> float:
+        """The spiral's smallest radius of curvature [m], at its inner end:
+        (r^2 + b^2)^(3/2) / (r^2 + 2 b^2) at r = min(r0, r1)."""
+        b = (end_radius_m - start_radius_m) / (2.0 * math.pi * turns)
+        r = min(start_radius_m, end_radius_m)
+        return (r * r + b * b) ** 1.5 / (r * r + 2.0 * b * b)
+
+
+@dataclass(frozen=True, eq=False)
 class PointsPath(_TablePath):
     """A smooth path through data points (north, east) [m]: an interpolating cubic spline
     (:class:`scipy.interpolate.CubicSpline`, not-a-knot) parametrised by chord length,

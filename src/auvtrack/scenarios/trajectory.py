@@ -29,6 +29,7 @@ from auvtrack.guidance.paths import (
     LawnmowerPath,
     LinePath,
     PointsPath,
+    SpiralPath,
     WaypointPath,
     max_abs_curvature,
 )
@@ -366,6 +367,41 @@ class CsvConfig(TrajectoryConfig):
             raise ValueError(f"trajectory.file {self.file!r}: cannot read it ({exc.strerror})") \
                 from None
         return (st.st_mtime_ns, st.st_size)
+
+
+class SpiralConfig(TrajectoryConfig):
+    """``kind = "spiral"``: an Archimedean spiral about (``centre_north_m``,
+    ``centre_east_m``), its distance from the centre changing linearly with the angle turned,
+    from ``start_radius_m`` to ``end_radius_m`` over ``turns`` turns, starting at the bearing
+    ``start_angle_deg`` from the centre, ``clockwise`` or not
+    (:class:`~auvtrack.guidance.paths.SpiralPath`); a spiral whose inner end turns tighter than
+    the vehicle does is refused.
+
+    Examples
+    --------
+    >>> SpiralConfig(start_radius_m=20.0, end_radius_m=10.0, turns=2.0).declared_turns()[0][0]
+    'trajectory.end_radius_m=10 (a tightest turn of 9.97 m)'
+    """
+
+    builds = SpiralPath
+    kind: Literal["spiral"] = "spiral"
+    centre_north_m: Coordinate = 0.0
+    centre_east_m: Coordinate = 0.0
+    start_radius_m: Radius = Field(examples=[20.0])
+    end_radius_m: Radius = Field(examples=[10.0])
+    turns: float = Field(gt=0, le=100, allow_inf_nan=False, examples=[2.0])
+    start_angle_deg: float = Field(default_of(SpiralPath, "start_angle_deg"), allow_inf_nan=False)
+    clockwise: bool = default_of(SpiralPath, "clockwise")
+
+    def path(self) -> SpiralPath:
+        return SpiralPath((self.centre_north_m, self.centre_east_m), self.start_radius_m,
+                          self.end_radius_m, self.turns, self.start_angle_deg, self.clockwise)
+
+    def declared_turns(self) -> tuple[tuple[str, float], ...]:
+        rho = SpiralPath.tightest_radius(self.start_radius_m, self.end_radius_m, self.turns)
+        key = "end_radius_m" if self.end_radius_m < self.start_radius_m else "start_radius_m"
+        return ((f"trajectory.{key}={getattr(self, key):g} (a tightest turn of {rho:.3g} m)",
+                 rho),)
 
 
 #: the ``[trajectory]`` table: one of the path kinds, by ``kind`` (default ``circle``)
