@@ -45,6 +45,7 @@ class FaultCode(IntEnum):
     THRUST_LOSS = 2
     SENSOR_DROPOUT = 3
     NOISE_BURST = 4
+    HEADING_DRIFT = 5
 
 
 #: a fault as the kernels read it: its code, its window [s], its value (in the kernels' units:
@@ -236,6 +237,30 @@ class CurrentStep(FaultKind):
                               delta_speed=self.delta_speed_m_s,
                               delta_direction=math.radians(self.delta_direction_deg),
                               direction=math.radians(direction_to_deg))
+
+
+class HeadingDrift(FaultKind):
+    """``kind = "heading-drift"``: the compass drifts: the measured heading ``psi`` reads
+    ``rate_deg_s`` x (t - start_s) off from ``start_s``, for ``duration_s`` or, without it, to
+    the end of the run (after a duration it reads right again).
+
+    Examples
+    --------
+    >>> f = HeadingDrift(start_s=10.0, rate_deg_s=0.5)
+    >>> f.end_s, f.active(1e5), f.to_row().value == math.radians(0.5)
+    (inf, True, True)
+    """
+
+    kind: Literal["heading-drift"] = "heading-drift"
+    duration_s: float | None = Field(None, gt=0, le=1e6, allow_inf_nan=False)  # None: to the end
+    rate_deg_s: float = Field(ge=-10, le=10, allow_inf_nan=False, examples=[0.5])
+
+    @property
+    def end_s(self) -> float:
+        return math.inf if self.duration_s is None else self.start_s + self.duration_s
+
+    def to_row(self):
+        return self._row(FaultCode.HEADING_DRIFT, math.radians(self.rate_deg_s), "psi")
 
 
 #: one ``[[faults]]`` entry: one of the fault kinds, by ``kind``

@@ -72,6 +72,9 @@ def measurement_faults(t, y, faults, fstate, fnoise, ptr):
             if active and faults[i, FAULT_ROW.value] > 0.0:
                 y[j] += faults[i, FAULT_ROW.value] * fnoise[ptr]
                 ptr += 1
+        elif code == FaultCode.HEADING_DRIFT:
+            if active:
+                y[j] += faults[i, FAULT_ROW.value] * (t - faults[i, FAULT_ROW.start])
     for q in range(len(MEAS)):
         fstate[0, q] = raw[q]
     fstate[3, 0] = 1.0
