@@ -2,34 +2,26 @@
 (``auvtrack.scenarios.config``) and the dataclass it is turned into declare has one default.
 
 The config side's default is the value a section gets when the key is left out (after its
-validators: a vehicle's values come from the vehicle file, a path kind's from its kind). A
-``None`` the loader drops (``faults_of`` leaves out a fault's inapplicable parameters, so the
-dataclass's default applies) declares nothing; nor does a field either side requires.
+validators: a vehicle's values come from the vehicle file). A kind of a family
+(``auvtrack.scenarios.kinds``: a path kind, a guidance mode, a law, a current model) is paired
+with the class it declares it ``builds``; a fault's declaration is the fault the loop flies (no
+second class). A field either side requires declares no default.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import typing
 
 from pydantic import BaseModel
 
-from auvtrack.control.adaptive import LSSVMElement, PaperLaw
+from auvtrack.control.adaptive import LSSVMElement
 from auvtrack.control.controllers import DIController, LoopOptions, PIDGains
 from auvtrack.control.nominal import ModelErrors
-from auvtrack.control.robust_laws import (
-    LAW_OPTIONS,
-    EModLaw,
-    ProjectionLaw,
-    RobustLaw,
-    SigmaModLaw,
-)
-from auvtrack.environment.current import CurrentParams
+from auvtrack.control.robust_laws import LAW_OPTIONS
 from auvtrack.environment.waves import WaveParams
-from auvtrack.guidance.outer_loop import GuidanceParams
-from auvtrack.guidance.paths import FigureEightPath, LawnmowerPath, LinePath, WaypointPath
-from auvtrack.guidance.trajectory import CirclePath
 from auvtrack.scenarios import config as C
-from auvtrack.simulation.faults import Fault
+from auvtrack.scenarios.kinds import Kind, kinds, members
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.sensors import SensorParams
 from auvtrack.vehicles.remus100 import Remus100Params
@@ -37,22 +29,35 @@ from auvtrack.vehicles.remus100 import Remus100Params
 _REQUIRED = object()
 
 
-def _section(model, **given):
-    return lambda: model(**given)
+def _section(cls, /, **given):
+    """The section ``cls`` (a family of kinds: the kind ``given`` names, else its default)."""
+    if issubclass(cls, Kind):
+        return lambda: cls.of(**given)
+    return lambda: cls(**given)
 
 
-def _path(kind: str):
-    needs = {"radius_m": 5.0, "length_m": 50.0, "waypoints": ((0.0, 0.0), (50.0, 0.0)),
-             "fillet_radius_m": 5.0, "lane_length_m": 40.0, "lane_spacing_m": 10.0,
-             "turn_radius_m": 5.0, "size_m": 40.0}
-    given = {k: needs[k] for k in C._KIND_NEEDS.get(kind, ())}
-    return (lambda: C.TrajectoryConfig(kind=kind, **given)), set(given)
+def _families(model: type[BaseModel]) -> list[type[Kind]]:
+    """The families of kinds in the scenario schema (found from its unions)."""
+    out: list[type[Kind]] = []
+    for field in model.model_fields.values():
+        found = members(field.annotation)
+        if found and found[0].root() not in out:
+            out.append(found[0].root())
+        for arg in (field.annotation, *typing.get_args(field.annotation)):
+            if isinstance(arg, type) and issubclass(arg, BaseModel) and not issubclass(arg, Kind):
+                out += [f for f in _families(arg) if f not in out]
+    return out
+
+
+def _kind(cls: type[Kind]):
+    """A kind with the keys it requires at their declared examples (the section each kind is
+    turned into is the one naming it)."""
+    given = {k: f.examples[0] for k, f in cls.model_fields.items() if f.is_required()}
+    return (lambda: cls(**given)), set(given)
 
 
 #: (label, the section with every key left out, keys it had to be given, the dataclass)
 PAIRS = [
-    ("controller.guidance", _section(C.GuidanceConfig), set(), GuidanceParams),
-    ("current", _section(C.CurrentConfig), set(), CurrentParams),
     ("waves", _section(C.WavesConfig), set(), WaveParams),
     ("sensors", _section(C.SensorsConfig), set(), SensorParams),
     ("environment", _section(C.EnvironmentConfig), set(), Plant),
@@ -61,27 +66,15 @@ PAIRS = [
     ("controller.loop", _section(C.LoopConfig), set(), LoopOptions),
     ("controller", _section(C.ControllerConfig), set(), DIController),
     ("controller.lssvm", _section(C.LSSVMConfig), set(), LSSVMElement),
-    # the section naming each law is the one turned into it
-    ("controller.adaptation", _section(C.AdaptationConfig, law="paper"), set(), PaperLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig), set(), RobustLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig, law="sigma"), set(), SigmaModLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig, law="emod"), set(), EModLaw),
-    ("controller.adaptation", _section(C.AdaptationConfig, law="projection"), set(),
-     ProjectionLaw),
     ("vehicle", _section(C.VehicleConfig), set(), Remus100Params),
-    ("faults", _section(C.FaultConfig, kind="thrust-loss", start_s=0.0, duration_s=1.0,
-                        fraction=0.5), {"kind", "start_s", "duration_s", "fraction"}, Fault),
-    ("trajectory(circle)", *_path("circle"), CirclePath),
-    ("trajectory(line)", *_path("line"), LinePath),
-    ("trajectory(lawnmower)", *_path("lawnmower"), LawnmowerPath),
-    ("trajectory(figure-eight)", *_path("figure-eight"), FigureEightPath),
-    ("trajectory(waypoints)", *_path("waypoints"), WaypointPath),
+    # every kind of every family that is turned into a dataclass (its ``builds``)
+    *((f"{root.family}({tag})", *_kind(cls), cls.builds)
+      for root in _families(C.Scenario) for tag, cls in kinds(root).items() if cls.builds),
 ]
 
-#: sections whose left-out ``None`` the loader drops, so the dataclass's own default applies
-#: (a fault's inapplicable parameters); and single fields whose None the loader maps to the
-#: dataclass's default (``current.speed_max_m_s``: no upper bound, inf; test below)
-NONE_LEFT_TO_DATACLASS = {C.FaultConfig}
+#: (a fault's declaration, auvtrack.scenarios.faults, is the fault the loop flies: no dataclass)
+#: single fields whose None the loader maps to the dataclass's default
+#: (``current.speed_max_m_s``: no upper bound, inf; test below)
 NONE_FIELDS_LEFT_TO_DATACLASS = {(C.CurrentConfig, "speed_max_m_s")}
 
 #: an option a law does not take (the config shows RobustLaw's value; build_law ignores it)
@@ -114,14 +107,16 @@ def _shared_defaults(make, given, dc):
     for f in dataclasses.fields(dc):
         if f.name not in model.model_fields or f.name in given or not f.init:
             continue
+        if isinstance(section, Kind) and f.name == model.selector:
+            continue  # which kind it is (the dataclass's default is one of them)
         a, b = _config_default(section, f.name), _dataclass_default(f)
         if b is _REQUIRED:
             continue  # the dataclass requires it: no second default (a key the section had
             # to be given is in ``given``; one its validator fills in is a default)
         if isinstance(a, BaseModel):
             continue  # a nested section: its own pair checks it
-        if a is None and (model in NONE_LEFT_TO_DATACLASS
-                          or (model, f.name) in NONE_FIELDS_LEFT_TO_DATACLASS):
+        if a is None and any(issubclass(model, m) and f.name == n
+                             for m, n in NONE_FIELDS_LEFT_TO_DATACLASS):
             continue
         if (dc.__name__, f.name) in NOT_TAKEN:
             continue
@@ -152,7 +147,6 @@ def test_the_check_sees_the_shared_fields():
     assert "rudder_limit_deg" in shared["Remus100Params"]  # filled in from the vehicle file
     assert shared["LawnmowerPath"]["lanes"] == (4, 4)  # a path kind's own default
     assert shared["CurrentParams"]["direction_to_deg"] == (0.0, 0.0)
-    assert "angle_deg" not in shared["Fault"]  # None: left to the dataclass
     # each law's section shows that law's defaults
     assert shared["PaperLaw"]["freeze_when_saturated"] == (False, False)  # eq. 23 as published
     assert shared["RobustLaw"]["projection_radius"] == (10.0, 10.0)
@@ -160,6 +154,9 @@ def test_the_check_sees_the_shared_fields():
     assert shared["EModLaw"]["kappa"] == (0.1, 0.1)
     assert "sigma" not in shared["EModLaw"]  # not an option e-modification takes
     assert shared["LSSVMElement"]["inputs"] == ("stationary", "stationary")
+    # every family's kinds are paired
+    assert {"CirclePath", "LinePath", "WaypointPath", "LawnmowerPath", "FigureEightPath",
+            "GuidanceParams", "CurrentParams", "PaperLaw", "RobustLaw"} <= set(shared)
 
 
 def test_shipped_scenarios_set_the_keys_whose_default_came_from_the_dataclass():

@@ -46,6 +46,7 @@ from auvtrack.control.reference_model import (
 )
 from auvtrack.guidance.outer_loop import (
     REF,
+    GuidanceMode,
     GuidanceParams,
     GuidanceRecord,
     GuidanceState,
@@ -453,7 +454,7 @@ def di_update(t, y, c, st, sc, cmd, out):
     cs[CS.xm_s], cs[CS.xmd_s] = ref_step(sp.rm, xms0, xms1, rs, hs)
     cs[CS.xm_psi], cs[CS.xmd_psi] = ref_step(hd.rm, xmp0, xmp1, rp, hp)
     cs[CS.psi] = psi  # the unwrapped heading (filtered with the wave filter on)
-    if c.guidance.mode != 0:  # tracking: the guidance left the plan at t in d
+    if c.guidance.mode != GuidanceMode.TRACKING:  # in tracking the guidance left the plan in d
         trajectory_kernel(t, c.trajectory, d)
     cmd[INPUT.shaft_speed_cmd] = shaft_cmd
     cmd[INPUT.rudder_angle_cmd] = rudder_cmd
@@ -521,7 +522,7 @@ def pid_update(t, y, c, st, sc, cmd, out):
     shaft = n_trim + g.kp_u * eu + g.ki_u * int_u
     nmax = nm.max_shaft_speed
     shaft = min(max(shaft, -nmax), nmax)
-    if c.guidance.mode != 0:  # tracking: the guidance left the plan at t in d
+    if c.guidance.mode != GuidanceMode.TRACKING:  # in tracking the guidance left the plan in d
         trajectory_kernel(t, c.trajectory, d)
     cmd[INPUT.shaft_speed_cmd] = shaft
     cmd[INPUT.rudder_angle_cmd] = rudder

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -51,18 +52,34 @@ def _positive(name: str, value) -> float:
 POINT = layout("PathPoint", "north east heading curvature", units="m m rad 1/m")
 
 
+class PathForm(IntEnum):
+    """How :func:`path_kernel` evaluates a :class:`PathRecord` (its ``form``): ``CIRCLE`` in
+    closed form from the centre, radius and start angle, ``TABLE`` by linear interpolation in
+    the record's table (every path of this module).
+
+    Examples
+    --------
+    >>> LinePath((0.0, 0.0), 0.0, 10.0).record.form == PathForm.TABLE
+    True
+    """
+
+    CIRCLE = 0
+    TABLE = 1
+
+
 class PathRecord(NamedTuple):
-    """A path as the kernels read it: the circle in closed form (``tabulated`` false) or a
-    table (n, 4) of north, east, heading, curvature (``POINT`` columns) at s_i = i ``ds``.
+    """A path as the kernels read it: its ``form`` (a :class:`PathForm` code), the circle's
+    parameters (``PathForm.CIRCLE``) or a table (n, 4) of north, east, heading, curvature at
+    s_i = i ``ds`` (``PathForm.TABLE``).
 
     Examples
     --------
     >>> rec = LinePath((0.0, 0.0), 0.0, 10.0).record
-    >>> rec.tabulated, rec.length, path_at(LinePath((0.0, 0.0), 0.0, 10.0), 2.5)[0]
-    (True, 10.0, 2.5)
+    >>> PathForm(rec.form).name, rec.length, path_at(LinePath((0.0, 0.0), 0.0, 10.0), 2.5)[0]
+    ('TABLE', 10.0, 2.5)
     """
 
-    tabulated: bool
+    form: int
     phi0: float
     sign: float
     radius: float
@@ -84,7 +101,7 @@ def path_kernel(s, pa, out):
     """North, east, heading (unwrapped), curvature of path record ``pa`` at arc length ``s``
     into ``out`` (``POINT``): the circle in closed form, a table by linear interpolation (a
     closed path adds its heading change per lap for each lap)."""
-    if not pa.tabulated:
+    if pa.form == PathForm.CIRCLE:
         sign = pa.sign
         phi = pa.phi0 + sign * s / pa.radius
         out[POINT.north] = pa.cn + pa.radius * math.cos(phi)
@@ -151,7 +168,7 @@ class _TablePath:
         """The kernels' typed record of this path (the table, interpolated linearly)."""
         rec = self.__dict__.get("_record")
         if rec is None:
-            rec = PathRecord(tabulated=True, phi0=0.0, sign=1.0, radius=0.0, cn=0.0, ce=0.0,
+            rec = PathRecord(form=int(PathForm.TABLE), phi0=0.0, sign=1.0, radius=0.0, cn=0.0, ce=0.0,
                              curvature=0.0, length=self.length, closed=bool(self.closed),
                              lap_heading=float(self.lap_heading), ds=float(self.ds),
                              table=self.table)
@@ -439,6 +456,64 @@ class FigureEightPath(_TablePath):
         ddn, dde = c * ddx - s * ddy, s * ddx + c * ddy
         length, fn = _by_arc_length(north, east, dn, de, ddn, dde)
         self._set_table(length, fn)
+
+
+@dataclass(frozen=True, eq=False)
+class SpiralPath(_TablePath):
+    """An Archimedean spiral about ``centre`` (north, east) [m]: the distance from the centre
+    changes linearly with the angle turned, r = r0 + b theta, from ``start_radius_m`` r0 to
+    ``end_radius_m`` over ``turns`` turns (b = (r1 - r0) / (2 pi turns) [m/rad]; inward if the
+    end radius is the smaller), starting at the bearing ``start_angle_deg`` from the centre and
+    turning ``clockwise`` (to starboard) or not. Its curvature at distance r from the centre is
+    (r^2 + 2 b^2) / (r^2 + b^2)^(3/2), largest at the inner end (:meth:`tightest_radius`).
+    Open; equal radii give a circle flown ``turns`` times.
+
+    Examples
+    --------
+    >>> p = SpiralPath((0.0, 0.0), 20.0, 10.0, 2.0)
+    >>> [round(v, 6) + 0.0 for v in p.point(0.0)[:2] + p.point(p.length)[:2]]
+    [20.0, 0.0, 10.0, 0.0]
+    >>> round(p.length, 4), round(SpiralPath.tightest_radius(20.0, 10.0, 2.0), 3)
+    (188.7711, 9.969)
+    """
+
+    centre: tuple[float, float] = (0.0, 0.0)
+    start_radius_m: float = 20.0
+    end_radius_m: float = 10.0
+    turns: float = 2.0
+    start_angle_deg: float = 0.0
+    clockwise: bool = True
+
+    def __post_init__(self) -> None:
+        cn, ce = (_finite("spiral centre", v) for v in self.centre)
+        r0 = _positive("trajectory.start_radius_m", self.start_radius_m)
+        r1 = _positive("trajectory.end_radius_m", self.end_radius_m)
+        turns = _positive("trajectory.turns", self.turns)
+        if not isinstance(self.clockwise, bool):
+            raise ValueError(f"trajectory.clockwise must be true or false, got {self.clockwise!r}")
+        phi0 = math.radians(_finite("trajectory.start_angle_deg", self.start_angle_deg))
+        sign = 1.0 if self.clockwise else -1.0
+        span = 2.0 * math.pi * turns
+        b = (r1 - r0) / span
+        # the parameter theta, the angle turned; the bearing from the centre is phi0 + sign theta
+        n = int(min(max(20_001, math.ceil(span * max(r0, r1) / 0.01) + 1), MAX_TABLE_ROWS))
+        theta = np.linspace(0.0, span, n)
+        r = r0 + b * theta
+        u = phi0 + sign * theta
+        cu, su = np.cos(u), np.sin(u)
+        north, east = cn + r * cu, ce + r * su
+        dn, de = b * cu - sign * r * su, b * su + sign * r * cu
+        ddn, dde = -2.0 * sign * b * su - r * cu, 2.0 * sign * b * cu - r * su
+        length, fn = _by_arc_length(north, east, dn, de, ddn, dde)
+        self._set_table(length, fn)
+
+    @staticmethod
+    def tightest_radius(start_radius_m: float, end_radius_m: float, turns: float) -> float:
+        """The spiral's smallest radius of curvature [m], at its inner end:
+        (r^2 + b^2)^(3/2) / (r^2 + 2 b^2) at r = min(r0, r1)."""
+        b = (end_radius_m - start_radius_m) / (2.0 * math.pi * turns)
+        r = min(start_radius_m, end_radius_m)
+        return (r * r + b * b) ** 1.5 / (r * r + 2.0 * b * b)
 
 
 @dataclass(frozen=True, eq=False)

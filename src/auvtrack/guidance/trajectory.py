@@ -11,7 +11,7 @@ import numpy as np
 
 from auvtrack._jit import jit
 from auvtrack._layout import layout
-from auvtrack.guidance.paths import _NO_TABLE, POINT, PathRecord, path_at, path_kernel
+from auvtrack.guidance.paths import _NO_TABLE, POINT, PathForm, PathRecord, path_at, path_kernel
 
 # a sample of a speed profile (what profile_kernel writes, and the columns of a profile table):
 # arc length [m], speed ds/dt [m/s], acceleration d2s/dt2 [m/s^2]
@@ -280,7 +280,7 @@ class CirclePath:
     def record(self) -> PathRecord:
         """The kernels' typed record of this path."""
         north, east = self.centre
-        return PathRecord(tabulated=False, phi0=math.radians(self.start_angle_deg),
+        return PathRecord(form=int(PathForm.CIRCLE), phi0=math.radians(self.start_angle_deg),
                           sign=1.0 if self.clockwise else -1.0, radius=float(self.radius),
                           cn=float(north), ce=float(east), curvature=self.curvature(0.0),
                           length=self.length, closed=True, lap_heading=0.0, ds=0.0,

@@ -24,8 +24,7 @@ from auvtrack.control.controllers import ChannelDesign, DIController, LoopOption
 from auvtrack.control.ideal import IdealCompensator
 from auvtrack.control.nominal import ModelErrors, NominalModel
 from auvtrack.control.reference_model import ChannelGains
-from auvtrack.environment import CurrentParams, WaveParams, realise_current, realise_waves
-from auvtrack.guidance.outer_loop import GuidanceParams
+from auvtrack.environment import WaveParams, realise_waves
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.scenarios.config import (
     BOUNDS,
@@ -78,20 +77,20 @@ def _named_vehicle(name: str, fin_lift_scale, rudder_limit_deg, rudder_rate_limi
 
 
 def trajectory_of(sc: Scenario) -> Trajectory:
-    """The scenario's trajectory (any path kind of ``auvtrack.guidance.paths``).
+    """The scenario's trajectory (any path kind of ``auvtrack.scenarios.trajectory``).
 
-    A waypoint fillet or a lawnmower turn tighter than the vehicle's smallest steady turn at
-    the cruise speed (``vehicles.envelope.min_feasible_radius``) is refused with a ValueError.
+    A turn the path's parameters declare (a waypoint fillet, a lawnmower turn:
+    ``declared_turns``) tighter than the vehicle's smallest steady turn at the cruise speed
+    (``vehicles.envelope.min_feasible_radius``) is refused with a ValueError.
     """
-    from auvtrack.scenarios.trajectory import build_trajectory, turn_radii
+    from auvtrack.scenarios.trajectory import build_trajectory
 
     t = sc.trajectory
-    for r in turn_radii(t):
+    for what, r in t.declared_turns():
         r_min = _min_turn_radius(vehicle_of(sc), t.cruise_speed_m_s)
-        key = "fillet_radius_m" if t.kind == "waypoints" else "turn_radius_m"
         if r_min is None or r < r_min:
             have = "no steady turn" if r_min is None else f"{r_min:.3g} m"
-            raise ValueError(f"trajectory.{key}={r:g}: the vehicle's smallest steady turn at "
+            raise ValueError(f"{what}: the vehicle's smallest steady turn at "
                              f"{t.cruise_speed_m_s:g} m/s is {have} (rudder +/-"
                              f"{sc.vehicle.rudder_limit_deg:g} deg, fin-lift scale "
                              f"{sc.vehicle.fin_lift_scale:g})")
@@ -115,14 +114,7 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
     """The plant of one run; ``changed``: with the scenario's ``[plant_change]`` (evaluation
     runs only)."""
     c = sc.current
-    cp = CurrentParams(speed_m_s=c.speed_m_s, direction_to_deg=c.toward_deg, model=c.model,
-                       speed_time_constant_s=c.speed_time_constant_s,
-                       speed_noise_std=c.speed_noise_std, speed_min_m_s=c.speed_min_m_s,
-                       speed_max_m_s=math.inf if c.speed_max_m_s is None else c.speed_max_m_s,
-                       direction_time_constant_s=c.direction_time_constant_s,
-                       direction_noise_std_deg=c.direction_noise_std_deg)
-    current = realise_current(cp, duration + 1.0, 0.5, rng_current) if c.speed_m_s > 0 or \
-        c.model != "constant" else None
+    current = c.realise(duration + 1.0, 0.5, rng_current)
     w = sc.waves
     waves = None
     if w.spectrum != "none" and w.significant_height_m > 0:
@@ -131,7 +123,7 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
             wp = WaveParams(w.spectrum, w.significant_height_m, w.peak_period_s, w.gamma,
                             w.toward_deg, w.n_components, spreading=w.spreading)
         waves = realise_waves(wp, rng_waves)
-    steps = tuple(f for f in faults if f.kind == "current-step")
+    steps = tuple(f for f in faults if f.changes_current)
     if steps:  # issue 7: a step change of current wraps the realisation
         from auvtrack.simulation.faults import SteppedCurrent
 
@@ -145,11 +137,8 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
 
 
 def faults_of(sc: Scenario) -> tuple:
-    """The scenario's ``[[faults]]`` as :class:`auvtrack.simulation.faults.Fault` objects."""
-    from auvtrack.simulation.faults import Fault
-
-    return tuple(Fault(**{k: v for k, v in f.model_dump().items() if v is not None})
-                 for f in sc.faults)
+    """The scenario's ``[[faults]]`` (the fault kinds of :mod:`auvtrack.scenarios.faults`)."""
+    return tuple(sc.faults)
 
 
 def fault_hooks(sc: Scenario, streams: dict):
@@ -160,7 +149,7 @@ def fault_hooks(sc: Scenario, streams: dict):
     """
     from auvtrack.simulation.faults import FaultHooks
 
-    faults = tuple(f for f in faults_of(sc) if f.kind != "current-step")
+    faults = tuple(f for f in faults_of(sc) if f.to_row() is not None)
     if not faults:
         return None
     seed_seq = streams["faults"].bit_generator.seed_seq  # type: ignore[attr-defined]
@@ -187,10 +176,7 @@ def _base_parts(sc: Scenario):
     nominal = NominalModel.from_vehicle(p, ModelErrors(e.damping, e.added_mass, e.rudder,
                                                        e.sway_yaw_coupling),
                                         c.min_inversion_speed_m_s)
-    g = c.guidance
-    guidance = GuidanceParams(g.lookahead_m, g.max_crab_deg, g.fade_start_m_s, g.fade_speed_m_s,
-                              g.current_filter_s, g.drift_filter_s, g.current_compensation,
-                              g.drift_compensation, mode=g.mode, ilos_kappa=g.ilos_kappa)
+    guidance = c.guidance.build()
     gs = ChannelGains.from_frequency(c.speed_natural_frequency, c.damping_ratio)
     gp = ChannelGains.from_frequency(c.heading_natural_frequency, c.damping_ratio)
     return nominal, guidance, gs, gp
@@ -245,19 +231,12 @@ def controller_parts(sc: Scenario, name: str = "") -> ControllerParts:
 def make_law(sc: Scenario, channel: str, gains: ChannelGains):
     """The channel's adaptation law, from ``controller.adaptation`` (``"auto"`` dead zones
     resolved by :func:`noise_floor`)."""
-    from auvtrack.control.robust_laws import build_law
-
     a = sc.controller.adaptation
     gamma = a.speed_gamma if channel == "speed" else a.heading_gamma
     dz = a.speed_dead_zone if channel == "speed" else a.heading_dead_zone
     if dz == "auto":
         dz = noise_floor(sc, channel)
-    return build_law(a.law, gamma, dz, gains, base=a.robust_base, sigma=a.sigma, kappa=a.kappa,
-                     projection_radius=a.projection_radius,
-                     projection_epsilon=a.projection_epsilon,
-                     smooth_dead_zone_delta=a.smooth_dead_zone_delta,
-                     freeze_when_saturated=a.freeze_when_saturated, normalise=a.normalise,
-                     adapt_during_ramp=a.adapt_during_ramp)
+    return a.build(gamma, dz, gains)
 
 
 def _loop_of(sc: Scenario) -> LoopOptions:
@@ -334,22 +313,11 @@ class ScenarioOutcome:
 def envelope_check(sc: Scenario) -> dict[str, Any]:
     """Steady-turn envelope at the path's worst point (largest curvature; the circle's radius
     for a circle), from the steady-state equations, at the path's top speed."""
-    from auvtrack.guidance.paths import max_abs_curvature
     from auvtrack.vehicles.envelope import envelope
 
-    t = sc.trajectory
     traj = trajectory_of(sc)
-    speed = traj.profile.peak_speed if t.kind == "csv" else t.cruise_speed_m_s
-    if t.kind == "circle":
-        radius = t.radius_m if t.clockwise else -t.radius_m
-        worst = {"s_m": 0.0, "curvature_1_m": 1.0 / radius}
-    else:
-        k, s_worst = max_abs_curvature(traj.path)
-        k_signed = traj.path.curvature(s_worst)
-        # a straight path: the envelope's 10 km circle stands for it
-        radius = math.copysign(min(1.0 / k, 1.0e4), k_signed or 1.0) if k > 0 else 1.0e4
-        n, e, _ = traj.path.point(s_worst)
-        worst = {"s_m": s_worst, "north_m": n, "east_m": e, "curvature_1_m": k_signed}
+    speed = sc.trajectory.envelope_speed(traj)
+    radius, worst = sc.trajectory.worst_turn(traj)
     try:
         res = envelope(vehicle_of(sc), radius, speed).to_dict()
     except ValueError as exc:
