@@ -49,7 +49,7 @@ def read_named_toml(name_or_path: str, root, names: list[str], kind: str,
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{kind} {label!r} is not valid TOML: {exc}") from None
-    except RecursionError:  # issue 7: tomllib recurses on deeply nested arrays/tables
+    except RecursionError:  # tomllib recurses on deeply nested arrays/tables
         raise error(f"{kind} {label!r} is nested too deeply to be a {kind}") from None
     return data, label, path
 

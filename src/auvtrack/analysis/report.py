@@ -36,7 +36,7 @@ def save_lssvm(path: Path, outcome) -> Path:
 
 
 def vehicle_record(scenario) -> dict[str, Any]:
-    """The flown vehicle's name, file and provenance, for every metrics.json (issue 13).
+    """The flown vehicle's name, file and provenance, for every metrics.json.
 
     Examples
     --------
@@ -102,7 +102,7 @@ def literal_figure_text():
 
 
 def write_scenario_toml(path: Path, scenario) -> Path:
-    """The scenario as a TOML file that ``auvtrack run`` loads back (issue 14).
+    """The scenario as a TOML file that ``auvtrack run`` loads back.
 
     Examples
     --------
@@ -193,7 +193,7 @@ def _last_lap(m: dict[str, Any]) -> float:
 def summary_table(metrics: dict[str, dict[str, Any]]) -> str:
     """The comparison as text: one column per controller (bounds marked), one row per metric."""
     names = list(metrics)
-    # a user controller's spec holds its file's path: show "file.py:Class" (issue 13)
+    # a user controller's spec holds its file's path: show "file.py:Class"
     heads = [f"{n} (bound)" if metrics[n].get("is_bound") else n.rsplit("/", 1)[-1]
              for n in names]
     width = max(len(lab) for _, lab in SUMMARY_KEYS) + 2

@@ -1,6 +1,6 @@
 """Scenario runs with their metrics: ``run_scenario`` of ``auvtrack.simulation.scenario`` with
 each evaluation run's metrics computed here, in the analysis layer (the simulation layer does
-not import analysis; issue 12).
+not import analysis).
 
 ``run_metrics`` is what every evaluation run reports: ``analysis.metrics.compute_metrics``,
 the fault metrics (``simulation.faults.fault_metrics``) when the scenario has faults, and
@@ -26,7 +26,7 @@ def run_metrics(res, traj, sc) -> dict[str, Any]:
 
     signals = RunSignals(res, traj, sc)  # derived once for all the metrics
     m = evaluate(signals, COMPUTED_GROUPS)  # compute_metrics
-    if sc.faults:  # issue 7: errors during and after the faults
+    if sc.faults:  # errors during and after the faults
         from auvtrack.simulation.faults import fault_metrics
 
         m.update(fault_metrics(res, traj, _S.faults_of(sc)))

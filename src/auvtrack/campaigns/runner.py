@@ -216,7 +216,7 @@ def saved_campaign(spec: CampaignSpec) -> dict[str, Any]:
         campaign.pop("timeout_s", None)  # resume
     doc = {"format": 1, "campaign": campaign, "base_scenario": base,
            "scenario_label": label,
-           # issue 13: the base scenario's vehicle, its file and provenance
+           # the base scenario's vehicle, its file and provenance
            "vehicle": vehicle_record(scenario_from_dict(base, label))}
     return json.loads(json.dumps(doc))  # normalised, as it reads back
 

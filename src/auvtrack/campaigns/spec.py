@@ -215,7 +215,7 @@ class CampaignSpec(NoBoolNumbers):
     @classmethod
     def _controllers_ok(cls, v: list[str]) -> list[str]:
         for name in v:
-            if ":" in name:  # a user controller (issue 13)
+            if ":" in name:  # a user controller
                 check_controller_name(name)
             elif name not in CONTROLLER_NAMES:
                 raise ValueError(f"{name!r} is not a controller; expected a subset of "
@@ -332,7 +332,7 @@ def campaign_from_dict(data: dict[str, Any], source: str = "", base_dir: Path | 
         raise CampaignError(f"invalid campaign {source}: expected a table")
     data = dict(data)
     if base_dir is not None and isinstance(data.get("controllers"), list):
-        # a user controller's file is relative to the campaign file (issue 13)
+        # a user controller's file is relative to the campaign file
         from auvtrack.control.user import resolve_controller_spec
 
         data["controllers"] = [resolve_controller_spec(c, base_dir) if isinstance(c, str) else c

@@ -1,4 +1,4 @@
-"""Campaign statistics a claim "controller A beats B" needs (issue 14).
+"""Campaign statistics a claim "controller A beats B" needs.
 
 Per controller and error metric: the mean over the runs whose status is ``"ok"`` and its 95 %
 percentile-bootstrap confidence interval. Per pair of controllers: the paired per-run

@@ -23,7 +23,7 @@ from auvtrack._safe import one_line, printable
 
 SUBCOMMAND_MODULES = ("maneuver", "envelope", "run", "compare", "budget", "campaign", "replay",
                       "example")
-SUBCOMMAND_MODULES += ("scenarios", "reproduce", "report")  # issue 14
+SUBCOMMAND_MODULES += ("scenarios", "reproduce", "report")
 
 
 class UserError(Exception):
@@ -103,7 +103,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"error: a CSV file cannot be read: {one_line(exc)}", file=sys.stderr)
         return 2
     except (OSError, KeyError, OverflowError, RecursionError, MemoryError) as exc:
-        # issue 7: the remaining ways bad input can surface (file system, absurd sizes, nesting)
+        # the remaining ways bad input can surface (file system, absurd sizes, nesting)
         print(f"error: {type(exc).__name__}: {one_line(exc) or type(exc).__name__}",
               file=sys.stderr)
         return 2

@@ -28,7 +28,7 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError(f"--speed must be a finite number > 0 [m/s], got {args.speed:g}")
     res = envelope(params, args.radius, args.speed)
     d = res.to_dict()
-    d["vehicle_provenance"] = dict(params.provenance)  # issue 13: in every output
+    d["vehicle_provenance"] = dict(params.provenance)  # in every output
     if args.json:
         print(json.dumps(d, allow_nan=False))
         return 0

@@ -95,7 +95,7 @@ def _run(args: argparse.Namespace) -> int:
 
     files.append(str(result["result"].save(out_dir / "timeseries.npz")))
     metrics["files"] = files
-    metrics["vehicle_provenance"] = dict(params.provenance)  # issue 13: in every output
+    metrics["vehicle_provenance"] = dict(params.provenance)  # in every output
     files.append(str(atomic_write_json(out_dir / "metrics.json", metrics)))
     if args.json:
         print(json.dumps(metrics, allow_nan=False, default=str))

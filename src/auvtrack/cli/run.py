@@ -91,7 +91,7 @@ def main(args) -> int:
     print(f"envelope: feasible={env.get('feasible')} required rudder {rudder_txt} of "
           f"±{sc.vehicle.rudder_limit_deg:g}")
     tight = env.get("worst_point", {})
-    if "north_m" in tight:  # issue 13: the envelope is taken at the path's tightest point
+    if "north_m" in tight:  # the envelope is taken at the path's tightest point
         k = abs(tight["curvature_1_m"])
         print(f"  at the path's tightest point: s = {tight['s_m']:.1f} m, radius "
               + (f"{1.0 / k:.2f} m" if k > 0 else "infinite (straight)"))

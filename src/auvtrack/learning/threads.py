@@ -2,7 +2,7 @@
 
 A 300-sample fit (the offline training of a scenario) is a few milliseconds of work per
 factorisation; spread over all BLAS threads it gains nothing, and beside other busy processes
-the threads' spin-waiting makes it many times slower (issue 12: one 300x300 ``eigh`` took
+the threads' spin-waiting makes it many times slower (measured: one 300x300 ``eigh`` took
 0.07-0.3 s instead of 0.015 s). One thread also gives the same rounding in every process, so a
 single run reproduces a campaign run (whose workers run single-threaded) bit for bit. Large
 fits, above :data:`SMALL_PROBLEM_SAMPLES`, keep all cores.

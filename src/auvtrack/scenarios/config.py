@@ -40,7 +40,7 @@ class _Section(NoBoolNumbers):  # a number field refuses true/false (docs/trust.
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
-_default_of = default_of  # a schema field's default is its dataclass's (issue 12)
+_default_of = default_of  # a schema field's default is its dataclass's
 
 
 PositiveFloat = Field(gt=0, allow_inf_nan=False)
@@ -549,7 +549,7 @@ class ControllerConfig(_Section):
     loop: LoopConfig = LoopConfig()
     # a user controller's wall-clock budget per run [s] (docs/trust.md); unused by the built-ins
     plugin_timeout_s: float = Field(600.0, gt=0, le=1e7, allow_inf_nan=False)
-    # handed to a user controller as ControllerParts.options (issue 13); unused by the built-ins
+    # handed to a user controller as ControllerParts.options; unused by the built-ins
     options: dict[str, bool | int | float | str | list[float]] = Field(default_factory=dict)
 
     @field_validator("name")
@@ -602,7 +602,7 @@ class Scenario(_Section):
     controller: ControllerConfig = ControllerConfig()
     training: TrainingConfig = TrainingConfig()
     plant_change: PlantChangeConfig = PlantChangeConfig()
-    faults: list[FaultConfig] = Field(default_factory=list, max_length=100)  # issue 7
+    faults: list[FaultConfig] = Field(default_factory=list, max_length=100)  # bounded input
 
     @field_validator("name")
     @classmethod
@@ -731,7 +731,7 @@ def merge_scenario_tables(base: dict[str, Any], over: dict[str, Any],
 def resolve_relative_files(data: dict[str, Any], base: Path) -> dict[str, Any]:
     """``vehicle.file``, ``trajectory.file`` and a ``controller.name`` naming a ``.py`` file,
     made absolute against ``base`` (the scenario file's folder, a shipped scenario's the
-    package's scenarios folder) where they are relative (issue 13).
+    package's scenarios folder) where they are relative.
 
     Examples
     --------
@@ -769,7 +769,7 @@ def parse_override(item: str) -> tuple[list[str], Any]:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
-    except RecursionError:  # issue 7
+    except RecursionError:  # deeply nested input
         raise ScenarioError(f"--set {key}: the value is nested too deeply") from None
     return parts, value
 
@@ -797,13 +797,13 @@ def scenario_from_dict(data: dict[str, Any], source: str = "") -> Scenario:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(_format_error(exc, repr(source) if source else "")) from None
-    except RecursionError:  # issue 7
+    except RecursionError:  # deeply nested input
         raise ScenarioError(f"invalid scenario {source!r}: nested too deeply") from None
     _cross_checks(sc)
     return sc
 
 
-MAX_CONTROLLER_SAMPLES = 2e6  # issue 7: about 28 h at 20 Hz; the log is preallocated
+MAX_CONTROLLER_SAMPLES = 2e6  # about 28 h at 20 Hz; the log is preallocated
 
 
 def _cross_checks(sc: Scenario) -> None:
@@ -825,11 +825,11 @@ def _cross_checks(sc: Scenario) -> None:
     if sim.controller_period_s / sim.substeps < 1e-4:
         raise ScenarioError(f"simulation.controller_period_s / substeps = "
                             f"{sim.controller_period_s / sim.substeps:g} s is below 0.1 ms")
-    for i, f in enumerate(sc.faults):  # issue 7: e.g. a fin cannot jam beyond its stops
+    for i, f in enumerate(sc.faults):  # e.g. a fin cannot jam beyond its stops
         problem = f.cross_check(sc)
         if problem:
             raise ScenarioError(f"faults.{i}.{problem}")
-    try:  # issue 7: bound the run length
+    try:  # bound the run length
         traj = build_trajectory(sc.trajectory)
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None

@@ -204,7 +204,7 @@ def fault_metrics(result, trajectory, faults) -> dict[str, Any]:
     if hasattr(path, "radius"):
         c = path.centre
         dist = np.abs(np.hypot(pn - c[0], pe - c[1]) - path.radius)
-    else:  # issue 13: any path, by projection onto it
+    else:  # any path, by projection onto it
         from auvtrack.guidance.paths import project_track
 
         dist = np.abs(project_track(path, trajectory.profile.length, pn, pe)[1])

@@ -419,7 +419,7 @@ def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:
     if np.all(np.isfinite(row)):
         return ""
     # measurement before command: a NaN measured spreads to the command in the same sample, and
-    # the message should name where it entered (issue 7)
+    # the message should name where it entered
     for name, arr, labels in (("state", x, STATE_LABELS), ("measurement", y, MEASUREMENT_LABELS),
                               ("command", cmd, INPUT_LABELS),
                               ("controller output", out, out_labels)):

@@ -44,7 +44,7 @@ if TYPE_CHECKING:  # the learning stack (scikit-learn, pandas: ~70 MB) loads onl
     from auvtrack.control.training import TrainingReport
 
 STREAMS = ("current", "waves", "sensors", "collect_current", "collect_waves", "collect_sensors",
-           "split", "faults")  # "faults" appended last (issue 7): the earlier children are unchanged
+           "split", "faults")  # "faults" appended last: the earlier children are unchanged
 
 
 def rngs(seed: int) -> dict[str, np.random.Generator]:
@@ -124,7 +124,7 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
                             w.toward_deg, w.n_components, spreading=w.spreading)
         waves = realise_waves(wp, rng_waves)
     steps = tuple(f for f in faults if f.changes_current)
-    if steps:  # issue 7: a step change of current wraps the realisation
+    if steps:  # a step change of current wraps the realisation
         from auvtrack.simulation.faults import SteppedCurrent
 
         current = SteppedCurrent(current, steps, c.toward_deg)
@@ -248,7 +248,7 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
     ``lssvm-learned-frozen`` the elements whose ``weights0`` are the adapted weights), or a
     user controller ``"module:Class"`` / ``"file.py:Class"``
     (auvtrack.simulation.user_controller)."""
-    if ":" in name:  # issue 13
+    if ":" in name:  # a user controller, "file.py:Class" or "module:Class"
         return build_user_controller(controller_parts(sc, name), name)
     if name not in CONTROLLER_NAMES:
         raise ValueError(f"controller must be one of {CONTROLLER_NAMES}, got {name!r}")
@@ -378,7 +378,7 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
     waves, fresh sensor draws from the collection stream's seed) flies DI + PD with the first
     fit's elements frozen in the loop, and the elements are fitted again on it. The scenario's
     faults are not injected here: they stand for unforeseen events, and the offline fit should
-    describe the healthy vehicle (issue 7).
+    describe the healthy vehicle.
     """
     from auvtrack.control.training import channel_dataset, train_element
 
@@ -418,7 +418,7 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
     divergence bound, the sensor draws of ``streams``) and its metrics: ``metrics(res, traj,
     sc) -> dict`` (none without it) followed by the run's seed, controller, engine and
     is_bound. The simulation layer does
-    not compute metrics itself (issue 12): the analysis layer passes
+    not compute metrics itself: the analysis layer passes
     ``auvtrack.analysis.runs.run_metrics`` (or call ``auvtrack.analysis.runs
     .evaluate_controller``)."""
     traj = trajectory_of(sc)
@@ -453,7 +453,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     """Run a scenario for one or several controllers on the same seed.
 
     ``metrics``: ``metrics(res, traj, sc) -> dict``, each evaluation run's metrics, supplied by
-    the analysis layer (issue 12: the simulation layer does not import it); without it
+    the analysis layer (the simulation layer does not import it); without it
     ``ScenarioOutcome.metrics`` holds only each run's bookkeeping (seed, controller, engine,
     is_bound, envelope, the offline fit's ``lssvm_*``). Callers that want the tracking metrics
     call ``auvtrack.analysis.runs.run_scenario``, which passes them.
@@ -476,7 +476,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         raise ValueError(f"seed must be >= 0, got {seed}")
     controllers = tuple(controllers or (sc.controller.name,))
     for name in controllers:
-        check_controller_name(name)  # a built-in or a user controller (issue 13)
+        check_controller_name(name)  # a built-in or a user controller
     streams = rngs(seed)
     env = envelope_check(sc)
     if progress and not env.get("feasible", False):
