@@ -59,7 +59,7 @@ def test_the_chain_line_remus100_stock_paper():
     sc, stock, paper = load_scenario("line"), load_scenario("remus100-stock"), \
         load_scenario("paper")
     assert (sc.trajectory.kind, sc.trajectory.length_m) == ("line", 80.0)  # line's own
-    assert sc.trajectory.radius_m is None  # a new kind: the base's circle keys are dropped
+    assert "radius_m" not in type(sc.trajectory).model_fields  # a new kind: the circle's keys go
     assert sc.vehicle.rudder_limit_deg == stock.vehicle.rudder_limit_deg == 13.6  # from stock
     assert stock.trajectory.radius_m == 8.0 and stock.trajectory.start_angle_deg == -90.0
     assert sc.waves == paper.waves and sc.current == paper.current  # from paper, two up
@@ -124,7 +124,7 @@ law = "paper"
     assert [f.kind for f in sc.faults] == ["sensor-dropout"]  # an array replaces the base's
     # another law starts the table afresh: b's sigma (not an option of "paper") and its gain go
     ad = sc.controller.adaptation
-    assert (ad.law, ad.sigma, ad.speed_gamma) == ("paper", None, 1.0)
+    assert (ad.law, ad.speed_gamma) == ("paper", 1.0) and not hasattr(ad, "sigma")
     b = load_scenario(str(tmp_path / "base" / "b.toml"))
     assert (b.controller.adaptation.sigma, b.controller.adaptation.speed_gamma) == (0.2, 5.0)
     assert len(b.faults) == 2 and b.name == "b"

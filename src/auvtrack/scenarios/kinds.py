@@ -67,7 +67,7 @@ from pydantic import (
     model_validator,
 )
 
-from auvtrack._safe import BOOL_FOR_NUMBER
+from auvtrack._safe import BOOL_FOR_NUMBER, NoBoolNumbers
 
 __all__ = ["Kind", "default_of", "error_parts", "kinds", "members", "strip_tags", "union"]
 
@@ -96,7 +96,7 @@ def default_of(cls, name: str) -> Any:
     return f.default
 
 
-class Kind(BaseModel):
+class Kind(NoBoolNumbers):  # a number field refuses true/false (docs/trust.md)
     """Base of a family of kinds (see the module docstring). A family's root sets ``family``
     (how messages name the section), ``selector`` (the key that names the kind, declared as a
     ``str`` field on the root and as a one-value ``Literal`` on each kind), ``default`` and
