@@ -41,8 +41,10 @@ nav:
   - Paths and guidance: paths.md
   - Controllers: controllers.md
   - Vehicles: vehicles.md
+  - Campaigns: campaigns.md
   - LSSVM estimator: lssvm.md
   - Theory: theory.md
   - Reproducing the paper: reproduction.md
+  - Trust and received files: trust.md
   - API reference: api.md
   - Cite: cite.md

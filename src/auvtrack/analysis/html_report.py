@@ -16,7 +16,14 @@ The page is written for a reviewer, in the order one reads it:
   of a run or comparison; the campaign and its base scenario from ``campaign.json``), and the
   versions of auvtrack, Python and every dependency (:mod:`importlib.metadata`).
 
-It loads nothing from the network: no scripts, fonts or links. The raw JSON is rendered
+It loads nothing from the network: no scripts, fonts or links.
+
+The folder is treated as received from someone else (``docs/trust.md``): only regular files
+inside it are read, no symbolic link is followed (a figure or ``scenario.toml`` that is a link is
+left out and listed as skipped), a named pipe is never opened for reading, and each file has a
+size limit; a damaged file is one ``error:`` line.
+
+The raw JSON is rendered
 generically: entries of a table whose values share the same keys (the controllers of a
 comparison or a campaign summary) become the columns of one table, anything else a table of
 dotted keys and values, so fields added to ``summary.json`` later appear without a change
@@ -49,6 +56,21 @@ __all__ = ["FIGURE_ORDER", "detect_kind", "figure_rank", "flatten", "format_valu
            "render_report", "versions", "write_report"]
 
 
+#: the largest JSON file (metrics, summary, campaign) and figure read [bytes]
+MAX_JSON_BYTES = 64 * 1024 * 1024
+MAX_FIGURE_BYTES = 64 * 1024 * 1024
+
+
+def _status(folder: Path, name: str) -> str:
+    from auvtrack._safe import inside_status
+
+    st = inside_status(folder, name)
+    if st not in ("file", "missing"):
+        raise ValueError(f"{str(folder / name)!r} is {st}: auvtrack report reads only regular "
+                         "files inside DIR")
+    return st
+
+
 def detect_kind(folder: Path) -> str:
     """``"campaign"`` (``campaign.json``), ``"compare"`` (``metrics.json`` with ``controllers``)
     or ``"run"`` (``metrics.json``); ``ValueError`` for anything else.
@@ -63,22 +85,44 @@ def detect_kind(folder: Path) -> str:
     folder = Path(folder)
     if not folder.is_dir():
         raise ValueError(f"DIR {str(folder)!r} is not a folder")
-    if (folder / "campaign.json").is_file():
+    if _status(folder, "campaign.json") == "file":
         return "campaign"
-    m = folder / "metrics.json"
-    if m.is_file():
-        doc = _read_json(m)
-        return "compare" if isinstance(doc, dict) and isinstance(doc.get("controllers"), dict) \
-            else "run"
+    if _status(folder, "metrics.json") == "file":
+        doc = _read_json(folder, "metrics.json")
+        if not isinstance(doc, dict):
+            raise ValueError(f"{str(folder / 'metrics.json')!r} is damaged: expected a JSON "
+                             f"object, got {type(doc).__name__}")
+        return "compare" if isinstance(doc.get("controllers"), dict) else "run"
     raise ValueError(f"DIR {str(folder)!r} holds neither metrics.json (a run or a comparison) "
                      "nor campaign.json (a campaign)")
 
 
-def _read_json(path: Path) -> Any:
+def _read_json(folder: Path, name: str) -> Any:
+    """A JSON file of the folder (a regular file inside it, at most 64 MiB)."""
+    from auvtrack._safe import read_inside
+
+    path = Path(folder) / name
+    raw = read_inside(folder, name, MAX_JSON_BYTES, repr(str(path)))
+    if raw is None:
+        raise ValueError(f"cannot read {str(path)!r}: no such file")
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"cannot read {str(path)!r}: {exc}") from None
+    except RecursionError:
+        raise ValueError(f"cannot read {str(path)!r}: nested too deeply") from None
+
+
+def _table_of(doc: Any, key: str, path: str) -> dict[str, Any]:
+    """``doc[key]`` if it is a table (missing: empty); ValueError naming the file otherwise."""
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path!r} is damaged: expected a JSON object, got "
+                         f"{type(doc).__name__}")
+    v = doc.get(key, {})
+    if not isinstance(v, dict):
+        raise ValueError(f"{path!r} is damaged: expected {key!r} to be a JSON object, got "
+                         f"{type(v).__name__}")
+    return v
 
 
 def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
@@ -167,8 +211,10 @@ def _headline(records: dict[str, dict[str, Any]]) -> str:
     three significant digits, and the run's status."""
     from auvtrack.analysis.metrics import metrics_in, mode_of
 
-    names = list(records)
-    mode = mode_of(next(iter(records.values()), {}))
+    names = [n for n, r in records.items() if isinstance(r, dict)]  # a hand-made file: skip
+    if not names:
+        return ""
+    mode = mode_of(records[names[0]])
     specs = [m for m in metrics_in("table", mode) if any(m.name in records[n] for n in names)]
     head = ["controller"] + [m.axis_label for m in specs] + ["status"]
     rows = []
@@ -201,9 +247,13 @@ def _campaign_headline(summary: dict[str, Any]) -> str:
     (the registry's ``summary`` view), three significant digits."""
     from auvtrack.analysis.metrics import HEADLINES, metric, metrics_in, mode_of
 
-    ctrls = [c for c, v in summary.items() if isinstance(v, dict) and "metrics" in v]
+    ctrls = [c for c, v in summary.items()
+             if isinstance(v, dict) and isinstance(v.get("metrics"), dict)]
     if not ctrls:
         return ""
+    for c in ctrls:  # a hand-made file: entries that are not statistics are left out
+        summary[c] = {**summary[c], "metrics": {k: v for k, v in summary[c]["metrics"].items()
+                                                if isinstance(v, dict)}}
     heads = {summary[c].get("headline_metric") for c in ctrls}
     modes = tuple(sorted({mode_of({"headline_metric": h}) for h in heads if h}
                          or {"tracking"}))
@@ -378,23 +428,51 @@ def figure_rank(relpath: str) -> tuple[int, int, str]:
     return (len(p.parts) - 1, rank, relpath)
 
 
-def _figures(folder: Path) -> list[tuple[str, str]]:
+def _figures(folder: Path) -> tuple[list[tuple[str, str]], list[str]]:
+    """Every PNG under the folder as (relative path, data URI), no link followed; and the ones
+    skipped, each with the reason."""
+    from auvtrack._safe import FolderError, read_inside, walk_inside
+
     out = []
-    for p in sorted(folder.rglob("*.png"), key=lambda q: figure_rank(
-            q.relative_to(folder).as_posix())):
-        data = p.read_bytes()
-        out.append((p.relative_to(folder).as_posix(),
-                    "data:image/png;base64," + base64.b64encode(data).decode("ascii")))
-    return out
+    found, skipped = walk_inside(folder, ".png")
+    for rel in sorted(found, key=figure_rank):  # comparisons first, then each controller's
+        try:
+            data = read_inside(folder, rel, MAX_FIGURE_BYTES)
+        except FolderError as exc:
+            skipped.append(f"{rel} ({exc})")
+            continue
+        if data is None:  # gone since the walk
+            continue
+        out.append((rel, "data:image/png;base64," + base64.b64encode(data).decode("ascii")))
+    return out, skipped
 
 
-def _results_table(path: Path, limit: int = 2000) -> str:
-    with path.open(encoding="utf-8", newline="") as fh:
-        rows = list(csv.reader(fh))
+def _results_table(folder: Path, name: str = "results.csv", limit: int = 2000) -> str:
+    """The first ``limit`` rows of a campaign's results (streamed: any number of rows)."""
+    import io
+
+    from auvtrack._safe import open_inside
+
+    path = Path(folder) / name
+    fh = open_inside(folder, name, repr(str(path)))
+    if fh is None:
+        return ""
+    rows, n = [], 0
+    with io.TextIOWrapper(fh, encoding="utf-8", errors="replace", newline="") as text:
+        reader = csv.reader(text)
+        try:
+            for r in reader:
+                if not r:  # a blank line
+                    continue
+                n += 1
+                if n <= limit + 1:
+                    rows.append(r)
+        except csv.Error as exc:
+            raise ValueError(f"{str(path)!r} line {reader.line_num}: {exc}") from None
     if len(rows) < 2:
         return ""
-    header, body = rows[0], rows[1:limit + 1]
-    more = f"<p>(first {limit} of {len(rows) - 1} rows)</p>" if len(rows) - 1 > limit else ""
+    header, body = rows[0], rows[1:]
+    more = f"<p>(first {limit} of {n - 1} rows)</p>" if n - 1 > limit else ""
 
     def cell(x: str) -> Any:
         try:  # integers (seeds) whole: a reviewer replays a run from its seed
@@ -406,10 +484,18 @@ def _results_table(path: Path, limit: int = 2000) -> str:
         except ValueError:
             return x
 
-    return (f"<details><summary>Every run ({html.escape(path.name)}, {len(rows) - 1} rows)"
-            "</summary>" + more + '<div class="scroll">'
+    return (f"<details><summary>Every run ({html.escape(name)}, {n - 1} rows)</summary>"
+            + more + '<div class="scroll">'
             + _table(header, [[r[0]] + [cell(x) for x in r[1:]] for r in body], "runs")
             + "</div></details>")
+
+
+def _toml_or_json(doc: Any) -> str:
+    """TOML of a table read from a JSON file; the JSON itself where TOML cannot say it."""
+    try:
+        return _toml(doc)
+    except (TypeError, ValueError, RecursionError):
+        return json.dumps(doc, indent=2)
 
 
 _CSS = """
@@ -438,14 +524,17 @@ details{margin:.6em 0}summary{cursor:pointer;font-weight:600}
 
 
 def _scenario_name(folder: Path) -> str:
-    path = folder / "scenario.toml"
-    if not path.is_file():
-        return ""
+    """The ``name`` of the folder's scenario.toml (read as every file here: inside the folder,
+    no link followed); "" without one."""
     import tomllib
 
+    from auvtrack._safe import FolderError, read_inside
+    from auvtrack._toml import MAX_TOML_BYTES
+
     try:
-        return str(tomllib.loads(path.read_text(encoding="utf-8")).get("name", ""))
-    except (OSError, ValueError):
+        raw = read_inside(folder, "scenario.toml", MAX_TOML_BYTES)
+        return str(tomllib.loads(raw.decode("utf-8")).get("name", "")) if raw else ""
+    except (FolderError, ValueError, UnicodeDecodeError):
         return ""
 
 
@@ -458,9 +547,10 @@ def _vehicle_note(m: dict[str, Any]) -> str:
         text += f" (file {v['file']})"
     if m.get("vehicle_note"):
         text += f" — {m['vehicle_note']}"
-    over = v.get("overrides") or {}
+    over = v.get("overrides")
     lines = [f"vehicle.{k} {o.get('scenario')} from the scenario replaces {o.get('file')} "
-             "from the vehicle" for k, o in over.items()]
+             "from the vehicle" for k, o in over.items() if isinstance(o, dict)] \
+        if isinstance(over, dict) else []
     return (f'<p class="meta">{html.escape(text)}</p>'
             + "".join(f'<p class="meta">{html.escape(x)}</p>' for x in lines))
 
@@ -480,37 +570,38 @@ def render_report(folder: str | Path) -> str:
     kind = detect_kind(folder)
     esc = html.escape
     parts = []
-    toml_text = ""
+    tail = []
+    toml_text = skipped_scenario = ""
     if kind == "campaign":
-        camp = _read_json(folder / "campaign.json")
-        spec = camp.get("campaign", {})
-        name = spec.get("name") or folder.name
+        cpath = str(folder / "campaign.json")
+        camp = _read_json(folder, "campaign.json")
+        campaign = _table_of(camp, "campaign", cpath)
+        base = _table_of(camp, "base_scenario", cpath)
+        name = str(campaign.get("name") or folder.name)
         if name == "campaign":  # the default name: the folder says more
             name = folder.name
-        title = f"Campaign {name}: {spec.get('runs', '?')} runs of " \
-                f"{camp.get('base_scenario', {}).get('name', spec.get('scenario', ''))}"
-        if (folder / "summary.json").is_file():
-            summary = _read_json(folder / "summary.json")
+        title = f"Campaign {name}: {campaign.get('runs', '?')} runs of " \
+                f"{base.get('name', campaign.get('scenario', ''))}"
+        if _status(folder, "summary.json") == "file":
+            summary = _read_json(folder, "summary.json")
             parts.append("<h2>Summary</h2>")
             if isinstance(summary, dict):
                 parts.append(_campaign_headline(summary))
-            raw = _json_tables(summary, "summary.json")
+            raw_summary = _json_tables(summary, "summary.json")
         else:
             parts.append("<h2>Summary</h2><p>No summary.json: the campaign is not complete "
                          "(run the same campaign command again to resume).</p>")
-            raw = ""
-        tail = []
-        if (folder / "results.csv").is_file():
-            tail.append(_results_table(folder / "results.csv"))
-        if raw:
-            tail.append(_details("The summary as written (summary.json)", raw))
-        toml_text = ("# the campaign\n" + _toml(camp.get("campaign", {}))
+            raw_summary = ""
+        if _status(folder, "results.csv") == "file":
+            tail.append(_results_table(folder))
+        if raw_summary:
+            tail.append(_details("The summary as written (summary.json)", raw_summary))
+        toml_text = ("# the campaign\n" + _toml_or_json(campaign)
                      + "\n# its base scenario (" + str(camp.get("scenario_label", "")) + ")\n"
-                     + _toml(camp.get("base_scenario", {})))
+                     + _toml_or_json(base))
     else:
-        m = _read_json(folder / "metrics.json")
+        m = _read_json(folder, "metrics.json")
         scen = _scenario_name(folder)
-        tail = []
         if kind == "compare":
             title = (f"Comparison{': ' + scen if scen else ''} "
                      f"({len(m['controllers'])} controllers, seed {m.get('seed')})")
@@ -522,16 +613,24 @@ def render_report(folder: str | Path) -> str:
                                  _json_tables(m["controllers"], "metrics.json: controllers")
                                  + _json_tables(rest, "metrics.json: run")))
         else:
-            ctrl = controller_title(str(m.get("controller", ""))) if isinstance(m, dict) else ""
+            ctrl = controller_title(str(m.get("controller", "")))
             title = f"Run{': ' + scen if scen else ''}, {ctrl} (seed {m.get('seed')})"
             parts.append("<h2>Metrics</h2>")
-            if isinstance(m, dict):
-                parts.append(_headline({"run": m}))
-                parts.append(_vehicle_note(m))
+            parts.append(_headline({"run": m}))
+            parts.append(_vehicle_note(m))
             tail.append(_details("Every metric (metrics.json)", _json_tables(m, "metrics.json")))
-        if (folder / "scenario.toml").is_file():
-            toml_text = (folder / "scenario.toml").read_text(encoding="utf-8")
-    figs = _figures(folder)
+        from auvtrack._safe import FolderError, read_inside
+        from auvtrack._toml import MAX_TOML_BYTES
+
+        try:
+            raw = read_inside(folder, "scenario.toml", MAX_TOML_BYTES)
+        except FolderError as exc:
+            raw, skipped_scenario = None, str(exc)
+        else:
+            skipped_scenario = ""
+        if raw is not None:
+            toml_text = raw.decode("utf-8", errors="replace")
+    figs, skipped = _figures(folder)
     parts.append(f"<h2>Figures ({len(figs)})</h2>")
     group = None
     for cap, uri in figs:
@@ -547,11 +646,19 @@ def render_report(folder: str | Path) -> str:
                      "</figcaption></figure>")
     if group is not None:
         parts.append("</div>")
+    if skipped:
+        parts.append("<p>Not embedded (only regular files inside the folder are read): "
+                     + esc("; ".join(skipped)) + "</p>")
     parts.append("<h2>Details</h2>")
     parts += tail
-    parts.append(_details("Scenario (TOML)", f"<pre>{esc(toml_text)}</pre>" if toml_text else
-                          "<p>No scenario.toml in this folder (outputs written before it was "
-                          "added).</p>"))
+    if toml_text:
+        scenario_html = f"<pre>{esc(toml_text)}</pre>"
+    elif kind != "campaign" and skipped_scenario:
+        scenario_html = f"<p>scenario.toml not shown: {esc(skipped_scenario)}</p>"
+    else:
+        scenario_html = ("<p>No scenario.toml in this folder (outputs written before it was "
+                         "added).</p>")
+    parts.append(_details("Scenario (TOML)", scenario_html))
     parts.append(_details("Versions", _table(["package", "version"],
                                              [[k, v] for k, v in versions().items()], "kv")))
     stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")

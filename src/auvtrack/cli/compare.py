@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-from auvtrack.cli.run import _out_dir, _progress, add_scenario_args, report_ends, vehicle_lines
+from auvtrack.cli.run import (
+    _out_dir,
+    _progress,
+    add_scenario_args,
+    report_failures,
+    report_incomplete,
+    vehicle_lines,
+)
 
 
 def register(sub) -> None:
@@ -12,7 +19,8 @@ def register(sub) -> None:
                    help="the controllers to compare (default: every built-in controller): "
                    "built-in names and your own, 'package.module:ClassName' or "
                    "'path/to/file.py:ClassName' (a relative path is relative to the working "
-                   "directory)")
+                   "directory). Only these controllers fly: a controller the scenario names is "
+                   "not, so compare needs no --allow-code")
     p.set_defaults(func=main)
 
 
@@ -70,5 +78,6 @@ def main(args) -> int:
     write_run(outcome, out, figures=not args.no_figures)
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
-    report_ends(outcome, out)  # a comparison reports every run, whatever its end
-    return 0
+    report_incomplete(outcome)  # a path left incomplete at the time limit: a warning
+    # a controller whose code failed is an error; one that diverged is a result of the comparison
+    return 1 if report_failures(outcome, out, ("failed",)) else 0

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -52,7 +53,23 @@ from auvtrack.guidance.trajectory import (
 )
 from auvtrack.vehicles.measurements import MEAS
 
-GUIDANCE_MODES = ("tracking", "los", "ilos")
+
+class GuidanceMode(IntEnum):
+    """The guidance mode as the kernels read it (``GuidanceRecord.mode``); its name, in lower
+    case, is ``GuidanceParams.mode``.
+
+    Examples
+    --------
+    >>> GuidanceMode["ILOS"].value, GUIDANCE_MODES
+    (2, ('tracking', 'los', 'ilos'))
+    """
+
+    TRACKING = 0
+    LOS = 1
+    ILOS = 2
+
+
+GUIDANCE_MODES = tuple(m.name.lower() for m in GuidanceMode)
 PROJECTION_STEPS = 3  # Newton steps on the arc length per sample (path following)
 MAX_PROJECTION_STEP_M = 2.0
 
@@ -231,7 +248,7 @@ REF = layout("ChannelReferenceVector", tuple(f.name for f in fields(ChannelRefer
 
 class GuidanceRecord(NamedTuple):
     """The guidance as the kernels read it (:func:`guidance_record`): the parameters with the
-    filters' gains for the controller period and the mode (0 tracking, 1 LOS, 2 ILOS)."""
+    filters' gains for the controller period and the mode (a :class:`GuidanceMode` code)."""
 
     lookahead: float
     smax: float
@@ -255,7 +272,7 @@ def guidance_record(params: GuidanceParams, dt: float) -> GuidanceRecord:
                           a_drift=min(1.0, dt / params.drift_filter_s),
                           current_compensation=bool(params.current_compensation),
                           drift_compensation=bool(params.drift_compensation),
-                          mode=GUIDANCE_MODES.index(params.mode), kappa=float(params.ilos_kappa))
+                          mode=int(GuidanceMode[params.mode.upper()]), kappa=float(params.ilos_kappa))
 
 
 @jit
@@ -301,7 +318,7 @@ def guidance_kernel(t, y, tr, g, period, gs, d, ref):
     xn, ye, psi, u, v = y[MEAS.x_n], y[MEAS.y_e], y[MEAS.psi], y[MEAS.u], y[MEAS.v]
     vgn, vge = y[MEAS.vel_north], y[MEAS.vel_east]
     mode = g.mode
-    if mode == 0:
+    if mode == GuidanceMode.TRACKING:
         trajectory_kernel(t, tr, d)
         ch, sh = math.cos(d[TRAJ.heading]), math.sin(d[TRAJ.heading])
         dn, de = xn - d[TRAJ.north], ye - d[TRAJ.east]
@@ -346,9 +363,9 @@ def guidance_kernel(t, y, tr, g, period, gs, d, ref):
     water_speed = speed - c_par
     fade = min(1.0, max(0.0, (speed - g.fade_start) / (g.fade_speed - g.fade_start)))
     look = g.lookahead
-    kappa = g.kappa if mode == 2 else 0.0
+    kappa = g.kappa if mode == GuidanceMode.ILOS else 0.0
     y_int = gs[GS.y_int]
-    if mode == 0:
+    if mode == GuidanceMode.TRACKING:
         heading = heading_path - fade * math.atan(e_cross / look)
     else:
         heading = heading_path - fade * math.atan((e_cross + kappa * y_int) / look)
@@ -358,7 +375,7 @@ def guidance_kernel(t, y, tr, g, period, gs, d, ref):
         heading += fade * math.asin(min(max(ratio, -smax), smax))
     if g.drift_compensation:
         heading -= fade * gs[GS.drift]
-    if mode == 2:
+    if mode == GuidanceMode.ILOS:
         q = e_cross + kappa * y_int
         gs[GS.y_int] = y_int + period * look * e_cross / (look * look + q * q)
     ref[REF.s_vehicle] = s_veh

@@ -28,10 +28,11 @@ from auvtrack.control.controllers import (
     make_controller_scratch,
     make_controller_state,
 )
+from auvtrack.control.user import PluginError
 from auvtrack.environment.current import CURRENT, current_kernel
 from auvtrack.guidance.paths import COMPLETION_TOLERANCE_M, projection_table, track_kernel
 from auvtrack.guidance.trajectory import TRAJ, Trajectory
-from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
+from auvtrack.simulation.faults import NO_FAULT_ROWS, FaultHooks, command_faults, measurement_faults
 from auvtrack.simulation.integrators import rk4_step
 from auvtrack.simulation.plant import Plant, PlantStepper, make_plant_scratch, plant_steps
 from auvtrack.simulation.result import SimulationResult
@@ -134,7 +135,7 @@ def run_draws(n: int, period: float, std: np.ndarray, rng, hooks):
         noise = np.empty((n + 1, N_MEAS))
         for k in range(n + 1):  # one call per sample, in order
             noise[k] = rng.standard_normal(N_MEAS)
-    faults, fnoise = np.zeros((0, 5)), np.zeros(1)
+    faults, fnoise = NO_FAULT_ROWS, np.zeros(1)
     if isinstance(hooks, FaultHooks):
         faults = hooks.rows
         fnoise = np.array([v for k in range(n + 1) for v in hooks.draws(k * period)] + [0.0])
@@ -226,8 +227,8 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     ``div_mode``: 0 none, 1 the reference positions ``div_ref`` (n + 1, ``REF_POSITION``),
     2 the distance from the path (path following). ``pe``: the :class:`PathEnd` of path
     following (``NO_PATH_END`` when tracking).
-    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, 3 incomplete, error; for
-    incomplete the progress along the path [m]).
+    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, 4 incomplete (3 is the
+    Python loop's failed), error; for incomplete the progress along the path [m]).
     """
     x = x0.copy()
     y = np.empty(N_MEAS)
@@ -276,7 +277,7 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
             break
         plant_steps(t, x, cmd, h, substeps, p, ps)
     if pe.active and end_k < 0:
-        return n, 3, s_path
+        return n, 4, s_path
     return n, 0, 0.0
 
 
@@ -354,7 +355,12 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
                 np.empty(len(CURRENT)), y0)
     if py_hooks is not None:
         y0 = np.array(py_hooks.measurement(0.0, y0.copy()), dtype=np.float64)
-    cstate = controller.initial_state(0.0, y0)
+    try:
+        cstate = controller.initial_state(0.0, y0)
+    except PluginError as exc:  # a user controller's code failed: a run of its first sample
+        log[0, :8], log[0, 10:20] = x, y0
+        return make_result(time, log, 0, controller, config, controller_period_s, substeps,
+                           duration_s, seed, "failed", str(exc), "python")
     crec = getattr(controller, "record", None)
     compiled = (isinstance(crec, ControllerRecord) and plant.extra_load is None
                 and py_hooks is None)
@@ -400,7 +406,9 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         status = "diverged"
         message = divergence_message(err, divergence_bound_m, time[last],
                                      "cross-track error" if div_mode == 2 else "position error")
-    elif code == 3:
+    elif code == 3:  # a user controller's code failed (err: the message)
+        status, message = "failed", err
+    elif code == 4:
         status = "incomplete"
         message = (f"the path's end was not reached within the time limit of "
                    f"{time[last]:.1f} s (progress {err:.1f} of "
@@ -431,7 +439,11 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
                         fstate, fnoise, ptr, cur, y)
             if hooks is not None:
                 y[:] = hooks.measurement(t, y.copy())
-        cmd, cstate, out = controller.update(t, y.copy(), cstate)
+        try:
+            cmd, cstate, out = controller.update(t, y.copy(), cstate)
+        except PluginError as exc:  # the run ends here; the samples before it are kept
+            log[k, :8], log[k, 10:20] = x, y
+            return k, 3, str(exc), cstate
         cmd = np.array(cmd, dtype=np.float64)
         if faults.shape[0]:
             command_faults(t, cmd, faults)
@@ -465,7 +477,7 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
             for i in range(substeps):
                 x = rk4_step(f, t + i * h, x, cmd, h)
     if pe.active and end_k < 0:
-        return n, 3, s_path, cstate
+        return n, 4, s_path, cstate
     return n, 0, 0.0, cstate
 
 
@@ -509,7 +521,7 @@ def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:
     if np.all(np.isfinite(row)):
         return ""
     # measurement before command: a NaN measured spreads to the command in the same sample, and
-    # the message should name where it entered (issue 7)
+    # the message should name where it entered
     for name, arr, labels in (("state", x, STATE_LABELS), ("measurement", y, MEASUREMENT_LABELS),
                               ("command", cmd, INPUT_LABELS),
                               ("controller output", out, out_labels)):
