@@ -23,6 +23,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/griffe_values.py:VehicleDefaults
             docstring_style: numpy
             show_source: false
             show_root_heading: true
@@ -45,3 +47,4 @@ nav:
   - Reproducing the paper: reproduction.md
   - Trust and received files: trust.md
   - API reference: api.md
+  - Cite: cite.md

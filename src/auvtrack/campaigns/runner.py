@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from auvtrack.analysis.metrics import METRICS
+from auvtrack.analysis.metrics import METRICS, failure_metric, mode_of
 
 # shared with the summary and the figures (a lower module: no import circle); re-exported
 from auvtrack.campaigns.results import (  # noqa: F401
@@ -51,6 +51,8 @@ from auvtrack.scenarios.config import ScenarioError
 _DROPPED = ("status", "message", "seed", "controller", "envelope")
 #: Column metrics whose value is read from elsewhere in the record (the envelope check's)
 _READ = tuple(m for m in METRICS if m.column and m.read is not None)
+#: metrics whose NaN is a value ("never reached"), not a sign of a broken run
+_NAN_OK = frozenset(m.name for m in METRICS if m.nan_ok)
 _TAIL = ["extra_metrics", "status", "error"]
 
 
@@ -153,15 +155,19 @@ def metric_row(metrics: dict[str, Any], failure_bound_m: float | None,
     status = str(metrics.get("status", "ok"))
     error = _one_line(metrics.get("message", ""))
     if status == "ok":
-        bad = [k for k in metric_columns if isinstance(row.get(k), float)
+        bad = [k for k in metric_columns if isinstance(row.get(k), float) and k not in _NAN_OK
                and not math.isfinite(row[k])]
         if bad:
             status, error = "nonfinite", f"metric {bad[0]} is not finite ({row[bad[0]]!r})"
-    worst = row.get("max_position_error_m")
+    # the bound applies to the run's headline error (the position error when tracking, the
+    # cross-track error in path following: there the timed reference does not apply)
+    bounded = failure_metric(mode_of(metrics))
+    worst = metrics.get(bounded.name)
     if (status == "ok" and failure_bound_m is not None and isinstance(worst, float)
             and worst > failure_bound_m):
         status = "diverged"
-        error = f"max position error {worst:.3f} m exceeds failure_bound_m={failure_bound_m:g}"
+        error = (f"{bounded.label} {worst:.3f} m exceeds failure_bound_m="
+                 f"{failure_bound_m:g}")
     row["status"], row["error"] = status, error
     return row
 

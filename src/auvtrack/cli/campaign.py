@@ -122,11 +122,17 @@ def main(args) -> int:
     out = args.out if args.out is not None else \
         Path("auvtrack-out") / f"campaign-{safe_component(spec.name, 'campaign')}"
     warn_s = args.dask_no_worker_warning_s
+    from auvtrack.analysis.formatting import controller_title
+
     with _sigterm_stops():
         try:
             executor = make_executor(args.executor, args.workers, args.scheduler,
                                      args.local_workers, tls=tls or None,
                                      **({} if warn_s is None else {"no_worker_warning_s": warn_s}))
+            # the title first (once the executor is there), then the work, then what it found
+            print(f"auvtrack campaign {spec.name}: {spec.runs} runs of {spec.scenario}, "
+                  "controllers " + ", ".join(controller_title(c) for c in spec.controllers),
+                  flush=True)
             with literal_figure_text():  # a '$' in a name is text, not mathtext
                 res = run_campaign(spec, out, executor, max_runs=args.max_runs,
                                    quiet=args.quiet, figures=not args.no_figures)
@@ -134,8 +140,8 @@ def main(args) -> int:
             print("error: terminated (SIGTERM); the runs finished are kept: run the same command "
                   "again to resume", file=sys.stderr)
             return EXIT_SIGTERM
-    print(f"auvtrack campaign {spec.name}: {res.n_complete}/{res.n_runs} runs complete "
-          f"({res.n_skipped} already done) in {out}")
+    print(f"{res.n_complete}/{res.n_runs} runs complete ({res.n_skipped} already done) in "
+          f"{out}")
     if res.complete:
         print(res.summary)
     else:

@@ -111,8 +111,9 @@ def read_path_csv(path: str | Path) -> tuple[list[float] | None, list[tuple[floa
 
 class TrajectoryConfig(Kind):
     """The path and its speed profile: the family of the path kinds (its subclasses; see
-    :mod:`auvtrack.guidance.paths`). Every kind takes ``cruise_speed_m_s``, ``accel_m_s2``
-    and, if closed, ``laps``.
+    :mod:`auvtrack.guidance.paths`). Every kind takes ``cruise_speed_m_s``, ``accel_m_s2``,
+    ``time_limit_factor`` (path following's time limit, in planned times) and, if closed,
+    ``laps``.
 
     Examples
     --------
@@ -129,6 +130,9 @@ class TrajectoryConfig(Kind):
     cruise_speed_m_s: float = Field(1.4, gt=0, le=2.6, allow_inf_nan=False)
     accel_m_s2: float = Field(0.2, gt=0, le=5, allow_inf_nan=False)
     laps: int = Field(1, ge=1, le=1000)
+    # path following (guidance los/ilos): a run ends at the path's end, or at this many times
+    # the planned time (plus simulation.settle_s) as "incomplete"
+    time_limit_factor: float = Field(1.5, ge=1, le=100, allow_inf_nan=False)
 
     @classmethod
     def foreign_message(cls, key: str) -> str:

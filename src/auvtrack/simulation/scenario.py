@@ -27,13 +27,13 @@ from auvtrack.control.reference_model import ChannelGains
 from auvtrack.environment import WaveParams, realise_waves
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.scenarios.config import (
-    BOUNDS,
     CONTROLLER_NAMES,
     LSSVM_CONTROLLERS,
+    REFERENCES,
     Scenario,
     check_controller_name,
 )
-from auvtrack.simulation.loop import simulate
+from auvtrack.simulation.loop import path_end, simulate
 from auvtrack.simulation.plant import Plant
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
@@ -106,7 +106,25 @@ def _min_turn_radius(p: Remus100Params, speed: float) -> float | None:
 
 
 def duration_of(sc: Scenario) -> float:
+    """The planned time of the scenario's path plus its settle time [s] (a tracking run's
+    length)."""
     return trajectory_of(sc).duration + sc.simulation.settle_s
+
+
+def following(sc: Scenario) -> bool:
+    """Whether the scenario follows its path (guidance ``los``/``ilos``) rather than tracking
+    the timed reference."""
+    return sc.controller.guidance.mode != "tracking"
+
+
+def run_duration(sc: Scenario) -> float:
+    """How long an evaluation run may last [s]: :func:`duration_of` when tracking; in path
+    following the time limit, ``trajectory.time_limit_factor`` times the planned time plus the
+    settle time (a run ends earlier, at the path's end: :func:`~auvtrack.simulation.loop
+    .path_end`)."""
+    if not following(sc):
+        return duration_of(sc)
+    return sc.trajectory.time_limit_factor * trajectory_of(sc).duration + sc.simulation.settle_s
 
 
 def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
@@ -407,8 +425,9 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
             elements[ch], reports[ch], models[ch] = el, rep, model
             if progress:
                 tag = " (with the first fit in the loop)" if stage else ""
-                progress(f"offline LSSVM {ch}{tag}: C={rep.C:.3g} sigma={rep.sigma:.3g} "
-                         f"train RMSE={rep.train_rmse:.4g} test RMSE={rep.test_rmse:.4g}")
+                progress(f"offline LSSVM {ch}{tag}: train RMSE {rep.train_rmse:.4g}, test RMSE "
+                         f"{rep.test_rmse:.4g} (target std {rep.target_std:.3g}), C={rep.C:.3g}, "
+                         f"sigma={rep.sigma:.3g}")
     return res, elements, reports, models
 
 
@@ -417,26 +436,31 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
     """One evaluation run of ``ctrl`` on ``plant`` (the scenario's sensors, fault hooks and
     divergence bound, the sensor draws of ``streams``) and its metrics: ``metrics(res, traj,
     sc) -> dict`` (none without it) followed by the run's seed, controller, engine and
-    is_bound. The simulation layer does
+    is_reference. The simulation layer does
     not compute metrics itself: the analysis layer passes
     ``auvtrack.analysis.runs.run_metrics`` (or call ``auvtrack.analysis.runs
     .evaluate_controller``)."""
     traj = trajectory_of(sc)
     name = getattr(ctrl, "name", type(ctrl).__name__)
     sensor_seed = streams["sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
+    # path following ends at the path's end (or at the time limit, "incomplete"), and is
+    # judged against the path there: the timed reference does not apply
+    follow = following(sc)
+    end = path_end(traj, sc.simulation.settle_s, sc.simulation.controller_period_s) \
+        if follow else None
     with flight(ctrl):  # a user controller's wall-clock watchdog (none for the built-ins)
-        res = simulate(plant, ctrl, initial_state(sc), duration_of(sc),
+        res = simulate(plant, ctrl, initial_state(sc), run_duration(sc),
                        sc.simulation.controller_period_s, sc.simulation.substeps,
                        sensors_of(sc), np.random.default_rng(sensor_seed),
-                       sc.simulation.divergence_bound_m, traj.position,
+                       sc.simulation.divergence_bound_m, None if follow else traj.position,
                        config={"scenario": sc.model_dump(mode="json"), "controller": name,
                                "seed": seed},
-                       seed=seed, hooks=fault_hooks(sc, streams))
+                       seed=seed, hooks=fault_hooks(sc, streams), path_end=end)
     m = dict(metrics(res, traj, sc)) if metrics is not None else {}
     m["seed"] = seed
     m["controller"] = name
     m["engine"] = res.engine
-    m["is_bound"] = name in BOUNDS
+    m["is_reference"] = name in REFERENCES
     return res, m
 
 
@@ -455,11 +479,11 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     ``metrics``: ``metrics(res, traj, sc) -> dict``, each evaluation run's metrics, supplied by
     the analysis layer (the simulation layer does not import it); without it
     ``ScenarioOutcome.metrics`` holds only each run's bookkeeping (seed, controller, engine,
-    is_bound, envelope, the offline fit's ``lssvm_*``). Callers that want the tracking metrics
+    is_reference, envelope, the offline fit's ``lssvm_*``). Callers that want the tracking metrics
     call ``auvtrack.analysis.runs.run_scenario``, which passes them.
 
     Every built-in controller runs the compiled loop; a user's controller and the ideal
-    compensator (a bound, ``BOUNDS``) the Python loop on the same compiled plant. Each
+    compensator (a reference, ``REFERENCES``) the Python loop on the same compiled plant. Each
     controller's metrics record the loop that ran as ``"engine"``: ``"compiled"`` or
     ``"python"``.
 
@@ -482,8 +506,8 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     if progress and not env.get("feasible", False):
         progress("warning: the path is beyond the vehicle's steady-turn envelope: "
                  + "; ".join(env.get("reasons", [])))
-    plant = make_plant(sc, streams["current"], streams["waves"], duration_of(sc), faults_of(sc),
-                       changed=True)
+    plant = make_plant(sc, streams["current"], streams["waves"], run_duration(sc),
+                       faults_of(sc), changed=True)
     collection, elements, reports, models = None, None, {}, {}
     if any(n in LSSVM_CONTROLLERS for n in controllers):
         collection, elements, reports, models = collect_and_train(sc, streams, progress)
@@ -502,6 +526,10 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         if name == "lssvm-learned-frozen":
             ctrl = dataclasses.replace(ctrl, name=name)
         runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant, metrics)
+        if progress:
+            res = runs[name][0]
+            short = name.rsplit(":", 1)[-1] if ":" in name else name
+            progress(f"{short}: flown to t = {res.time[-1]:.1f} s ({res.status})")
     results, run_metrics = {}, {}
     for name in controllers:
         res, m = runs[name]
@@ -514,12 +542,6 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
             m[f"lssvm_C_{ch}"] = rep.C
             m[f"lssvm_sigma_{ch}"] = rep.sigma
         run_metrics[name] = m
-        if progress and "max_abs_error_x_m" in m:
-            progress(f"{name}: max|e_x|={m['max_abs_error_x_m']:.3f} m "
-                     f"max|e_y|={m['max_abs_error_y_m']:.3f} m "
-                     f"cruise RMS={m['rms_position_error_cruise_m']:.3f} m ({res.status})")
-        elif progress:
-            progress(f"{name}: {res.status}")
     return ScenarioOutcome(sc, seed, results, run_metrics, reports, collection, env, models,
                            elements or {})
 
