@@ -23,6 +23,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/griffe_values.py:VehicleDefaults
             docstring_style: numpy
             show_source: false
             show_root_heading: true
@@ -39,7 +41,10 @@ nav:
   - Paths and guidance: paths.md
   - Controllers: controllers.md
   - Vehicles: vehicles.md
+  - Campaigns: campaigns.md
   - LSSVM estimator: lssvm.md
   - Theory: theory.md
   - Reproducing the paper: reproduction.md
+  - Trust and received files: trust.md
   - API reference: api.md
+  - Cite: cite.md

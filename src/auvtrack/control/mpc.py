@@ -63,8 +63,9 @@ import numpy as np
 
 from auvtrack._layout import layout, units
 from auvtrack.control.nominal import ModelErrors
+from auvtrack.environment.current import CURRENT
 from auvtrack.guidance.outer_loop import GuidanceParams
-from auvtrack.guidance.trajectory import Trajectory
+from auvtrack.guidance.trajectory import TRAJ, Trajectory
 from auvtrack.vehicles.measurements import MEAS
 from auvtrack.vehicles.remus100 import STATE, Remus100Params, VehicleRecord
 
@@ -74,12 +75,18 @@ SHAFT_SCALE = 100.0  # [rad/s]: the shaft speed's unit inside the NLP (the rest 
 X_SCALE = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 1.0, SHAFT_SCALE, 1.0])
 U_SCALE = np.array([SHAFT_SCALE, 1.0])
 MAX_RK4_STEP_S = 0.1  # longest RK4 step inside a shooting interval [s]
-#: the weights' order in the NLP's parameters
 WEIGHTS = ("along_weight", "cross_weight", "velocity_weight", "heading_weight",
            "shaft_accel_weight", "rudder_rate_weight", "terminal_weight")
+W = layout("MPCWeights", WEIGHTS)
 SOLVERS = ("sqp", "ipopt")
-#: per node: north, east, cos psi_d, sin psi_d, v_north_d, v_east_d, sqrt(fade)
-N_REF = 7
+#: the reference's rows per node: the planned position, heading (cos, sin), ground velocity and
+#: the square root of the guidance's speed fade
+NODE = layout("MPCNodeReference", "north east cos_heading sin_heading vel_north vel_east "
+              "sqrt_fade", units="m m - - m/s m/s -")
+N_REF = len(NODE)
+#: the NLP's controls per interval: the shaft-speed command (per SHAFT_SCALE), the rudder rate
+CTRL = layout("MPCControl", "shaft_cmd rudder_rate", units="- rad/s")
+#: the weights' slots in the NLP's parameters (``WEIGHTS`` order)
 
 #: the controller's logged outputs (``mpc_solve_ms`` is wall-clock time: the one logged signal
 #: a rerun does not reproduce)
@@ -287,7 +294,8 @@ def vehicle_rhs(ca, x, cmd, vp, current, accel, rudder: str = "servo"):
     command.
     """
     c = {name: vp[i] for i, name in enumerate(VEHICLE_FIELDS)}
-    psi, u, v, r, n, delta = x[2], x[3], x[4], x[5], x[6], x[7]
+    psi, u, v, r = x[STATE.psi], x[STATE.u], x[STATE.v], x[STATE.r]
+    n, delta = x[STATE.shaft_speed], x[STATE.rudder_angle]
     fabs = ca.fabs
     sc = c["fin_scale"]
     fx = (c["m"] * v * r + c["x_uu"] * u * fabs(u) + c["x_vr"] * v * r + c["x_rr"] * r * r
@@ -390,15 +398,18 @@ class _Problem(NamedTuple):
 def _stage_residuals(ca, xk, ref, cur, w, scale):
     """The stage cost's residuals at one node (their squares sum to the stage cost; ``w``
     the square roots of the weights, ``ref[6]`` that of the fade)."""
-    dn, de = xk[0] - ref[0], xk[1] - ref[1]
-    cd, sd = ref[2], ref[3]
-    cpsi, spsi = ca.cos(xk[2]), ca.sin(xk[2])
-    vgn = cpsi * xk[3] - spsi * xk[4] + cur[0] - ref[4]
-    vge = spsi * xk[3] + cpsi * xk[4] + cur[1] - ref[5]
+    dn, de = xk[STATE.x_n] - ref[NODE.north], xk[STATE.y_e] - ref[NODE.east]
+    cd, sd = ref[NODE.cos_heading], ref[NODE.sin_heading]
+    cpsi, spsi = ca.cos(xk[STATE.psi]), ca.sin(xk[STATE.psi])
+    u, v = xk[STATE.u], xk[STATE.v]
+    vgn = cpsi * u - spsi * v + cur[CURRENT.north] - ref[NODE.vel_north]
+    vge = spsi * u + cpsi * v + cur[CURRENT.east] - ref[NODE.vel_east]
     # |(cos psi, sin psi) - (cos psi_d, sin psi_d)|^2 = 2 (1 - cos(psi - psi_d))
-    wh = scale * w[3] * ref[6] / math.sqrt(2.0)
-    return ca.vertcat(scale * w[0] * (dn * cd + de * sd), scale * w[1] * (-dn * sd + de * cd),
-                      scale * w[2] * vgn, scale * w[2] * vge, wh * (cpsi - cd), wh * (spsi - sd))
+    wh = scale * w[W.heading_weight] * ref[NODE.sqrt_fade] / math.sqrt(2.0)
+    return ca.vertcat(scale * w[W.along_weight] * (dn * cd + de * sd),
+                      scale * w[W.cross_weight] * (-dn * sd + de * cd),
+                      scale * w[W.velocity_weight] * vgn, scale * w[W.velocity_weight] * vge,
+                      wh * (cpsi - cd), wh * (spsi - sd))
 
 
 def _nlp(n: int, h: float):
@@ -434,9 +445,10 @@ def _nlp(n: int, h: float):
         z += [X[k], U[k]]
         g.append(_rk4(fx, X[k] * xs, U[k] * us, h / steps, steps) / xs - X[k + 1])
         # shaft acceleration (per SHAFT_SCALE) and rudder rate, integrated over the interval
-        res.append(math.sqrt(h) * ca.vertcat(w[4] * (U[k][0] - X[k][6]) / t_shaft,
-                                             w[5] * U[k][1]))
-        scale = math.sqrt(h) * (w[6] if k + 1 == n else 1.0)
+        res.append(math.sqrt(h) * ca.vertcat(
+            w[W.shaft_accel_weight] * (U[k][CTRL.shaft_cmd] - X[k][STATE.shaft_speed]) / t_shaft,
+            w[W.rudder_rate_weight] * U[k][CTRL.rudder_rate]))
+        scale = math.sqrt(h) * (w[W.terminal_weight] if k + 1 == n else 1.0)
         res.append(_stage_residuals(ca, X[k + 1] * xs, ref[:, k + 1], cur, w, scale))
     z.append(X[n])
     r = ca.vertcat(*res)
@@ -493,8 +505,8 @@ def _problem(n: int, h: float, period: float, solver_name: str, max_iter: int,
     ps = max(1, math.ceil(period / 0.025 - 1e-9))
     step = ca.Function("period_step", [xa, ua, vp, cur, acc],
                        [_rk4(lambda x, u: f(x, u, vp, cur, acc), xa, ua, period / ps, ps)])
-    return _Problem(solver, step, n, h, int(nlp["x"].shape[0]), int(nlp["p"].shape[0]),
-                    solver_name == "sqp" and max_iter == 1)
+    return _Problem(solver=solver, step=step, n=n, h=h, nx_var=int(nlp["x"].shape[0]),
+                    n_par=int(nlp["p"].shape[0]), rti=solver_name == "sqp" and max_iter == 1)
 
 
 @dataclass
@@ -513,6 +525,8 @@ class MPCState:
     pending: np.ndarray  # with computation_delay: the plant command to apply next
 
 
+#: the plant state's body velocities (u, v, r), the disturbance estimate's slots
+_NU = np.array([STATE.u, STATE.v, STATE.r])
 #: the measurement's slots that make the plant state (``STATE`` order)
 _STATE_FROM_MEAS = np.array([getattr(MEAS, f) for f in STATE._fields])
 
@@ -596,11 +610,14 @@ class NMPCController:
         square root, as the residuals take it)."""
         pr = self.problem
         rows = self.trajectory.sample(t0 + pr.h * np.arange(pr.n + 1))
-        heading, speed = rows[:, 2], rows[:, 4]
+        heading, speed = rows[:, TRAJ.heading], rows[:, TRAJ.speed]
         lo, hi = self.fade
         fade = np.clip((speed - lo) / (hi - lo), 0.0, 1.0)
         c, s = np.cos(heading), np.sin(heading)
-        return np.vstack([rows[:, 0], rows[:, 1], c, s, speed * c, speed * s, np.sqrt(fade)])
+        cols = {"north": rows[:, TRAJ.north], "east": rows[:, TRAJ.east], "cos_heading": c,
+                "sin_heading": s, "vel_north": speed * c, "vel_east": speed * s,
+                "sqrt_fade": np.sqrt(fade)}
+        return np.vstack([cols[f] for f in NODE._fields])
 
     def _predict(self, x, cmd, current, dist) -> np.ndarray:
         """The plant model's state one period on from ``x`` under plant command ``cmd``."""
@@ -610,14 +627,16 @@ class NMPCController:
         """A cold-start plan: the reference's positions and heading at the planned speed."""
         pr = self.problem
         X = np.empty((pr.n + 1, 8))
-        X[:, 0], X[:, 1] = ref[0], ref[1]
-        X[:, 2] = x0[2] + np.unwrap(np.arctan2(ref[3], ref[2]) - x0[2])
-        speed = np.hypot(ref[4], ref[5])
-        X[:, 3], X[:, 4], X[:, 5] = speed, 0.0, 0.0
-        X[:, 6] = np.sqrt(-self.rec.x_uu * speed**2 / self.rec.kt)
-        X[:, 7] = 0.0
+        X[:, STATE.x_n], X[:, STATE.y_e] = ref[NODE.north], ref[NODE.east]
+        psi0 = x0[STATE.psi]
+        X[:, STATE.psi] = psi0 + np.unwrap(np.arctan2(ref[NODE.sin_heading],
+                                                      ref[NODE.cos_heading]) - psi0)
+        speed = np.hypot(ref[NODE.vel_north], ref[NODE.vel_east])
+        X[:, STATE.u], X[:, STATE.v], X[:, STATE.r] = speed, 0.0, 0.0
+        X[:, STATE.shaft_speed] = np.sqrt(-self.rec.x_uu * speed**2 / self.rec.kt)
+        X[:, STATE.rudder_angle] = 0.0
         X[0] = x0
-        return X, np.column_stack([X[1:, 6], np.zeros(pr.n)])
+        return X, np.column_stack([X[1:, STATE.shaft_speed], np.zeros(pr.n)])
 
     def _shift(self, st: MPCState, t0: float) -> tuple[np.ndarray, np.ndarray]:
         """The last plan moved to start at t0 (states linear in time, controls held, the end
@@ -667,9 +686,10 @@ class NMPCController:
     def _command(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
         """The plant command of a plan's first interval: its shaft-speed command and the
         servo command that follows its rudder over one period (:func:`servo_command`)."""
-        n_cmd = min(max(U[0, 0], -self.rec.n_max), self.rec.n_max)
-        target = X[0, 7] + U[0, 1] * self.period
-        return np.array([n_cmd, servo_command(X[0, 7], target, self.period, self.rec)])
+        n_cmd = min(max(U[0, CTRL.shaft_cmd], -self.rec.n_max), self.rec.n_max)
+        delta0 = X[0, STATE.rudder_angle]
+        target = delta0 + U[0, CTRL.rudder_rate] * self.period
+        return np.array([n_cmd, servo_command(delta0, target, self.period, self.rec)])
 
     # ----- the loop's protocol -------------------------------------------------------------
     def initial_state(self, t0: float, y0: np.ndarray) -> MPCState:
@@ -681,8 +701,9 @@ class NMPCController:
         dist = np.zeros(3)
         ref = self.references(t0)
         X, U = self._guess(x0, ref)
-        cmd0 = np.array([x0[6], x0[7]])
-        st = MPCState(X, U, t0, None, None, current, dist, None, cmd0, cmd0.copy())
+        cmd0 = np.array([x0[STATE.shaft_speed], x0[STATE.rudder_angle]])
+        st = MPCState(plan_x=X, plan_u=U, plan_t=t0, lam_g=None, lam_x=None, current=current,
+                      dist=dist, last_x=None, last_cmd=cmd0, pending=cmd0.copy())
         if ok:
             # iterations to convergence from a cold start (a real-time iteration is one)
             for _ in range(30 if self.problem.rti else 3):
@@ -704,7 +725,7 @@ class NMPCController:
             current += self.a_current * (_current_of(y) - current)
             if p.disturbance_estimate and state.last_x is not None:
                 pred = self._predict(state.last_x, state.last_cmd, current, np.zeros(3))
-                err = (x[3:6] - pred[3:6]) / self.period
+                err = (x[_NU] - pred[_NU]) / self.period
                 if np.all(np.isfinite(err)):
                     dist += self.a_dist * (err - dist)
         t0, x0 = t, x
@@ -730,10 +751,15 @@ class NMPCController:
             applied, pending = state.pending.copy(), cmd
         else:
             applied, pending = cmd, cmd
-        new = MPCState(X, U, t0, lam_g, lam_x, current, dist, x if ok_meas else None,
-                       applied, pending)
-        out = np.array([ms, cpu, float(status), float(iters), cost, dist[0], dist[1], dist[2],
-                        current[0], current[1], ref[0, 0], ref[1, 0]])
+        new = MPCState(plan_x=X, plan_u=U, plan_t=t0, lam_g=lam_g, lam_x=lam_x,
+                       current=current, dist=dist, last_x=x if ok_meas else None,
+                       last_cmd=applied, pending=pending)
+        vals = {"mpc_solve_ms": ms, "mpc_solve_cpu_ms": cpu, "mpc_status": float(status),
+                "mpc_iterations": float(iters), "mpc_cost": cost, "dist_u": dist[0],
+                "dist_v": dist[1], "dist_r": dist[2], "current_north_est": current[0],
+                "current_east_est": current[1], "north_ref": ref[NODE.north, 0],
+                "east_ref": ref[NODE.east, 0]}
+        out = np.array([vals[f] for f in OUT._fields])
         return applied, new, out
 
 

@@ -29,6 +29,14 @@ class ChannelGains:
 
     ``natural_frequency`` [rad/s] and ``damping_ratio`` give K_m1 = w^2, K_m2 = 2 zeta w.
 
+    Attributes
+    ----------
+    k_p : float
+        The proportional gain K_p = K_m1 [1/s^2] (on the arc-length error [m] in the speed
+        channel, on the heading error [rad] in the heading channel).
+    k_d : float
+        The derivative gain K_D = K_m2 [1/s].
+
     Examples
     --------
     >>> g = ChannelGains.from_frequency(2.0, 1.0)
@@ -112,9 +120,9 @@ class ReferenceModel:
     def record(self) -> RefModelRecord:
         """The kernels' typed record: the gains and the discretisation Phi, Gamma."""
         p, g = self._phi, self._gam
-        return RefModelRecord(float(self.gains.k_p), float(self.gains.k_d), float(p[0, 0]),
-                              float(p[0, 1]), float(p[1, 0]), float(p[1, 1]), float(g[0]),
-                              float(g[1]))
+        return RefModelRecord(kp=float(self.gains.k_p), kd=float(self.gains.k_d),
+                              p00=float(p[0, 0]), p01=float(p[0, 1]), p10=float(p[1, 0]),
+                              p11=float(p[1, 1]), g0=float(g[0]), g1=float(g[1]))
 
     def step(self, xm: tuple[float, float], r: float, hedge: float = 0.0) -> tuple[float, float]:
         """x_m at the next sample for input r (and hedge) held over the period."""

@@ -23,11 +23,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
 
 from auvtrack._jit import jit
+from auvtrack._layout import layout
 
 TABLE_SPACING_M = 0.05  # target arc-length spacing of the path tables [m]
 MAX_TABLE_ROWS = 400_000
@@ -46,18 +48,38 @@ def _positive(name: str, value) -> float:
     return v
 
 
+# a point of a path: what path_kernel writes, and the columns of a path's table
+POINT = layout("PathPoint", "north east heading curvature", units="m m rad 1/m")
+
+
+class PathForm(IntEnum):
+    """How :func:`path_kernel` evaluates a :class:`PathRecord` (its ``form``): ``CIRCLE`` in
+    closed form from the centre, radius and start angle, ``TABLE`` by linear interpolation in
+    the record's table (every path of this module).
+
+    Examples
+    --------
+    >>> LinePath((0.0, 0.0), 0.0, 10.0).record.form == PathForm.TABLE
+    True
+    """
+
+    CIRCLE = 0
+    TABLE = 1
+
+
 class PathRecord(NamedTuple):
-    """A path as the kernels read it: the circle in closed form (``tabulated`` false) or a
-    table (n, 4) of north, east, heading, curvature at s_i = i ``ds``.
+    """A path as the kernels read it: its ``form`` (a :class:`PathForm` code), the circle's
+    parameters (``PathForm.CIRCLE``) or a table (n, 4) of north, east, heading, curvature at
+    s_i = i ``ds`` (``PathForm.TABLE``).
 
     Examples
     --------
     >>> rec = LinePath((0.0, 0.0), 0.0, 10.0).record
-    >>> rec.tabulated, rec.length, path_at(LinePath((0.0, 0.0), 0.0, 10.0), 2.5)[0]
-    (True, 10.0, 2.5)
+    >>> PathForm(rec.form).name, rec.length, path_at(LinePath((0.0, 0.0), 0.0, 10.0), 2.5)[0]
+    ('TABLE', 10.0, 2.5)
     """
 
-    tabulated: bool
+    form: int
     phi0: float
     sign: float
     radius: float
@@ -71,21 +93,21 @@ class PathRecord(NamedTuple):
     table: np.ndarray
 
 
-_NO_TABLE = np.zeros((2, 4))
+_NO_TABLE = np.zeros((2, len(POINT)))
 
 
 @jit
 def path_kernel(s, pa, out):
     """North, east, heading (unwrapped), curvature of path record ``pa`` at arc length ``s``
-    into out[0:4]: the circle in closed form, a table by linear interpolation (a closed path
-    adds its heading change per lap for each lap)."""
-    if not pa.tabulated:
+    into ``out`` (``POINT``): the circle in closed form, a table by linear interpolation (a
+    closed path adds its heading change per lap for each lap)."""
+    if pa.form == PathForm.CIRCLE:
         sign = pa.sign
         phi = pa.phi0 + sign * s / pa.radius
-        out[0] = pa.cn + pa.radius * math.cos(phi)
-        out[1] = pa.ce + pa.radius * math.sin(phi)
-        out[2] = phi + sign * 0.5 * math.pi
-        out[3] = pa.curvature
+        out[POINT.north] = pa.cn + pa.radius * math.cos(phi)
+        out[POINT.east] = pa.ce + pa.radius * math.sin(phi)
+        out[POINT.heading] = phi + sign * 0.5 * math.pi
+        out[POINT.curvature] = pa.curvature
         return
     tab = pa.table
     length = pa.length
@@ -98,10 +120,11 @@ def path_kernel(s, pa, out):
     x = s / pa.ds
     i = min(int(x), n - 2)
     f = x - i
-    out[0] = tab[i, 0] + f * (tab[i + 1, 0] - tab[i, 0])
-    out[1] = tab[i, 1] + f * (tab[i + 1, 1] - tab[i, 1])
-    out[2] = tab[i, 2] + f * (tab[i + 1, 2] - tab[i, 2]) + q * pa.lap_heading
-    out[3] = tab[i, 3] + f * (tab[i + 1, 3] - tab[i, 3])
+    nn, ee, hh, kk = POINT.north, POINT.east, POINT.heading, POINT.curvature
+    out[nn] = tab[i, nn] + f * (tab[i + 1, nn] - tab[i, nn])
+    out[ee] = tab[i, ee] + f * (tab[i + 1, ee] - tab[i, ee])
+    out[hh] = tab[i, hh] + f * (tab[i + 1, hh] - tab[i, hh]) + q * pa.lap_heading
+    out[kk] = tab[i, kk] + f * (tab[i + 1, kk] - tab[i, kk])
 
 
 def path_at(path, s: float) -> tuple[float, float, float, float]:
@@ -112,9 +135,9 @@ def path_at(path, s: float) -> tuple[float, float, float, float]:
     >>> path_at(LinePath((0.0, 0.0), 90.0, 10.0), 4.0)[1]
     4.0
     """
-    out = np.empty(4)
+    out = np.empty(len(POINT))
     path_kernel(float(s), path.record, out)
-    return float(out[0]), float(out[1]), float(out[2]), float(out[3])
+    return tuple(float(out[c]) for c in POINT)
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,15 +161,17 @@ class _TablePath:
 
     def curvature(self, s: float = 0.0) -> float:
         """Signed curvature [1/m] at arc length ``s`` (> 0: turning to starboard)."""
-        return path_at(self, s)[3]
+        return path_at(self, s)[POINT.curvature]
 
     @property
     def record(self) -> PathRecord:
         """The kernels' typed record of this path (the table, interpolated linearly)."""
         rec = self.__dict__.get("_record")
         if rec is None:
-            rec = PathRecord(True, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, self.length, bool(self.closed),
-                             float(self.lap_heading), float(self.ds), self.table)
+            rec = PathRecord(form=int(PathForm.TABLE), phi0=0.0, sign=1.0, radius=0.0, cn=0.0, ce=0.0,
+                             curvature=0.0, length=self.length, closed=bool(self.closed),
+                             lap_heading=float(self.lap_heading), ds=float(self.ds),
+                             table=self.table)
             self.__dict__["_record"] = rec
         return rec
 
@@ -158,15 +183,17 @@ class _TablePath:
                              f"{(MAX_TABLE_ROWS - 1) * TABLE_SPACING_M:.4g} m are supported")
         s = np.linspace(0.0, length, n)
         north, east, heading, curv = fn(s)
-        tab = np.ascontiguousarray(np.column_stack([north, east, np.unwrap(heading), curv]),
-                                   dtype=np.float64)
+        tab = np.empty((n, len(POINT)))
+        tab[:, POINT.north], tab[:, POINT.east] = north, east
+        tab[:, POINT.heading], tab[:, POINT.curvature] = np.unwrap(heading), curv
         if not np.all(np.isfinite(tab)):
             raise ValueError("the path geometry gives non-finite points")
         object.__setattr__(self, "ds", float(length / (n - 1)))
         object.__setattr__(self, "table", tab)
         if self.closed:
             object.__setattr__(self, "lap_heading", float(
-                2.0 * math.pi * round((tab[-1, 2] - tab[0, 2]) / (2.0 * math.pi))))
+                2.0 * math.pi * round((tab[-1, POINT.heading] - tab[0, POINT.heading])
+                                      / (2.0 * math.pi))))
 
 
 # ----- line and arc pieces -------------------------------------------------------------------------
@@ -432,6 +459,64 @@ class FigureEightPath(_TablePath):
 
 
 @dataclass(frozen=True, eq=False)
+class SpiralPath(_TablePath):
+    """An Archimedean spiral about ``centre`` (north, east) [m]: the distance from the centre
+    changes linearly with the angle turned, r = r0 + b theta, from ``start_radius_m`` r0 to
+    ``end_radius_m`` over ``turns`` turns (b = (r1 - r0) / (2 pi turns) [m/rad]; inward if the
+    end radius is the smaller), starting at the bearing ``start_angle_deg`` from the centre and
+    turning ``clockwise`` (to starboard) or not. Its curvature at distance r from the centre is
+    (r^2 + 2 b^2) / (r^2 + b^2)^(3/2), largest at the inner end (:meth:`tightest_radius`).
+    Open; equal radii give a circle flown ``turns`` times.
+
+    Examples
+    --------
+    >>> p = SpiralPath((0.0, 0.0), 20.0, 10.0, 2.0)
+    >>> [round(v, 6) + 0.0 for v in p.point(0.0)[:2] + p.point(p.length)[:2]]
+    [20.0, 0.0, 10.0, 0.0]
+    >>> round(p.length, 4), round(SpiralPath.tightest_radius(20.0, 10.0, 2.0), 3)
+    (188.7711, 9.969)
+    """
+
+    centre: tuple[float, float] = (0.0, 0.0)
+    start_radius_m: float = 20.0
+    end_radius_m: float = 10.0
+    turns: float = 2.0
+    start_angle_deg: float = 0.0
+    clockwise: bool = True
+
+    def __post_init__(self) -> None:
+        cn, ce = (_finite("spiral centre", v) for v in self.centre)
+        r0 = _positive("trajectory.start_radius_m", self.start_radius_m)
+        r1 = _positive("trajectory.end_radius_m", self.end_radius_m)
+        turns = _positive("trajectory.turns", self.turns)
+        if not isinstance(self.clockwise, bool):
+            raise ValueError(f"trajectory.clockwise must be true or false, got {self.clockwise!r}")
+        phi0 = math.radians(_finite("trajectory.start_angle_deg", self.start_angle_deg))
+        sign = 1.0 if self.clockwise else -1.0
+        span = 2.0 * math.pi * turns
+        b = (r1 - r0) / span
+        # the parameter theta, the angle turned; the bearing from the centre is phi0 + sign theta
+        n = int(min(max(20_001, math.ceil(span * max(r0, r1) / 0.01) + 1), MAX_TABLE_ROWS))
+        theta = np.linspace(0.0, span, n)
+        r = r0 + b * theta
+        u = phi0 + sign * theta
+        cu, su = np.cos(u), np.sin(u)
+        north, east = cn + r * cu, ce + r * su
+        dn, de = b * cu - sign * r * su, b * su + sign * r * cu
+        ddn, dde = -2.0 * sign * b * su - r * cu, 2.0 * sign * b * cu - r * su
+        length, fn = _by_arc_length(north, east, dn, de, ddn, dde)
+        self._set_table(length, fn)
+
+    @staticmethod
+    def tightest_radius(start_radius_m: float, end_radius_m: float, turns: float) -> float:
+        """The spiral's smallest radius of curvature [m], at its inner end:
+        (r^2 + b^2)^(3/2) / (r^2 + 2 b^2) at r = min(r0, r1)."""
+        b = (end_radius_m - start_radius_m) / (2.0 * math.pi * turns)
+        r = min(start_radius_m, end_radius_m)
+        return (r * r + b * b) ** 1.5 / (r * r + 2.0 * b * b)
+
+
+@dataclass(frozen=True, eq=False)
 class PointsPath(_TablePath):
     """A smooth path through data points (north, east) [m]: an interpolating cubic spline
     (:class:`scipy.interpolate.CubicSpline`, not-a-knot) parametrised by chord length,
@@ -488,7 +573,7 @@ def max_abs_curvature(path, n: int | None = None) -> tuple[float, float]:
     (0.0, 0.0)
     """
     if hasattr(path, "table") and path.table is not None:
-        k = np.abs(path.table[:, 3])
+        k = np.abs(path.table[:, POINT.curvature])
         i = int(np.argmax(k))
         return float(k[i]), float(i * path.ds)
     k = abs(path.curvature(0.0))
@@ -497,7 +582,7 @@ def max_abs_curvature(path, n: int | None = None) -> tuple[float, float]:
 
 @jit
 def path_many(s, pa, out):
-    """:func:`path_kernel` at every arc length of ``s`` into the rows of ``out`` (n, 4)."""
+    """:func:`path_kernel` at every arc length of ``s`` into the rows of ``out`` (n, ``POINT``)."""
     for k in range(s.shape[0]):
         path_kernel(s[k], pa, out[k])
 
@@ -513,13 +598,13 @@ def sample_path(path, total_length: float, ds: float = TABLE_SPACING_M):
     """
     n = max(2, int(math.ceil(total_length / ds)) + 1)
     s = np.linspace(0.0, total_length, n)
-    out = np.empty((n, 4))
+    out = np.empty((n, len(POINT)))
     path_many(s, path.record, out)
-    return s, out[:, 0], out[:, 1], out[:, 2]
+    return s, out[:, POINT.north], out[:, POINT.east], out[:, POINT.heading]
 
 
 @jit
-def _project_kernel(s_tab, n_tab, e_tab, ds, north, east, s_start, back, ahead, s_out, e_out):
+def track_kernel(s_tab, n_tab, e_tab, ds, north, east, s_start, back, ahead, s_out, e_out):
     """The loop of :func:`project_track`; returns the index of a sample whose search window is
     not finite (-1 if none)."""
     prev = s_start
@@ -560,6 +645,28 @@ def _project_kernel(s_tab, n_tab, e_tab, ds, north, east, s_start, back, ahead, 
     return -1
 
 
+#: A path counts as completed once the projection of the position comes this close to its end
+#: [m] (the run's stop in path following, the metrics' completion time).
+COMPLETION_TOLERANCE_M = 0.1
+
+
+def projection_table(path, total_length: float):
+    """(s, north, east, ds): the table :func:`project_track` searches, ``total_length`` of
+    ``path`` at spacing ds = min(``TABLE_SPACING_M``, total / 4) (the loop's stop at the path's
+    end searches the same table, sample by sample, with :func:`track_kernel`).
+
+    Examples
+    --------
+    >>> s, n, e, ds = projection_table(LinePath((0.0, 0.0), 90.0, 2.0), 2.0)  # east, 2 m
+    >>> ds, len(s), float(s[-1]), round(float(e[-1]), 9), round(float(np.max(np.abs(n))), 9)
+    (0.05, 41, 2.0, 2.0, 0.0)
+    """
+    ds = min(TABLE_SPACING_M, total_length / 4.0)
+    s_tab, n_tab, e_tab, _ = sample_path(path, total_length, ds)
+    return (np.ascontiguousarray(s_tab), np.ascontiguousarray(n_tab),
+            np.ascontiguousarray(e_tab), float(ds))
+
+
 def project_track(path, total_length: float, north: np.ndarray, east: np.ndarray,
                   s_start: float = 0.0, window_back_m: float = 2.0,
                   window_ahead_m: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
@@ -576,15 +683,13 @@ def project_track(path, total_length: float, north: np.ndarray, east: np.ndarray
     >>> np.round(s, 9).tolist(), np.round(e, 9).tolist()
     ([0.0, 1.0, 2.0], [0.5, 0.5, -0.5])
     """
-    ds = min(TABLE_SPACING_M, total_length / 4.0)
-    s_tab, n_tab, e_tab, _ = sample_path(path, total_length, ds)
+    s_tab, n_tab, e_tab, ds = projection_table(path, total_length)
     north = np.ascontiguousarray(north, dtype=float)
     east = np.ascontiguousarray(east, dtype=float)
     s_out = np.empty(north.shape[0])
     e_out = np.empty(north.shape[0])
-    bad = _project_kernel(s_tab, np.ascontiguousarray(n_tab), np.ascontiguousarray(e_tab),
-                          float(ds), north, east, float(s_start), float(window_back_m),
-                          float(window_ahead_m), s_out, e_out)
+    bad = track_kernel(s_tab, n_tab, e_tab, ds, north, east, float(s_start),
+                         float(window_back_m), float(window_ahead_m), s_out, e_out)
     if bad == 0:
         raise ValueError(f"project_track: s_start={s_start!r}, window_back_m={window_back_m!r} "
                          f"and window_ahead_m={window_ahead_m!r} must be finite")

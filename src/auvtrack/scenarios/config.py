@@ -7,36 +7,40 @@ and what was expected.  Angles are degrees here (the user-facing edge), radians 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from auvtrack._safe import NoBoolNumbers
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
+from auvtrack.control.adaptive import PaperLaw
+from auvtrack.control.robust_laws import EModLaw, ProjectionLaw, RobustLaw, SigmaModLaw
+from auvtrack.environment.current import CurrentParams, realise_current
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
+from auvtrack.scenarios.faults import FaultConfig
+from auvtrack.scenarios.kinds import Kind, default_of, error_parts, union
+from auvtrack.scenarios.trajectory import (  # noqa: F401  (TrajectoryConfig: the family's root)
+    CircleConfig,
+    PathConfig,
+    TrajectoryConfig,
+    build_trajectory,
+)
 
 
 class ScenarioError(ValueError):
     """A scenario file or override that does not validate."""
 
 
-class _Section(BaseModel):
+class _Section(NoBoolNumbers):  # a number field refuses true/false (docs/trust.md)
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
-def _default_of(cls, name: str) -> Any:
-    """The default of field ``name`` of dataclass ``cls``: a schema field that a dataclass also
-    declares takes its default from there, so the two cannot drift apart (issue 12;
-    tests/scenarios/test_one_schema.py checks every pair)."""
-    (f,) = (f for f in dataclasses.fields(cls) if f.name == name)
-    if f.default is dataclasses.MISSING:
-        raise TypeError(f"{cls.__name__}.{name} has no plain default")
-    return f.default
+_default_of = default_of  # a schema field's default is its dataclass's
 
 
 PositiveFloat = Field(gt=0, allow_inf_nan=False)
@@ -85,106 +89,6 @@ class VehicleConfig(_Section):
         return {**{k: getattr(base, k) for k in OVERRIDE_KEYS}, **data}
 
 
-PATH_KINDS = ("circle", "line", "waypoints", "lawnmower", "figure-eight", "csv")
-CLOSED_KINDS = ("circle", "figure-eight")
-# the keys of each path kind (beyond kind, cruise_speed_m_s, accel_m_s2, laps)
-_KIND_KEYS = {
-    "circle": ("radius_m", "centre_north_m", "centre_east_m", "start_angle_deg", "clockwise"),
-    "line": ("start_north_m", "start_east_m", "heading_deg", "length_m"),
-    "waypoints": ("waypoints", "fillet_radius_m"),
-    "lawnmower": ("start_north_m", "start_east_m", "heading_deg", "lanes", "lane_spacing_m",
-                  "lane_length_m", "turn_radius_m", "first_turn"),
-    "figure-eight": ("centre_north_m", "centre_east_m", "size_m", "heading_deg", "first_turn"),
-    "csv": ("file",),
-}
-_KIND_NEEDS = {"line": ("length_m",), "waypoints": ("waypoints", "fillet_radius_m"),
-               "lawnmower": ("lane_length_m", "lane_spacing_m", "turn_radius_m"),
-               "figure-eight": ("size_m",), "csv": ("file",)}
-_COMMON_KEYS = ("kind", "cruise_speed_m_s", "accel_m_s2", "laps")
-_KIND_DEFAULTS: dict[str, dict[str, Any]] = {
-    "circle": {"radius_m": 4.8, "centre_north_m": 0.0, "centre_east_m": 4.8,
-               "start_angle_deg": -90.0, "clockwise": True},
-    "line": {"start_north_m": 0.0, "start_east_m": 0.0, "heading_deg": 0.0},
-    "lawnmower": {"start_north_m": 0.0, "start_east_m": 0.0, "heading_deg": 0.0, "lanes": 4,
-                  "first_turn": "starboard"},
-    "figure-eight": {"centre_north_m": 0.0, "centre_east_m": 0.0, "heading_deg": 0.0,
-                     "first_turn": "starboard"},
-}
-
-
-class TrajectoryConfig(_Section):
-    """The path and its speed profile (``kind``: circle, line, waypoints, lawnmower,
-    figure-eight or csv; see :mod:`auvtrack.guidance.paths`). Each kind takes its own keys;
-    a key of another kind is an error. Lengths [m], angles [deg] clockwise from north."""
-
-    kind: Literal["circle", "line", "waypoints", "lawnmower", "figure-eight", "csv"] = "circle"
-    radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
-    centre_north_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
-    centre_east_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
-    start_angle_deg: float | None = Field(None, allow_inf_nan=False)
-    clockwise: bool | None = None
-    cruise_speed_m_s: float = Field(1.4, gt=0, le=2.6, allow_inf_nan=False)
-    accel_m_s2: float = Field(0.2, gt=0, le=5, allow_inf_nan=False)
-    laps: int = Field(1, ge=1, le=1000)
-    # line, lawnmower: start point and heading of the (first) line
-    start_north_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
-    start_east_m: float | None = Field(None, ge=-1e6, le=1e6, allow_inf_nan=False)
-    heading_deg: float | None = Field(None, ge=-360, le=360, allow_inf_nan=False)
-    length_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
-    # waypoints: [[north, east], ...] joined by fillets of fillet_radius_m
-    waypoints: tuple[tuple[float, float], ...] | None = Field(None, min_length=2,
-                                                                max_length=10000)
-    fillet_radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
-    # lawnmower
-    lanes: int | None = Field(None, ge=1, le=1000)
-    lane_spacing_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
-    lane_length_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
-    turn_radius_m: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
-    first_turn: Literal["starboard", "port"] | None = None
-    # figure-eight (lemniscate of Bernoulli): tip-to-tip size along the axis heading_deg
-    size_m: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
-    # csv: a file of t,north,east or north,east rows with a header line; a relative path is
-    # relative to the scenario file
-    file: str | None = Field(None, min_length=1, max_length=4096)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _kind_defaults(cls, data):
-        if isinstance(data, dict):
-            kind = data.get("kind", "circle")
-            defaults = _KIND_DEFAULTS.get(kind, {}) if isinstance(kind, str) else {}
-            data = {**{k: v for k, v in defaults.items() if data.get(k) is None},
-                    **{k: v for k, v in data.items() if v is not None or k not in defaults}}
-        return data
-
-    @field_validator("waypoints")
-    @classmethod
-    def _finite_points(cls, v):
-        if v is not None and not all(math.isfinite(c) for p in v for c in p):
-            raise ValueError("waypoints must be finite [north, east] pairs")
-        return v
-
-    @model_validator(mode="after")
-    def _keys_of_kind(self):
-        own = _KIND_KEYS[self.kind]
-        for key in type(self).model_fields:
-            if key not in own and key not in _COMMON_KEYS and getattr(self, key) is not None:
-                raise ValueError(f"trajectory.{key} does not apply to kind {self.kind!r} (its "
-                                 f"keys: {', '.join(own)})")
-        for key in _KIND_NEEDS.get(self.kind, ()):
-            if getattr(self, key) is None:
-                raise ValueError(f"trajectory kind {self.kind!r} needs trajectory.{key}")
-        if self.laps > 1 and self.kind not in CLOSED_KINDS:
-            raise ValueError(f"trajectory.laps={self.laps}: only closed paths "
-                             f"({', '.join(CLOSED_KINDS)}) take laps")
-        return self
-
-    @property
-    def closed(self) -> bool:
-        """Whether the path is closed (laps apply)."""
-        return self.kind in CLOSED_KINDS
-
-
 class _Directional(_Section):
     """A direction given either as where it comes from or where it goes to (not both)."""
 
@@ -206,15 +110,31 @@ class _Directional(_Section):
         return 0.0
 
 
-class CurrentConfig(_Directional):
+class CurrentConfig(_Directional, Kind):
+    """The water current (``auvtrack.environment.current``): the family of the current models,
+    selected by ``model`` (default ``constant``). Every model takes the nominal speed and
+    direction and the bounds of the speed; a key of another model (a Gauss-Markov process
+    parameter with ``model = "constant"``) is accepted and dropped, as every model took it
+    before.
+
+    Examples
+    --------
+    >>> c = CurrentConfig.of(model="gauss-markov", speed_m_s=0.2, speed_noise_std=0.05)
+    >>> type(c).__name__, c.build().speed_noise_std
+    ('GaussMarkovCurrentConfig', 0.05)
+    """
+
+    family = "current"
+    selector = "model"
+    default = "constant"
+    foreign = "ignore"
+    builds = CurrentParams
+
+    model: str
     speed_m_s: float = Field(0.0, ge=0, le=3, allow_inf_nan=False)
-    model: Literal["constant", "gauss-markov"] = "constant"
-    speed_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
-    speed_noise_std: float = Field(0.0, ge=0, allow_inf_nan=False)
-    speed_min_m_s: float = Field(0.0, ge=0, allow_inf_nan=False)
+    speed_min_m_s: float = Field(_default_of(CurrentParams, "speed_min_m_s"), ge=0,
+                                 allow_inf_nan=False)
     speed_max_m_s: float | None = Field(None, gt=0, allow_inf_nan=False)  # None: no upper bound
-    direction_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
-    direction_noise_std_deg: float = Field(0.0, ge=0, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _one_direction(self):
@@ -224,6 +144,57 @@ class CurrentConfig(_Directional):
             raise ValueError(f"current.speed_m_s={self.speed_m_s} must lie in [speed_min_m_s, "
                              f"speed_max_m_s] = [{self.speed_min_m_s}, {top}]")
         return self
+
+    def build(self) -> CurrentParams:
+        """The current's parameters (the model's own keys and the common ones)."""
+        own = {k: getattr(self, k) for k in self.own_keys()}
+        return CurrentParams(speed_m_s=self.speed_m_s, direction_to_deg=self.toward_deg,
+                             model=self.model, speed_min_m_s=self.speed_min_m_s,
+                             speed_max_m_s=math.inf if self.speed_max_m_s is None
+                             else self.speed_max_m_s, **own)
+
+    def realise(self, duration_s: float, dt_s: float, rng):
+        """One realisation on the grid ``0, dt_s, ... >= duration_s`` [s] (``rng`` draws a
+        random one), or None where there is no current."""
+        return realise_current(self.build(), duration_s, dt_s, rng)
+
+
+class ConstantCurrentConfig(CurrentConfig):
+    """``model = "constant"``: speed and direction fixed at the nominal values; none (no
+    realisation) at speed 0.
+
+    Examples
+    --------
+    >>> ConstantCurrentConfig().realise(10.0, 0.5, None) is None
+    True
+    """
+
+    model: Literal["constant"] = "constant"
+
+    def realise(self, duration_s: float, dt_s: float, rng):
+        return super().realise(duration_s, dt_s, rng) if self.speed_m_s > 0 else None
+
+
+class GaussMarkovCurrentConfig(CurrentConfig):
+    """``model = "gauss-markov"``: first-order Gauss-Markov processes of speed and direction
+    around the nominal values (time constants [s] and stationary standard deviations), the
+    speed saturated to its bounds (``auvtrack.environment.current`` gives the SDE).
+
+    Examples
+    --------
+    >>> GaussMarkovCurrentConfig(speed_m_s=0.2).speed_time_constant_s
+    300.0
+    """
+
+    model: Literal["gauss-markov"] = "gauss-markov"
+    speed_time_constant_s: float = Field(_default_of(CurrentParams, "speed_time_constant_s"),
+                                         gt=0, allow_inf_nan=False)
+    speed_noise_std: float = Field(_default_of(CurrentParams, "speed_noise_std"), ge=0,
+                                   allow_inf_nan=False)
+    direction_time_constant_s: float = Field(
+        _default_of(CurrentParams, "direction_time_constant_s"), gt=0, allow_inf_nan=False)
+    direction_noise_std_deg: float = Field(_default_of(CurrentParams, "direction_noise_std_deg"),
+                                           ge=0, allow_inf_nan=False)
 
 
 class WavesConfig(_Directional):
@@ -267,20 +238,90 @@ class ModelErrorsConfig(_Section):
     sway_yaw_coupling: bool = False
 
 
-class GuidanceConfig(_Section):
-    # "tracking": follow p_d(t) (time-constrained); "los" / "ilos": path following, the speed
-    # from the profile at the vehicle's own progress along the path, no time constraint
-    mode: Literal["tracking", "los", "ilos"] = "tracking"
-    ilos_kappa: float = Field(0.3, gt=0, le=100, allow_inf_nan=False)  # ILOS integral gain
+class GuidanceConfig(Kind):
+    """The outer loop (``auvtrack.guidance.outer_loop``): the family of the guidance modes,
+    selected by ``mode`` (default ``tracking``). Every mode takes the line-of-sight lookahead,
+    the crab and drift corrections and their fade-in; a key of another mode (``ilos_kappa``
+    without ``mode = "ilos"``) is accepted and dropped, as every mode took it before.
+
+    Examples
+    --------
+    >>> g = GuidanceConfig.of(mode="ilos", ilos_kappa=0.5)
+    >>> type(g).__name__, g.build().ilos_kappa, g.follows_path
+    ('ILOSGuidance', 0.5, True)
+    """
+
+    family = "controller.guidance"
+    selector = "mode"
+    default = "tracking"
+    foreign = "ignore"
+    follows_path: ClassVar[bool] = False  # path following: needs a speed profile, not times
+
+    builds = GuidanceParams
+
+    mode: str
     lookahead_m: float = Field(_default_of(GuidanceParams, "lookahead_m"), gt=0, le=1000,
                                allow_inf_nan=False)
-    max_crab_deg: float = Field(30.0, gt=0, lt=90, allow_inf_nan=False)
-    fade_start_m_s: float = Field(0.3, gt=0, allow_inf_nan=False)
-    fade_speed_m_s: float = Field(1.0, gt=0, allow_inf_nan=False)
-    current_filter_s: float = Field(3.0, gt=0, allow_inf_nan=False)
-    drift_filter_s: float = Field(1.0, gt=0, allow_inf_nan=False)
-    current_compensation: bool = True
-    drift_compensation: bool = True
+    max_crab_deg: float = Field(_default_of(GuidanceParams, "max_crab_deg"), gt=0, lt=90,
+                                allow_inf_nan=False)
+    fade_start_m_s: float = Field(_default_of(GuidanceParams, "fade_start_m_s"), gt=0,
+                                  allow_inf_nan=False)
+    fade_speed_m_s: float = Field(_default_of(GuidanceParams, "fade_speed_m_s"), gt=0,
+                                  allow_inf_nan=False)
+    current_filter_s: float = Field(_default_of(GuidanceParams, "current_filter_s"), gt=0,
+                                    allow_inf_nan=False)
+    drift_filter_s: float = Field(_default_of(GuidanceParams, "drift_filter_s"), gt=0,
+                                  allow_inf_nan=False)
+    current_compensation: bool = _default_of(GuidanceParams, "current_compensation")
+    drift_compensation: bool = _default_of(GuidanceParams, "drift_compensation")
+
+    def build(self) -> GuidanceParams:
+        """The outer loop's parameters (its mode and this mode's keys)."""
+        return GuidanceParams(**self.model_dump())
+
+
+class TrackingGuidance(GuidanceConfig):
+    """``mode = "tracking"``: follow the planned point p_d(t), a time constraint (the paper's).
+
+    Examples
+    --------
+    >>> TrackingGuidance().build().mode
+    'tracking'
+    """
+
+    mode: Literal["tracking"] = "tracking"
+
+
+class LOSGuidance(GuidanceConfig):
+    """``mode = "los"``: line-of-sight path following: the reference point is the vehicle's
+    projection onto the path, the speed the profile's at the vehicle's own progress; no time
+    constraint.
+
+    Examples
+    --------
+    >>> LOSGuidance(lookahead_m=3.0).build().lookahead_m
+    3.0
+    """
+
+    follows_path: ClassVar[bool] = True
+    mode: Literal["los"] = "los"
+
+
+class ILOSGuidance(GuidanceConfig):
+    """``mode = "ilos"``: integral line-of-sight path following, LOS with the integral of the
+    cross-track error (gain ``ilos_kappa``), which removes the steady offset a side current
+    leaves under LOS.
+
+    Examples
+    --------
+    >>> ILOSGuidance().ilos_kappa
+    0.3
+    """
+
+    follows_path: ClassVar[bool] = True
+    mode: Literal["ilos"] = "ilos"
+    ilos_kappa: float = Field(_default_of(GuidanceParams, "ilos_kappa"), gt=0, le=100,
+                              allow_inf_nan=False)
 
 
 class LSSVMConfig(_Section):
@@ -299,58 +340,148 @@ class LSSVMConfig(_Section):
     heading_v_saturation: float = Field(3.0, gt=0, allow_inf_nan=False)
 
 
-class AdaptationConfig(_Section):
-    """Online adaptation. ``law = "paper"`` is eq. 23 exactly as published; ``"robust"`` (the
-    default for a scenario that does not choose) is the combination measured in the one-hour
-    soak (benchmarks/soak.py): sigma-modification toward the offline weights, projection onto
-    ||W - W0|| <= 10, a smooth dead zone (delta 0.5) and no adaptation while the actuator
-    saturates. An option left out is the named law's own default: the defaults live in the law's
-    dataclass (``auvtrack.control.robust_laws``) and validation fills them in, so
-    ``scenario.controller.adaptation`` shows the values flown. An option the law does not take
-    (``robust_laws.LAW_OPTIONS``; e.g. ``sigma`` with ``law = "paper"``) is None, and giving
-    one is an error."""
+class AdaptationConfig(Kind):
+    """Online adaptation: the family of the adaptation laws, selected by ``law``. ``"paper"`` is
+    eq. 23 exactly as published; ``"robust"`` (the default for a scenario that does not choose)
+    is the combination measured in the one-hour soak (benchmarks/soak.py): sigma-modification
+    toward the offline weights, projection onto ||W - W0|| <= 10, a smooth dead zone (delta
+    0.5) and no adaptation while the actuator saturates. Each law (a subclass) takes its own
+    options; one left out is the law's own default, from the law's dataclass
+    (``auvtrack.control.adaptive.PaperLaw``, ``auvtrack.control.robust_laws``), so
+    ``scenario.controller.adaptation`` shows the values flown; an option the law does not take
+    (e.g. ``sigma`` with ``law = "paper"``) is an error. Every law takes the gains and dead
+    zones.
 
-    law: Literal["paper", "sigma", "emod", "projection", "robust"] = "robust"
+    Examples
+    --------
+    >>> a = AdaptationConfig.of(law="sigma", sigma=0.2)
+    >>> type(a).__name__, a.own_keys()[-1], a.freeze_when_saturated
+    ('SigmaLawConfig', 'sigma', True)
+    """
+
+    family = "controller.adaptation"
+    selector = "law"
+    default = "robust"
+
+    law: str
     speed_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     heading_gamma: float = Field(1.0, gt=0, allow_inf_nan=False)
     # e_0 on ||(e, e')||, or "auto": the channel's sensor noise floor (0 with noise-free sensors)
     speed_dead_zone: DeadZone = 0.02
     heading_dead_zone: DeadZone = 0.02
-    # --- options of every law (auvtrack.control.adaptive.PaperLaw says what each does) ---
-    normalise: bool  # gain gamma / (1 + beta^T beta)
-    adapt_during_ramp: bool  # false: hold W outside the constant-speed part (ramps, stop)
-    freeze_when_saturated: bool  # hold W while the inversion saturates
-    # --- robust laws (auvtrack.control.robust_laws); None where the law does not take them ---
-    robust_base: Literal["none", "sigma", "emod"] | None  # leakage used by law = "robust"
-    sigma: float | None = Field(ge=0, le=1e3, allow_inf_nan=False)  # [1/s per unit gamma]
-    kappa: float | None = Field(ge=0, le=1e3, allow_inf_nan=False)
-    projection_radius: float | None = Field(gt=0, allow_inf_nan=False)  # ||W - W0|| <= R
-    projection_epsilon: float | None = Field(gt=0, le=10, allow_inf_nan=False)
-    smooth_dead_zone_delta: float | None = Field(ge=0, lt=1, allow_inf_nan=False)
 
-    @model_validator(mode="before")
     @classmethod
-    def _defaults_from_law(cls, data: Any) -> Any:
-        if not isinstance(data, dict):
-            return data
-        from auvtrack.control.robust_laws import LAW_OPTIONS
+    def foreign_message(cls, key: str) -> str:
+        return (f"{key} does not apply to law {cls.tag()!r} (its options: "
+                f"{', '.join(cls.own_keys())})")
 
-        law = data.get("law", "robust")
-        if not (isinstance(law, str) and law in LAW_OPTIONS):
-            return data  # the law's own validation says what is wrong
-        law_cls, own = LAW_OPTIONS[law]
+    def build(self, gamma: float, dead_zone: float, gains):
+        """The law of one channel: gain ``gamma``, dead zone e_0 ``dead_zone``, the channel's
+        ``gains`` (``auvtrack.control.reference_model.ChannelGains``) and this law's options."""
+        options = {("base" if k == "robust_base" else k): getattr(self, k)
+                   for k in self.own_keys()}
+        return self.builds(gamma, dead_zone, gains, **options)
 
-        def key(option: str) -> str:
-            return "robust_base" if option == "base" else option
 
-        for option in LAW_OPTIONS["robust"][1]:  # every option of any law
-            if option not in own and data.get(key(option)) is not None:
-                raise ValueError(f"{key(option)} does not apply to law {law!r} (its options: "
-                                 f"{', '.join(key(o) for o in own)})")
-        filled = {key(o): None for o in LAW_OPTIONS["robust"][1]}
-        filled |= {key(f.name): f.default for f in dataclasses.fields(law_cls)
-                   if f.name in own and f.default is not dataclasses.MISSING}
-        return {**filled, **data}
+class PaperLawConfig(AdaptationConfig):
+    """``law = "paper"``: eq. 23 as published (:class:`~auvtrack.control.adaptive.PaperLaw`;
+    it says what each option does).
+
+    Examples
+    --------
+    >>> PaperLawConfig().own_keys(), PaperLawConfig().freeze_when_saturated
+    (('freeze_when_saturated', 'normalise', 'adapt_during_ramp'), False)
+    """
+
+    builds = PaperLaw
+    law: Literal["paper"] = "paper"
+    freeze_when_saturated: bool = _default_of(PaperLaw, "freeze_when_saturated")
+    normalise: bool = _default_of(PaperLaw, "normalise")  # gain gamma / (1 + beta^T beta)
+    # false: hold W outside the constant-speed part (ramps, stop)
+    adapt_during_ramp: bool = _default_of(PaperLaw, "adapt_during_ramp")
+
+
+class _RobustOptions(AdaptationConfig):
+    """The options every robust law takes (``auvtrack.control.robust_laws``), with the
+    defaults the robust laws share (:class:`~auvtrack.control.robust_laws.RobustLaw`'s)."""
+
+    freeze_when_saturated: bool = _default_of(RobustLaw, "freeze_when_saturated")
+    normalise: bool = _default_of(RobustLaw, "normalise")
+    adapt_during_ramp: bool = _default_of(RobustLaw, "adapt_during_ramp")
+    smooth_dead_zone_delta: float | None = Field(_default_of(RobustLaw, "smooth_dead_zone_delta"),
+                                                 ge=0, lt=1, allow_inf_nan=False)
+    projection_epsilon: float = Field(_default_of(RobustLaw, "projection_epsilon"), gt=0, le=10,
+                                      allow_inf_nan=False)
+
+
+Sigma = Annotated[float, Field(ge=0, le=1e3, allow_inf_nan=False)]  # [1/s per unit gamma]
+Kappa = Annotated[float, Field(ge=0, le=1e3, allow_inf_nan=False)]
+ProjectionRadius = Annotated[float, Field(gt=0, allow_inf_nan=False)]  # ||W - W0|| <= R
+
+
+class SigmaLawConfig(_RobustOptions):
+    """``law = "sigma"``: sigma-modification toward W0
+    (:class:`~auvtrack.control.robust_laws.SigmaModLaw`).
+
+    Examples
+    --------
+    >>> from auvtrack.control.reference_model import ChannelGains
+    >>> SigmaLawConfig(sigma=0.1).build(1.0, 0.02, ChannelGains(9.0, 6.0)).sigma
+    0.1
+    """
+
+    builds = SigmaModLaw
+    law: Literal["sigma"] = "sigma"
+    sigma: Sigma = _default_of(SigmaModLaw, "sigma")
+
+
+class EModLawConfig(_RobustOptions):
+    """``law = "emod"``: e-modification toward W0
+    (:class:`~auvtrack.control.robust_laws.EModLaw`).
+
+    Examples
+    --------
+    >>> EModLawConfig().kappa
+    0.1
+    """
+
+    builds = EModLaw
+    law: Literal["emod"] = "emod"
+    kappa: Kappa = _default_of(EModLaw, "kappa")
+
+
+class ProjectionLawConfig(_RobustOptions):
+    """``law = "projection"``: the gradient law projected onto ||W - W0|| <= R
+    (:class:`~auvtrack.control.robust_laws.ProjectionLaw`).
+
+    Examples
+    --------
+    >>> ProjectionLawConfig().projection_radius
+    10.0
+    """
+
+    builds = ProjectionLaw
+    law: Literal["projection"] = "projection"
+    projection_radius: ProjectionRadius = _default_of(ProjectionLaw, "projection_radius")
+
+
+class RobustLawConfig(_RobustOptions):
+    """``law = "robust"``: leakage (``robust_base``) with projection and the shared options
+    (:class:`~auvtrack.control.robust_laws.RobustLaw`); the default law.
+
+    Examples
+    --------
+    >>> a = RobustLawConfig()
+    >>> a.robust_base, a.sigma, a.projection_radius, a.smooth_dead_zone_delta
+    ('sigma', 0.01, 10.0, 0.5)
+    """
+
+    builds = RobustLaw
+    law: Literal["robust"] = "robust"
+    robust_base: Literal["none", "sigma", "emod"] = _default_of(RobustLaw, "base")  # leakage
+    sigma: Sigma = _default_of(RobustLaw, "sigma")
+    kappa: Kappa = _default_of(RobustLaw, "kappa")
+    projection_radius: ProjectionRadius = _default_of(RobustLaw, "projection_radius")
 
 
 class PIDConfig(_Section):
@@ -372,8 +503,10 @@ CONTROLLER_NAMES = ("di-pd", "di-pd-i", "di-pd-lssvm-frozen", "adaptive-lssvm",
 OPTIONAL_CONTROLLERS = ("nmpc",)
 #: controllers that need the offline-trained elements
 LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen")
-#: rows of a comparison that are bounds, not controllers one could build
-BOUNDS = ("ideal-compensator",)
+#: rows of a comparison that are references, not controllers one could build (the ideal
+#: compensator: the inversion error one period late; not a lower bound: a controller may beat it)
+REFERENCES = ("ideal-compensator",)
+BOUNDS = REFERENCES  # the name it had while it was called a bound
 
 
 class LoopConfig(_Section):
@@ -389,8 +522,8 @@ def check_controller_name(name: str) -> str:
 
     Examples
     --------
-    >>> check_controller_name("pid"), check_controller_name("my_pkg.ctrl:Mine")
-    ('pid', 'my_pkg.ctrl:Mine')
+    >>> check_controller_name("pid"), check_controller_name("auvtrack.simulation.loop:OpenLoop")
+    ('pid', 'auvtrack.simulation.loop:OpenLoop')
     """
     from auvtrack.control.user import check_user_spec, is_user_spec
 
@@ -470,13 +603,15 @@ class ControllerConfig(_Section):
     wave_filter_s: float = Field(0.0, ge=0, le=10, allow_inf_nan=False)
     min_inversion_speed_m_s: float = Field(0.3, gt=0, le=3, allow_inf_nan=False)
     model_errors: ModelErrorsConfig = ModelErrorsConfig()
-    guidance: GuidanceConfig = GuidanceConfig()
+    guidance: union(GuidanceConfig) = TrackingGuidance()
     lssvm: LSSVMConfig = LSSVMConfig()
-    adaptation: AdaptationConfig = AdaptationConfig()
+    adaptation: union(AdaptationConfig) = RobustLawConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
     mpc: MPCConfig = MPCConfig()
-    # handed to a user controller as ControllerParts.options (issue 13); unused by the built-ins
+    # a user controller's wall-clock budget per run [s] (docs/trust.md); unused by the built-ins
+    plugin_timeout_s: float = Field(600.0, gt=0, le=1e7, allow_inf_nan=False)
+    # handed to a user controller as ControllerParts.options; unused by the built-ins
     options: dict[str, bool | int | float | str | list[float]] = Field(default_factory=dict)
 
     @field_validator("name")
@@ -513,44 +648,6 @@ class PlantChangeConfig(_Section):
         return (self.fin_lift_factor, self.mass_factor, self.drag_factor) != (1.0, 1.0, 1.0)
 
 
-class FaultConfig(_Section):
-    """One ``[[faults]]`` entry (issue 7; see ``auvtrack.simulation.faults``)."""
-
-    kind: Literal["rudder-jam", "thrust-loss", "sensor-dropout", "noise-burst", "current-step"]
-    start_s: float = Field(ge=0, le=1e6, allow_inf_nan=False)
-    duration_s: float = Field(gt=0, le=1e6, allow_inf_nan=False)
-    angle_deg: float | None = Field(None, ge=-90, le=90, allow_inf_nan=False)
-    fraction: float | None = Field(None, ge=0, le=1, allow_inf_nan=False)
-    signal: str | None = None
-    std: float | None = Field(None, ge=0, le=1e3, allow_inf_nan=False)
-    delta_speed_m_s: float | None = Field(None, ge=-3, le=3, allow_inf_nan=False)
-    delta_direction_deg: float | None = Field(None, ge=-360, le=360, allow_inf_nan=False)
-
-    @model_validator(mode="after")
-    def _params_of_kind(self):
-        from auvtrack.vehicles.measurements import MEASUREMENT_LABELS
-
-        needs = {"rudder-jam": ("angle_deg",), "thrust-loss": ("fraction",),
-                 "sensor-dropout": ("signal",), "noise-burst": ("signal", "std"),
-                 "current-step": ()}[self.kind]
-        optional = ("delta_speed_m_s", "delta_direction_deg") if self.kind == "current-step" \
-            else ()
-        for key in ("angle_deg", "fraction", "signal", "std", "delta_speed_m_s",
-                    "delta_direction_deg"):
-            v = getattr(self, key)
-            if key in needs and v is None:
-                raise ValueError(f"a {self.kind!r} fault needs {key}")
-            if key not in needs and key not in optional and v is not None:
-                raise ValueError(f"{key} does not apply to a {self.kind!r} fault")
-        if self.kind == "current-step" and not (self.delta_speed_m_s or self.delta_direction_deg):
-            raise ValueError("a 'current-step' fault needs delta_speed_m_s or "
-                             "delta_direction_deg")
-        if self.signal is not None and self.signal not in MEASUREMENT_LABELS:
-            raise ValueError(f"signal={self.signal!r}: expected one of "
-                             f"{', '.join(MEASUREMENT_LABELS)}")
-        return self
-
-
 class Scenario(_Section):
     """A whole scenario. ``Scenario.model_validate(dict)`` or :func:`load_scenario`."""
 
@@ -558,8 +655,8 @@ class Scenario(_Section):
     description: str = ""
     seed: int = Field(1, ge=0, le=2**63 - 1)
     vehicle: VehicleConfig = VehicleConfig()
-    trajectory: TrajectoryConfig = TrajectoryConfig()
-    current: CurrentConfig = CurrentConfig()
+    trajectory: PathConfig = CircleConfig()
+    current: union(CurrentConfig) = ConstantCurrentConfig()
     waves: WavesConfig = WavesConfig()
     environment: EnvironmentConfig = EnvironmentConfig()
     sensors: SensorsConfig = SensorsConfig()
@@ -567,7 +664,7 @@ class Scenario(_Section):
     controller: ControllerConfig = ControllerConfig()
     training: TrainingConfig = TrainingConfig()
     plant_change: PlantChangeConfig = PlantChangeConfig()
-    faults: list[FaultConfig] = Field(default_factory=list, max_length=100)  # issue 7
+    faults: list[FaultConfig] = Field(default_factory=list, max_length=100)  # bounded input
 
     @field_validator("name")
     @classmethod
@@ -579,22 +676,10 @@ class Scenario(_Section):
 
 # ----- loading ---------------------------------------------------------------------------------
 def _format_error(exc: ValidationError, source: str) -> str:
-    parts = []
-    for err in exc.errors()[:3]:
-        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
-        msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "model_type":  # a value where a section belongs
-            msg = f"expected a table (the [{loc}] section), not a value"
-        if err["type"] == "extra_forbidden":
-            parts.append(f"unknown key {loc!r}")
-        elif "input" in err and err["type"] not in ("missing",) and not isinstance(
-                err["input"], dict):
-            parts.append(f"{loc}={err['input']!r}: {msg}")
-        else:
-            parts.append(f"{loc}: {msg}")
-    more = len(exc.errors()) - 3
+    parts = error_parts(exc)
+    more = len(parts) - 3
     tail = f" (and {more} more)" if more > 0 else ""
-    return f"invalid scenario {source}: " + "; ".join(parts) + tail
+    return f"invalid scenario {source}: " + "; ".join(parts[:3]) + tail
 
 
 def shipped_scenarios() -> list[str]:
@@ -604,17 +689,114 @@ def shipped_scenarios() -> list[str]:
 
 
 def read_scenario_dict(name_or_path: str) -> tuple[dict[str, Any], str]:
-    """The raw TOML table of a shipped scenario name or a path, and a label for messages."""
-    data, label, path = read_named_toml(name_or_path, resources.files("auvtrack.scenarios"),
-                                        shipped_scenarios(), "scenario", ScenarioError)
-    base = path.parent if path is not None else Path(str(resources.files("auvtrack.scenarios")))
-    return resolve_relative_files(data, base), label
+    """The TOML table of a shipped scenario name or a path, with its ``extends`` chain merged
+    (:func:`merge_scenario_tables`) and every relative file made absolute against the folder
+    of the file that names it; and a label for messages.
+
+    ``extends`` names a shipped scenario or a file relative to the file that says it; a cycle
+    or a missing base is a :class:`ScenarioError`.
+
+    Examples
+    --------
+    >>> data, label = read_scenario_dict("line")  # line extends remus100-stock extends paper
+    >>> label, data["trajectory"]["kind"], data["vehicle"]["rudder_limit_deg"], "extends" in data
+    ('line', 'line', 13.6, False)
+    """
+    shipped = shipped_scenarios()
+    folder = Path(str(resources.files("auvtrack.scenarios")))
+    tables: list[dict[str, Any]] = []  # the named file first, its root base last
+    chain: list[str] = []  # each file as it was named, for messages
+    seen: list[str] = []  # each file's resolved path
+    target, written, label = name_or_path, name_or_path, None
+    while True:
+        data, this_label, path = read_named_toml(target, resources.files("auvtrack.scenarios"),
+                                                 shipped, "scenario", ScenarioError)
+        label = this_label if label is None else label
+        file = (path if path is not None else folder / f"{target}.toml").resolve()
+        chain.append(written)
+        if str(file) in seen:
+            raise ScenarioError(f"scenario {label!r}: its extends chain is a cycle: "
+                                + " -> ".join(chain))
+        seen.append(str(file))
+        here = file.parent
+        data = resolve_relative_files(data, here)
+        parent = data.pop("extends", None)
+        tables.append(data)
+        if parent is None:
+            break
+        if not isinstance(parent, str) or not parent.strip():
+            raise ScenarioError(f"scenario {written!r}: extends={parent!r}: expected the name of a "
+                                "shipped scenario or the path of a scenario file")
+        if parent in shipped:
+            target = parent
+        else:
+            target = str(here / Path(parent).expanduser())
+            if not Path(target).is_file():
+                raise ScenarioError(f"scenario {written!r} extends {parent!r}, which is neither a "
+                                    f"shipped scenario ({', '.join(shipped)}) nor a file "
+                                    f"(looked for {target})")
+        written = parent
+    merged = tables.pop()
+    while tables:
+        merged = merge_scenario_tables(merged, tables.pop())
+    return merged, label
+
+
+#: a scenario's own keys, not inherited through ``extends``: a derived scenario is another
+#: scenario (with the base's name its outputs would land in the base's folder)
+_OWN_KEYS = ("name", "description")
+#: keys that pick what the rest of their table means: a table that gives one with another
+#: value than its base's starts afresh (the base's circle keys do not apply to a line)
+_PICKS = ("kind", "law")
+#: keys of a table of which at most one may be given: giving one drops the base's other
+_EITHER_OR = {("vehicle",): ("name", "file"),
+              ("current",): ("direction_from_deg", "direction_to_deg"),
+              ("waves",): ("direction_from_deg", "direction_to_deg")}
+
+
+def merge_scenario_tables(base: dict[str, Any], over: dict[str, Any],
+                          where: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The scenario table ``over`` written on top of its base (``extends``): tables merge key
+    by key, recursively; any other value, an array (of tables, ``[[faults]]``, too) included,
+    replaces the base's whole. Three exceptions: ``name`` and ``description`` are not
+    inherited; a table whose ``kind`` or ``law`` ``over`` sets to another value than the
+    base's starts afresh, and so does a ``[vehicle]`` table that gives another ``file`` (a
+    vehicle file is a whole vehicle: the base's ``fin_lift_scale``, ... were written for
+    another one); and of ``vehicle.name`` / ``vehicle.file`` and of a
+    ``direction_from_deg`` / ``direction_to_deg`` pair, the one ``over`` gives drops the
+    base's other. Neither argument is modified.
+
+    Examples
+    --------
+    >>> base = {"name": "b", "seed": 1, "current": {"speed_m_s": 0.2, "direction_from_deg": 60},
+    ...         "trajectory": {"kind": "circle", "radius_m": 4.8}}
+    >>> out = merge_scenario_tables(base, {"current": {"direction_to_deg": 0.0},
+    ...                                    "trajectory": {"kind": "line", "length_m": 80.0}})
+    >>> out["current"], out["trajectory"], sorted(out)
+    ({'speed_m_s': 0.2, 'direction_to_deg': 0.0}, {'kind': 'line', 'length_m': 80.0}, \
+['current', 'seed', 'trajectory'])
+    """
+    import copy
+
+    out = {k: v for k, v in base.items() if where or k not in _OWN_KEYS}
+    for key in _EITHER_OR.get(where, ()):
+        if any(k in over for k in _EITHER_OR[where]) and key not in over:
+            out.pop(key, None)
+    for key, value in over.items():
+        old = out.get(key)
+        picks = _PICKS + (("file",) if (*where, key) == ("vehicle",) else ())
+        if isinstance(value, dict) and isinstance(old, dict) and not any(
+                k in value and value[k] != old.get(k) for k in picks):
+            out[key] = merge_scenario_tables(old, value, (*where, key))
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
 
 
 def resolve_relative_files(data: dict[str, Any], base: Path) -> dict[str, Any]:
     """``vehicle.file``, ``trajectory.file`` and a ``controller.name`` naming a ``.py`` file,
     made absolute against ``base`` (the scenario file's folder, a shipped scenario's the
-    package's scenarios folder) where they are relative (issue 13).
+    package's scenarios folder) where they are relative.
 
     Examples
     --------
@@ -652,7 +834,7 @@ def parse_override(item: str) -> tuple[list[str], Any]:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw
-    except RecursionError:  # issue 7
+    except RecursionError:  # deeply nested input
         raise ScenarioError(f"--set {key}: the value is nested too deeply") from None
     return parts, value
 
@@ -680,13 +862,13 @@ def scenario_from_dict(data: dict[str, Any], source: str = "") -> Scenario:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(_format_error(exc, repr(source) if source else "")) from None
-    except RecursionError:  # issue 7
+    except RecursionError:  # deeply nested input
         raise ScenarioError(f"invalid scenario {source!r}: nested too deeply") from None
     _cross_checks(sc)
     return sc
 
 
-MAX_CONTROLLER_SAMPLES = 2e6  # issue 7: about 28 h at 20 Hz; the log is preallocated
+MAX_CONTROLLER_SAMPLES = 2e6  # about 28 h at 20 Hz; the log is preallocated
 
 
 def _cross_checks(sc: Scenario) -> None:
@@ -708,17 +890,15 @@ def _cross_checks(sc: Scenario) -> None:
     if sim.controller_period_s / sim.substeps < 1e-4:
         raise ScenarioError(f"simulation.controller_period_s / substeps = "
                             f"{sim.controller_period_s / sim.substeps:g} s is below 0.1 ms")
-    for i, f in enumerate(sc.faults):  # issue 7: a fin cannot jam beyond its stops
-        if f.kind == "rudder-jam" and abs(f.angle_deg) > sc.vehicle.rudder_limit_deg:
-            raise ScenarioError(f"faults.{i}.angle_deg={f.angle_deg}: expected within the rudder "
-                                f"limit +/-{sc.vehicle.rudder_limit_deg:g} deg")
-    from auvtrack.scenarios.trajectory import build_trajectory  # issue 7: bound the run length
-
-    try:
+    for i, f in enumerate(sc.faults):  # e.g. a fin cannot jam beyond its stops
+        problem = f.cross_check(sc)
+        if problem:
+            raise ScenarioError(f"faults.{i}.{problem}")
+    try:  # bound the run length
         traj = build_trajectory(sc.trajectory)
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
-    if g.mode != "tracking" and traj.profile.__class__.__name__ == "TimedProfile":
+    if g.follows_path and traj.profile.__class__.__name__ == "TimedProfile":
         raise ScenarioError(f"controller.guidance.mode={g.mode!r} needs a speed profile; the "
                             f"path of {sc.trajectory.file!r} has times and is flown as given "
                             "(mode 'tracking')")
@@ -750,6 +930,7 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
     >>> sc.current.speed_m_s
     0.3
     """
-    # files named in the scenario are relative to it; those given by --set, to the cwd
+    # files named in a scenario are relative to it (each file of an extends chain to itself);
+    # those given by --set, to the cwd; --set applies after the chain is merged
     data, label = read_scenario_dict(name_or_path)
     return scenario_from_dict(apply_overrides(data, overrides), label)

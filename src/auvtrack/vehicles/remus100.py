@@ -36,12 +36,11 @@ from auvtrack._jit import jit
 from auvtrack._layout import layout, units
 from auvtrack.vehicles.hull import MyringHull, TableHull
 from auvtrack.vehicles.vehicle_file import (
-    _FIELD_TO_KEY,
     OVERRIDE_KEYS,
     VehicleFileError,
     _number,
+    field_to_key,
     read_vehicle_file,
-    shipped_defaults,
 )
 
 G = 9.81  # [m/s^2]
@@ -52,11 +51,59 @@ STATE = layout("PlantState", "x_n y_e psi u v r shaft_speed rudder_angle",
 STATE_LABELS, STATE_UNITS = STATE._fields, units(STATE)
 INPUT = layout("PlantInput", "shaft_speed_cmd rudder_angle_cmd", units="rad/s rad")
 INPUT_LABELS, INPUT_UNITS = INPUT._fields, units(INPUT)
+N_STATE, N_INPUT = len(STATE), len(INPUT)
+# a load on the hull in the body frame: surge force, sway force, yaw moment
+LOAD = layout("BodyLoad", "X Y N", units=("N", "N", "N m"))
 
 # Index constants, so that code reads as the equations do (the STATE layout's slots).
-X_N, Y_E, PSI, U, V, R, SHAFT, RUDDER = range(8)
+X_N, Y_E, PSI, U, V, R, SHAFT, RUDDER = STATE
 
-_D = shipped_defaults("remus100")  # the shipped vehicle file, read once
+# The vehicle file's keys: (table, key) -> (Remus100Params field, unit), table "" the top level;
+# the one list of the model's parameters (a parameter is its line here, its field below and,
+# if the kernels read it, its VehicleRecord field). A key of OPTIONAL_KEYS may be left out of a
+# file and then has that value.
+FILE_KEYS: dict[tuple[str, str], tuple[str, str]] = {
+    ("", "water_density_kg_m3"): ("rho", "kg/m^3"),
+    ("rigid_body", "weight_n"): ("weight_n", "N"),
+    ("rigid_body", "buoyancy_n"): ("buoyancy_n", "N"),
+    ("rigid_body", "izz_kg_m2"): ("izz", "kg m^2"),
+    ("rigid_body", "length_m"): ("length_m", "m"),
+    ("rigid_body", "diameter_m"): ("diameter_m", "m"),
+    ("hydrodynamics", "X_uu"): ("x_uu", "kg/m"),
+    ("hydrodynamics", "X_udot"): ("x_udot", "kg"),
+    ("hydrodynamics", "X_vr"): ("x_vr", "kg/rad"),
+    ("hydrodynamics", "X_rr"): ("x_rr", "kg m/rad"),
+    ("hydrodynamics", "Y_vv"): ("y_vv", "kg/m"),
+    ("hydrodynamics", "Y_rr"): ("y_rr", "kg m/rad^2"),
+    ("hydrodynamics", "Y_uv"): ("y_uv", "kg/m"),
+    ("hydrodynamics", "Y_ur"): ("y_ur", "kg/rad"),
+    ("hydrodynamics", "Y_vdot"): ("y_vdot", "kg"),
+    ("hydrodynamics", "Y_rdot"): ("y_rdot", "kg m/rad"),
+    ("hydrodynamics", "Y_uudr"): ("y_uudr", "kg/(m rad)"),
+    ("hydrodynamics", "N_vv"): ("n_vv", "kg"),
+    ("hydrodynamics", "N_rr"): ("n_rr", "kg m^2/rad^2"),
+    ("hydrodynamics", "N_uv"): ("n_uv", "kg"),
+    ("hydrodynamics", "N_ur"): ("n_ur", "kg m/rad"),
+    ("hydrodynamics", "N_vdot"): ("n_vdot", "kg m"),
+    ("hydrodynamics", "N_rdot"): ("n_rdot", "kg m^2/rad"),
+    ("hydrodynamics", "N_uudr"): ("n_uudr", "kg/rad"),
+    ("propulsion", "thrust_coefficient"): ("thrust_coefficient", "N/(rad/s)^2"),
+    ("propulsion", "top_speed_m_s"): ("top_speed_m_s", "m/s"),
+    ("propulsion", "shaft_time_constant_s"): ("shaft_time_constant_s", "s"),
+    ("actuators", "rudder_limit_deg"): ("rudder_limit_deg", "deg"),
+    ("actuators", "rudder_rate_limit_deg_s"): ("rudder_rate_limit_deg_s", "deg/s"),
+    ("actuators", "rudder_rate_limit_low_speed_deg_s"): ("rudder_rate_limit_low_speed_deg_s",
+                                                         "deg/s"),
+    ("actuators", "low_speed_m_s"): ("low_speed_m_s", "m/s"),
+    ("actuators", "rudder_time_constant_s"): ("rudder_time_constant_s", "s"),
+    ("actuators", "fin_lift_scale"): ("fin_lift_scale", "-"),
+}
+OPTIONAL_KEYS = {("actuators", "fin_lift_scale"): 1.0,  # a low_speed_m_s of 0: no low-speed limit
+                 ("actuators", "rudder_rate_limit_low_speed_deg_s"): 40.0,
+                 ("actuators", "low_speed_m_s"): 0.0}
+_FIELD_TO_KEY = field_to_key(FILE_KEYS)
+
+_D = read_vehicle_file("remus100", FILE_KEYS, OPTIONAL_KEYS)[0]  # the shipped file, read once
 
 
 def _require(name: str, value: float, *, positive: bool = False, nonneg: bool = False) -> None:
@@ -121,6 +168,9 @@ class Remus100Params:
     # rudder servo
     rudder_time_constant_s: float = _D["rudder_time_constant_s"]  # [s] (assumed)
     rudder_rate_limit_deg_s: float = _D["rudder_rate_limit_deg_s"]  # [deg/s] (assumed)
+    # [deg/s] the rudder rate limit while |u| < low_speed_m_s [m/s] (0: never)
+    rudder_rate_limit_low_speed_deg_s: float = _D["rudder_rate_limit_low_speed_deg_s"]
+    low_speed_m_s: float = _D["low_speed_m_s"]
     rudder_limit_deg: float = _D["rudder_limit_deg"]  # stock fin limit [deg]
     fin_lift_scale: float = _D["fin_lift_scale"]  # multiplies Y_uudr, N_uudr
     name: str = field(default=_D["name"])
@@ -148,8 +198,9 @@ class Remus100Params:
         for name in ("weight_n", "buoyancy_n", "izz", "length_m", "diameter_m", "rho",
                      "thrust_coefficient", "shaft_time_constant_s", "top_speed_m_s",
                      "rudder_time_constant_s", "rudder_rate_limit_deg_s", "rudder_limit_deg",
-                     "fin_lift_scale"):
+                     "fin_lift_scale", "rudder_rate_limit_low_speed_deg_s"):
             _require(name, getattr(self, name), positive=True)
+        _require("low_speed_m_s", self.low_speed_m_s, nonneg=True)
         if self.rudder_limit_deg >= 60.0:
             raise ValueError(f"rudder_limit_deg must be < 60 (fins stall), got {self.rudder_limit_deg}")
         if self.x_uu >= 0:
@@ -404,6 +455,8 @@ class VehicleRecord(NamedTuple):
     rudder_limit: float
     t_rudder: float
     rudder_rate: float
+    rudder_rate_low: float
+    low_speed: float
 
 
 def vehicle_record(p: Remus100Params) -> VehicleRecord:
@@ -412,10 +465,14 @@ def vehicle_record(p: Remus100Params) -> VehicleRecord:
     m22, m23 = m - p.y_vdot, -p.y_rdot
     m32, m33 = -p.n_vdot, p.izz - p.n_rdot
     return VehicleRecord(
-        float(m), p.x_uu, p.x_vr, p.x_rr, p.y_vv, p.y_rr, p.y_uv, p.y_ur, p.y_uudr, p.n_vv,
-        p.n_rr, p.n_uv, p.n_ur, p.n_uudr, p.fin_lift_scale, p.thrust_coefficient,
-        m - p.x_udot, m22, m23, m32, m33, m22 * m33 - m23 * m32, p.max_shaft_speed,
-        p.shaft_time_constant_s, p.rudder_limit, p.rudder_time_constant_s, p.rudder_rate_limit)
+        m=float(m), x_uu=p.x_uu, x_vr=p.x_vr, x_rr=p.x_rr, y_vv=p.y_vv, y_rr=p.y_rr,
+        y_uv=p.y_uv, y_ur=p.y_ur, y_uudr=p.y_uudr, n_vv=p.n_vv, n_rr=p.n_rr, n_uv=p.n_uv,
+        n_ur=p.n_ur, n_uudr=p.n_uudr, fin_scale=p.fin_lift_scale, kt=p.thrust_coefficient,
+        m11=m - p.x_udot, m22=m22, m23=m23, m32=m32, m33=m33, det=m22 * m33 - m23 * m32,
+        n_max=p.max_shaft_speed, t_shaft=p.shaft_time_constant_s, rudder_limit=p.rudder_limit,
+        t_rudder=p.rudder_time_constant_s, rudder_rate=p.rudder_rate_limit,
+        rudder_rate_low=math.radians(p.rudder_rate_limit_low_speed_deg_s),
+        low_speed=p.low_speed_m_s)
 
 
 @jit
@@ -432,26 +489,42 @@ def forces_kernel(u, v, r, delta, p):
 
 
 @jit
+def thrust_kernel(n, p):
+    """The propeller thrust k_T n|n| [N] at shaft speed ``n`` [rad/s] of record ``p``.
+
+    Examples
+    --------
+    >>> p = Remus100Params()
+    >>> thrust_kernel(100.0, p.record) == p.thrust_coefficient * 100.0 * 100.0
+    True
+    """
+    return p.kt * n * abs(n)
+
+
+@jit
 def dynamics_kernel(x, cmd, p, cn, ce, tx, ty, tn, out):
-    """x' of the plant into ``out`` (8,): record ``p``, current (cn, ce), external load
-    (tx, ty, tn) in the body frame."""
-    psi, u, v, r, delta = x[2], x[3], x[4], x[5], x[7]
+    """x' of the plant into ``out`` (``STATE``): record ``p``, current (cn, ce), external load
+    (tx, ty, tn) in the body frame; ``cmd`` in the ``INPUT`` layout."""
+    psi, u, v, r, delta = x[PSI], x[U], x[V], x[R], x[RUDDER]
+    n = x[SHAFT]
     cpsi, spsi = math.cos(psi), math.sin(psi)
     fx, fy, fn = forces_kernel(u, v, r, delta, p)
-    fx += p.kt * x[6] * abs(x[6]) + tx
+    fx += thrust_kernel(n, p) + tx
     fy += ty
     fn += tn
-    out[0] = cpsi * u - spsi * v + cn
-    out[1] = spsi * u + cpsi * v + ce
-    out[2] = r
-    out[3] = fx / p.m11
-    out[4] = (p.m33 * fy - p.m23 * fn) / p.det
-    out[5] = (p.m22 * fn - p.m32 * fy) / p.det
-    n_cmd = min(max(cmd[0], -p.n_max), p.n_max)
-    out[6] = (n_cmd - x[6]) / p.t_shaft
-    d_cmd = min(max(cmd[1], -p.rudder_limit), p.rudder_limit)
+    out[X_N] = cpsi * u - spsi * v + cn
+    out[Y_E] = spsi * u + cpsi * v + ce
+    out[PSI] = r
+    out[U] = fx / p.m11
+    out[V] = (p.m33 * fy - p.m23 * fn) / p.det
+    out[R] = (p.m22 * fn - p.m32 * fy) / p.det
+    n_cmd = min(max(cmd[INPUT.shaft_speed_cmd], -p.n_max), p.n_max)
+    out[SHAFT] = (n_cmd - n) / p.t_shaft
+    d_cmd = min(max(cmd[INPUT.rudder_angle_cmd], -p.rudder_limit), p.rudder_limit)
     rate = p.rudder_rate
-    out[7] = min(max((d_cmd - x[7]) / p.t_rudder, -rate), rate)
+    if abs(u) < p.low_speed:  # the servo's low-speed rate limit
+        rate = p.rudder_rate_low
+    out[RUDDER] = min(max((d_cmd - delta) / p.t_rudder, -rate), rate)
 
 
 def hydrodynamic_forces(u: float, v: float, r: float, delta: float, p: Remus100Params
@@ -476,16 +549,19 @@ def hydrodynamic_forces(u: float, v: float, r: float, delta: float, p: Remus100P
         return float(fx), float(fy), float(fn)
     b = [np.ascontiguousarray(a, dtype=np.float64).ravel()
          for a in np.broadcast_arrays(u, v, r, delta)]
-    out = np.empty((3, b[0].shape[0]))
+    out = np.empty((len(LOAD), b[0].shape[0]))
     _forces_many(b[0], b[1], b[2], b[3], p.record, out)
     shape = np.broadcast_shapes(*(np.shape(a) for a in (u, v, r, delta)))
-    return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
+    return tuple(out[q].reshape(shape) for q in LOAD)
 
 
 @jit
 def _forces_many(u, v, r, delta, p, out):
+    """:func:`forces_kernel` at every (u[i], v[i], r[i], delta[i]) into column i of ``out``
+    (rows ``LOAD``)."""
     for i in range(u.shape[0]):
-        out[0, i], out[1, i], out[2, i] = forces_kernel(u[i], v[i], r[i], delta[i], p)
+        out[LOAD.X, i], out[LOAD.Y, i], out[LOAD.N, i] = forces_kernel(u[i], v[i], r[i],
+                                                                       delta[i], p)
 
 
 def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
@@ -496,15 +572,17 @@ def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
     Rigid body and hydrodynamics (:func:`hydrodynamic_forces`), thrust k_T n|n|, the mass
     matrix solved (surge decoupled, a 2x2 sway-yaw block), and the actuators: a first-order
     shaft lag toward the command clipped to the maximum shaft speed, a rate-limited
-    first-order rudder servo toward the command clipped to the angle limit.
+    first-order rudder servo toward the command clipped to the angle limit (the rate limit
+    ``rudder_rate_limit_low_speed_deg_s`` while the surge speed through the water
+    |u| < ``low_speed_m_s``, else ``rudder_rate_limit_deg_s``).
 
     Parameters
     ----------
     t : float
         Time [s] (the vehicle itself is time-invariant).
-    x : ndarray, shape (8,)
+    x : ndarray, shape (N_STATE,)
         Plant state, see ``STATE_LABELS``.
-    cmd : ndarray, shape (2,)
+    cmd : ndarray, shape (N_INPUT,)
         Shaft-speed command [rad/s] and rudder-angle command [rad].
     p : Remus100Params
     current_ned : (float, float)
@@ -514,17 +592,17 @@ def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: Remus100Params,
 
     Returns
     -------
-    ndarray, shape (8,)
+    ndarray, shape (N_STATE,)
 
     Examples
     --------
     >>> import numpy as np
     >>> p = Remus100Params()
-    >>> xdot = dynamics(0.0, np.zeros(8), np.zeros(2), p, current_ned=(0.2, 0.0))
+    >>> xdot = dynamics(0.0, np.zeros(N_STATE), np.zeros(N_INPUT), p, current_ned=(0.2, 0.0))
     >>> float(xdot[0])  # a vehicle at rest in the water drifts with the current
     0.2
     """
-    out = np.empty(8)
+    out = np.empty(N_STATE)
     dynamics_kernel(np.asarray(x, dtype=np.float64), np.asarray(cmd, dtype=np.float64),
                     p.record, float(current_ned[0]), float(current_ned[1]), float(tau_ext[0]),
                     float(tau_ext[1]), float(tau_ext[2]), out)
@@ -562,7 +640,7 @@ def load_vehicle(name_or_path: str | os.PathLike, overrides: dict[str, float] | 
     >>> p.name, p.fin_lift_scale, dict(p.provenance)["source"][:11]
     ('remus100', 2.0, 'T. Prestero')
     """
-    fields, label = read_vehicle_file(name_or_path)
+    fields, label = read_vehicle_file(name_or_path, FILE_KEYS, OPTIONAL_KEYS)
     for k, v in (overrides or {}).items():
         if k not in OVERRIDE_KEYS:
             raise VehicleFileError(f"vehicle override {k!r} is not one of {', '.join(OVERRIDE_KEYS)}")
