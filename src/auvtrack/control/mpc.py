@@ -82,7 +82,8 @@ SOLVERS = ("sqp", "ipopt")
 #: the reference's rows per node: the planned position, heading (cos, sin), ground velocity and
 #: the square root of the guidance's speed fade
 NODE = layout("MPCNodeReference", "north east cos_heading sin_heading vel_north vel_east "
-              "sqrt_fade", units="m m - - m/s m/s -")
+              "sqrt_fade s accel yaw_rate yaw_accel heading",
+              units="m m - - m/s m/s - m m/s^2 rad/s rad/s^2 rad")
 N_REF = len(NODE)
 #: the NLP's controls per interval: the shaft-speed command (per SHAFT_SCALE), the rudder rate
 CTRL = layout("MPCControl", "shaft_cmd rudder_rate", units="- rad/s")
@@ -412,7 +413,135 @@ def _stage_residuals(ca, xk, ref, cur, w, scale):
                       wh * (cpsi - cd), wh * (spsi - sd))
 
 
-def _nlp(n: int, h: float):
+#: the compensator's logged outputs (``lssvm-mpc``; the adaptive element's log names, so
+#: that the learning metrics read them: ``_s`` the speed channel, ``_psi`` the heading channel)
+COMP_OUT = layout("MPCCompensatorOutput", "v_ad_s v_ad_psi w_change_s w_change_psi "
+                  "vad_learned_s vad_learned_psi adapt_s adapt_psi w_norm_s w_norm_psi "
+                  "e_s ed_s e_psi ed_psi")
+COMP_UNITS = ("m/s^2", "rad/s^2", "-", "-", "m/s^2", "rad/s^2", "-", "-", "-", "-", "m", "m/s",
+              "rad", "rad/s")
+CHANNELS = ("speed", "heading")
+
+
+def channel_inputs(ca, x, ref, cur):
+    """The DI channels' element quantities at one node, as the NMPC forms them: per channel
+    (speed, heading) x (the along-track position s, the unwrapped heading psi), x', e, e',
+    v_bar, with the plan in place of the DI's reference model: the speed channel's e the
+    position error along the planned heading, x' the ground velocity along it, e' = x' minus
+    the planned speed, v_bar the planned acceleration; the heading channel's e = psi - psi_d
+    (wrapped), x' = r, e' = r - r_d, v_bar the planned yaw acceleration. Returns a (10,)
+    expression: speed (x, xd, e, ed, vbar), heading (x, xd, e, ed, vbar)."""
+    cd, sd = ref[NODE.cos_heading], ref[NODE.sin_heading]
+    psi, u, v, r = x[STATE.psi], x[STATE.u], x[STATE.v], x[STATE.r]
+    cpsi, spsi = ca.cos(psi), ca.sin(psi)
+    dn, de = x[STATE.x_n] - ref[NODE.north], x[STATE.y_e] - ref[NODE.east]
+    e_s = dn * cd + de * sd
+    vgn = cpsi * u - spsi * v + cur[CURRENT.north]
+    vge = spsi * u + cpsi * v + cur[CURRENT.east]
+    xd_s = vgn * cd + vge * sd
+    speed_d = ref[NODE.vel_north] * cd + ref[NODE.vel_east] * sd
+    e_psi = ca.atan2(spsi * cd - cpsi * sd, cpsi * cd + spsi * sd)
+    return ca.vertcat(ref[NODE.s] + e_s, xd_s, e_s, xd_s - speed_d, ref[NODE.accel],
+                      ref[NODE.heading] + e_psi, r, e_psi, r - ref[NODE.yaw_rate],
+                      ref[NODE.yaw_accel])
+
+
+def element_input(ca, q, psi, kind: str):
+    """The element's raw input x_bar (``auvtrack.control.adaptive.INPUT_LAYOUTS``) from one
+    channel's (x, x', e, e', v_bar) ``q`` and the heading ``psi``."""
+    if kind == "paper":
+        return q
+    return ca.vertcat(ca.cos(psi), ca.sin(psi), q[1], q[2], q[3], q[4])
+
+
+def element_expr(ca, xbar, centres, mean, scale, inv2s2, w):
+    """v_ad = W^T beta(x_bar), beta = [1, exp(-||c_i - (x_bar - mean) / scale||^2 / (2 sigma^2))]
+    (paper eq. 19-20; ``centres`` (d, N))."""
+    n = centres.shape[1]
+    xs = (xbar - mean) / scale
+    if n == 0:
+        return w[0]
+    diff = centres - ca.repmat(xs, 1, n)
+    k = ca.exp(-inv2s2 * ca.sum1(diff * diff))
+    return w[0] + ca.mtimes(k, w[1:])
+
+
+def _comp_parameters(ca, d: int, n: int, tag: str):
+    """One element's NLP parameters: centres (d, N), mean, scale, 1 / (2 sigma^2), W."""
+    cen = ca.SX.sym(f"centres_{tag}", d, n)
+    mean, scale = ca.SX.sym(f"mean_{tag}", d), ca.SX.sym(f"scale_{tag}", d)
+    inv, w = ca.SX.sym(f"inv2s2_{tag}"), ca.SX.sym(f"w_{tag}", n + 1)
+    return (cen, mean, scale, inv, w), ca.vertcat(ca.vec(cen), mean, scale, inv, w)
+
+
+def comp_vector(el, w) -> np.ndarray:
+    """An element's values in the order of :func:`_comp_parameters` (W the current weights)."""
+    c = np.asarray(el.centres, dtype=float).T  # (d, N)
+    return np.concatenate([c.reshape(-1, order="F"), el.feature_mean, el.feature_scale,
+                           [1.0 / (2.0 * el.sigma**2)], np.asarray(w, dtype=float)])
+
+
+#: the DI's nominal channel models' coefficients (``auvtrack.control.nominal.NominalModel``)
+DI_FIELDS = ("m11", "x_uu", "thrust_coefficient", "i_zz", "n_rr", "n_ur", "n_uv",
+             "rudder_gain")
+
+
+def di_accel(ca, x, dn):
+    """The DI's nominal channel models at state x: (u', r') = ((X_u|u| u|u| + k_T n|n|) / m11,
+    (N_r|r| r|r| + N_ur u r + N_uv u v + b u^2 delta) / I_zz), ``dn`` in ``DI_FIELDS`` order
+    (``auvtrack.control.nominal.speed_accel`` and ``yaw_accel``)."""
+    c = {name: dn[i] for i, name in enumerate(DI_FIELDS)}
+    u, v, r = x[STATE.u], x[STATE.v], x[STATE.r]
+    n, delta = x[STATE.shaft_speed], x[STATE.rudder_angle]
+    fabs = ca.fabs
+    au = (c["x_uu"] * u * fabs(u) + c["thrust_coefficient"] * n * fabs(n)) / c["m11"]
+    ar = (c["n_rr"] * r * fabs(r) + c["n_ur"] * u * r + c["n_uv"] * u * v
+          + c["rudder_gain"] * u * u * delta) / c["i_zz"]
+    return au, ar
+
+
+def _comp_accel(ca, x, ref, cur, vp, dn, kind, pars, sweeps: int = 2):
+    """The compensator's acceleration (u', v', r') at one node, added to the NMPC's model, and
+    the element inputs (10,) it was evaluated on.
+
+    The element was trained against the DI's nominal channel models (its target -Delta, Delta
+    what the DI's model gets wrong), so the model it corrects is the DI's: u' and r' become
+    the DI's models minus v_ad (the NMPC's three-degree-of-freedom u' and r' replaced), v' and
+    the kinematics stay the NMPC's. Its input v_bar is, as in the DI's loop, the pseudo-control
+    before v_ad: the DI's model's acceleration at the node's actuator states minus v_ad
+    (v_bar = f_bar(x, u) - v_ad, solved by ``sweeps`` fixed-point sweeps from v_ad = 0)."""
+    q = channel_inputs(ca, x, ref, cur)
+    psi = x[STATE.psi]
+    au, ar = di_accel(ca, x, dn)
+    vs = vh = 0.0
+    for _ in range(sweeps + 1):
+        qs, qh = ca.vertcat(q[0:4], au - vs), ca.vertcat(q[5:9], ar - vh)
+        vs = element_expr(ca, element_input(ca, qs, psi, kind), *pars[0])
+        vh = element_expr(ca, element_input(ca, qh, psi, kind), *pars[1])
+    f3 = _rhs_function(len(VEHICLE_FIELDS), "rate")(x, ca.DM.zeros(2), vp, cur, ca.DM.zeros(3))
+    return ca.vertcat(au - f3[STATE.u] - vs, 0.0, ar - f3[STATE.r] - vh), ca.vertcat(qs, qh)
+
+
+def di_vector(nominal) -> np.ndarray:
+    """A :class:`~auvtrack.control.nominal.NominalModel`'s values in ``DI_FIELDS`` order."""
+    return np.array([float(getattr(nominal, f)) for f in DI_FIELDS])
+
+
+@lru_cache(maxsize=8)
+def comp_function(kind: str, d: int, n_speed: int, n_heading: int):
+    """CasADi ``(x, ref node, current, vp, dn, p_speed, p_heading) -> (accel (3,), inputs
+    (10,))`` (:func:`_comp_accel`; the inputs those of :func:`channel_inputs` with the
+    DI's v_bar)."""
+    ca = _casadi()
+    x, ref, cur = ca.SX.sym("x", 8), ca.SX.sym("ref", N_REF), ca.SX.sym("c", 2)
+    vp, dn = ca.SX.sym("vp", len(VEHICLE_FIELDS)), ca.SX.sym("dn", len(DI_FIELDS))
+    ps, vs = _comp_parameters(ca, d, n_speed, "s")
+    ph, vh = _comp_parameters(ca, d, n_heading, "psi")
+    return ca.Function("compensator", [x, ref, cur, vp, dn, vs, vh],
+                       list(_comp_accel(ca, x, ref, cur, vp, dn, kind, (ps, ph))))
+
+
+def _nlp(n: int, h: float, node_accel: bool = False):
     """The NLP {x, p, f, g} of N = ``n`` intervals of ``h`` [s] (the module docstring's), and
     its residual vector r (f = r^T r) for the Gauss-Newton Hessian.
 
@@ -437,12 +566,19 @@ def _nlp(n: int, h: float):
     steps = max(1, math.ceil(h / MAX_RK4_STEP_S - 1e-9))
     t_shaft = vp[VEHICLE_FIELDS.index("t_shaft")]
 
-    def fx(x, u):
-        return f(x, u, vp, cur, acc)
+    extra = []
+    if node_accel:  # the LSSVM compensator's acceleration, one (u', v', r') per interval
+        an = ca.SX.sym("accel_nodes", 3, n)
+        extra = [ca.vec(an)]
 
     z, g, res = [], [], []
     for k in range(n):
         z += [X[k], U[k]]
+        a_k = an[:, k] + acc if node_accel else acc
+
+        def fx(x, u, a_k=a_k):
+            return f(x, u, vp, cur, a_k)
+
         g.append(_rk4(fx, X[k] * xs, U[k] * us, h / steps, steps) / xs - X[k + 1])
         # shaft acceleration (per SHAFT_SCALE) and rudder rate, integrated over the interval
         res.append(math.sqrt(h) * ca.vertcat(
@@ -452,7 +588,7 @@ def _nlp(n: int, h: float):
         res.append(_stage_residuals(ca, X[k + 1] * xs, ref[:, k + 1], cur, w, scale))
     z.append(X[n])
     r = ca.vertcat(*res)
-    p = ca.vertcat(vp, cur, acc, w, ca.vec(ref))
+    p = ca.vertcat(vp, cur, acc, w, ca.vec(ref), *extra)
     return {"x": ca.vertcat(*z), "p": p, "f": ca.dot(r, r), "g": ca.vertcat(*g)}, r
 
 
@@ -473,11 +609,12 @@ def _gauss_newton(ca, nlp, r, triu: bool):
 
 @lru_cache(maxsize=8)
 def _problem(n: int, h: float, period: float, solver_name: str, max_iter: int,
-             tol: float) -> _Problem:
+             tol: float, node_accel: bool = False) -> _Problem:
     """The solver of one problem structure (built once per process: the vehicle, the
-    weights, the estimates and the references are its parameters)."""
+    weights, the estimates and the references are its parameters; ``node_accel``: an
+    acceleration per interval as well, the LSSVM compensator's)."""
     ca = _casadi()
-    nlp, r = _nlp(n, h)
+    nlp, r = _nlp(n, h, node_accel)
     if solver_name == "sqp":
         qp = {"N": n, "nx": [8] * (n + 1), "nu": [2] * n + [0], "ng": [0] * (n + 1),
               "hpipm": {"iter_max": 100, "warm_start": 0}, "error_on_fail": False}
@@ -523,6 +660,8 @@ class MPCState:
     last_x: np.ndarray | None  # the previous sample's measured state
     last_cmd: np.ndarray  # the plant command applied since the previous sample
     pending: np.ndarray  # with computation_delay: the plant command to apply next
+    weights: tuple | None = None  # the compensator's (W speed, W heading)
+    comp: np.ndarray | None = None  # its acceleration at the last measured state (3,)
 
 
 #: the plant state's body velocities (u, v, r), the disturbance estimate's slots
@@ -577,7 +716,9 @@ class NMPCController:
 
     def __init__(self, trajectory: Trajectory, vehicle: Remus100Params,
                  params: MPCParams | None = None, period_s: float = 0.05,
-                 fade_start_m_s: float = 0.3, fade_speed_m_s: float = 1.0, name: str = "nmpc"):
+                 fade_start_m_s: float = 0.3, fade_speed_m_s: float = 1.0, name: str = "nmpc",
+                 elements: tuple | None = None, laws: tuple | None = None,
+                 di_nominal=None):
         require_casadi()
         if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and period_s > 0):
             raise ValueError(f"period_s must be a finite number > 0, got {period_s!r}")
@@ -588,8 +729,31 @@ class NMPCController:
         self.fade = (float(fade_start_m_s), float(fade_speed_m_s))
         self.name = name
         p = self.params
+        # the LSSVM compensator (``lssvm-mpc``): the two channels' elements, adapted by
+        # ``laws`` (None: frozen)
+        self.elements = elements
+        self.laws = laws if elements is not None else None
+        comp = None
+        if elements is not None:
+            kinds = {el.inputs for el in elements}
+            if len(kinds) != 1 or len(elements) != 2:
+                raise ValueError("the compensator needs one element per channel (speed, "
+                                 f"heading) of one input kind, got {sorted(kinds)}")
+            kind = kinds.pop()
+            comp = (kind, elements[0].centres.shape[1], elements[0].centres.shape[0],
+                    elements[1].centres.shape[0])
+            self.comp_fn = comp_function(*comp)
+            if di_nominal is None:
+                raise ValueError("the compensator needs the DI's nominal model it was trained "
+                                 "against (di_nominal)")
+            self.dn = di_vector(di_nominal)
+            self.output_labels = MPC_OUTPUT_LABELS + COMP_OUT._fields
+            self.output_units = MPC_OUTPUT_UNITS + COMP_UNITS
+        self.comp_key = comp
         self.problem = _problem(p.intervals, p.horizon_s / p.intervals, self.period, p.solver,
-                                p.iterations, p.tolerance)
+                                p.iterations, p.tolerance, comp is not None)
+        if comp is not None:  # the compensator at the N interval starts at once
+            self.comp_map = self.comp_fn.map(self.problem.n)
         rec = self.rec = vehicle.record
         self.vp = vehicle_vector(rec)
         n = self.problem.n
@@ -616,7 +780,9 @@ class NMPCController:
         c, s = np.cos(heading), np.sin(heading)
         cols = {"north": rows[:, TRAJ.north], "east": rows[:, TRAJ.east], "cos_heading": c,
                 "sin_heading": s, "vel_north": speed * c, "vel_east": speed * s,
-                "sqrt_fade": np.sqrt(fade)}
+                "sqrt_fade": np.sqrt(fade), "s": rows[:, TRAJ.s], "accel": rows[:, TRAJ.accel],
+                "yaw_rate": rows[:, TRAJ.yaw_rate], "yaw_accel": rows[:, TRAJ.yaw_accel],
+                "heading": heading}
         return np.vstack([cols[f] for f in NODE._fields])
 
     def _predict(self, x, cmd, current, dist) -> np.ndarray:
@@ -650,7 +816,18 @@ class NMPCController:
         ui = np.clip(np.floor(tau[:-1] + 1e-9).astype(int), 0, pr.n - 1)
         return X, st.plan_u[ui].copy()
 
-    def _solve(self, x0, ref, current, dist, X, U, lam_g, lam_x):
+    def _comp_parameters(self, weights) -> list:
+        if self.elements is None:
+            return []
+        return [comp_vector(el, w) for el, w in zip(self.elements, weights, strict=True)]
+
+    def _comp_at(self, x, ref_col, current, weights):
+        """The compensator's acceleration (3,) and the channels' inputs (10,) at state x."""
+        acc, q = self.comp_fn(x, ref_col, current, self.vp, self.dn,
+                              *self._comp_parameters(weights))
+        return np.asarray(acc).reshape(-1), np.asarray(q).reshape(-1)
+
+    def _solve(self, x0, ref, current, dist, X, U, lam_g, lam_x, weights=None):
         pr = self.problem
         n = pr.n
         z0 = np.concatenate([np.column_stack([X[:n] / X_SCALE, U / U_SCALE]).reshape(-1),
@@ -658,7 +835,14 @@ class NMPCController:
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
         lbx[:8] = ubx[:8] = x0 / X_SCALE
         z0 = np.clip(z0, lbx, ubx)
-        p = np.concatenate([self.vp, current, dist, self.weights, ref.T.reshape(-1)])
+        extra = []
+        if self.elements is not None:  # the compensator along the warm start, from x0
+            Xc = X[:n].copy()
+            Xc[0] = x0
+            acc_nodes, _ = self.comp_map(Xc.T, ref[:, :n], current, self.vp, self.dn,
+                                         *self._comp_parameters(weights))
+            extra = [np.asarray(acc_nodes).T.reshape(-1)]
+        p = np.concatenate([self.vp, current, dist, self.weights, ref.T.reshape(-1), *extra])
         args = {"x0": z0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": 0.0, "ubg": 0.0}
         if lam_g is not None:
             args["lam_g0"], args["lam_x0"] = lam_g, lam_x
@@ -702,13 +886,16 @@ class NMPCController:
         ref = self.references(t0)
         X, U = self._guess(x0, ref)
         cmd0 = np.array([x0[STATE.shaft_speed], x0[STATE.rudder_angle]])
+        weights = None if self.elements is None else tuple(
+            np.array(el.weights0, dtype=float) for el in self.elements)
         st = MPCState(plan_x=X, plan_u=U, plan_t=t0, lam_g=None, lam_x=None, current=current,
-                      dist=dist, last_x=None, last_cmd=cmd0, pending=cmd0.copy())
+                      dist=dist, last_x=None, last_cmd=cmd0, pending=cmd0.copy(),
+                      weights=weights, comp=np.zeros(3))
         if ok:
             # iterations to convergence from a cold start (a real-time iteration is one)
             for _ in range(30 if self.problem.rti else 3):
                 out = self._solve(x0, ref, current, dist, st.plan_x, st.plan_u, st.lam_g,
-                                  st.lam_x)
+                                  st.lam_x, weights)
                 if out[0] != FAILED:
                     st = replace(st, plan_x=out[5], plan_u=out[6], lam_g=out[7], lam_x=out[8])
                 if out[0] == CONVERGED:
@@ -721,24 +908,29 @@ class NMPCController:
         x = _x_of(y)
         ok_meas = bool(np.all(np.isfinite(y)))
         current, dist = state.current.copy(), state.dist.copy()
+        weights, comp = state.weights, state.comp
+        comp_out = None
+        if self.elements is not None and ok_meas:
+            weights, comp, comp_out = self._adapt(t, x, current, state)
         if ok_meas:
             current += self.a_current * (_current_of(y) - current)
             if p.disturbance_estimate and state.last_x is not None:
-                pred = self._predict(state.last_x, state.last_cmd, current, np.zeros(3))
+                prior = np.zeros(3) if state.comp is None else state.comp
+                pred = self._predict(state.last_x, state.last_cmd, current, prior)
                 err = (x[_NU] - pred[_NU]) / self.period
                 if np.all(np.isfinite(err)):
                     dist += self.a_dist * (err - dist)
         t0, x0 = t, x
         if p.computation_delay:
             t0 = t + self.period
-            x0 = self._predict(x, state.pending, current, dist)
+            x0 = self._predict(x, state.pending, current, dist + (0 if comp is None else comp))
         X, U = self._shift(state, t0)
         ref = self.references(t0)
         status, ms, cpu, iters, cost = FAILED, 0.0, 0.0, 0, math.nan
         lam_g, lam_x = state.lam_g, state.lam_x
         if ok_meas and np.all(np.isfinite(x0)):
             status, ms, cpu, iters, cost, Xn, Un, lg, lx = self._solve(
-                x0, ref, current, dist, X, U, state.lam_g, state.lam_x)
+                x0, ref, current, dist, X, U, state.lam_g, state.lam_x, weights)
             if status != FAILED and not (ms > self.period * 1e3 and p.discard_late):
                 X, U, lam_g, lam_x = Xn, Un, lg, lx
             else:
@@ -753,14 +945,48 @@ class NMPCController:
             applied, pending = cmd, cmd
         new = MPCState(plan_x=X, plan_u=U, plan_t=t0, lam_g=lam_g, lam_x=lam_x,
                        current=current, dist=dist, last_x=x if ok_meas else None,
-                       last_cmd=applied, pending=pending)
+                       last_cmd=applied, pending=pending, weights=weights, comp=comp)
         vals = {"mpc_solve_ms": ms, "mpc_solve_cpu_ms": cpu, "mpc_status": float(status),
                 "mpc_iterations": float(iters), "mpc_cost": cost, "dist_u": dist[0],
                 "dist_v": dist[1], "dist_r": dist[2], "current_north_est": current[0],
                 "current_east_est": current[1], "north_ref": ref[NODE.north, 0],
                 "east_ref": ref[NODE.east, 0]}
         out = np.array([vals[f] for f in OUT._fields])
+        if self.elements is not None:
+            if comp_out is None:
+                comp_out = np.full(len(COMP_OUT), np.nan)
+            out = np.concatenate([out, comp_out])
         return applied, new, out
+
+    def _adapt(self, t: float, x: np.ndarray, current: np.ndarray, state: MPCState):
+        """The compensator at the measured state: each channel's element input from the
+        plan at t, one period of the scenario's law on the channel's error (e, e') (frozen
+        without laws); returns (weights, the compensator's acceleration, its logged outputs)."""
+        from auvtrack.control.adaptive import AdaptationContext
+
+        ref_col = self.references(t)[:, 0]
+        _, q = self._comp_at(x, ref_col, current, state.weights)
+        ramp = abs(float(ref_col[NODE.accel])) > 1e-9
+        new_w, vals = [], {}
+        for k, (el, w, tag) in enumerate(zip(self.elements, state.weights, ("s", "psi"),
+                                             strict=True)):
+            qc = q[5 * k:5 * k + 5]  # x, x', e, e', v_bar
+            xbar = qc if el.inputs == "paper" else np.array(
+                [math.cos(x[STATE.psi]), math.sin(x[STATE.psi]), *qc[1:]])
+            beta = el.beta(xbar)
+            mu = 0.0
+            if self.laws is not None and np.all(np.isfinite(beta)):
+                w, mu = self.laws[k].step(w, beta, float(qc[2]), float(qc[3]), el.weights0,
+                                          AdaptationContext(dt=self.period, ramp=ramp))
+            new_w.append(w)
+            vals.update({f"v_ad_{tag}": float(w @ beta),
+                         f"w_change_{tag}": float(np.linalg.norm(w - el.weights0)),
+                         f"vad_learned_{tag}": float((w - el.weights0) @ beta),
+                         f"adapt_{tag}": float(mu), f"w_norm_{tag}": float(np.linalg.norm(w)),
+                         f"e_{tag}": float(qc[2]), f"ed_{tag}": float(qc[3])})
+        weights = tuple(new_w)
+        comp, _ = self._comp_at(x, ref_col, current, weights)
+        return weights, comp, np.array([vals[f] for f in COMP_OUT._fields])
 
 
 def build_nmpc(trajectory: Trajectory, vehicle: Remus100Params, errors: ModelErrors,
@@ -783,6 +1009,24 @@ def build_nmpc(trajectory: Trajectory, vehicle: Remus100Params, errors: ModelErr
     coupling = params.sway_yaw_coupling or errors.sway_yaw_coupling
     return NMPCController(trajectory, nominal_vehicle(vehicle, errors, coupling), params,
                           period_s, guidance.fade_start_m_s, guidance.fade_speed_m_s, name)
+
+
+def build_lssvm_nmpc(trajectory: Trajectory, vehicle: Remus100Params, errors: ModelErrors,
+                     params: MPCParams, period_s: float, guidance: GuidanceParams,
+                     elements: dict, laws: dict | None, di_nominal, name: str = "lssvm-mpc"
+                     ) -> NMPCController:
+    """``lssvm-mpc`` (``laws``: each channel's adaptation law) or ``lssvm-mpc-frozen``
+    (``laws`` None): the NMPC of :func:`build_nmpc` whose prediction model adds, at every node
+    of the horizon, each channel's LSSVM compensator (``elements["speed"]``,
+    ``elements["heading"]``, trained offline against the DI's inversion error Delta as
+    v_ad ~ -Delta) as the acceleration -v_ad on u' and r'. The compensator is the DI's, so
+    the model it corrects is the DI's: the sway-yaw coupling is as ``errors`` declares it
+    (``params.sway_yaw_coupling`` does not add it back)."""
+    els = (elements["speed"], elements["heading"])
+    lw = None if laws is None else (laws["speed"], laws["heading"])
+    return NMPCController(trajectory, nominal_vehicle(vehicle, errors, errors.sway_yaw_coupling),
+                          params, period_s, guidance.fade_start_m_s, guidance.fade_speed_m_s,
+                          name, els, lw, di_nominal)
 
 
 def solve_statistics(solve_ms: np.ndarray, status: np.ndarray, period_s: float) -> dict:

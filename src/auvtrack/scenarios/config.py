@@ -500,9 +500,10 @@ CONTROLLER_NAMES = ("di-pd", "di-pd-i", "di-pd-lssvm-frozen", "adaptive-lssvm",
 #: built-in controllers that need an optional extra (``nmpc``: CasADi, ``auvtrack[mpc]``):
 #: valid names everywhere, flown only where named (not in the default comparison, whose rows
 #: should not depend on what is installed)
-OPTIONAL_CONTROLLERS = ("nmpc",)
+OPTIONAL_CONTROLLERS = ("nmpc", "lssvm-mpc", "lssvm-mpc-frozen")
 #: controllers that need the offline-trained elements
-LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen")
+LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen",
+                     "lssvm-mpc", "lssvm-mpc-frozen")
 #: rows of a comparison that are references, not controllers one could build (the ideal
 #: compensator: the inversion error one period late; not a lower bound: a controller may beat it)
 REFERENCES = ("ideal-compensator",)

@@ -280,6 +280,20 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
                           ModelErrors(e.damping, e.added_mass, e.rudder, e.sway_yaw_coupling),
                           sc.controller.mpc.params(), sc.simulation.controller_period_s,
                           _base_parts(sc)[1], name)
+    if name in ("lssvm-mpc", "lssvm-mpc-frozen"):  # the NMPC with the LSSVM compensator
+        from auvtrack.control.mpc import build_lssvm_nmpc
+
+        if not elements:
+            raise ValueError(f"controller {name!r} needs the offline-trained LSSVM elements")
+        e = sc.controller.model_errors
+        nominal, guidance, gs, gp = _base_parts(sc)
+        laws = None if name == "lssvm-mpc-frozen" else {
+            "speed": make_law(sc, "speed", gs), "heading": make_law(sc, "heading", gp)}
+        return build_lssvm_nmpc(trajectory_of(sc), vehicle_of(sc),
+                                ModelErrors(e.damping, e.added_mass, e.rudder,
+                                            e.sway_yaw_coupling),
+                                sc.controller.mpc.params(), sc.simulation.controller_period_s,
+                                guidance, elements, laws, nominal, name)
     if name == "ideal-compensator":
         return ideal_compensator(sc)
     nominal, guidance, gs, gp = _base_parts(sc)
