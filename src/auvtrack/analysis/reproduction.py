@@ -412,7 +412,9 @@ def reproduction_markdown(doc: dict[str, Any], command: str, theory: str | None 
     w("- DI + PD flies the same seeds without a learning element: the gap between the two "
       "columns is what the LSSVM (offline fit and online adaptation together) adds. "
       "`auvtrack budget paper` separates the offline fit from the adaptation and shows what "
-      "limits the error (actuator saturation).")
+      "limits the error; the nonlinear MPC (`nmpc`) on the same nominal model and "
+      "actuators shows that most of what is left is the DI + PD structure, not the "
+      "actuators' saturation.")
     w("- The paper's \"360° at about 25 s\" against an ideal of \"about 21 s\" is the "
       "trapezoidal plan: the ramps at both ends make the lap longer than the constant-speed "
       f"{plan['lap_time_at_cruise_speed_s']:.1f} s.")

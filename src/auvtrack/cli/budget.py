@@ -83,5 +83,9 @@ def main(args) -> int:
         eb.plot_budget(rows, out / "budget.png")
     print(f"auvtrack budget {sc.name}: seeds {seeds[0]}..{seeds[-1]} ({len(seeds)})")
     print(table)
+    print("what a row cannot show: a controller of another structure on the same nominal model "
+          "and actuators; the nonlinear MPC (auvtrack compare NAME --controllers di-pd,nmpc, "
+          "the mpc extra) shows how much of what is left is the DI + PD structure (on paper "
+          "most of it: 0.089 m against 0.283 m, benchmarks/mpc.py)")
     print(f"outputs in {out}/")
     return 0

@@ -541,7 +541,7 @@ def comp_function(kind: str, d: int, n_speed: int, n_heading: int):
                        list(_comp_accel(ca, x, ref, cur, vp, dn, kind, (ps, ph))))
 
 
-def _nlp(n: int, h: float, node_accel: bool = False):
+def _nlp(n: int, h: float, comp: tuple | None = None):
     """The NLP {x, p, f, g} of N = ``n`` intervals of ``h`` [s] (the module docstring's), and
     its residual vector r (f = r^T r) for the Gauss-Newton Hessian.
 
@@ -567,14 +567,19 @@ def _nlp(n: int, h: float, node_accel: bool = False):
     t_shaft = vp[VEHICLE_FIELDS.index("t_shaft")]
 
     extra = []
-    if node_accel:  # the LSSVM compensator's acceleration, one (u', v', r') per interval
-        an = ca.SX.sym("accel_nodes", 3, n)
-        extra = [ca.vec(an)]
+    if comp is not None:  # the LSSVM compensator (input kind, d, N speed, N heading)
+        kind, d, n_s, n_h = comp
+        dn = ca.SX.sym("di_nominal", len(DI_FIELDS))
+        ps, vs = _comp_parameters(ca, d, n_s, "s")
+        ph, vh = _comp_parameters(ca, d, n_h, "psi")
+        extra = [dn, vs, vh]
 
     z, g, res = [], [], []
     for k in range(n):
         z += [X[k], U[k]]
-        a_k = an[:, k] + acc if node_accel else acc
+        # the compensator at the interval's start, held over it (as the estimates are)
+        a_k = acc if comp is None else acc + _comp_accel(
+            ca, X[k] * xs, ref[:, k], cur, vp, dn, kind, (ps, ph))[0]
 
         def fx(x, u, a_k=a_k):
             return f(x, u, vp, cur, a_k)
@@ -609,12 +614,12 @@ def _gauss_newton(ca, nlp, r, triu: bool):
 
 @lru_cache(maxsize=8)
 def _problem(n: int, h: float, period: float, solver_name: str, max_iter: int,
-             tol: float, node_accel: bool = False) -> _Problem:
+             tol: float, comp: tuple | None = None) -> _Problem:
     """The solver of one problem structure (built once per process: the vehicle, the
-    weights, the estimates and the references are its parameters; ``node_accel``: an
-    acceleration per interval as well, the LSSVM compensator's)."""
+    weights, the estimates and the references are its parameters; ``comp``: the LSSVM
+    compensator's structure, its centres and weights parameters too)."""
     ca = _casadi()
-    nlp, r = _nlp(n, h, node_accel)
+    nlp, r = _nlp(n, h, comp)
     if solver_name == "sqp":
         qp = {"N": n, "nx": [8] * (n + 1), "nu": [2] * n + [0], "ng": [0] * (n + 1),
               "hpipm": {"iter_max": 100, "warm_start": 0}, "error_on_fail": False}
@@ -751,9 +756,7 @@ class NMPCController:
             self.output_units = MPC_OUTPUT_UNITS + COMP_UNITS
         self.comp_key = comp
         self.problem = _problem(p.intervals, p.horizon_s / p.intervals, self.period, p.solver,
-                                p.iterations, p.tolerance, comp is not None)
-        if comp is not None:  # the compensator at the N interval starts at once
-            self.comp_map = self.comp_fn.map(self.problem.n)
+                                p.iterations, p.tolerance, comp)
         rec = self.rec = vehicle.record
         self.vp = vehicle_vector(rec)
         n = self.problem.n
@@ -835,13 +838,7 @@ class NMPCController:
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
         lbx[:8] = ubx[:8] = x0 / X_SCALE
         z0 = np.clip(z0, lbx, ubx)
-        extra = []
-        if self.elements is not None:  # the compensator along the warm start, from x0
-            Xc = X[:n].copy()
-            Xc[0] = x0
-            acc_nodes, _ = self.comp_map(Xc.T, ref[:, :n], current, self.vp, self.dn,
-                                         *self._comp_parameters(weights))
-            extra = [np.asarray(acc_nodes).T.reshape(-1)]
+        extra = [] if self.elements is None else [self.dn, *self._comp_parameters(weights)]
         p = np.concatenate([self.vp, current, dist, self.weights, ref.T.reshape(-1), *extra])
         args = {"x0": z0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": 0.0, "ubg": 0.0}
         if lam_g is not None:
