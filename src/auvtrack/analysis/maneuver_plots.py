@@ -1,4 +1,6 @@
-"""Figures of the standard manoeuvres: trajectory, heading and rudder against time.
+"""Figures of the standard manoeuvres: trajectory, heading and rudder against time; for a
+six-degree-of-freedom vehicle also depth, pitch and heel (``vertical.png``), and for the dive
+step and the roll release that figure alone.
 
 Uses matplotlib's non-interactive Agg backend (set here, before pyplot is imported), so it works
 without a display.  Every figure is written atomically as a PNG.
@@ -30,6 +32,11 @@ def _save(fig, path: Path) -> Path:
 
 
 def _title(m: dict) -> str:
+    if m["kind"] == "dive-step":
+        return (f"Stern-plane step {m['stern_plane_deg']:+g}° at {m['shaft_speed_rpm']:g} rpm "
+                f"from trim, open loop — {m['vehicle']}")
+    if m["kind"] == "roll-release":
+        return f"Roll release from {m['heel_deg']:g}° at rest — {m['vehicle']}"
     if m["kind"] == "turning-circle":
         head = f"Turning circle, rudder {m['rudder_deg']:g}°"
     else:
@@ -131,8 +138,45 @@ def _rudder(m: dict, path: Path) -> Path:
     return _save(fig, path)
 
 
+def _vertical(m: dict, path: Path) -> Path:
+    res = m["result"]
+    t = res.time
+    if m["kind"] == "roll-release":
+        fig, ax = plt.subplots(figsize=(8, 4), layout="constrained")
+        ax.plot(t, np.degrees(res["phi"]), color="C0", label="heel φ")
+        ax.set_ylabel("heel φ [deg] (starboard down +)")
+        if m.get("period_s") is not None:
+            ax.text(0.99, 0.02, f"period {m['period_s']:.3f} s, damping ratio "
+                    f"{m['damping_ratio']:.3f} (hydrostatic period "
+                    f"{m['hydrostatic_period_s']:.3f} s)", transform=ax.transAxes, ha="right",
+                    va="bottom", fontsize=9)
+        axes = [ax]
+    else:
+        fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), layout="constrained", sharex=True)
+        axes[0].plot(t, res["z_d"], color="C0")
+        axes[0].invert_yaxis()
+        axes[0].set_ylabel("depth z [m]")
+        axes[1].plot(t, np.degrees(res["theta"]), color="C1", label="pitch θ")
+        axes[1].plot(t, np.degrees(res["phi"]), color="C2", label="heel φ")
+        axes[1].set_ylabel("angle [deg]")
+        axes[1].legend(loc="best", fontsize=8)
+        axes[2].plot(t, np.degrees(res["stern_plane_angle"]), color="C3", label="stern plane")
+        axes[2].plot(t, np.degrees(res["rudder_angle"]), color="C4", label="rudder")
+        axes[2].set_ylabel("fin angle [deg]")
+        axes[2].legend(loc="best", fontsize=8)
+        for ax in axes:
+            ax.axvline(m["execute_time_s"], color="k", ls=":", lw=1)
+    for ax in axes:
+        ax.grid(True, alpha=0.4)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(_title(m), fontsize=9)
+    return _save(fig, path)
+
+
 def plot_maneuver(maneuver: dict, out_dir: str | os.PathLike) -> list[Path]:
-    """Write ``trajectory.png``, ``heading.png`` and ``rudder.png`` for a manoeuvre result.
+    """Write ``trajectory.png``, ``heading.png`` and ``rudder.png`` for a manoeuvre result,
+    with ``vertical.png`` (depth, pitch, heel, fins) for a 6-DOF vehicle; a dive step or a roll
+    release writes ``vertical.png`` alone.
 
     Parameters
     ----------
@@ -145,8 +189,14 @@ def plot_maneuver(maneuver: dict, out_dir: str | os.PathLike) -> list[Path]:
     -------
     list of Path
     """
-    if maneuver.get("kind") not in ("turning-circle", "zigzag"):
-        raise ValueError(f"unknown manoeuvre kind {maneuver.get('kind')!r}")
+    kind = maneuver.get("kind")
+    if kind not in ("turning-circle", "zigzag", "dive-step", "roll-release"):
+        raise ValueError(f"unknown manoeuvre kind {kind!r}")
     out = Path(out_dir)
-    return [_trajectory(maneuver, out / "trajectory.png"), _heading(maneuver, out / "heading.png"),
-            _rudder(maneuver, out / "rudder.png")]
+    if kind in ("dive-step", "roll-release"):
+        return [_vertical(maneuver, out / "vertical.png")]
+    files = [_trajectory(maneuver, out / "trajectory.png"),
+             _heading(maneuver, out / "heading.png"), _rudder(maneuver, out / "rudder.png")]
+    if "z_d" in maneuver["result"]:
+        files.append(_vertical(maneuver, out / "vertical.png"))
+    return files

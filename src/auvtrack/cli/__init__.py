@@ -18,6 +18,7 @@ from auvtrack._optional import MissingExtraError
 SUBCOMMAND_MODULES = ("maneuver", "envelope", "run", "compare", "budget", "campaign", "replay",
                       "example")
 SUBCOMMAND_MODULES += ("scenarios", "reproduce", "report")  # issue 14
+SUBCOMMAND_MODULES += ("trim",)
 
 
 class UserError(Exception):

@@ -14,6 +14,16 @@
 Both run :func:`auvtrack.simulation.simulate` in still water by default; an optional
 :class:`~auvtrack.simulation.Plant` brings current and waves.  The returned dict holds the scalar
 results (JSON-serialisable) and, under ``"result"``, the :class:`SimulationResult` time series.
+
+A six-degree-of-freedom vehicle (:class:`~auvtrack.vehicles.sixdof.SixDofParams`) flies both
+from its level-flight trim (:func:`auvtrack.vehicles.trim.trim`) with the stern plane held at
+the trim, open loop, in still water; the results add the vertical plane (``max_depth_change_m``,
+``max_pitch_deg``, ``steady_heel_deg``, ...). Two manoeuvres need the vertical plane:
+
+* :func:`dive_step`: from the trim at a shaft speed, a step on the stern plane and nothing
+  holding depth; the steady pitch and depth rate, or ``"diverged"`` (an open-loop unstable
+  vehicle, Prestero's REMUS, leaves the trim) with the time.
+* :func:`roll_release`: at rest, released from a heel; the roll period and damping ratio.
 """
 
 from __future__ import annotations
@@ -31,6 +41,14 @@ from auvtrack.vehicles.envelope import (
     straight_shaft_speed,
 )
 from auvtrack.vehicles.remus100 import PSI, SHAFT, Remus100Params, U
+from auvtrack.vehicles.sixdof import INPUT as INPUT6
+from auvtrack.vehicles.sixdof import INPUT_LABELS as INPUT6_LABELS
+from auvtrack.vehicles.sixdof import INPUT_UNITS as INPUT6_UNITS
+from auvtrack.vehicles.sixdof import STATE as STATE6
+from auvtrack.vehicles.sixdof import STATE_LABELS as STATE6_LABELS
+from auvtrack.vehicles.sixdof import STATE_UNITS as STATE6_UNITS
+from auvtrack.vehicles.sixdof import SixDofParams, SixDofStepper
+from auvtrack.vehicles.trim import NoTrimError, Trim, trim
 
 _MAX_DURATION_S = 1200.0
 
@@ -183,6 +201,10 @@ def turning_circle(params: Remus100Params, rudder_deg: float, speed_m_s: float, 
     >>> round(tc["steady_radius_m"], 2), tc["turn_direction"]
     (6.04, 'port')
     """
+    if isinstance(params, SixDofParams):
+        return _turning_circle6(params, rudder_deg, speed_m_s, approach_s=approach_s,
+                                duration_s=duration_s, plant=plant,
+                                controller_period_s=controller_period_s, substeps=substeps)
     rudder_deg = check_rudder_deg(params, rudder_deg)
     speed = check_speed(params, speed_m_s)
     plant = _plant_for(params, plant)
@@ -218,7 +240,8 @@ def turning_circle(params: Remus100Params, rudder_deg: float, speed_m_s: float, 
     return out
 
 
-def _turning_metrics(res: SimulationResult, k_exec: int, sign: float) -> dict:
+def _turning_metrics(res: SimulationResult, k_exec: int, sign: float,
+                     still_water: bool = False) -> dict:
     t = res.time
     xn, ye, psi = res["x_n"], res["y_e"], np.unwrap(res["psi"])
     if k_exec >= t.size:
@@ -258,7 +281,7 @@ def _turning_metrics(res: SimulationResult, k_exec: int, sign: float) -> dict:
     m["steady_window_s"] = [float(t[k0]), float(t[-1])] if steady_ok else None
     if steady_ok:
         sl = slice(k0, None)
-        wx, wy = _water_track(res)
+        wx, wy = (res["x_n"], res["y_e"]) if still_water else _water_track(res)
         cx, cy, radius = fit_circle(wx[sl], wy[sl])
         speed = np.hypot(res["u"][sl], res["v"][sl])
         m.update(steady_radius_m=radius, steady_yaw_rate_deg_s=math.degrees(float(np.mean(
@@ -342,6 +365,10 @@ def zigzag(params: Remus100Params, rudder_deg: float, heading_deg: float, speed_
     >>> zz["first_overshoot_deg"] > 0
     True
     """
+    if isinstance(params, SixDofParams):
+        return _zigzag6(params, rudder_deg, heading_deg, speed_m_s, approach_s=approach_s,
+                        duration_s=duration_s, plant=plant,
+                        controller_period_s=controller_period_s, substeps=substeps)
     rudder_deg = check_rudder_deg(params, rudder_deg)
     heading_deg = check_heading_deg(heading_deg)
     speed = check_speed(params, speed_m_s)
@@ -375,8 +402,10 @@ def zigzag(params: Remus100Params, rudder_deg: float, heading_deg: float, speed_
     return out
 
 
-def _reversal_indices(res: SimulationResult) -> list[int]:
+def _reversal_indices(res: SimulationResult, k_exec: int | None = None) -> list[int]:
     cmd = res["rudder_angle_cmd"]
+    if k_exec is not None:  # a trim rudder before the execute (6-DOF): changes after it
+        return [int(k) for k in k_exec + 1 + np.flatnonzero(np.diff(cmd[k_exec:]) != 0)]
     nz = np.flatnonzero(cmd != 0)
     if nz.size == 0:
         return []
@@ -408,6 +437,481 @@ def _zigzag_metrics(res: SimulationResult, k_exec: int, h: float, sign: float,
         m[f"{key}_overshoot_deg"] = math.degrees(float(side * change[seg][j]) - h)
         m[f"time_to_{key}_overshoot_s"] = float(t[seg][j] - t[k_exec])
     return m
+
+
+# ----- six degrees of freedom --------------------------------------------------------------------
+_PITCH_GUARD = math.radians(85.0)  # the Euler angles are singular at 90 deg of pitch
+
+
+def _six(params) -> SixDofParams:
+    if not isinstance(params, SixDofParams):
+        raise TypeError(f"params must be a SixDofParams (a vehicle file with dof = 6), got "
+                        f"{type(params).__name__}")
+    return params
+
+
+def _no_environment6(plant) -> None:
+    if plant is not None:
+        raise ValueError("plant: current and waves are not available for a 6-DOF vehicle yet; "
+                         "it flies in still water")
+
+
+def _timing6(controller_period_s, substeps) -> tuple[float, int]:
+    period = _finite("controller_period_s", controller_period_s)
+    if period <= 0:
+        raise ValueError(f"controller_period_s must be > 0, got {controller_period_s!r}")
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
+    return period, substeps
+
+
+def _trim6(params: SixDofParams, **how) -> Trim:
+    try:
+        return trim(params, **how)
+    except NoTrimError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def fly6(params: SixDofParams, x0: np.ndarray, duration_s: float, command, *,
+         controller_period_s: float = 0.05, substeps: int = 2, stop=None,
+         config: dict | None = None) -> SimulationResult:
+    """Fly the 6-DOF plant open loop in still water: at every sample ``k`` (t = k T) the
+    command ``command(k, t, x)`` (3,) is held for one period of ``substeps`` compiled RK4
+    steps (:class:`~auvtrack.vehicles.sixdof.SixDofStepper`); ``stop(k, t, x)`` (optional)
+    ends the run after sample ``k``. The run also ends, ``"diverged"``, when the pitch passes
+    85 deg (the Euler angles are singular at 90) and ``"nonfinite"`` at a NaN/inf.
+
+    Returns a :class:`SimulationResult` of the plant state and the commands, one row per
+    sample (labels of ``auvtrack.vehicles.sixdof.STATE`` and ``INPUT``).
+
+    Examples
+    --------
+    >>> p = SixDofParams()
+    >>> x0 = np.zeros(15); x0[STATE6.z_d] = 10.0
+    >>> res = fly6(p, x0, 2.0, lambda k, t, x: np.zeros(3))
+    >>> res.status, bool(res["z_d"][-1] < 10.0)  # positively buoyant: it rises
+    ('ok', True)
+    """
+    _six(params)
+    period, substeps = _timing6(controller_period_s, substeps)
+    duration = _finite("duration_s", duration_s)
+    n = round(duration / period)
+    if n < 1:
+        raise ValueError(f"duration_s={duration_s} is shorter than one period {period}")
+    x = np.array(x0, dtype=np.float64)
+    if x.shape != (len(STATE6),) or not np.all(np.isfinite(x)):
+        raise ValueError(f"x0 must be a finite array of shape ({len(STATE6)},)")
+    stepper = SixDofStepper(params.record)
+    ns = len(STATE6)
+    log = np.full((n + 1, ns + len(INPUT6)), np.nan)
+    h = period / substeps
+    status, message, last = "ok", "", n
+    for k in range(n + 1):
+        t = k * period
+        cmd = np.asarray(command(k, t, x), dtype=np.float64)
+        log[k, :ns] = x
+        log[k, ns:] = cmd
+        if not np.all(np.isfinite(log[k])):
+            bad = int(np.argmax(~np.isfinite(log[k])))
+            label = (STATE6_LABELS + INPUT6_LABELS)[bad]
+            status, message, last = "nonfinite", f"non-finite {label!r} at t = {t:.3f} s", k
+            break
+        if abs(x[STATE6.theta]) > _PITCH_GUARD:
+            status, last = "diverged", k
+            message = (f"pitch {math.degrees(x[STATE6.theta]):.1f} deg at t = {t:.3f} s is "
+                       "beyond +/-85 deg (the Euler angles are singular at 90 deg)")
+            break
+        if k == n or (stop is not None and stop(k, t, x)):
+            last = k
+            break
+        stepper.step(x, cmd, h, substeps)
+    cfg = dict(config or {})
+    cfg.setdefault("controller_period_s", period)
+    cfg.setdefault("substeps", substeps)
+    return SimulationResult(time=np.arange(last + 1) * period, data=log[:last + 1],
+                            labels=STATE6_LABELS + INPUT6_LABELS,
+                            units=STATE6_UNITS + INPUT6_UNITS, config=cfg, status=status,
+                            message=message, engine="python")
+
+
+def _trim_summary(tr: Trim) -> dict:
+    d = tr.to_dict()
+    return {k: d[k] for k in ("speed_m_s", "pitch_deg", "stern_plane_deg", "rudder_deg",
+                              "shaft_speed_rpm", "heel_deg", "stable", "within_limits")}
+
+
+def _signed_extreme(a: np.ndarray) -> float | None:
+    if a.size == 0:
+        return None
+    return float(a[int(np.argmax(np.abs(a)))])
+
+
+def _vertical_metrics(res: SimulationResult, k_exec: int, window) -> dict:
+    """The vertical plane and roll of a 6-DOF turn or zig-zag after the execute."""
+    sl = slice(min(k_exec, res.time.size - 1), None)
+    z, theta, phi = res["z_d"], res["theta"], res["phi"]
+    out = {"max_depth_change_m": _signed_extreme(z[sl] - z[sl][0]),
+           "max_pitch_deg": _deg(_signed_extreme(theta[sl])),
+           "max_heel_deg": _deg(_signed_extreme(phi[sl])),
+           "steady_heel_deg": None, "steady_pitch_deg": None, "steady_depth_rate_m_s": None}
+    if window is not None:
+        k0 = int(np.searchsorted(res.time, window[0] - 1e-9))
+        w = slice(k0, None)
+        t = res.time[w]
+        out.update(steady_heel_deg=math.degrees(float(np.mean(phi[w]))),
+                   steady_pitch_deg=math.degrees(float(np.mean(theta[w]))),
+                   steady_depth_rate_m_s=float((z[w][-1] - z[w][0]) / (t[-1] - t[0])))
+    return out
+
+
+def _deg(v: float | None) -> float | None:
+    return None if v is None else math.degrees(v)
+
+
+def _turning_circle6(params: SixDofParams, rudder_deg, speed_m_s, *, approach_s, duration_s,
+                     plant, controller_period_s, substeps) -> dict:
+    """:func:`turning_circle` of a 6-DOF vehicle: from the trim at the approach speed, the
+    rudder put over at the execute, the shaft and the stern plane held at the trim."""
+    rudder_deg = check_rudder_deg(params, rudder_deg)
+    speed = check_speed(params, speed_m_s)
+    _no_environment6(plant)
+    period, substeps = _timing6(controller_period_s, substeps)
+    approach_s = _finite("approach_s", approach_s)
+    if approach_s < 0:
+        raise ValueError(f"approach_s must be >= 0, got {approach_s!r}")
+    tr = _trim6(params, speed_m_s=speed)
+    delta = math.radians(rudder_deg)
+    sign = _turn_sign(params, delta)
+    k_exec = round(approach_s / period)
+    turn = tr.command.copy()
+    turn[INPUT6.rudder_angle_cmd] = delta
+    stop = None
+    if duration_s is None:
+        # 30 s of settling, then two full revolutions (the default of the 3-DOF manoeuvre)
+        duration_s = _MAX_DURATION_S
+        track = {"psi": float(tr.state[STATE6.psi]), "change": 0.0, "at_settled": None}
+
+        def stop(k, t, x):
+            psi = float(x[STATE6.psi])
+            track["change"] += sign * math.remainder(psi - track["psi"], 2 * math.pi)
+            track["psi"] = psi
+            if k < k_exec:
+                track["change"] = 0.0
+                return False
+            if track["at_settled"] is None and t >= k_exec * period + 30.0:
+                track["at_settled"] = track["change"]
+            return track["at_settled"] is not None and \
+                track["change"] - track["at_settled"] >= 4 * math.pi
+    duration_s = _finite("duration_s", duration_s)
+
+    def command(k, t, x):
+        return turn if k >= k_exec else tr.command
+
+    res = fly6(params, tr.state, duration_s, command, controller_period_s=period,
+               substeps=substeps, stop=stop,
+               config={"maneuver": "turning-circle", "vehicle": params.to_dict(),
+                       "rudder_deg": rudder_deg, "speed_m_s": speed, "approach_s": approach_s})
+    metrics = _turning_metrics(res, k_exec, sign, still_water=True)
+    metrics.update(_vertical_metrics(res, k_exec, metrics["steady_window_s"]))
+    out = {"kind": "turning-circle", "vehicle": params.name, "dof": 6, "rudder_deg": rudder_deg,
+           "approach_speed_m_s": speed, "shaft_speed_rpm": tr.shaft_speed_rpm,
+           "rudder_limit_deg": params.rudder_limit_deg, "fin_lift_scale": params.fin_lift_scale,
+           "trim": _trim_summary(tr), "status": res.status, "message": res.message, **metrics}
+    out["result"] = res
+    return out
+
+
+def _zigzag6(params: SixDofParams, rudder_deg, heading_deg, speed_m_s, *, approach_s,
+             duration_s, plant, controller_period_s, substeps) -> dict:
+    """:func:`zigzag` of a 6-DOF vehicle from its trim, the stern plane held at the trim; the
+    rudder logic of :class:`ZigzagController` on the true heading."""
+    rudder_deg = check_rudder_deg(params, rudder_deg)
+    heading_deg = check_heading_deg(heading_deg)
+    speed = check_speed(params, speed_m_s)
+    _no_environment6(plant)
+    period, substeps = _timing6(controller_period_s, substeps)
+    approach_s = _finite("approach_s", approach_s)
+    if approach_s < 0:
+        raise ValueError(f"approach_s must be >= 0, got {approach_s!r}")
+    tr = _trim6(params, speed_m_s=speed)
+    delta = math.radians(rudder_deg)
+    sign = _turn_sign(params, delta)
+    k_exec = round(approach_s / period)
+    logic = ZigzagController(tr.shaft_speed_rad_s, delta, math.radians(heading_deg), sign,
+                             (k_exec - 0.5) * period)
+    y = np.zeros(max(PSI + 1, 1))
+    state = {"s": None, "reversals": 0, "side": 1.0}
+    fixed = duration_s is not None
+    duration = _finite("duration_s", duration_s) if fixed else _MAX_DURATION_S
+
+    def command(k, t, x):
+        y[PSI] = x[STATE6.psi]
+        if state["s"] is None:
+            state["s"] = logic.initial_state(t, y)
+        cmd2, state["s"], _ = logic.update(t, y, state["s"])
+        if state["s"][0] != state["side"]:
+            state["reversals"] += 1
+            state["side"] = state["s"][0]
+        cmd = tr.command.copy()
+        if state["s"][2]:  # executed: the zig-zag rudder, the shaft and the plane at the trim
+            cmd[INPUT6.rudder_angle_cmd] = cmd2[1]
+        return cmd
+
+    def stop(k, t, x):  # the third reversal ends the default run (both overshoots complete)
+        return (not fixed) and state["reversals"] >= 3
+
+    res = fly6(params, tr.state, duration, command, controller_period_s=period,
+               substeps=substeps, stop=stop,
+               config={"maneuver": "zigzag", "vehicle": params.to_dict(), "rudder_deg": rudder_deg,
+                       "heading_deg": heading_deg, "speed_m_s": speed, "approach_s": approach_s})
+    metrics = _zigzag_metrics(res, k_exec, math.radians(heading_deg), sign,
+                              _reversal_indices(res, k_exec))
+    metrics.update(_vertical_metrics(res, k_exec, None))
+    metrics["steady_heel_deg"] = tr.to_dict()["heel_deg"]  # the approach: the only steady part
+    out = {"kind": "zigzag", "vehicle": params.name, "dof": 6, "rudder_deg": rudder_deg,
+           "heading_deg": heading_deg, "approach_speed_m_s": speed,
+           "shaft_speed_rpm": tr.shaft_speed_rpm, "rudder_limit_deg": params.rudder_limit_deg,
+           "fin_lift_scale": params.fin_lift_scale, "trim": _trim_summary(tr),
+           "status": res.status, "message": res.message, **metrics}
+    out["result"] = res
+    return out
+
+
+def _settled(res: SimulationResult, window_s: float) -> tuple[bool, slice]:
+    """Whether the last ``window_s`` of a run is steady: pitch within 0.05 deg, heel within
+    0.05 deg, yaw rate within 0.05 deg/s and depth rate within 1 mm/s (max - min)."""
+    t = res.time
+    k0 = int(np.searchsorted(t, t[-1] - window_s - 1e-9))
+    w = slice(k0, None)
+    if t[-1] - t[k0] < 0.5 * window_s or res.status != "ok":
+        return False, w
+    zdot = np.gradient(res["z_d"][w], t[w])
+    spans = (np.ptp(res["theta"][w]) < math.radians(0.05),
+             np.ptp(res["phi"][w]) < math.radians(0.05),
+             np.ptp(res["r"][w]) < math.radians(0.05), np.ptp(zdot) < 1e-3)
+    return bool(all(spans)), w
+
+
+def check_stern_plane_step(params: SixDofParams, trim_plane_rad: float, step_deg,
+                           name: str = "stern_plane_deg") -> float:
+    """Validate a stern-plane step [deg]: finite, non-zero, and the trim plus the step within
+    the stern-plane limit."""
+    d = _finite(name, step_deg)
+    if d == 0:
+        raise ValueError(f"{name} must be non-zero, got {step_deg!r}")
+    total = math.degrees(trim_plane_rad) + d
+    if abs(total) > params.stern_plane_limit_deg + 1e-9:
+        raise ValueError(f"{name}={d:g}: the trim {math.degrees(trim_plane_rad):.2f} deg plus the "
+                         f"step is {total:.2f} deg, beyond the stern-plane limit "
+                         f"+/-{params.stern_plane_limit_deg:g} deg of vehicle {params.name!r}")
+    return d
+
+
+def dive_step(params: SixDofParams, stern_plane_deg: float, shaft_rpm: float, *,
+              approach_s: float = 5.0, duration_s: float = 120.0,
+              settle_window_s: float = 20.0, controller_period_s: float = 0.05,
+              substeps: int = 2) -> dict:
+    """Stern-plane step from level flight, nothing holding depth (open loop).
+
+    From the trim at ``shaft_rpm`` (:func:`auvtrack.vehicles.trim.trim`), the stern plane is
+    stepped by ``stern_plane_deg`` at the execute (``approach_s``) and held with the shaft speed
+    and the rudder of the trim.
+
+    Parameters
+    ----------
+    params : SixDofParams
+    stern_plane_deg : float
+        The step [deg], added to the trim's stern plane (> 0 dives, Prestero's sign); the sum
+        must be within the stern-plane limit.
+    shaft_rpm : float
+        Shaft speed [rpm] of the trim, held.
+    duration_s : float
+        Simulated time [s].
+    settle_window_s : float
+        The last part of the run that must be steady (pitch, heel within 0.05 deg, yaw rate
+        within 0.05 deg/s, depth rate within 1 mm/s) for a steady state to be reported.
+
+    Returns
+    -------
+    dict
+        ``status`` ``"ok"`` with ``steady_pitch_deg``, ``steady_depth_rate_m_s`` (> 0 diving),
+        ``steady_speed_m_s``, ``steady_heel_deg``, ``steady_yaw_rate_deg_s`` (a vehicle
+        unstable in yaw may settle in a helix: the message says so); or ``"diverged"`` (no
+        steady state) with ``diverged_at_s``, the time from the execute at which the pitch
+        first left the trim by more than 10 deg (the end of the run if it never did); also
+        ``linear_pitch_change_deg`` (the static response of the linearisation, -A^-1 B; not
+        reached when the trim is unstable), ``max_pitch_deg``, ``max_depth_change_m``, the
+        trim and ``"result"``.
+
+    Examples
+    --------
+    >>> from auvtrack.vehicles.sixdof import load_vehicle6
+    >>> d = dive_step(load_vehicle6("remus100-fossen"), 5.0, 900.0)
+    >>> d["status"], round(d["steady_pitch_deg"], 1), round(d["steady_depth_rate_m_s"], 2)
+    ('ok', -7.1, 0.17)
+    >>> from dataclasses import replace  # Prestero's with Z_w|w| = -131 (Table C.2)
+    >>> d = dive_step(replace(SixDofParams(), z_ww=-131.0), 1.0, 1500.0)
+    >>> d["status"], round(d["diverged_at_s"], 2)
+    ('diverged', 4.4)
+    """
+    _six(params)
+    rpm = _finite("shaft_rpm", shaft_rpm)
+    if rpm <= 0:
+        raise ValueError(f"shaft_rpm must be > 0, got {shaft_rpm!r}")
+    n = rpm * 2 * math.pi / 60
+    if n > params.record.n_max * (1 + 1e-12):
+        raise ValueError(f"shaft_rpm={rpm:g} is above the maximum "
+                         f"{params.record.n_max * 60 / (2 * math.pi):.0f} rpm of vehicle "
+                         f"{params.name!r}")
+    period, substeps = _timing6(controller_period_s, substeps)
+    approach_s = _finite("approach_s", approach_s)
+    if approach_s < 0:
+        raise ValueError(f"approach_s must be >= 0, got {approach_s!r}")
+    window = _finite("settle_window_s", settle_window_s)
+    if window <= 0:
+        raise ValueError(f"settle_window_s must be > 0, got {settle_window_s!r}")
+    duration = _finite("duration_s", duration_s)
+    if duration < approach_s + 2 * window:
+        raise ValueError(f"duration_s={duration:g} must be at least approach_s + 2 "
+                         f"settle_window_s = {approach_s + 2 * window:g}")
+    tr = _trim6(params, shaft_speed_rad_s=n)
+    step = check_stern_plane_step(params, tr.stern_plane_rad, stern_plane_deg)
+    dive = tr.command.copy()
+    dive[INPUT6.stern_plane_cmd] = tr.stern_plane_rad + math.radians(step)
+    k_exec = round(approach_s / period)
+    res = fly6(params, tr.state, duration, lambda k, t, x: dive if k >= k_exec else tr.command,
+               controller_period_s=period, substeps=substeps,
+               config={"maneuver": "dive-step", "vehicle": params.to_dict(),
+                       "stern_plane_deg": step, "shaft_rpm": rpm, "approach_s": approach_s})
+    lin = _linear_pitch_change(params, tr, math.radians(step))
+    bound = math.radians(10.0)
+    theta = res["theta"]
+    t_exec = float(res.time[min(k_exec, res.time.size - 1)])
+    after = slice(min(k_exec, res.time.size - 1), None)
+    out = {"kind": "dive-step", "vehicle": params.name, "dof": 6, "stern_plane_deg": step,
+           "stern_plane_total_deg": math.degrees(dive[INPUT6.stern_plane_cmd]),
+           "shaft_speed_rpm": rpm, "trim": _trim_summary(tr), "execute_time_s": t_exec,
+           "linear_pitch_change_deg": math.degrees(lin),
+           "max_pitch_deg": _deg(_signed_extreme(theta[after])),
+           "max_depth_change_m": _signed_extreme(res["z_d"][after] - res["z_d"][after][0]),
+           "steady_pitch_deg": None, "steady_depth_rate_m_s": None, "steady_speed_m_s": None,
+           "steady_heel_deg": None, "steady_yaw_rate_deg_s": None, "diverged_at_s": None}
+    ok, w = _settled(res, window)
+    if ok:
+        t = res.time[w]
+        z = res["z_d"][w]
+        r_ss = float(np.mean(res["r"][w]))
+        note = (f"the vehicle left straight flight: it settled in a helix, yaw rate "
+                f"{math.degrees(r_ss):.2f} deg/s" if abs(r_ss) > math.radians(0.5) else "")
+        out.update(status="ok", message=note,
+                   steady_pitch_deg=math.degrees(float(np.mean(theta[w]))),
+                   steady_depth_rate_m_s=float((z[-1] - z[0]) / (t[-1] - t[0])),
+                   steady_speed_m_s=float(np.mean(np.sqrt(res["u"][w] ** 2 + res["v"][w] ** 2
+                                                          + res["w"][w] ** 2))),
+                   steady_heel_deg=math.degrees(float(np.mean(res["phi"][w]))),
+                   steady_yaw_rate_deg_s=math.degrees(float(np.mean(res["r"][w]))))
+    else:
+        off = np.flatnonzero(np.abs(theta[after] - tr.pitch_rad) > bound)
+        t_off = float(res.time[after][off[0]] - t_exec) if off.size else None
+        out["diverged_at_s"] = t_off if t_off is not None else float(res.time[-1] - t_exec)
+        why = (f"the pitch left the trim by more than 10 deg {t_off:.2f} s after the step"
+               if t_off is not None else "the motion did not settle")
+        out.update(status="diverged", message=f"no steady state: {why}"
+                   + (f"; {res.message}" if res.message else ""))
+    out["result"] = res
+    return out
+
+
+def _linear_pitch_change(params: SixDofParams, tr: Trim, step_rad: float) -> float:
+    """The steady pitch change [rad] of the linearisation about the trim for a stern-plane
+    step (-A^-1 B step; of an unstable linearisation too: its static response)."""
+    from auvtrack.vehicles.trim import MOTION_STATES, linearise
+
+    h = 1e-6
+    xp, xm = tr.state.copy(), tr.state.copy()
+    xp[STATE6.stern_plane_angle] += h
+    xm[STATE6.stern_plane_angle] -= h
+    from auvtrack.vehicles.sixdof import dynamics as _dyn
+
+    idx = [getattr(STATE6, s) for s in MOTION_STATES]
+    b = (_dyn(0.0, xp, tr.command, params)[idx] - _dyn(0.0, xm, tr.command, params)[idx]) / (2 * h)
+    a = linearise(params, tr.state, tr.command)
+    dx = -np.linalg.solve(a, b * step_rad)
+    return float(dx[MOTION_STATES.index("theta")])
+
+
+def roll_release(params: SixDofParams, heel_deg: float, *, duration_s: float = 20.0,
+                 controller_period_s: float = 0.01, substeps: int = 2,
+                 depth_m: float = 10.0) -> dict:
+    """Roll release: the vehicle at rest, heeled by ``heel_deg``, let go (no thrust, fins
+    neutral).
+
+    The heel swings about the upright at the hydrostatic roll period
+    2 pi sqrt((I_xx - K_pdot) / (z_g W)), a little shorter for the sway it drags along; a
+    positively buoyant vehicle rises meanwhile (there is no free surface in the model).
+
+    Returns
+    -------
+    dict
+        ``period_s`` (mean time between upward zero crossings of the heel), ``damping_ratio``
+        (from the logarithmic decrement of the first swing, ln(phi_0 / phi_1); quadratic roll
+        damping makes it depend on the amplitude), ``decrements`` (of the successive maxima),
+        ``peaks_deg``, ``hydrostatic_period_s``, ``heave_rate_end_m_s`` and ``"result"``.
+
+    Examples
+    --------
+    >>> r = roll_release(SixDofParams(), 10.0)
+    >>> round(r["period_s"], 2), round(r["hydrostatic_period_s"], 2)
+    (1.27, 1.29)
+    """
+    _six(params)
+    a = _finite("heel_deg", heel_deg)
+    if a == 0 or abs(a) > 60.0:
+        raise ValueError(f"heel_deg must be non-zero and within +/-60 deg, got {heel_deg!r}")
+    if params.cg_z <= 0:
+        raise ValueError(f"vehicle {params.name!r} has its CG at or above the CB (cg_z = "
+                         f"{params.cg_z:g} m): no righting moment, nothing to release")
+    period, substeps = _timing6(controller_period_s, substeps)
+    x0 = np.zeros(len(STATE6))
+    x0[STATE6.z_d] = _finite("depth_m", depth_m)
+    x0[STATE6.phi] = math.radians(a)
+    zero = np.zeros(len(INPUT6))
+    res = fly6(params, x0, duration_s, lambda k, t, x: zero, controller_period_s=period,
+               substeps=substeps, config={"maneuver": "roll-release", "vehicle": params.to_dict(),
+                                          "heel_deg": a})
+    t, phi = res.time, res["phi"] * math.copysign(1.0, a)  # the first swing from a maximum
+    amp0 = abs(math.radians(a))
+    # upward zero crossings while the swing is above 1 % of the release
+    ups = [t[k - 1] + (t[k] - t[k - 1]) * (-phi[k - 1]) / (phi[k] - phi[k - 1])
+           for k in range(1, t.size) if phi[k - 1] < 0 <= phi[k]]
+    peaks_t, peaks = [0.0], [amp0]
+    for k in range(1, t.size - 1):
+        if phi[k] > phi[k - 1] and phi[k] >= phi[k + 1] and phi[k] > 0:
+            # parabola through the three samples
+            y0, y1, y2 = phi[k - 1], phi[k], phi[k + 1]
+            den = y0 - 2 * y1 + y2
+            off = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+            peaks_t.append(float(t[k] + off * (t[1] - t[0])))
+            peaks.append(float(y1 - 0.25 * (y0 - y2) * off))
+    keep = [i for i, v in enumerate(peaks) if v > 0.01 * amp0]
+    peaks = [peaks[i] for i in keep]
+    ups = [u for u in ups if u <= (peaks_t[keep[-1]] if keep else 0.0) + 1e-12]
+    period_s = float(np.mean(np.diff(ups))) if len(ups) >= 2 else None
+    decs = [math.log(peaks[i] / peaks[i + 1]) for i in range(len(peaks) - 1)]
+    zeta = (decs[0] / math.sqrt(4 * math.pi ** 2 + decs[0] ** 2)) if decs else None
+    hydro = 2 * math.pi * math.sqrt((params.ixx - params.k_pdot)
+                                    / (params.cg_z * params.weight_n))
+    out = {"kind": "roll-release", "vehicle": params.name, "dof": 6, "heel_deg": a,
+           "period_s": period_s, "damping_ratio": zeta, "decrements": decs,
+           "peaks_deg": [math.degrees(v) * math.copysign(1.0, a) for v in peaks],
+           "hydrostatic_period_s": hydro,
+           "heave_rate_end_m_s": float(res["w"][-1]), "status": res.status,
+           "message": res.message}
+    if period_s is None:
+        out["message"] = (out["message"] + "; " if out["message"] else "") + \
+            "fewer than two swings above 1 % of the release: no period"
+    out["result"] = res
+    return out
 
 
 def metrics_only(maneuver: dict) -> dict:

@@ -2,8 +2,10 @@
 
 A vehicle file has a top-level ``name`` and ``water_density_kg_m3`` and the tables
 ``[rigid_body]``, ``[hydrodynamics]``, ``[propulsion]``, ``[actuators]``, ``[hull]`` and
-``[provenance]``; :data:`FILE_KEYS` lists every key with its unit. The shipped REMUS 100
-(``auvtrack/vehicles/remus100.toml``) is the model to copy, and the single source of
+``[provenance]``; :data:`FILE_KEYS` lists every key with its unit. A file with ``dof = 6``
+describes the six-degree-of-freedom plant (:mod:`auvtrack.vehicles.sixdof`) and holds the keys
+of :data:`FILE_KEYS_6DOF`; without ``dof`` (or ``dof = 3``) it is the horizontal-plane plant.
+The shipped REMUS 100 (``auvtrack/vehicles/remus100.toml``) is the model to copy, and the single source of
 :class:`~auvtrack.vehicles.remus100.Remus100Params`' defaults. Every value is checked; a bad one
 raises :class:`VehicleFileError` (a ``ValueError``) in one line naming the file, the key and the
 value.
@@ -59,12 +61,68 @@ FILE_KEYS: dict[tuple[str, str], tuple[str, str]] = {
     ("actuators", "fin_lift_scale"): ("fin_lift_scale", "-"),
 }
 OPTIONAL_KEYS = {("actuators", "fin_lift_scale"): 1.0}
+# the six-degree-of-freedom plant's further keys (``dof = 6``): Prestero's (2001) vertical-plane,
+# roll and cross-coupling terms, the stern plane, the propeller torque; the linear damping and
+# the thrust's speed term (Fossen's REMUS has them, Prestero's has none) are optional
+FILE_KEYS_6DOF: dict[tuple[str, str], tuple[str, str]] = {
+    **FILE_KEYS,
+    ("rigid_body", "ixx_kg_m2"): ("ixx", "kg m^2"),
+    ("rigid_body", "iyy_kg_m2"): ("iyy", "kg m^2"),
+    ("rigid_body", "cg_x_m"): ("cg_x", "m"),
+    ("rigid_body", "cg_z_m"): ("cg_z", "m"),
+    ("hydrodynamics", "X_wq"): ("x_wq", "kg/rad"),
+    ("hydrodynamics", "X_qq"): ("x_qq", "kg m/rad^2"),
+    ("hydrodynamics", "Y_wp"): ("y_wp", "kg/rad"),
+    ("hydrodynamics", "Y_pq"): ("y_pq", "kg m/rad^2"),
+    ("hydrodynamics", "Z_ww"): ("z_ww", "kg/m"),
+    ("hydrodynamics", "Z_qq"): ("z_qq", "kg m/rad^2"),
+    ("hydrodynamics", "Z_uw"): ("z_uw", "kg/m"),
+    ("hydrodynamics", "Z_uq"): ("z_uq", "kg/rad"),
+    ("hydrodynamics", "Z_vp"): ("z_vp", "kg/rad"),
+    ("hydrodynamics", "Z_rp"): ("z_rp", "kg m/rad^2"),
+    ("hydrodynamics", "Z_wdot"): ("z_wdot", "kg"),
+    ("hydrodynamics", "Z_qdot"): ("z_qdot", "kg m/rad"),
+    ("hydrodynamics", "Z_uuds"): ("z_uuds", "kg/(m rad)"),
+    ("hydrodynamics", "K_pp"): ("k_pp", "kg m^2/rad^2"),
+    ("hydrodynamics", "K_pdot"): ("k_pdot", "kg m^2/rad"),
+    ("hydrodynamics", "M_ww"): ("m_ww", "kg"),
+    ("hydrodynamics", "M_qq"): ("m_qq", "kg m^2/rad^2"),
+    ("hydrodynamics", "M_uw"): ("m_uw", "kg"),
+    ("hydrodynamics", "M_uq"): ("m_uq", "kg m/rad"),
+    ("hydrodynamics", "M_vp"): ("m_vp", "kg m/rad"),
+    ("hydrodynamics", "M_rp"): ("m_rp", "kg m^2/rad^2"),
+    ("hydrodynamics", "M_wdot"): ("m_wdot", "kg m"),
+    ("hydrodynamics", "M_qdot"): ("m_qdot", "kg m^2/rad"),
+    ("hydrodynamics", "M_uuds"): ("m_uuds", "kg/rad"),
+    ("hydrodynamics", "N_wp"): ("n_wp", "kg m/rad"),
+    ("hydrodynamics", "N_pq"): ("n_pq", "kg m^2/rad^2"),
+    ("hydrodynamics", "X_u"): ("x_u", "kg/s"),
+    ("hydrodynamics", "Y_v"): ("y_v", "kg/s"),
+    ("hydrodynamics", "Z_w"): ("z_w", "kg/s"),
+    ("hydrodynamics", "K_p"): ("k_p", "kg m^2/(s rad)"),
+    ("hydrodynamics", "M_q"): ("m_q", "kg m^2/(s rad)"),
+    ("hydrodynamics", "N_r"): ("n_r", "kg m^2/(s rad)"),
+    ("hydrodynamics", "linear_damping_decay_s_m"): ("linear_damping_decay_s_m", "s/m"),
+    ("propulsion", "thrust_speed_coefficient"): ("thrust_speed_coefficient", "N s/(m rad)"),
+    ("propulsion", "propeller_torque_nm"): ("propeller_torque_nm", "N m"),
+    ("propulsion", "propeller_torque_rpm"): ("propeller_torque_rpm", "rpm"),
+    ("actuators", "stern_plane_limit_deg"): ("stern_plane_limit_deg", "deg"),
+    ("actuators", "stern_plane_rate_limit_deg_s"): ("stern_plane_rate_limit_deg_s", "deg/s"),
+    ("actuators", "stern_plane_time_constant_s"): ("stern_plane_time_constant_s", "s"),
+}
+OPTIONAL_KEYS_6DOF = {
+    **OPTIONAL_KEYS,
+    **{("hydrodynamics", k): 0.0 for k in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r",
+                                           "linear_damping_decay_s_m")},
+    ("propulsion", "thrust_speed_coefficient"): 0.0,
+}
+DOFS = (3, 6)
 MYRING_KEYS = ("nose_length_m", "midbody_length_m", "tail_length_m", "nose_shape_exponent",
                "tail_semi_angle_rad", "max_diameter_m", "nose_offset_m", "tail_offset_m")
 TABLES = ("rigid_body", "hydrodynamics", "propulsion", "actuators", "hull", "provenance")
 # the scenario's [vehicle] keys that override a file's value, spelled as in the file
 OVERRIDE_KEYS = ("fin_lift_scale", "rudder_limit_deg", "rudder_rate_limit_deg_s", "top_speed_m_s")
-_FIELD_TO_KEY = {f: (f"{t}.{k}" if t else k) for (t, k), (f, _) in FILE_KEYS.items()}
+_FIELD_TO_KEY = {f: (f"{t}.{k}" if t else k) for (t, k), (f, _) in FILE_KEYS_6DOF.items()}
 _ROOT = "auvtrack.vehicles"
 
 
@@ -120,8 +178,24 @@ def _hull(label: str, table: Any):
         raise VehicleFileError(f"vehicle file {label}: hull.{exc}") from None
 
 
+def file_dof(data: dict[str, Any], label: str = "") -> int:
+    """The degrees of freedom a parsed vehicle file declares (``dof``: 3 if absent, or 6).
+
+    Examples
+    --------
+    >>> file_dof({"dof": 6}), file_dof({})
+    (6, 3)
+    """
+    dof = data.get("dof", 3) if isinstance(data, dict) else 3
+    if isinstance(dof, bool) or dof not in DOFS:
+        raise VehicleFileError(f"vehicle file {repr(label) if label else '(unnamed)'}: "
+                               f"dof={dof!r}: expected 3 (horizontal plane) or 6")
+    return int(dof)
+
+
 def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
-    """The ``Remus100Params`` fields of a parsed vehicle file, every key checked.
+    """The parameter fields of a parsed vehicle file, every key checked: those of
+    ``Remus100Params`` (``dof`` 3) or of ``SixDofParams`` (``dof = 6``).
 
     Examples
     --------
@@ -131,10 +205,13 @@ def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
     >>> vehicle_fields(tomllib.loads(text))["y_uudr"]
     9.64
     """
+    dof = file_dof(data, label)
+    keys, optional = (FILE_KEYS, OPTIONAL_KEYS) if dof == 3 else (FILE_KEYS_6DOF,
+                                                                  OPTIONAL_KEYS_6DOF)
     label = repr(label) if label else "(unnamed)"
     if not isinstance(data, dict):
         raise VehicleFileError(f"vehicle file {label}: expected a TOML table")
-    top = {"name", "water_density_kg_m3", *TABLES}
+    top = {"name", "water_density_kg_m3", *TABLES} | ({"dof"} if "dof" in data else set())
     for k in data:
         if k not in top:
             raise VehicleFileError(f"vehicle file {label}: unknown key {k!r} (expected "
@@ -150,17 +227,17 @@ def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
         raise VehicleFileError(f"vehicle file {label}: name={name!r}: expected a non-empty string")
     out["name"] = name
     for t in ("rigid_body", "hydrodynamics", "propulsion", "actuators"):
-        known = {k for (tt, k) in FILE_KEYS if tt == t}
+        known = {k for (tt, k) in keys if tt == t}
         for k in data[t]:
             if k not in known:
                 raise VehicleFileError(f"vehicle file {label}: unknown key '{t}.{k}' (expected "
                                        f"{', '.join(sorted(known))})")
-    for (t, k), (fname, _) in FILE_KEYS.items():
+    for (t, k), (fname, _) in keys.items():
         table = data if t == "" else data[t]
         key = f"{t}.{k}" if t else k
         if k not in table:
-            if (t, k) in OPTIONAL_KEYS:
-                out[fname] = OPTIONAL_KEYS[(t, k)]
+            if (t, k) in optional:
+                out[fname] = optional[(t, k)]
                 continue
             raise VehicleFileError(f"vehicle file {label}: missing key {key!r}")
         out[fname] = _number(label, key, table[k])
@@ -184,8 +261,37 @@ def vehicle_fields(data: dict[str, Any], label: str = "") -> dict[str, Any]:
     return out
 
 
-def read_vehicle_file(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
-    """The checked fields of a shipped vehicle name or a vehicle file, and a label.
+def read_any_vehicle_file(name_or_path: str | Path) -> tuple[int, dict[str, Any], str]:
+    """The degrees of freedom, the checked fields and a label of a shipped vehicle name or a
+    vehicle file, whichever plant it describes.
+
+    Examples
+    --------
+    >>> dof, fields, label = read_any_vehicle_file("remus100-6dof")
+    >>> dof, fields["z_uuds"]
+    (6, -9.64)
+    """
+    data, label, _ = read_named_toml(str(name_or_path), resources.files(_ROOT),
+                                     shipped_vehicles(), "vehicle", VehicleFileError)
+    return file_dof(data, label), vehicle_fields(data, label), label
+
+
+def vehicle_dof(name_or_path: str | Path) -> int:
+    """The degrees of freedom (3 or 6) of a shipped vehicle name or a vehicle file.
+
+    Examples
+    --------
+    >>> vehicle_dof("remus100"), vehicle_dof("remus100-fossen")
+    (3, 6)
+    """
+    data, label, _ = read_named_toml(str(name_or_path), resources.files(_ROOT),
+                                     shipped_vehicles(), "vehicle", VehicleFileError)
+    return file_dof(data, label)
+
+
+def read_vehicle_file(name_or_path: str | Path, dof: int = 3) -> tuple[dict[str, Any], str]:
+    """The checked fields of a shipped vehicle name or a vehicle file of ``dof`` degrees of
+    freedom, and a label; a file of the other kind is refused in one line.
 
     Examples
     --------
@@ -193,17 +299,23 @@ def read_vehicle_file(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
     >>> label, fields["n_uudr"]
     ('remus100', -6.15)
     """
-    data, label, _ = read_named_toml(str(name_or_path), resources.files(_ROOT),
-                                     shipped_vehicles(), "vehicle", VehicleFileError)
-    return vehicle_fields(data, label), label
+    got, fields, label = read_any_vehicle_file(name_or_path)
+    if got != dof:
+        what = {3: "a horizontal-plane (3-DOF) vehicle", 6: "a six-degree-of-freedom vehicle"}
+        hint = (" (the closed loop flies 3-DOF vehicles; a 6-DOF vehicle runs in `auvtrack trim`"
+                " and `auvtrack maneuver`)" if got == 6 else "")
+        raise VehicleFileError(f"vehicle file {label!r} is {what[got]} (dof = {got}), expected "
+                               f"{what[dof]}{hint}")
+    return fields, label
 
 
-def shipped_defaults(name: str = "remus100") -> dict[str, Any]:
-    """The fields of a shipped vehicle file (``Remus100Params``' defaults come from here).
+def shipped_defaults(name: str = "remus100", dof: int = 3) -> dict[str, Any]:
+    """The fields of a shipped vehicle file (``Remus100Params``' defaults come from
+    ``remus100``, ``SixDofParams``' from ``remus100-6dof``).
 
     Examples
     --------
     >>> shipped_defaults()["rudder_limit_deg"]
     13.6
     """
-    return read_vehicle_file(name)[0]
+    return read_vehicle_file(name, dof)[0]
