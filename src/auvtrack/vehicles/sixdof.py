@@ -58,7 +58,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from auvtrack._jit import jit
+from auvtrack._jit import inline, jit
 from auvtrack._layout import layout, units
 from auvtrack.vehicles.hull import MyringHull, TableHull
 from auvtrack.vehicles.remus100 import G, Remus100Params
@@ -358,6 +358,40 @@ class SixDofParams:
         shared = {f.name for f in fields(Remus100Params)}
         return Remus100Params(**{k: getattr(self, k) for k in shared})
 
+    @property
+    def added_mass_coriolis(self) -> dict[str, float]:
+        """The combined coefficients' part that follows from the added-mass matrix M_A alone
+        (Fossen 2021 eq. 6.x, -C_A(nu) nu for the M_A of :attr:`mass_matrix`; Prestero's
+        tables C.6 and C.8 with M_A symmetric, body of revolution or not).
+
+        Examples
+        --------
+        >>> round(SixDofParams().added_mass_coriolis["m_uw"], 2)  # the Munk moment M_uwa
+        34.57
+        """
+        xu, yv, yr = self.x_udot, self.y_vdot, self.y_rdot
+        zw, zq, kp, mq, nr = self.z_wdot, self.z_qdot, self.k_pdot, self.m_qdot, self.n_rdot
+        return {"x_wq": zw, "x_qq": zq, "x_vr": -yv, "x_rr": -yr,
+                "y_ur": xu, "y_wp": -zw, "y_pq": -zq,
+                "z_uq": -xu, "z_vp": yv, "z_rp": yr,
+                "m_uw": -(zw - xu), "m_uq": -zq, "m_vp": -yr, "m_rp": kp - nr,
+                "n_uv": -(xu - yv), "n_ur": yr, "n_wp": zq, "n_pq": -(kp - mq)}
+
+    def inviscid(self) -> SixDofParams:
+        """A copy without lift, damping and fins: only the rigid body, the added mass (its
+        Coriolis terms, :attr:`added_mass_coriolis`) and the hydrostatics remain, so the
+        kinetic plus potential energy of the unforced body is conserved (a check of the
+        rigid-body and added-mass terms). Needs ``n_vdot == y_rdot`` and
+        ``m_wdot == z_qdot`` (a symmetric M_A)."""
+        if self.n_vdot != self.y_rdot or self.m_wdot != self.z_qdot:
+            raise ValueError("inviscid needs a symmetric added-mass matrix (n_vdot == y_rdot, "
+                             "m_wdot == z_qdot)")
+        zero = {n: 0.0 for n in ("y_vv", "y_rr", "y_uv", "y_uudr", "z_ww", "z_qq", "z_uw",
+                                 "z_uuds", "k_pp", "m_ww", "m_qq", "m_uuds", "n_vv", "n_rr",
+                                 "n_uudr", *_LINEAR_DAMPING)}
+        return replace(self, x_uu=-1e-300, **zero, **self.added_mass_coriolis,
+                       name=self.name + "-inviscid")
+
     def to_dict(self) -> dict:
         """The parameters as a JSON-ready dict (hull and provenance as tables)."""
         out = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -451,10 +485,10 @@ def vehicle_record(p: SixDofParams) -> SixDofRecord:
         plane_rate=math.radians(p.stern_plane_rate_limit_deg_s), **same)
 
 
-@jit
-def sixdof_derivative(x, cmd, p, cur, tau, out):
-    """x' of the 6-DOF plant into ``out`` (15,): record ``p``, current ``cur`` (3,) in NED
-    [m/s], external load ``tau`` (6,) in the body frame [N, N m]."""
+@inline
+def _derivative(x, cmd, p, cur, tau, out):
+    """The body of :func:`sixdof_derivative`, inlined where it is called (the record's many
+    fields make a call cost as much as the arithmetic)."""
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, pr, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
     n, dr, ds = x[12], x[13], x[14]
@@ -518,30 +552,41 @@ def sixdof_derivative(x, cmd, p, cur, tau, out):
 
 
 @jit
+def sixdof_derivative(x, cmd, p, cur, tau, out):
+    """x' of the 6-DOF plant into ``out`` (15,): record ``p``, current ``cur`` (3,) in NED
+    [m/s], external load ``tau`` (6,) in the body frame [N, N m]."""
+    _derivative(x, cmd, p, cur, tau, out)
+
+
+@jit
 def sixdof_steps(x, cmd, h, substeps, p, cur, tau, work):
     """``substeps`` classical RK4 steps of ``h`` [s] of the 6-DOF plant with ``cmd``, the
-    current ``cur`` (3,) and the load ``tau`` (6,) held, ``x`` (15,) in place; ``work`` (>= 75)
-    scratch."""
+    current ``cur`` (3,) and the load ``tau`` (6,) held, ``x`` (15,) in place; ``work`` (>= 45)
+    scratch. The four stages share one call of the (inlined) derivative; the sum
+    k1 + 2 k2 + 2 k3 + k4 is formed in that order."""
     xs = work[0:15]
-    k1 = work[15:30]
-    k2 = work[30:45]
-    k3 = work[45:60]
-    k4 = work[60:75]
+    k = work[15:30]
+    acc = work[30:45]
     hh = 0.5 * h
     h6 = h / 6.0
     for _ in range(substeps):
-        sixdof_derivative(x, cmd, p, cur, tau, k1)
-        for i in range(15):
-            xs[i] = x[i] + hh * k1[i]
-        sixdof_derivative(xs, cmd, p, cur, tau, k2)
-        for i in range(15):
-            xs[i] = x[i] + hh * k2[i]
-        sixdof_derivative(xs, cmd, p, cur, tau, k3)
-        for i in range(15):
-            xs[i] = x[i] + h * k3[i]
-        sixdof_derivative(xs, cmd, p, cur, tau, k4)
-        for i in range(15):
-            x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        for stage in range(4):
+            _derivative(x if stage == 0 else xs, cmd, p, cur, tau, k)
+            if stage == 0:
+                for i in range(15):
+                    acc[i] = k[i]
+                    xs[i] = x[i] + hh * k[i]
+            elif stage == 1:
+                for i in range(15):
+                    acc[i] += 2.0 * k[i]
+                    xs[i] = x[i] + hh * k[i]
+            elif stage == 2:
+                for i in range(15):
+                    acc[i] += 2.0 * k[i]
+                    xs[i] = x[i] + h * k[i]
+            else:
+                for i in range(15):
+                    x[i] = x[i] + h6 * (acc[i] + k[i])
 
 
 class SixDofStepper:
@@ -560,7 +605,7 @@ class SixDofStepper:
         self.record = record
         self.cur = np.zeros(3)
         self.tau = np.zeros(6)
-        self.work = np.empty(75)
+        self.work = np.empty(45)
 
     def step(self, x: np.ndarray, cmd: np.ndarray, h: float, substeps: int) -> None:
         """Advance ``x`` (float64 (15,), in place) by ``substeps`` RK4 steps of ``h`` [s]."""
