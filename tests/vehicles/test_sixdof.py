@@ -25,6 +25,7 @@ from auvtrack.vehicles.sixdof import (
     SixDofStepper,
     dynamics,
     load_vehicle6,
+    make_sixdof_scratch,
     rest_state,
     sixdof_steps,
 )
@@ -167,9 +168,9 @@ def test_fossen_file_follows_pythonvehiclesimulator_constants():
 def test_every_parameter_is_in_the_file():
     from dataclasses import fields
 
-    from auvtrack.vehicles.vehicle_file import FILE_KEYS_6DOF
+    from auvtrack.vehicles.sixdof import FILE_KEYS
 
-    assert {f for f, _ in FILE_KEYS_6DOF.values()} | {"name", "hull", "provenance"} == \
+    assert {f for f, _ in FILE_KEYS.values()} | {"name", "hull", "provenance"} == \
         {f.name for f in fields(SixDofParams)}
 
 
@@ -233,10 +234,10 @@ def test_restricted_to_the_horizontal_plane_it_is_the_3dof_plant():
     rec = p6.record_holding("w p q")
     st3 = PlantStepper(Plant(p6.horizontal()).record)
     x3 = np.zeros(8)
-    x3[3] = 1.2
+    x3[3] = 1.2  # u of the horizontal plant's state
     x6 = rest_state(5.0)
     x6[STATE.u] = 1.2
-    cur, tau, work = np.zeros(3), np.zeros(6), np.empty(45)
+    cur, tau, work = np.zeros(3), np.zeros(6), make_sixdof_scratch()
     worst = 0.0
     for k in range(2000):  # 100 s: a rudder sweep, a shaft step, the stern plane deflected
         t = 0.05 * k

@@ -40,7 +40,8 @@ from auvtrack.vehicles.envelope import (
     steady_turn_at_shaft_speed,
     straight_shaft_speed,
 )
-from auvtrack.vehicles.remus100 import PSI, SHAFT, Remus100Params, U
+from auvtrack.vehicles.measurements import MEAS
+from auvtrack.vehicles.remus100 import N_STATE, STATE, Remus100Params
 from auvtrack.vehicles.sixdof import INPUT as INPUT6
 from auvtrack.vehicles.sixdof import INPUT_LABELS as INPUT6_LABELS
 from auvtrack.vehicles.sixdof import INPUT_UNITS as INPUT6_UNITS
@@ -111,8 +112,8 @@ def _turn_sign(params: Remus100Params, rudder_rad: float) -> float:
 
 def _approach_state(params: Remus100Params, speed: float) -> tuple[np.ndarray, float]:
     n = straight_shaft_speed(params, speed)
-    x0 = np.zeros(8)
-    x0[U], x0[SHAFT] = speed, n
+    x0 = np.zeros(N_STATE)
+    x0[STATE.u], x0[STATE.shaft_speed] = speed, n
     return x0, n
 
 
@@ -314,12 +315,12 @@ class ZigzagController:
         self.execute_time_s = execute_time_s
 
     def initial_state(self, t0: float, y0: np.ndarray):
-        return (1.0, float(y0[PSI]), False, float(y0[PSI]))
+        return (1.0, float(y0[MEAS.psi]), False, float(y0[MEAS.psi]))
 
     def update(self, t: float, y: np.ndarray, state):
         side, psi0, executed, psi_prev = state
         # unwrap the measured heading against the previous sample
-        psi = psi_prev + math.remainder(float(y[PSI]) - psi_prev, 2 * math.pi)
+        psi = psi_prev + math.remainder(float(y[MEAS.psi]) - psi_prev, 2 * math.pi)
         if not executed and t >= self.execute_time_s:
             executed, psi0 = True, psi
         change = self.turn_sign * (psi - psi0)
@@ -639,13 +640,13 @@ def _zigzag6(params: SixDofParams, rudder_deg, heading_deg, speed_m_s, *, approa
     k_exec = round(approach_s / period)
     logic = ZigzagController(tr.shaft_speed_rad_s, delta, math.radians(heading_deg), sign,
                              (k_exec - 0.5) * period)
-    y = np.zeros(max(PSI + 1, 1))
+    y = np.zeros(len(MEAS))
     state = {"s": None, "reversals": 0, "side": 1.0}
     fixed = duration_s is not None
     duration = _finite("duration_s", duration_s) if fixed else _MAX_DURATION_S
 
     def command(k, t, x):
-        y[PSI] = x[STATE6.psi]
+        y[MEAS.psi] = x[STATE6.psi]
         if state["s"] is None:
             state["s"] = logic.initial_state(t, y)
         cmd2, state["s"], _ = logic.update(t, y, state["s"])

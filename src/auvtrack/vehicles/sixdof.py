@@ -61,16 +61,14 @@ import numpy as np
 from auvtrack._jit import inline, jit
 from auvtrack._layout import layout, units
 from auvtrack.vehicles.hull import MyringHull, TableHull
-from auvtrack.vehicles.remus100 import G, Remus100Params
-from auvtrack.vehicles.vehicle_file import (
-    _FIELD_TO_KEY,
-    VehicleFileError,
-    read_vehicle_file,
-    shipped_defaults,
-)
+from auvtrack.vehicles.remus100 import FILE_KEYS as FILE_KEYS_3DOF
+from auvtrack.vehicles.remus100 import OPTIONAL_KEYS as OPTIONAL_KEYS_3DOF
+from auvtrack.vehicles.remus100 import G, Remus100Params, thrust_kernel
+from auvtrack.vehicles.vehicle_file import VehicleFileError, field_to_key, read_vehicle_file
 
-__all__ = ["STATE", "INPUT", "DOF_NAMES", "SixDofParams", "SixDofRecord", "dynamics",
-           "load_vehicle6", "sixdof_derivative", "sixdof_steps", "SixDofStepper",
+__all__ = ["STATE", "INPUT", "NU", "LOAD", "CURRENT", "FILE_KEYS", "OPTIONAL_KEYS",
+           "SixDofParams", "SixDofRecord", "SixDofScratch", "dynamics", "load_vehicle6",
+           "make_sixdof_scratch", "sixdof_derivative", "sixdof_steps", "SixDofStepper",
            "rest_state"]
 
 STATE = layout("PlantState6", "x_n y_e z_d phi theta psi u v w p q r shaft_speed rudder_angle "
@@ -80,10 +78,74 @@ STATE_LABELS, STATE_UNITS = STATE._fields, units(STATE)
 INPUT = layout("PlantInput6", "shaft_speed_cmd rudder_angle_cmd stern_plane_cmd",
                units="rad/s rad rad")
 INPUT_LABELS, INPUT_UNITS = INPUT._fields, units(INPUT)
-# the body velocities in the order of the mass matrix's rows
-DOF_NAMES = ("u", "v", "w", "p", "q", "r")
+N_STATE, N_INPUT = len(STATE), len(INPUT)
+# the body velocities in the order of the mass matrix's rows and columns
+NU = layout("BodyVelocity", "u v w p q r", units="m/s m/s m/s rad/s rad/s rad/s")
+DOF_NAMES = NU._fields
+# a load on the hull in the body frame, and the current in NED
+LOAD = layout("BodyLoad6", "X Y Z K M N", units="N N N N_m N_m N_m")
+CURRENT = layout("Current3", "north east down", units="m/s m/s m/s")
 
-_D = shipped_defaults("remus100-6dof", dof=6)  # the shipped file, read once
+# The vehicle file's keys (``dof = 6``): the horizontal plant's and Prestero's (2001)
+# vertical-plane, roll and cross-coupling terms, the stern plane, the propeller torque; the
+# linear damping and the thrust's speed term (Fossen's REMUS has them, Prestero's none) are
+# optional. (table, key) -> (SixDofParams field, unit).
+FILE_KEYS: dict[tuple[str, str], tuple[str, str]] = {
+    **FILE_KEYS_3DOF,
+    ("rigid_body", "ixx_kg_m2"): ("ixx", "kg m^2"),
+    ("rigid_body", "iyy_kg_m2"): ("iyy", "kg m^2"),
+    ("rigid_body", "cg_x_m"): ("cg_x", "m"),
+    ("rigid_body", "cg_z_m"): ("cg_z", "m"),
+    ("hydrodynamics", "X_wq"): ("x_wq", "kg/rad"),
+    ("hydrodynamics", "X_qq"): ("x_qq", "kg m/rad^2"),
+    ("hydrodynamics", "Y_wp"): ("y_wp", "kg/rad"),
+    ("hydrodynamics", "Y_pq"): ("y_pq", "kg m/rad^2"),
+    ("hydrodynamics", "Z_ww"): ("z_ww", "kg/m"),
+    ("hydrodynamics", "Z_qq"): ("z_qq", "kg m/rad^2"),
+    ("hydrodynamics", "Z_uw"): ("z_uw", "kg/m"),
+    ("hydrodynamics", "Z_uq"): ("z_uq", "kg/rad"),
+    ("hydrodynamics", "Z_vp"): ("z_vp", "kg/rad"),
+    ("hydrodynamics", "Z_rp"): ("z_rp", "kg m/rad^2"),
+    ("hydrodynamics", "Z_wdot"): ("z_wdot", "kg"),
+    ("hydrodynamics", "Z_qdot"): ("z_qdot", "kg m/rad"),
+    ("hydrodynamics", "Z_uuds"): ("z_uuds", "kg/(m rad)"),
+    ("hydrodynamics", "K_pp"): ("k_pp", "kg m^2/rad^2"),
+    ("hydrodynamics", "K_pdot"): ("k_pdot", "kg m^2/rad"),
+    ("hydrodynamics", "M_ww"): ("m_ww", "kg"),
+    ("hydrodynamics", "M_qq"): ("m_qq", "kg m^2/rad^2"),
+    ("hydrodynamics", "M_uw"): ("m_uw", "kg"),
+    ("hydrodynamics", "M_uq"): ("m_uq", "kg m/rad"),
+    ("hydrodynamics", "M_vp"): ("m_vp", "kg m/rad"),
+    ("hydrodynamics", "M_rp"): ("m_rp", "kg m^2/rad^2"),
+    ("hydrodynamics", "M_wdot"): ("m_wdot", "kg m"),
+    ("hydrodynamics", "M_qdot"): ("m_qdot", "kg m^2/rad"),
+    ("hydrodynamics", "M_uuds"): ("m_uuds", "kg/rad"),
+    ("hydrodynamics", "N_wp"): ("n_wp", "kg m/rad"),
+    ("hydrodynamics", "N_pq"): ("n_pq", "kg m^2/rad^2"),
+    ("hydrodynamics", "X_u"): ("x_u", "kg/s"),
+    ("hydrodynamics", "Y_v"): ("y_v", "kg/s"),
+    ("hydrodynamics", "Z_w"): ("z_w", "kg/s"),
+    ("hydrodynamics", "K_p"): ("k_p", "kg m^2/(s rad)"),
+    ("hydrodynamics", "M_q"): ("m_q", "kg m^2/(s rad)"),
+    ("hydrodynamics", "N_r"): ("n_r", "kg m^2/(s rad)"),
+    ("hydrodynamics", "linear_damping_decay_s_m"): ("linear_damping_decay_s_m", "s/m"),
+    ("propulsion", "thrust_speed_coefficient"): ("thrust_speed_coefficient", "N s/(m rad)"),
+    ("propulsion", "propeller_torque_nm"): ("propeller_torque_nm", "N m"),
+    ("propulsion", "propeller_torque_rpm"): ("propeller_torque_rpm", "rpm"),
+    ("actuators", "stern_plane_limit_deg"): ("stern_plane_limit_deg", "deg"),
+    ("actuators", "stern_plane_rate_limit_deg_s"): ("stern_plane_rate_limit_deg_s", "deg/s"),
+    ("actuators", "stern_plane_time_constant_s"): ("stern_plane_time_constant_s", "s"),
+}
+OPTIONAL_KEYS = {
+    **OPTIONAL_KEYS_3DOF,
+    **{("hydrodynamics", k): 0.0 for k in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r",
+                                           "linear_damping_decay_s_m")},
+    ("propulsion", "thrust_speed_coefficient"): 0.0,
+}
+_FIELD_TO_KEY = field_to_key(FILE_KEYS)
+_NO_LOAD = (0.0,) * len(LOAD)
+
+_D = read_vehicle_file("remus100-6dof", FILE_KEYS, OPTIONAL_KEYS, dof=6)[0]  # read once
 _RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
 
 # fields that must be > 0, and the damping terms that must be <= 0
@@ -91,6 +153,7 @@ _POSITIVE = ("weight_n", "buoyancy_n", "ixx", "iyy", "izz", "length_m", "diamete
              "thrust_coefficient", "shaft_time_constant_s", "top_speed_m_s",
              "rudder_time_constant_s", "rudder_rate_limit_deg_s", "rudder_limit_deg",
              "fin_lift_scale", "propeller_torque_rpm", "stern_plane_limit_deg",
+             "rudder_rate_limit_low_speed_deg_s",
              "stern_plane_rate_limit_deg_s", "stern_plane_time_constant_s")
 _LINEAR_DAMPING = ("x_u", "y_v", "z_w", "k_p", "m_q", "n_r")
 
@@ -201,6 +264,9 @@ class SixDofParams:
     # fins
     rudder_time_constant_s: float = _D["rudder_time_constant_s"]
     rudder_rate_limit_deg_s: float = _D["rudder_rate_limit_deg_s"]
+    # the rudder rate limit while |u| < low_speed_m_s [m/s] (0: never), as the horizontal plant
+    rudder_rate_limit_low_speed_deg_s: float = _D["rudder_rate_limit_low_speed_deg_s"]
+    low_speed_m_s: float = _D["low_speed_m_s"]
     rudder_limit_deg: float = _D["rudder_limit_deg"]
     fin_lift_scale: float = _D["fin_lift_scale"]
     stern_plane_limit_deg: float = _D["stern_plane_limit_deg"]
@@ -234,6 +300,8 @@ class SixDofParams:
             if getattr(self, name) > 0:
                 raise ValueError(f"{name} (linear damping) must be <= 0, got "
                                  f"{getattr(self, name)}")
+        if self.low_speed_m_s < 0:
+            raise ValueError(f"low_speed_m_s must be >= 0, got {self.low_speed_m_s}")
         if self.linear_damping_decay_s_m < 0:
             raise ValueError("linear_damping_decay_s_m must be >= 0, got "
                              f"{self.linear_damping_decay_s_m}")
@@ -465,6 +533,8 @@ class SixDofRecord(NamedTuple):
     rudder_limit: float
     t_rudder: float
     rudder_rate: float
+    rudder_rate_low: float
+    low_speed: float
     plane_limit: float
     t_plane: float
     plane_rate: float
@@ -481,17 +551,31 @@ def vehicle_record(p: SixDofParams) -> SixDofRecord:
         minv=np.linalg.inv(p.mass_matrix), n_max=p.max_shaft_speed,
         t_shaft=p.shaft_time_constant_s, rudder_limit=p.rudder_limit,
         t_rudder=p.rudder_time_constant_s, rudder_rate=math.radians(p.rudder_rate_limit_deg_s),
+        rudder_rate_low=math.radians(p.rudder_rate_limit_low_speed_deg_s),
+        low_speed=p.low_speed_m_s,
         plane_limit=p.stern_plane_limit, t_plane=p.stern_plane_time_constant_s,
         plane_rate=math.radians(p.stern_plane_rate_limit_deg_s), **same)
+
+
+@jit
+def thrust6_kernel(n, u, p):
+    """The propeller thrust [N] at shaft speed ``n`` [rad/s] and surge speed ``u`` [m/s] of
+    record ``p``: the horizontal plant's k_T n|n| (``remus100.thrust_kernel``) plus, for
+    n > 0, the speed term k_Tu u |n| (a propeller linear in the advance ratio)."""
+    t = thrust_kernel(n, p)
+    if n > 0.0:
+        t += p.ktu * u * abs(n)
+    return t
 
 
 @inline
 def _derivative(x, cmd, p, cur, tau, out):
     """The body of :func:`sixdof_derivative`, inlined where it is called (the record's many
     fields make a call cost as much as the arithmetic)."""
-    phi, theta, psi = x[3], x[4], x[5]
-    u, v, w, pr, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
-    n, dr, ds = x[12], x[13], x[14]
+    phi, theta, psi = x[STATE.phi], x[STATE.theta], x[STATE.psi]
+    u, v, w = x[STATE.u], x[STATE.v], x[STATE.w]
+    pr, q, r = x[STATE.p], x[STATE.q], x[STATE.r]
+    n, dr, ds = x[STATE.shaft_speed], x[STATE.rudder_angle], x[STATE.stern_plane_angle]
     cphi, sphi = math.cos(phi), math.sin(phi)
     cth, sth = math.cos(theta), math.sin(theta)
     cpsi, spsi = math.cos(psi), math.sin(psi)
@@ -504,88 +588,108 @@ def _derivative(x, cmd, p, cur, tau, out):
         xu *= fade
         yv *= fade
     uu = u * u
-    thrust = p.kt * n * abs(n)
-    if n > 0.0:
-        thrust += p.ktu * u * abs(n)
     fx = (m * (v * r - w * q + xg * (q * q + r * r) - zg * pr * r)
           + p.x_uu * u * abs(u) + xu * u + p.x_wq * w * q + p.x_qq * q * q + p.x_vr * v * r
-          + p.x_rr * r * r - wb * sth + thrust + tau[0])
+          + p.x_rr * r * r - wb * sth + thrust6_kernel(n, u, p) + tau[LOAD.X])
     fy = (m * (w * pr - u * r - zg * q * r - xg * q * pr)
           + p.y_vv * v * abs(v) + yv * v + p.y_rr * r * abs(r) + p.y_uv * u * v + p.y_ur * u * r
           + p.y_wp * w * pr + p.y_pq * pr * q + p.fin_scale * p.y_uudr * uu * dr
-          + wb * cth * sphi + tau[1])
+          + wb * cth * sphi + tau[LOAD.Y])
     fz = (m * (u * q - v * pr + zg * (pr * pr + q * q) - xg * r * pr)
           + p.z_ww * w * abs(w) + p.z_w * w + p.z_qq * q * abs(q) + p.z_uw * u * w
           + p.z_uq * u * q + p.z_vp * v * pr + p.z_rp * r * pr + p.z_uuds * uu * ds
-          + wb * cth * cphi + tau[2])
+          + wb * cth * cphi + tau[LOAD.Z])
     fk = (-(p.izz - p.iyy) * q * r + m * zg * (u * r - w * pr)
           + p.k_pp * pr * abs(pr) + p.k_p * pr + p.kq * n * abs(n)
-          - zg * p.weight * cth * sphi + tau[3])
+          - zg * p.weight * cth * sphi + tau[LOAD.K])
     fm = (-(p.ixx - p.izz) * r * pr + m * zg * (v * r - w * q) + m * xg * (v * pr - u * q)
           + p.m_ww * w * abs(w) + p.m_q * q + p.m_qq * q * abs(q) + p.m_uw * u * w
           + p.m_uq * u * q + p.m_vp * v * pr + p.m_rp * r * pr + p.m_uuds * uu * ds
-          - zg * p.weight * sth - xg * p.weight * cth * cphi + tau[4])
+          - zg * p.weight * sth - xg * p.weight * cth * cphi + tau[LOAD.M])
     fn = (-(p.iyy - p.ixx) * pr * q - m * xg * (u * r - w * pr)
           + p.n_vv * v * abs(v) + p.n_r * r + p.n_rr * r * abs(r) + p.n_uv * u * v
           + p.n_ur * u * r + p.n_wp * w * pr + p.n_pq * pr * q
-          + p.fin_scale * p.n_uudr * uu * dr + xg * p.weight * cth * sphi + tau[5])
+          + p.fin_scale * p.n_uudr * uu * dr + xg * p.weight * cth * sphi + tau[LOAD.N])
     mi = p.minv
-    for i in range(6):
-        out[6 + i] = (mi[i, 0] * fx + mi[i, 1] * fy + mi[i, 2] * fz + mi[i, 3] * fk
-                      + mi[i, 4] * fm + mi[i, 5] * fn)
+    for i in range(len(NU)):
+        out[STATE.u + i] = (mi[i, NU.u] * fx + mi[i, NU.v] * fy + mi[i, NU.w] * fz
+                            + mi[i, NU.p] * fk + mi[i, NU.q] * fm + mi[i, NU.r] * fn)
     # kinematics, z-y-x Euler angles (Fossen 2021 eq. 2.18, 2.29)
-    out[0] = (cpsi * cth * u + (cpsi * sth * sphi - spsi * cphi) * v
-              + (spsi * sphi + cpsi * cphi * sth) * w + cur[0])
-    out[1] = (spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v
-              + (sth * spsi * cphi - cpsi * sphi) * w + cur[1])
-    out[2] = -sth * u + cth * sphi * v + cth * cphi * w + cur[2]
-    out[3] = pr + (q * sphi + r * cphi) * sth / cth
-    out[4] = q * cphi - r * sphi
-    out[5] = (q * sphi + r * cphi) / cth
+    out[STATE.x_n] = (cpsi * cth * u + (cpsi * sth * sphi - spsi * cphi) * v
+                      + (spsi * sphi + cpsi * cphi * sth) * w + cur[CURRENT.north])
+    out[STATE.y_e] = (spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v
+                      + (sth * spsi * cphi - cpsi * sphi) * w + cur[CURRENT.east])
+    out[STATE.z_d] = -sth * u + cth * sphi * v + cth * cphi * w + cur[CURRENT.down]
+    out[STATE.phi] = pr + (q * sphi + r * cphi) * sth / cth
+    out[STATE.theta] = q * cphi - r * sphi
+    out[STATE.psi] = (q * sphi + r * cphi) / cth
     # actuators: shaft lag; rudder and stern plane rate-limited lags, commands clipped
-    n_cmd = min(max(cmd[0], -p.n_max), p.n_max)
-    out[12] = (n_cmd - n) / p.t_shaft
-    d_cmd = min(max(cmd[1], -p.rudder_limit), p.rudder_limit)
-    out[13] = min(max((d_cmd - dr) / p.t_rudder, -p.rudder_rate), p.rudder_rate)
-    s_cmd = min(max(cmd[2], -p.plane_limit), p.plane_limit)
-    out[14] = min(max((s_cmd - ds) / p.t_plane, -p.plane_rate), p.plane_rate)
+    n_cmd = min(max(cmd[INPUT.shaft_speed_cmd], -p.n_max), p.n_max)
+    out[STATE.shaft_speed] = (n_cmd - n) / p.t_shaft
+    d_cmd = min(max(cmd[INPUT.rudder_angle_cmd], -p.rudder_limit), p.rudder_limit)
+    rate = p.rudder_rate
+    if abs(u) < p.low_speed:  # the servo's low-speed rate limit
+        rate = p.rudder_rate_low
+    out[STATE.rudder_angle] = min(max((d_cmd - dr) / p.t_rudder, -rate), rate)
+    s_cmd = min(max(cmd[INPUT.stern_plane_cmd], -p.plane_limit), p.plane_limit)
+    out[STATE.stern_plane_angle] = min(max((s_cmd - ds) / p.t_plane, -p.plane_rate),
+                                       p.plane_rate)
 
 
 @jit
 def sixdof_derivative(x, cmd, p, cur, tau, out):
-    """x' of the 6-DOF plant into ``out`` (15,): record ``p``, current ``cur`` (3,) in NED
-    [m/s], external load ``tau`` (6,) in the body frame [N, N m]."""
+    """x' of the 6-DOF plant into ``out`` (``STATE``): record ``p``, current ``cur``
+    (``CURRENT``, NED) [m/s], external load ``tau`` (``LOAD``, body frame) [N, N m]; ``cmd``
+    in the ``INPUT`` layout."""
     _derivative(x, cmd, p, cur, tau, out)
 
 
+class SixDofScratch(NamedTuple):
+    """Scratch of :func:`sixdof_steps` (:func:`make_sixdof_scratch`): the stage state ``xs``,
+    the stage slope ``k`` and the slopes' running sum ``acc`` (``STATE``)."""
+
+    xs: np.ndarray
+    k: np.ndarray
+    acc: np.ndarray
+
+
+def make_sixdof_scratch() -> SixDofScratch:
+    """Scratch for :func:`sixdof_steps`.
+
+    Examples
+    --------
+    >>> make_sixdof_scratch().k.shape
+    (15,)
+    """
+    return SixDofScratch(xs=np.empty(N_STATE), k=np.empty(N_STATE), acc=np.empty(N_STATE))
+
+
 @jit
-def sixdof_steps(x, cmd, h, substeps, p, cur, tau, work):
+def sixdof_steps(x, cmd, h, substeps, p, cur, tau, ws):
     """``substeps`` classical RK4 steps of ``h`` [s] of the 6-DOF plant with ``cmd``, the
-    current ``cur`` (3,) and the load ``tau`` (6,) held, ``x`` (15,) in place; ``work`` (>= 45)
-    scratch. The four stages share one call of the (inlined) derivative; the sum
-    k1 + 2 k2 + 2 k3 + k4 is formed in that order."""
-    xs = work[0:15]
-    k = work[15:30]
-    acc = work[30:45]
+    current ``cur`` (``CURRENT``) and the load ``tau`` (``LOAD``) held, ``x`` in place; ``ws``
+    scratch (:class:`SixDofScratch`). The four stages share one call of the (inlined)
+    derivative; the sum k1 + 2 k2 + 2 k3 + k4 is formed in that order."""
+    xs, k, acc = ws.xs, ws.k, ws.acc
     hh = 0.5 * h
     h6 = h / 6.0
     for _ in range(substeps):
         for stage in range(4):
             _derivative(x if stage == 0 else xs, cmd, p, cur, tau, k)
             if stage == 0:
-                for i in range(15):
+                for i in range(N_STATE):
                     acc[i] = k[i]
                     xs[i] = x[i] + hh * k[i]
             elif stage == 1:
-                for i in range(15):
+                for i in range(N_STATE):
                     acc[i] += 2.0 * k[i]
                     xs[i] = x[i] + hh * k[i]
             elif stage == 2:
-                for i in range(15):
+                for i in range(N_STATE):
                     acc[i] += 2.0 * k[i]
                     xs[i] = x[i] + h * k[i]
             else:
-                for i in range(15):
+                for i in range(N_STATE):
                     x[i] = x[i] + h6 * (acc[i] + k[i])
 
 
@@ -603,19 +707,19 @@ class SixDofStepper:
 
     def __init__(self, record: SixDofRecord) -> None:
         self.record = record
-        self.cur = np.zeros(3)
-        self.tau = np.zeros(6)
-        self.work = np.empty(45)
+        self.cur = np.zeros(len(CURRENT))
+        self.tau = np.zeros(len(LOAD))
+        self.scratch = make_sixdof_scratch()
 
     def step(self, x: np.ndarray, cmd: np.ndarray, h: float, substeps: int) -> None:
         """Advance ``x`` (float64 (15,), in place) by ``substeps`` RK4 steps of ``h`` [s]."""
         sixdof_steps(x, cmd, float(h), int(substeps), self.record, self.cur, self.tau,
-                     self.work)
+                     self.scratch)
 
 
 def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: SixDofParams | SixDofRecord,
              current_ned: tuple[float, float, float] = (0.0, 0.0, 0.0),
-             tau_ext=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+             tau_ext=_NO_LOAD) -> np.ndarray:
     """State derivative of the 6-DOF plant, ``f(t, x, u, params)`` (see the module docstring).
 
     Parameters
@@ -639,7 +743,7 @@ def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: SixDofParams | SixDofR
     0.1
     """
     rec = p.record if isinstance(p, SixDofParams) else p
-    out = np.empty(15)
+    out = np.empty(N_STATE)
     sixdof_derivative(np.asarray(x, dtype=np.float64), np.asarray(cmd, dtype=np.float64), rec,
                       np.asarray(current_ned, dtype=np.float64),
                       np.asarray(tau_ext, dtype=np.float64), out)
@@ -648,7 +752,7 @@ def dynamics(t: float, x: np.ndarray, cmd: np.ndarray, p: SixDofParams | SixDofR
 
 def rest_state(depth_m: float = 10.0) -> np.ndarray:
     """The plant state at rest, level, at ``depth_m`` [m] (every velocity and actuator zero)."""
-    x = np.zeros(len(STATE))
+    x = np.zeros(N_STATE)
     x[STATE.z_d] = depth_m
     return x
 
@@ -663,7 +767,7 @@ def load_vehicle6(name_or_path: str | os.PathLike) -> SixDofParams:
     >>> p.name, p.buoyancy_n == p.weight_n, p.m_uw
     ('remus100-fossen', True, 0.0)
     """
-    flds, label = read_vehicle_file(name_or_path, dof=6)
+    flds, label = read_vehicle_file(name_or_path, FILE_KEYS, OPTIONAL_KEYS, dof=6)
     try:
         return SixDofParams(**flds)
     except ValueError as exc:  # name the file's key, not the field
