@@ -39,6 +39,7 @@ EXEMPT_ARRAYS = {
 }
 ROW_TABLES = {
     "steps": "CurrentRecord.steps: one row per current step, STEP_ROW columns",
+    "schedule": "DepthRecord.schedule: one row per commanded depth, SCHEDULE columns",
     "tab": "a path's (POINT columns) or a timed profile's (PROFILE columns) table, one row "
            "per arc length or time",
 }

@@ -286,6 +286,38 @@ def inline(fn):
     return _numba.njit(inline="always")(fn)
 
 
+def overload_by_type(py_func):
+    """Register the decorated typer as Numba's implementation of ``py_func`` inside compiled
+    code (``numba.extending.overload``): the typer gets the arguments' Numba types and returns
+    the implementation for them, so one call site serves records of different types (a 3-DOF
+    and a 6-DOF plant). Without Numba the plain ``py_func`` runs.
+
+    Examples
+    --------
+    >>> def twice(x):
+    ...     return 2 * x
+    >>> @overload_by_type(twice)
+    ... def _twice(x):
+    ...     return lambda x: 2 * x
+    >>> twice(3)
+    6
+    """
+    def register(typer):
+        if _numba is not None and JIT_MODE != "python":
+            from numba.extending import overload
+
+            overload(py_func)(typer)
+        return typer
+
+    return register
+
+
+def record_class(numba_type):
+    """The Python class of a Numba ``NamedTuple`` type (None for other types): what an
+    :func:`overload_by_type` typer tells records apart by."""
+    return getattr(numba_type, "instance_class", None)
+
+
 def jit_mode() -> str:
     """How the kernels run: ``"numba"`` (cached), ``"numba-nocache"`` or ``"python"``."""
     return JIT_MODE

@@ -15,6 +15,7 @@ from pydantic import BaseModel
 
 from auvtrack.control.adaptive import LSSVMElement, PaperLaw
 from auvtrack.control.controllers import DIController, LoopOptions, PIDGains
+from auvtrack.control.depth import DepthAutopilot
 from auvtrack.control.nominal import ModelErrors
 from auvtrack.control.robust_laws import (
     LAW_OPTIONS,
@@ -59,6 +60,7 @@ PAIRS = [
     ("controller.model_errors", _section(C.ModelErrorsConfig), set(), ModelErrors),
     ("controller.pid", _section(C.PIDConfig), set(), PIDGains),
     ("controller.loop", _section(C.LoopConfig), set(), LoopOptions),
+    ("controller.depth_autopilot", _section(C.DepthAutopilotConfig), set(), DepthAutopilot),
     ("controller", _section(C.ControllerConfig), set(), DIController),
     ("controller.lssvm", _section(C.LSSVMConfig), set(), LSSVMElement),
     # the section naming each law is the one turned into it
@@ -83,6 +85,10 @@ PAIRS = [
 #: dataclass's default (``current.speed_max_m_s``: no upper bound, inf; test below)
 NONE_LEFT_TO_DATACLASS = {C.FaultConfig}
 NONE_FIELDS_LEFT_TO_DATACLASS = {(C.CurrentConfig, "speed_max_m_s")}
+#: single fields whose None the loader computes from the rest of the scenario (the depth
+#: autopilot's schedule holds environment.depth_m, its trim is the vehicle's at the cruise speed)
+NONE_FIELDS_COMPUTED = {(C.DepthAutopilotConfig, "schedule"),
+                        (C.DepthAutopilotConfig, "stern_plane_trim_deg")}
 
 #: an option a law does not take (the config shows RobustLaw's value; build_law ignores it)
 NOT_TAKEN = {(cls.__name__, k) for _n, (cls, own) in LAW_OPTIONS.items()
@@ -121,7 +127,8 @@ def _shared_defaults(make, given, dc):
         if isinstance(a, BaseModel):
             continue  # a nested section: its own pair checks it
         if a is None and (model in NONE_LEFT_TO_DATACLASS
-                          or (model, f.name) in NONE_FIELDS_LEFT_TO_DATACLASS):
+                          or (model, f.name) in NONE_FIELDS_LEFT_TO_DATACLASS
+                          or (model, f.name) in NONE_FIELDS_COMPUTED):
             continue
         if (dc.__name__, f.name) in NOT_TAKEN:
             continue

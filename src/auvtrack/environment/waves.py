@@ -41,6 +41,7 @@ import numpy as np
 from auvtrack._jit import inline, jit
 from auvtrack._layout import layout
 from auvtrack.vehicles.remus100 import LOAD
+from auvtrack.vehicles.sixdof import LOAD as LOAD6
 
 __all__ = [
     "GRAVITY",
@@ -591,7 +592,8 @@ class WaveRecord(NamedTuple):
     ``wv`` (7, N) rows (``WV``): omega, -omega^2 A e^{-k z} (the acceleration amplitude
     at the hull's depth z), k_x, k_y, phase, cos(beta), sin(beta); the strips' x, volume and
     volume * x; ``uniform`` whether the strips are equally spaced (by ``strip_dx``);
-    ``coef_axial`` = rho (1 + C_ax), ``coef_lateral`` = rho (1 + C_a). ``has`` false: no waves.
+    ``coef_axial`` = rho (1 + C_ax), ``coef_lateral`` = rho (1 + C_a); ``depth`` the depth
+    z [m] the amplitudes are evaluated at. ``has`` false: no waves.
     """
 
     has: bool
@@ -603,13 +605,15 @@ class WaveRecord(NamedTuple):
     strip_dx: float
     coef_axial: float
     coef_lateral: float
+    depth: float
 
 
 class WaveScratch(NamedTuple):
     """The wave kernel's scratch (:func:`make_wave_scratch`): per component (N,) the sin and
     cos of the phase at the current strip, of the strip-to-strip step, the sums over the strips
     of sin * volume and sin * volume * x, the anchor's sin and cos of the strip-0 phase and its
-    axial wavenumber; and the anchor's point (``ANCHOR``)."""
+    axial wavenumber, the sums of cos * volume and cos * volume * x and the depth factor
+    (:func:`wave_kernel6` only); and the anchor's point (``ANCHOR``)."""
 
     sin_phase: np.ndarray
     cos_phase: np.ndarray
@@ -620,6 +624,9 @@ class WaveScratch(NamedTuple):
     sin_anchor: np.ndarray
     cos_anchor: np.ndarray
     k_axial_anchor: np.ndarray
+    sum_cvol: np.ndarray
+    sum_cvolx: np.ndarray
+    depth_factor: np.ndarray
     anchor: np.ndarray
 
 
@@ -655,7 +662,7 @@ def wave_record(field_, depth: float, strip_x, strip_volume, added_mass_coeffici
     uniform = bool(sx.size > 1 and np.allclose(np.diff(sx), dx, rtol=1e-12, atol=0.0))
     strips = {"strip_x": sx, "strip_vol": sv, "strip_volx": sv * sx, "uniform": uniform,
               "strip_dx": dx, "coef_axial": rho * (1.0 + axial_added_mass_coefficient),
-              "coef_lateral": rho * (1.0 + added_mass_coefficient)}
+              "coef_lateral": rho * (1.0 + added_mass_coefficient), "depth": float(depth)}
     if field_ is None or field_.n_components == 0:
         return WaveRecord(has=False, wv=np.zeros((len(WV), 0)), **strips)
     f = field_
@@ -708,39 +715,16 @@ def _sincos_small(b):
 _sincos_small = inline(_sincos_small)  # inlined into its callers (cached with them)
 
 
-@jit
-def wave_kernel(t, x_n, y_e, psi, w, anchor, ws, out):
-    """The wave load on the hull into ``out`` (``LOAD``: X, Y, N), record ``w``
-    (:class:`WaveRecord`), scratch ``ws`` (:class:`WaveScratch`).
-
-    Strip j feels rho (1 + C) V_j a_w(x_j, t), C the lateral or axial added-mass coefficient
-    (``coef_lateral``, ``coef_axial``) on the component of the water acceleration a_w; each
-    harmonic's phase along the hull is theta_i - k_ax,i x_j, k_ax,i = k_i cos(beta_i - psi).
-
-    ``w.wv`` rows (``WV``): omega, g = -omega^2 A e^{-k z}, kx, ky, phase, cos(beta),
-    sin(beta); ``ws.anchor`` the anchor's (t, x_n, y_e). With uniformly spaced strips
-    (``hull_strips`` makes them so) sin(theta_i - k_ax,i x_j) is advanced strip to strip by a
-    rotation (angle addition), the rotation's sin/cos of the small step angle by its Taylor
-    series, and the strip loop runs over all components at once (SIMD).
-
-    Anchoring: with ``anchor`` true the strip-0 phases theta_a,i are evaluated with libm and kept
-    (``ws.sin_anchor``, ``ws.cos_anchor``, ``ws.k_axial_anchor``, the point in ``ws.anchor``); a
-    later call with ``anchor`` false (the other
-    RK4 stages of the same step) rotates them by the small phase change
-    d_i = omega_i (t - t_a) - kx_i (x - x_a) - ky_i (y - y_a) - (k_ax,i - k_ax,a,i) x_0, again
-    by the series (no libm call), or falls back to libm if some |d_i| exceeds SMALL_ANGLE. Two
-    libm calls per component and RK4 step instead of per component and stage. The rounding
-    differs from the reference by ~1e-13 relative.
-    """
+def _wave_sums(t, x_n, y_e, psi, w, anchor, ws, vertical):
+    """The strip sums of :func:`wave_kernel` into the scratch ``ws``: per component the sums
+    of sin(phase) * volume (``sum_vol``) and * volume * x (``sum_volx``), with ``vertical``
+    also of cos(phase) (``sum_cvol``, ``sum_cvolx``); see :func:`wave_kernel`."""
     wv, strip_x, strip_vol, strip_volx = w.wv, w.strip_x, w.strip_vol, w.strip_volx
     uniform, strip_dx = w.uniform, w.strip_dx
     c = math.cos(psi)
     s = math.sin(psi)
     n_comp = wv.shape[1]
     m = strip_x.shape[0]
-    fx = 0.0
-    fy = 0.0
-    fn = 0.0
     sa, ca, sb, cb = ws.sin_phase, ws.cos_phase, ws.sin_step, ws.cos_step
     sv, svx = ws.sum_vol, ws.sum_volx
     s_an, c_an, k_an = ws.sin_anchor, ws.cos_anchor, ws.k_axial_anchor
@@ -795,15 +779,32 @@ def wave_kernel(t, x_n, y_e, psi, w, anchor, ws, out):
         for i in range(n_comp):
             sv[i] = 0.0
             svx[i] = 0.0
-        for j in range(m):
-            vol = strip_vol[j]
-            volx = strip_volx[j]
-            for i in range(n_comp):  # vectorisable over components
-                si, ci = sa[i], ca[i]
-                sv[i] += si * vol
-                svx[i] += si * volx
-                sa[i] = si * cb[i] - ci * sb[i]
-                ca[i] = ci * cb[i] + si * sb[i]
+        if vertical:
+            cv, cvx = ws.sum_cvol, ws.sum_cvolx
+            for i in range(n_comp):
+                cv[i] = 0.0
+                cvx[i] = 0.0
+            for j in range(m):
+                vol = strip_vol[j]
+                volx = strip_volx[j]
+                for i in range(n_comp):  # vectorisable over components
+                    si, ci = sa[i], ca[i]
+                    sv[i] += si * vol
+                    svx[i] += si * volx
+                    cv[i] += ci * vol
+                    cvx[i] += ci * volx
+                    sa[i] = si * cb[i] - ci * sb[i]
+                    ca[i] = ci * cb[i] + si * sb[i]
+        else:
+            for j in range(m):
+                vol = strip_vol[j]
+                volx = strip_volx[j]
+                for i in range(n_comp):  # vectorisable over components
+                    si, ci = sa[i], ca[i]
+                    sv[i] += si * vol
+                    svx[i] += si * volx
+                    sa[i] = si * cb[i] - ci * sb[i]
+                    ca[i] = ci * cb[i] + si * sb[i]
     else:
         for i in range(n_comp):
             theta0 = wv[WV.omega, i] * t - wv[WV.kx, i] * x_n - wv[WV.ky, i] * y_e + wv[WV.phase, i]
@@ -816,6 +817,53 @@ def wave_kernel(t, x_n, y_e, psi, w, anchor, ws, out):
                 accx += st * strip_volx[j]
             sv[i] = acc
             svx[i] = accx
+            if vertical:
+                cacc = 0.0
+                caccx = 0.0
+                for j in range(m):
+                    ct = math.cos(theta0 - k_axial * strip_x[j])
+                    cacc += ct * strip_vol[j]
+                    caccx += ct * strip_volx[j]
+                ws.sum_cvol[i] = cacc
+                ws.sum_cvolx[i] = caccx
+
+
+_wave_sums = inline(_wave_sums)  # inlined into both wave kernels (cached with them)
+
+
+@jit
+def wave_kernel(t, x_n, y_e, psi, w, anchor, ws, out):
+    """The wave load on the hull into ``out`` (``LOAD``: X, Y, N), record ``w``
+    (:class:`WaveRecord`), scratch ``ws`` (:class:`WaveScratch`).
+
+    Strip j feels rho (1 + C) V_j a_w(x_j, t), C the lateral or axial added-mass coefficient
+    (``coef_lateral``, ``coef_axial``) on the component of the water acceleration a_w; each
+    harmonic's phase along the hull is theta_i - k_ax,i x_j, k_ax,i = k_i cos(beta_i - psi).
+
+    ``w.wv`` rows (``WV``): omega, g = -omega^2 A e^{-k z}, kx, ky, phase, cos(beta),
+    sin(beta); ``ws.anchor`` the anchor's (t, x_n, y_e). With uniformly spaced strips
+    (``hull_strips`` makes them so) sin(theta_i - k_ax,i x_j) is advanced strip to strip by a
+    rotation (angle addition), the rotation's sin/cos of the small step angle by its Taylor
+    series, and the strip loop runs over all components at once (SIMD).
+
+    Anchoring: with ``anchor`` true the strip-0 phases theta_a,i are evaluated with libm and kept
+    (``ws.sin_anchor``, ``ws.cos_anchor``, ``ws.k_axial_anchor``, the point in ``ws.anchor``); a
+    later call with ``anchor`` false (the other
+    RK4 stages of the same step) rotates them by the small phase change
+    d_i = omega_i (t - t_a) - kx_i (x - x_a) - ky_i (y - y_a) - (k_ax,i - k_ax,a,i) x_0, again
+    by the series (no libm call), or falls back to libm if some |d_i| exceeds SMALL_ANGLE. Two
+    libm calls per component and RK4 step instead of per component and stage. The rounding
+    differs from the reference by ~1e-13 relative.
+    """
+    wv = w.wv
+    c = math.cos(psi)
+    s = math.sin(psi)
+    n_comp = wv.shape[1]
+    _wave_sums(t, x_n, y_e, psi, w, anchor, ws, False)
+    sv, svx = ws.sum_vol, ws.sum_volx
+    fx = 0.0
+    fy = 0.0
+    fn = 0.0
     for i in range(n_comp):
         g = wv[WV.acc_amplitude, i]
         cos_rel = wv[WV.cos_dir, i] * c + wv[WV.sin_dir, i] * s
@@ -828,6 +876,53 @@ def wave_kernel(t, x_n, y_e, psi, w, anchor, ws, out):
     out[LOAD.Y] = w.coef_lateral * fy
     out[LOAD.N] = w.coef_lateral * fn
 
+
+
+@jit
+def wave_kernel6(t, x_n, y_e, z, psi, w, anchor, ws, out):
+    """The wave load on the hull of a 6-DOF vehicle into ``out`` (``sixdof.LOAD``: X, Y, Z, K,
+    M, N), record ``w`` (:class:`WaveRecord`, made at the reference depth z_0), scratch ``ws``.
+
+    The surge, sway and yaw loads of :func:`wave_kernel`, and the heave force and pitch moment
+    of the vertical orbital acceleration, which in deep water lags the horizontal by a quarter
+    period: a_down = omega^2 A e^{-k z} cos(theta) (theta the component's phase, the elevation
+    A cos(theta)), so strip j feels dZ_j = rho (1 + C_a) V_j a_down(x_j) and the pitch moment
+    is M = -sum x_j dZ_j (roll: none, the strips are on the axis). Every component is scaled
+    by e^{-k (z - z_0)} for the hull's depth ``z`` (evaluated with the phases at the anchor, so
+    once per RK4 step). The body frame is taken level (the loads of a small-angle hull).
+    """
+    wv = w.wv
+    c = math.cos(psi)
+    s = math.sin(psi)
+    n_comp = wv.shape[1]
+    _wave_sums(t, x_n, y_e, psi, w, anchor, ws, True)
+    sv, svx, cv, cvx = ws.sum_vol, ws.sum_volx, ws.sum_cvol, ws.sum_cvolx
+    fac = ws.depth_factor
+    if anchor:
+        for i in range(n_comp):
+            k = math.sqrt(wv[WV.kx, i] * wv[WV.kx, i] + wv[WV.ky, i] * wv[WV.ky, i])
+            fac[i] = math.exp(-k * (z - w.depth))
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    fm = 0.0
+    fn = 0.0
+    for i in range(n_comp):
+        g = wv[WV.acc_amplitude, i] * fac[i]
+        cos_rel = wv[WV.cos_dir, i] * c + wv[WV.sin_dir, i] * s
+        sin_rel = wv[WV.sin_dir, i] * c - wv[WV.cos_dir, i] * s
+        g_lat = g * sin_rel
+        fx += g * cos_rel * sv[i]
+        fy += g_lat * sv[i]
+        fn += g_lat * svx[i]
+        fz -= g * cv[i]
+        fm += g * cvx[i]
+    out[LOAD6.X] = w.coef_axial * fx
+    out[LOAD6.Y] = w.coef_lateral * fy
+    out[LOAD6.Z] = w.coef_lateral * fz
+    out[LOAD6.K] = 0.0
+    out[LOAD6.M] = w.coef_lateral * fm
+    out[LOAD6.N] = w.coef_lateral * fn
 
 
 def _cos2_offsets(u: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
+from auvtrack.control.depth import DepthAutopilot
 from auvtrack.environment.waves import WaveParams
 from auvtrack.guidance.outer_loop import GuidanceParams
 
@@ -71,17 +72,22 @@ class VehicleConfig(_Section):
         if name is not None and file is not None:
             raise ValueError(f"give vehicle.name or vehicle.file, not both (name={name!r}, "
                              f"file={file!r})")
+        from auvtrack.vehicles.sixdof import load_vehicle6
+        from auvtrack.vehicles.vehicle_file import vehicle_dof
+
         if file is not None:
             if not isinstance(file, str) or not file:
                 raise ValueError(f"vehicle.file={file!r}: expected the path of a vehicle file")
-            base = load_vehicle(file)
+            six = Path(file).is_file() and vehicle_dof(file) == 6
+            base = load_vehicle6(file) if six else load_vehicle(file)
             data = {**data, "file": str(Path(file).resolve())}
         else:
             names = sorted(set(VEHICLES) | set(shipped_vehicles()))
             if name is not None and name not in names:
                 raise ValueError(f"vehicle.name={name!r}: expected one of {', '.join(names)} "
                                  "(or give vehicle.file)")
-            base = get_vehicle(name or "remus100")
+            six = name not in VEHICLES and name is not None and vehicle_dof(name) == 6
+            base = load_vehicle6(name) if six else get_vehicle(name or "remus100")
         return {**{k: getattr(base, k) for k in OVERRIDE_KEYS}, **data}
 
 
@@ -215,6 +221,10 @@ class CurrentConfig(_Directional):
     speed_max_m_s: float | None = Field(None, gt=0, allow_inf_nan=False)  # None: no upper bound
     direction_time_constant_s: float = Field(300.0, gt=0, allow_inf_nan=False)
     direction_noise_std_deg: float = Field(0.0, ge=0, allow_inf_nan=False)
+    # the 3-D parts of a 6-DOF vehicle's sea: a vertical speed (down positive) and a shear (the
+    # horizontal current grows by this fraction per metre below environment.depth_m)
+    vertical_speed_m_s: float = Field(0.0, ge=-1, le=1, allow_inf_nan=False)
+    shear_per_m: float = Field(0.0, ge=-10, le=10, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _one_direction(self):
@@ -401,6 +411,33 @@ def check_controller_name(name: str) -> str:
     return name
 
 
+class DepthAutopilotConfig(_Section):
+    """``[controller.depth_autopilot]``: the stern plane's cascaded depth -> pitch autopilot
+    of a 6-DOF vehicle (:class:`auvtrack.control.depth.DepthAutopilot`). ``schedule``:
+    [[t, depth], ...] from t = 0 (left out: hold ``environment.depth_m``);
+    ``stern_plane_trim_deg`` left out: the vehicle's level-flight trim at the cruise speed."""
+
+    schedule: list[tuple[float, float]] | None = Field(None, min_length=1, max_length=1000)
+    kp_depth: float = Field(_default_of(DepthAutopilot, "kp_depth"), ge=0, le=100,
+                            allow_inf_nan=False)
+    ki_depth: float = Field(_default_of(DepthAutopilot, "ki_depth"), ge=0, le=100,
+                            allow_inf_nan=False)
+    pitch_limit_deg: float = Field(_default_of(DepthAutopilot, "pitch_limit_deg"), gt=0, le=80,
+                                   allow_inf_nan=False)
+    kp_pitch: float = Field(_default_of(DepthAutopilot, "kp_pitch"), ge=0, le=1000,
+                            allow_inf_nan=False)
+    ki_pitch: float = Field(_default_of(DepthAutopilot, "ki_pitch"), ge=0, le=1000,
+                            allow_inf_nan=False)
+    kd_pitch: float = Field(_default_of(DepthAutopilot, "kd_pitch"), ge=0, le=1000,
+                            allow_inf_nan=False)
+    k_heave: float = Field(_default_of(DepthAutopilot, "k_heave"), ge=0, le=1000,
+                           allow_inf_nan=False)
+    reference_time_constant_s: float = Field(
+        _default_of(DepthAutopilot, "reference_time_constant_s"), ge=0, le=1e4,
+        allow_inf_nan=False)
+    stern_plane_trim_deg: float | None = Field(None, ge=-60, le=60, allow_inf_nan=False)
+
+
 class ControllerConfig(_Section):
     # one of CONTROLLER_NAMES, or your own: "package.module:ClassName", "file.py:ClassName"
     name: str = "adaptive-lssvm"
@@ -416,6 +453,7 @@ class ControllerConfig(_Section):
     adaptation: AdaptationConfig = AdaptationConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
+    depth_autopilot: DepthAutopilotConfig | None = None  # of a 6-DOF vehicle
     # handed to a user controller as ControllerParts.options (issue 13); unused by the built-ins
     options: dict[str, bool | int | float | str | list[float]] = Field(default_factory=dict)
 
@@ -723,19 +761,40 @@ def scenario_from_dict(data: dict[str, Any], source: str = "") -> Scenario:
 MAX_CONTROLLER_SAMPLES = 2e6  # issue 7: about 28 h at 20 Hz; the log is preallocated
 
 
+def vehicle_dof_of(sc: Scenario) -> int:
+    """The degrees of freedom (3 or 6) of the scenario's vehicle."""
+    from auvtrack.vehicles.remus100 import VEHICLES
+    from auvtrack.vehicles.vehicle_file import vehicle_dof
+
+    v = sc.vehicle
+    if v.file is not None:
+        return vehicle_dof(v.file)
+    return 3 if (v.name or "remus100") in VEHICLES else vehicle_dof(v.name)
+
+
 def _cross_checks(sc: Scenario) -> None:
     sim = sc.simulation
     g = sc.controller.guidance
     if g.fade_start_m_s >= g.fade_speed_m_s:
         raise ScenarioError(f"controller.guidance.fade_start_m_s={g.fade_start_m_s} must be below "
                             f"controller.guidance.fade_speed_m_s={g.fade_speed_m_s}")
+    six = vehicle_dof_of(sc) == 6
+    if not six:
+        if sc.controller.depth_autopilot is not None:
+            raise ScenarioError("controller.depth_autopilot needs a 6-DOF vehicle (a vehicle "
+                                "file with dof = 6, e.g. vehicle.name = 'remus100-6dof')")
+        for key in ("vertical_speed_m_s", "shear_per_m"):
+            if getattr(sc.current, key) != 0.0:
+                raise ScenarioError(f"current.{key}={getattr(sc.current, key)!r}: the 3-D "
+                                    "current acts on a 6-DOF vehicle only")
     for key in ("noise_std", "bias"):
-        from auvtrack.vehicles.measurements import MEASUREMENT_LABELS
+        from auvtrack.vehicles.measurements import MEASUREMENT6_LABELS, MEASUREMENT_LABELS
 
+        labels = MEASUREMENT6_LABELS if six else MEASUREMENT_LABELS
         for sig, v in getattr(sc.sensors, key).items():
-            if sig not in MEASUREMENT_LABELS:
+            if sig not in labels:
                 raise ScenarioError(f"unknown key 'sensors.{key}.{sig}': expected one of "
-                                    f"{', '.join(MEASUREMENT_LABELS)}")
+                                    f"{', '.join(labels)}")
             if not math.isfinite(v) or (key == "noise_std" and v < 0):
                 raise ScenarioError(f"sensors.{key}.{sig}={v!r}: expected a finite number"
                                     + (" >= 0" if key == "noise_std" else ""))

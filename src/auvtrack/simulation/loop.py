@@ -20,7 +20,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from auvtrack._jit import engine_name, jit
+from auvtrack._jit import engine_name, jit, overload_by_type, record_class
 from auvtrack._layout import field_slice, layout, units
 from auvtrack.control.controllers import (
     ControllerRecord,
@@ -28,20 +28,42 @@ from auvtrack.control.controllers import (
     make_controller_scratch,
     make_controller_state,
 )
+from auvtrack.control.depth import (
+    DEPTH_OUT,
+    DEPTH_OUT_LABELS,
+    DEPTH_OUT_UNITS,
+    DEPTH_STATE,
+    DepthAutopilot,
+    depth_record,
+    depth_update,
+)
 from auvtrack.environment.current import CURRENT, current_kernel
 from auvtrack.guidance.trajectory import TRAJ, Trajectory
 from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
 from auvtrack.simulation.integrators import rk4_step
-from auvtrack.simulation.plant import Plant, PlantStepper, make_plant_scratch, plant_steps
+from auvtrack.simulation.plant import (
+    Plant,
+    Plant6,
+    Plant6Record,
+    Plant6Stepper,
+    PlantStepper,
+    make_plant6_scratch,
+    make_plant_scratch,
+    plant6_steps,
+    plant_steps,
+)
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import (
     MEAS,
+    MEASUREMENT6_LABELS,
     MEASUREMENT_LABELS,
     MEASUREMENT_UNITS,
     N_MEAS,
     SensorParams,
+    measure6_kernel,
     measure_kernel,
 )
+from auvtrack.vehicles.measurements import MEASUREMENT6_UNITS
 from auvtrack.vehicles.remus100 import (
     INPUT,
     INPUT_LABELS,
@@ -52,6 +74,10 @@ from auvtrack.vehicles.remus100 import (
     STATE_LABELS,
     STATE_UNITS,
 )
+from auvtrack.vehicles.sixdof import INPUT as INPUT6
+from auvtrack.vehicles.sixdof import N_INPUT as N_INPUT6
+from auvtrack.vehicles.sixdof import N_STATE as N_STATE6
+from auvtrack.vehicles.sixdof import STATE as STATE6
 
 # a log row: the plant state, the command and the measurement (prefixed meas_), then the
 # controller's outputs (from column N_LOG on)
@@ -63,6 +89,17 @@ LOG_INPUT = field_slice(LOG, "shaft_speed_cmd", "rudder_angle_cmd")
 LOG_MEAS = field_slice(LOG, "meas_x_n", "meas_rudder_angle")
 # the reference positions of the divergence check, one row per sample
 REF_POSITION = layout("ReferencePosition", "north east", units="m m")
+# a 6-DOF plant's log row: its state, command and measurement, then the controller's outputs
+# and the depth autopilot's (DEPTH_OUT); the horizontal signals keep their names
+LOG6 = layout("LogColumns6", STATE6._fields + INPUT6._fields
+              + tuple("meas_" + m for m in MEASUREMENT6_LABELS),
+              units=units(STATE6) + units(INPUT6) + MEASUREMENT6_UNITS)
+# the loop reads the position of either plant's state at the same slots, and the horizontal
+# controllers write the first slots of either command
+assert (STATE6.x_n, STATE6.y_e) == (STATE.x_n, STATE.y_e)
+assert INPUT6._fields[:N_INPUT] == INPUT._fields
+# the end of a run (closed_loop's status codes)
+STATUS = ("ok", "nonfinite", "diverged", "broached")
 
 
 class Controller(Protocol):
@@ -122,17 +159,17 @@ def check_timing(duration_s: float, controller_period_s: float, substeps: int) -
     return n
 
 
-def run_draws(n: int, period: float, std: np.ndarray, rng, hooks):
+def run_draws(n: int, period: float, std: np.ndarray, rng, hooks, n_meas: int = N_MEAS):
     """The run's random draws, made before the loop in the loop's order: (noisy, the sensor
-    noise rows (``MEAS``, one ``standard_normal(N_MEAS)`` per sample), the fault rows, the noise
-    bursts' draws (sample by sample, fault by fault)). ``hooks`` a FaultHooks, other hooks or
-    None."""
+    noise rows (``MEAS``, one ``standard_normal(N_MEAS)`` per sample; ``n_meas`` of a 6-DOF
+    plant's ``MEAS6``), the fault rows, the noise bursts' draws (sample by sample, fault by
+    fault)). ``hooks`` a FaultHooks, other hooks or None."""
     noisy = bool(rng is not None and np.any(std > 0))
-    noise = np.zeros((1, N_MEAS))
+    noise = np.zeros((1, n_meas))
     if noisy:
-        noise = np.empty((n + 1, N_MEAS))
+        noise = np.empty((n + 1, n_meas))
         for k in range(n + 1):  # one call per sample, in order
-            noise[k] = rng.standard_normal(N_MEAS)
+            noise[k] = rng.standard_normal(n_meas)
     faults, fnoise = np.zeros((0, 5)), np.zeros(1)
     if isinstance(hooks, FaultHooks):
         faults = hooks.rows
@@ -153,8 +190,73 @@ def sense(t, x, current, bias, std, noisy, noise_row, faults, fstate, fnoise, pt
 
 
 @jit
+def sense6(t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y):
+    """:func:`sense` of a 6-DOF plant record ``p`` (:class:`Plant6Record`) into ``y``
+    (``MEAS6``): the current at the vehicle's depth, the sensors, the measurement faults."""
+    current_kernel(t, p.current, cur)
+    f = 1.0 + p.shear * (x[STATE6.z_d] - p.ref_depth)
+    if f < 0.0:
+        f = 0.0
+    measure6_kernel(x, f * cur[CURRENT.north], f * cur[CURRENT.east], bias, std, noisy,
+                    noise_row, y)
+    if faults.shape[0] > 0:
+        ptr = measurement_faults(t, y, faults, fstate, fnoise, ptr)
+    return ptr
+
+
+def sense_plant(t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y):
+    """:func:`sense` (plant record ``p`` a :class:`PlantRecord`) or :func:`sense6` (a
+    :class:`Plant6Record`), chosen by the record's type (in compiled code too)."""
+    if isinstance(p, Plant6Record):
+        return sense6(t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y)
+    return sense(t, x, p.current, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur,
+                 y)
+
+
+@overload_by_type(sense_plant)
+def _sense_plant(t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y):
+    if record_class(p) is Plant6Record:
+        return (lambda t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y:
+                sense6(t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y))
+    return (lambda t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y:
+            sense(t, x, p.current, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur,
+                  y))
+
+
+def steps_plant(t, x, cmd, h, substeps, p, ps):
+    """:func:`~auvtrack.simulation.plant.plant_steps` or ``plant6_steps`` by the plant
+    record's type (in compiled code too)."""
+    if isinstance(p, Plant6Record):
+        plant6_steps(t, x, cmd, h, substeps, p, ps)
+    else:
+        plant_steps(t, x, cmd, h, substeps, p, ps)
+
+
+@overload_by_type(steps_plant)
+def _steps_plant(t, x, cmd, h, substeps, p, ps):
+    if record_class(p) is Plant6Record:
+        return lambda t, x, cmd, h, substeps, p, ps: plant6_steps(t, x, cmd, h, substeps, p, ps)
+    return lambda t, x, cmd, h, substeps, p, ps: plant_steps(t, x, cmd, h, substeps, p, ps)
+
+
+def broached(x, p):
+    """Whether the vehicle of state ``x`` has broached (a 6-DOF plant record ``p``: the depth
+    is above ``p.broach_depth``; a horizontal plant holds its depth: never)."""
+    if isinstance(p, Plant6Record):
+        return x[STATE6.z_d] < p.broach_depth
+    return False
+
+
+@overload_by_type(broached)
+def _broached(x, p):
+    if record_class(p) is Plant6Record:
+        return lambda x, p: x[STATE6.z_d] < p.broach_depth
+    return lambda x, p: False
+
+
+@jit
 def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults, fnoise, c, st,
-                sc, div_mode, div_bound, div_ref, log):
+                sc, div_mode, div_bound, div_ref, log, n_cmd, d, ds):
     """The whole loop compiled: ``n`` + 1 samples of sensors, faults, controller record ``c``
     (:func:`~auvtrack.control.controllers.controller_update`) and the plant record ``p``
     (:func:`~auvtrack.simulation.plant.plant_steps`, scratch ``ps``), one ``log`` row
@@ -164,35 +266,49 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     fault rows and the noise bursts' draws (``faults.measurement_faults``); the controller
     state ``st`` (a ``ControllerState``) is updated in place, ``sc`` its scratch.
     ``div_mode``: 0 none, 1 the reference positions ``div_ref`` (n + 1, ``REF_POSITION``).
-    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, error).
+    The plant is a horizontal (``PlantRecord``) or a 6-DOF one (``Plant6Record``): the state
+    ``x0``, the measurement (``bias``'s length) and the command (``n_cmd`` slots) are its
+    layouts, the log row (``LOG`` or ``LOG6``) holds them in that order, then the controller's
+    outputs and, with the depth autopilot ``d`` on (state ``ds``), its ``DEPTH_OUT``.
+    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, 3 broached, error).
     """
     x = x0.copy()
-    y = np.empty(N_MEAS)
-    cmd = np.empty(N_INPUT)
+    n_x = x.shape[0]
+    n_y = bias.shape[0]
+    y = np.empty(n_y)
+    cmd = np.zeros(n_cmd)
     cur = np.empty(len(CURRENT))
-    n_out = log.shape[1] - N_LOG
+    o_cmd = n_x
+    o_meas = o_cmd + n_cmd
+    o_out = o_meas + n_y
+    n_dout = len(DEPTH_OUT) if d.on else 0
+    n_out = log.shape[1] - o_out - n_dout
     out = np.empty(n_out)
+    dout = np.zeros(len(DEPTH_OUT))
     h = period / substeps
     has_faults = faults.shape[0] > 0
     fstate = np.zeros((5, max(10, faults.shape[0])))
     ptr = 0
     for k in range(n + 1):
         t = k * period
-        ptr = sense(t, x, p.current, bias, std, noisy, noise[k if noisy else 0], faults, fstate,
-                    fnoise, ptr, cur, y)
+        ptr = sense_plant(t, x, p, bias, std, noisy, noise[k if noisy else 0], faults, fstate,
+                          fnoise, ptr, cur, y)
         controller_update(t, y, c, st, sc, cmd, out)
+        depth_update(t, y, d, ds, cmd, dout)
         if has_faults:
             command_faults(t, cmd, faults)
         row = log[k]
-        for q in range(N_STATE):
-            row[LOG.x_n + q] = x[q]
-        for q in range(N_INPUT):
-            row[LOG.shaft_speed_cmd + q] = cmd[q]
-        for q in range(N_MEAS):
-            row[LOG.meas_x_n + q] = y[q]
+        for q in range(n_x):
+            row[q] = x[q]
+        for q in range(n_cmd):
+            row[o_cmd + q] = cmd[q]
+        for q in range(n_y):
+            row[o_meas + q] = y[q]
         for q in range(n_out):
-            row[N_LOG + q] = out[q]
-        for q in range(N_LOG + n_out):
+            row[o_out + q] = out[q]
+        for q in range(n_dout):
+            row[o_out + n_out + q] = dout[q]
+        for q in range(o_out + n_out + n_dout):
             if not math.isfinite(row[q]):
                 return k, 1, 0.0
         if div_mode != 0:
@@ -200,9 +316,11 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
             err = math.hypot(x[STATE.x_n] - xr, x[STATE.y_e] - yr)
             if err > div_bound:
                 return k, 2, err
+        if broached(x, p):
+            return k, 3, x[STATE6.z_d]
         if k == n:
             break
-        plant_steps(t, x, cmd, h, substeps, p, ps)
+        steps_plant(t, x, cmd, h, substeps, p, ps)
     return n, 0, 0.0
 
 
@@ -211,17 +329,21 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
              sensors: SensorParams | None = None, rng: np.random.Generator | None = None,
              divergence_bound_m: float | None = None, reference=None,
              config: dict | None = None, seed: int | None = None,
-             hooks: FaultHooks | None = None) -> SimulationResult:
+             hooks: FaultHooks | None = None,
+             depth_autopilot: DepthAutopilot | None = None) -> SimulationResult:
     """Run the closed loop and return the labelled logs.
 
     Parameters
     ----------
-    plant : Plant
+    plant : Plant or Plant6
+        The horizontal-plane plant, or a six-degree-of-freedom one (:class:`Plant6`: its
+        state, command and measurement are ``sixdof.STATE``, ``sixdof.INPUT``, ``MEAS6``; the
+        controller flies its speed and heading from the measurement's first slots).
     controller : Controller
         A built-in controller runs compiled; any other object with the protocol runs in the
         Python loop on the same compiled plant, sensors and faults.
-    x0 : ndarray (8,)
-        Initial plant state (see ``auvtrack.vehicles.STATE_LABELS``).
+    x0 : ndarray (8,) or (15,)
+        Initial plant state (see ``auvtrack.vehicles.STATE_LABELS``, ``sixdof.STATE``).
     duration_s, controller_period_s : float
         Simulated time and controller period [s]; the plant step is controller_period_s/substeps.
     sensors : SensorParams, optional
@@ -238,6 +360,10 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         compiled; the noise bursts are drawn from the hooks' generator, sample by sample, fault
         by fault, before the loop), or any object with ``measurement(t, y)`` and
         ``command(t, cmd, x)`` methods, called from the Python loop.
+    depth_autopilot : DepthAutopilot, optional
+        Of a 6-DOF plant: the stern plane's autopilot (:mod:`auvtrack.control.depth`), its
+        outputs logged after the controller's; without one the stern plane is commanded to 0.
+        A 6-DOF run that comes above the plant's broach depth ends ``"broached"``.
 
     Returns
     -------
@@ -256,27 +382,40 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     >>> float(res.time[-1]), res.status, res.engine
     (1.0, 'ok', 'python')
     """
+    six = isinstance(plant, Plant6)
+    if depth_autopilot is not None and not six:
+        raise ValueError("depth_autopilot needs a 6-DOF plant (Plant6)")
+    n_state, n_cmd = (N_STATE6, N_INPUT6) if six else (N_STATE, N_INPUT)
+    meas_labels = MEASUREMENT6_LABELS if six else MEASUREMENT_LABELS
     n, sensors, std, bias, x = check_run_inputs(duration_s, controller_period_s, substeps, x0,
-                                                sensors, rng)
+                                                sensors, rng, n_state, meas_labels)
+    n_y = len(meas_labels)
+    n_log = len(LOG6) if six else N_LOG
     py_hooks = hooks if hooks is not None and not isinstance(hooks, FaultHooks) else None
+    if six and (plant.extra_load is not None or py_hooks is not None):
+        raise ValueError("a 6-DOF plant takes no Python load or hooks")
     period = float(controller_period_s)
-    noisy, noise, faults, fnoise = run_draws(n, period, std, rng, hooks)
+    noisy, noise, faults, fnoise = run_draws(n, period, std, rng, hooks, n_y)
     prec = plant.record
     n_out = len(controller.output_labels)
-    log = np.full((n + 1, N_LOG + n_out), np.nan)
+    n_dout = len(DEPTH_OUT) if depth_autopilot is not None else 0
+    log = np.full((n + 1, n_log + n_out + n_dout), np.nan)
     time = np.arange(n + 1) * period
     # sample 0, measured for initial_state (the compiled loop redoes it identically; the Python
     # loop starts from it, hooks and fault state included)
-    y0 = np.empty(N_MEAS)
+    y0 = np.empty(n_y)
     fstate = np.zeros((5, max(10, faults.shape[0])))
-    ptr = sense(0.0, x, prec.current, bias, std, noisy, noise[0], faults, fstate, fnoise, 0,
-                np.empty(len(CURRENT)), y0)
+    ptr = sense_plant(0.0, x, prec, bias, std, noisy, noise[0], faults, fstate, fnoise, 0,
+                      np.empty(len(CURRENT)), y0)
     if py_hooks is not None:
         y0 = np.array(py_hooks.measurement(0.0, y0.copy()), dtype=np.float64)
     cstate = controller.initial_state(0.0, y0)
     crec = getattr(controller, "record", None)
     compiled = (isinstance(crec, ControllerRecord) and plant.extra_load is None
                 and py_hooks is None)
+    drec = depth_record(depth_autopilot)
+    dstate = (depth_autopilot.initial_state(float(x[STATE6.z_d])) if depth_autopilot is not None
+              else np.zeros(len(DEPTH_STATE)))
     div_mode, div_ref = 0, np.zeros((1, len(REF_POSITION)))
     if divergence_bound_m is not None and reference is not None:
         owner = getattr(reference, "__self__", None)
@@ -290,10 +429,11 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     weights = None
     if compiled:
         st = make_controller_state(cstate)
+        scratch = make_plant6_scratch(prec) if six else make_plant_scratch(prec)
         last, code, err = closed_loop(
-            n, period, substeps, x, prec, make_plant_scratch(prec), bias, std, noisy, noise,
+            n, period, substeps, x, prec, scratch, bias, std, noisy, noise,
             faults, fnoise, crec, st, make_controller_scratch(st), div_mode,
-            float(divergence_bound_m or 0.0), div_ref, log)
+            float(divergence_bound_m or 0.0), div_ref, log, n_cmd, drec, dstate)
         if crec.kind == 1:
             weights = {"speed": st.w_s if controller.speed.element is not None else None,
                        "heading": st.w_p if controller.heading.element is not None else None}
@@ -302,54 +442,78 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         last, code, err, cstate = _python_loop(plant, controller, cstate, x, y0, n, period,
                                                substeps, bias, std, noisy, noise, faults,
                                                fnoise, fstate, ptr, div_mode,
-                                               divergence_bound_m, div_ref, log, py_hooks)
+                                               divergence_bound_m, div_ref, log, py_hooks,
+                                               n_cmd, drec, dstate)
         if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
             weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
         engine = "python"
     status, message = "ok", ""
     if code == 1:
         row = log[last]
-        bad = _first_nonfinite(row, row[LOG_STATE], row[LOG_INPUT], row[LOG_MEAS], row[N_LOG:],
-                               controller.output_labels)
+        o_meas = n_state + n_cmd
+        bad = _first_nonfinite(row, row[:n_state], row[n_state:o_meas], row[o_meas:n_log],
+                               row[n_log:n_log + n_out], controller.output_labels, six)
         status, message = "nonfinite", f"non-finite {bad} at t = {time[last]:.3f} s"
     elif code == 2:
         status = "diverged"
         message = divergence_message(err, divergence_bound_m, time[last])
+    elif code == 3:
+        status = "broached"
+        message = (f"the vehicle broached: depth {err:.3f} m, above "
+                   f"{prec.broach_depth:.3f} m, at t = {time[last]:.3f} s")
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
-                       duration_s, seed, status, message, engine, final_weights=weights)
+                       duration_s, seed, status, message, engine, final_weights=weights,
+                       six=six, depth_outputs=n_dout > 0)
 
 
 def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, std, noisy, noise,
-                 faults, fnoise, fstate, ptr, div_mode, bound, div_ref, log, hooks=None):
+                 faults, fnoise, fstate, ptr, div_mode, bound, div_ref, log, hooks=None,
+                 n_cmd=N_INPUT, drec=None, dstate=None):
     """The loop with a controller (or plant load, or hooks) in Python, on the compiled plant,
     from sample 0's measurement ``y0`` (faults and hooks applied) and the fault state after it;
-    ``hooks`` other than FaultHooks have ``measurement(t, y)`` and ``command(t, cmd, x)``."""
+    ``hooks`` other than FaultHooks have ``measurement(t, y)`` and ``command(t, cmd, x)``.
+    A 6-DOF plant's command has ``n_cmd`` slots: the controller's two, then the stern plane of
+    the depth autopilot ``drec`` (state ``dstate``)."""
     prec = plant.record
-    stepper = PlantStepper(prec)
-    y = np.empty(N_MEAS)
+    six = isinstance(plant, Plant6)
+    stepper = Plant6Stepper(prec) if six else PlantStepper(prec)
+    drec = depth_record(None) if drec is None else drec
+    dstate = np.zeros(len(DEPTH_STATE)) if dstate is None else dstate
+    n_x, n_y = x.shape[0], y0.shape[0]
+    o_meas, o_out = n_x + n_cmd, n_x + n_cmd + n_y
+    n_dout = len(DEPTH_OUT) if drec.on else 0
+    dout = np.zeros(len(DEPTH_OUT))
+    y = np.empty(n_y)
     cur = np.empty(len(CURRENT))
     h = period / substeps
-    f = plant.derivative
+    f = plant.derivative if not six else None
     for k in range(n + 1):
         t = k * period
         if k == 0:
             y[:] = y0
         else:
-            ptr = sense(t, x, prec.current, bias, std, noisy, noise[k if noisy else 0], faults,
-                        fstate, fnoise, ptr, cur, y)
+            ptr = sense_plant(t, x, prec, bias, std, noisy, noise[k if noisy else 0], faults,
+                              fstate, fnoise, ptr, cur, y)
             if hooks is not None:
                 y[:] = hooks.measurement(t, y.copy())
         cmd, cstate, out = controller.update(t, y.copy(), cstate)
         cmd = np.array(cmd, dtype=np.float64)
+        if six:
+            full = np.zeros(n_cmd)
+            full[:cmd.shape[0]] = cmd
+            cmd = full
+            depth_update(t, y, drec, dstate, cmd, dout)
         if faults.shape[0]:
             command_faults(t, cmd, faults)
         if hooks is not None:
             cmd = np.array(hooks.command(t, cmd, x), dtype=np.float64)
         row = log[k]
-        row[LOG_STATE] = x
-        row[LOG_INPUT] = cmd
-        row[LOG_MEAS] = y
-        row[N_LOG:] = out
+        row[:n_x] = x
+        row[n_x:o_meas] = cmd
+        row[o_meas:o_out] = y
+        row[o_out:o_out + len(out)] = out
+        if n_dout:
+            row[o_out + len(out):] = dout
         if not np.all(np.isfinite(row)):
             return k, 1, 0.0, cstate
         if div_mode:
@@ -357,9 +521,11 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
             err = math.hypot(x[STATE.x_n] - xr, x[STATE.y_e] - yr)
             if err > bound:
                 return k, 2, err, cstate
+        if broached(x, prec):
+            return k, 3, float(x[STATE6.z_d]), cstate
         if k == n:
             break
-        if plant.extra_load is None:
+        if six or plant.extra_load is None:
             stepper.step(t, x, cmd, h, substeps)
         else:
             for i in range(substeps):
@@ -367,16 +533,18 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
     return n, 0, 0.0, cstate
 
 
-def check_run_inputs(duration_s, controller_period_s, substeps, x0, sensors, rng):
-    """The checks both engines make at the edge: (samples n, sensors, noise std, bias, x0 copy)."""
+def check_run_inputs(duration_s, controller_period_s, substeps, x0, sensors, rng,
+                     n_state: int = N_STATE, meas_labels: tuple[str, ...] = MEASUREMENT_LABELS):
+    """The checks both engines make at the edge: (samples n, sensors, noise std, bias, x0 copy)
+    for a plant of ``n_state`` states measured as ``meas_labels``."""
     n = check_timing(duration_s, controller_period_s, substeps)
     sensors = sensors if sensors is not None else SensorParams()
-    std, bias = sensors.vectors()
+    std, bias = sensors.vectors(meas_labels)
     if np.any(std > 0) and rng is None:
         raise ValueError("rng is required when sensor noise is set")
     x = np.array(x0, dtype=float)
-    if x.shape != (len(STATE_LABELS),):
-        raise ValueError(f"x0 must have shape ({len(STATE_LABELS)},), got {x.shape}")
+    if x.shape != (n_state,):
+        raise ValueError(f"x0 must have shape ({n_state},), got {x.shape}")
     if not np.all(np.isfinite(x)):
         raise ValueError(f"x0 must be finite, got {x}")
     return n, sensors, std, bias, x
@@ -388,12 +556,18 @@ def divergence_message(err: float, bound: float, t: float) -> str:
 
 def make_result(time, log, last: int, controller, config, controller_period_s: float,
                 substeps: int, duration_s: float, seed, status: str, message: str,
-                engine: str = "python", final_weights: dict | None = None) -> SimulationResult:
+                engine: str = "python", final_weights: dict | None = None, six: bool = False,
+                depth_outputs: bool = False) -> SimulationResult:
     """The labelled result of a loop's log up to sample ``last`` (shared by both engines);
     ``engine`` names the loop that ran (``"python"`` or ``"compiled"``), ``final_weights`` the
-    DI controller's element weights W at the end, per channel."""
-    labels = LOG._fields + tuple(controller.output_labels)
-    units_ = units(LOG) + tuple(controller.output_units)
+    DI controller's element weights W at the end, per channel; ``six``: a 6-DOF plant's log
+    (``LOG6``), ``depth_outputs``: the depth autopilot's columns at the end."""
+    lay = LOG6 if six else LOG
+    labels = lay._fields + tuple(controller.output_labels)
+    units_ = units(lay) + tuple(controller.output_units)
+    if depth_outputs:
+        labels += tuple("depth_autopilot_" + k for k in DEPTH_OUT_LABELS)
+        units_ += DEPTH_OUT_UNITS
     cfg = dict(config or {})
     cfg.setdefault("controller_period_s", controller_period_s)
     cfg.setdefault("substeps", substeps)
@@ -403,13 +577,16 @@ def make_result(time, log, last: int, controller, config, controller_period_s: f
                             engine=engine, final_weights=final_weights)
 
 
-def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:
+def _first_nonfinite(row, x, cmd, y, out, out_labels, six: bool = False) -> str:
     if np.all(np.isfinite(row)):
         return ""
+    state_labels = STATE6._fields if six else STATE_LABELS
+    meas_labels = MEASUREMENT6_LABELS if six else MEASUREMENT_LABELS
+    input_labels = INPUT6._fields if six else INPUT_LABELS
     # measurement before command: a NaN measured spreads to the command in the same sample, and
     # the message should name where it entered (issue 7)
-    for name, arr, labels in (("state", x, STATE_LABELS), ("measurement", y, MEASUREMENT_LABELS),
-                              ("command", cmd, INPUT_LABELS),
+    for name, arr, labels in (("state", x, state_labels), ("measurement", y, meas_labels),
+                              ("command", cmd, input_labels),
                               ("controller output", out, out_labels)):
         bad = ~np.isfinite(np.asarray(arr, dtype=float))
         if np.any(bad):

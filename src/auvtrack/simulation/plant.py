@@ -4,6 +4,9 @@ Its numerics are two kernels on the plant's typed record (:attr:`Plant.record`):
 derivative with current and waves evaluated at the stage (:func:`plant_derivative`) and the
 fixed RK4 substeps of one controller period with the command held (:func:`plant_steps`), which
 the compiled closed loop, the Python loop and the Gymnasium environment all step.
+
+:class:`Plant6` is the six-degree-of-freedom vehicle's plant (:mod:`auvtrack.vehicles.sixdof`)
+with its own record and RK4 steps (:func:`plant6_steps`); the loop steps either.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from auvtrack.environment.waves import (
     WaveScratch,
     make_wave_scratch,
     wave_kernel,
+    wave_kernel6,
     wave_record,
 )
 from auvtrack.vehicles.remus100 import (
@@ -38,6 +42,17 @@ from auvtrack.vehicles.remus100 import (
     VehicleRecord,
     dynamics_kernel,
     hull_strips,
+)
+from auvtrack.vehicles.sixdof import CURRENT as CURRENT6
+from auvtrack.vehicles.sixdof import LOAD as LOAD6
+from auvtrack.vehicles.sixdof import N_STATE as N_STATE6
+from auvtrack.vehicles.sixdof import STATE as STATE6
+from auvtrack.vehicles.sixdof import (
+    SixDofParams,
+    SixDofRecord,
+    SixDofScratch,
+    make_sixdof_scratch,
+    sixdof_inline_derivative,
 )
 
 
@@ -214,3 +229,174 @@ class Plant:
         if self.changed is not None and t >= self.change_start_s:
             return self.changed
         return self.vehicle
+
+
+# ----- the six-degree-of-freedom plant -----------------------------------------------------------
+class Plant6Record(NamedTuple):
+    """The 6-DOF plant as the kernels read it: the vehicle, the current (its horizontal part
+    ``current``, scaled with depth by ``1 + shear (z - ref_depth)`` (not below 0), and a
+    vertical speed ``current_down``), the waves on the hull (surge, sway, heave, pitch and yaw
+    loads at the hull's depth, ``waves.wave_kernel6``) and the depth above which the vehicle
+    has broached (``broach_depth``)."""
+
+    vehicle: SixDofRecord
+    current: CurrentRecord
+    current_down: float
+    shear: float
+    ref_depth: float
+    waves: WaveRecord
+    broach_depth: float
+
+
+class Plant6Scratch(NamedTuple):
+    """Scratch of the 6-DOF plant's kernels (:func:`make_plant6_scratch`): the RK4 scratch
+    (:class:`~auvtrack.vehicles.sixdof.SixDofScratch`), the horizontal current (``CURRENT``),
+    the 3-D current (``sixdof.CURRENT``), the wave load (``sixdof.LOAD``) and the wave kernel's
+    scratch."""
+
+    rk: SixDofScratch
+    cur: np.ndarray
+    cur3: np.ndarray
+    tau6: np.ndarray
+    waves: WaveScratch
+
+
+def make_plant6_scratch(record: Plant6Record) -> Plant6Scratch:
+    """Scratch for :func:`plant6_steps` on plant record ``record``."""
+    return Plant6Scratch(rk=make_sixdof_scratch(), cur=np.empty(len(CURRENT)),
+                         cur3=np.empty(len(CURRENT6)), tau6=np.zeros(len(LOAD6)),
+                         waves=make_wave_scratch(record.waves))
+
+
+@jit
+def current6_kernel(t, z, p, cur, out):
+    """The current at time ``t`` [s] and depth ``z`` [m] of plant record ``p`` into ``out``
+    (``sixdof.CURRENT``, NED) [m/s]; ``cur`` (``CURRENT``) scratch."""
+    current_kernel(t, p.current, cur)
+    f = 1.0 + p.shear * (z - p.ref_depth)
+    if f < 0.0:
+        f = 0.0
+    out[CURRENT6.north] = f * cur[CURRENT.north]
+    out[CURRENT6.east] = f * cur[CURRENT.east]
+    out[CURRENT6.down] = p.current_down
+
+
+@jit
+def plant6_environment(t, x, p, anchor, ps):
+    """The current (into ``ps.cur3``) and the wave load (into ``ps.tau6``) at ``t`` on state
+    ``x`` (``sixdof.STATE``) of plant record ``p``; ``anchor`` as in ``waves.wave_kernel``."""
+    current6_kernel(t, x[STATE6.z_d], p, ps.cur, ps.cur3)
+    if p.waves.has:
+        wave_kernel6(t, x[STATE6.x_n], x[STATE6.y_e], x[STATE6.z_d], x[STATE6.psi], p.waves,
+                     anchor, ps.waves, ps.tau6)
+
+
+@jit
+def plant6_steps(t, x, cmd, h, substeps, p, ps):
+    """``substeps`` RK4 steps of ``h`` [s] of the 6-DOF plant from ``t`` with ``cmd`` held,
+    ``x`` in place, the current and the waves evaluated at every stage (the wave phases
+    anchored at each step's first stage); ``ps`` scratch (:class:`Plant6Scratch`)."""
+    rk = ps.rk
+    xs, k, acc = rk.xs, rk.k, rk.acc
+    hh = 0.5 * h
+    h6 = h / 6.0
+    for i in range(substeps):
+        ti = t + i * h
+        for stage in range(4):
+            ts = ti if stage == 0 else (ti + h if stage == 3 else ti + hh)
+            xin = x if stage == 0 else xs
+            plant6_environment(ts, xin, p, stage == 0, ps)
+            sixdof_inline_derivative(xin, cmd, p.vehicle, ps.cur3, ps.tau6, k)
+            if stage == 0:
+                for q in range(N_STATE6):
+                    acc[q] = k[q]
+                    xs[q] = x[q] + hh * k[q]
+            elif stage == 1:
+                for q in range(N_STATE6):
+                    acc[q] += 2.0 * k[q]
+                    xs[q] = x[q] + hh * k[q]
+            elif stage == 2:
+                for q in range(N_STATE6):
+                    acc[q] += 2.0 * k[q]
+                    xs[q] = x[q] + h * k[q]
+            else:
+                for q in range(N_STATE6):
+                    x[q] = x[q] + h6 * (acc[q] + k[q])
+
+
+class Plant6Stepper:
+    """Preallocated scratch for stepping a 6-DOF plant record from Python (:meth:`step`)."""
+
+    def __init__(self, record: Plant6Record) -> None:
+        self.record = record
+        self.scratch = make_plant6_scratch(record)
+
+    def step(self, t: float, x: np.ndarray, cmd: np.ndarray, h: float, substeps: int) -> None:
+        """Advance ``x`` (float64 ``sixdof.STATE``, in place) by ``substeps`` RK4 steps."""
+        plant6_steps(float(t), x, cmd, float(h), int(substeps), self.record, self.scratch)
+
+
+@dataclass(frozen=True)
+class Plant6:
+    """A six-degree-of-freedom vehicle, one realisation of current and waves, the depth it
+    starts at and the 3-D parts of the sea.
+
+    ``current`` and ``waves`` as for :class:`Plant`; the waves act on the hull at its depth
+    (surge, sway, heave, pitch and yaw, :func:`~auvtrack.environment.waves.wave_kernel6`).
+    ``current_down_m_s`` is the current's vertical
+    speed (down positive), ``current_shear_per_m`` the fraction by which the horizontal current
+    grows per metre below ``depth_m`` (the current at depth z is
+    ``max(0, 1 + shear (z - depth_m))`` times the realisation's). The run ends ``"broached"``
+    when the depth of the centre of buoyancy is below ``broach_depth_m`` (by default half the
+    hull's diameter: the hull breaks the surface).
+
+    Examples
+    --------
+    >>> from auvtrack.vehicles.sixdof import SixDofParams
+    >>> plant = Plant6(SixDofParams(), current_down_m_s=0.05)
+    >>> plant.record.current_down, round(plant.record.broach_depth, 4)
+    (0.05, 0.0955)
+    """
+
+    vehicle: SixDofParams
+    current: Any = None
+    waves: Any = None
+    depth_m: float = 2.0
+    current_down_m_s: float = 0.0
+    current_shear_per_m: float = 0.0
+    broach_depth_m: float | None = None
+    strips: HullStrips = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.vehicle, SixDofParams):
+            raise TypeError(f"vehicle must be a SixDofParams, got {type(self.vehicle).__name__}")
+        for name in ("depth_m", "current_down_m_s", "current_shear_per_m"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise ValueError(f"{name} must be a finite number, got {v!r}")
+        if self.depth_m < 0:
+            raise ValueError(f"depth_m must be >= 0, got {self.depth_m!r}")
+        if self.broach_depth_m is not None and not math.isfinite(self.broach_depth_m):
+            raise ValueError(f"broach_depth_m must be finite, got {self.broach_depth_m!r}")
+        if self.strips is None:
+            object.__setattr__(self, "strips", hull_strips(self.vehicle))
+
+    extra_load = None  # the loop's check: no Python load on a 6-DOF plant
+
+    @cached_property
+    def record(self) -> Plant6Record:
+        """The kernels' typed record of this plant (:class:`Plant6Record`)."""
+        broach = (0.5 * self.vehicle.diameter_m if self.broach_depth_m is None
+                  else float(self.broach_depth_m))
+        return Plant6Record(vehicle=self.vehicle.record, current=current_record(self.current),
+                            current_down=float(self.current_down_m_s),
+                            shear=float(self.current_shear_per_m), ref_depth=float(self.depth_m),
+                            waves=wave_record(self.waves, float(self.depth_m), self.strips.x,
+                                              self.strips.volume),
+                            broach_depth=broach)
+
+    def current_at(self, t: float, z: float) -> np.ndarray:
+        """The current [m/s] (``sixdof.CURRENT``, NED) at time ``t`` and depth ``z``."""
+        out = np.empty(len(CURRENT6))
+        current6_kernel(float(t), float(z), self.record, np.empty(len(CURRENT)), out)
+        return out

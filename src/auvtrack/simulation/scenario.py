@@ -21,6 +21,7 @@ import numpy as np
 
 from auvtrack.control.adaptive import LSSVMElement
 from auvtrack.control.controllers import ChannelDesign, DIController, LoopOptions, PIDController, PIDGains
+from auvtrack.control.depth import DepthAutopilot
 from auvtrack.control.ideal import IdealCompensator
 from auvtrack.control.nominal import ModelErrors, NominalModel
 from auvtrack.control.reference_model import ChannelGains
@@ -35,11 +36,13 @@ from auvtrack.scenarios.config import (
     check_controller_name,
 )
 from auvtrack.simulation.loop import simulate
-from auvtrack.simulation.plant import Plant
+from auvtrack.simulation.plant import Plant, Plant6
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
 from auvtrack.simulation.user_controller import ControllerParts, build_user_controller
 from auvtrack.vehicles.remus100 import N_STATE, STATE, Remus100Params, get_vehicle
+from auvtrack.vehicles.sixdof import STATE as STATE6
+from auvtrack.vehicles.sixdof import SixDofParams
 
 if TYPE_CHECKING:  # the learning stack (scikit-learn, pandas: ~70 MB) loads only to train
     from auvtrack.control.training import TrainingReport
@@ -53,17 +56,77 @@ def rngs(seed: int) -> dict[str, np.random.Generator]:
     return {name: np.random.default_rng(c) for name, c in zip(STREAMS, children, strict=True)}
 
 
-def vehicle_of(sc: Scenario) -> Remus100Params:
+def vehicle_of(sc: Scenario) -> Remus100Params | SixDofParams:
     """The scenario's vehicle: ``vehicle.file`` or ``vehicle.name``, with the scenario's
-    overrides (``fin_lift_scale``, ``rudder_limit_deg``, ...) applied."""
+    overrides (``fin_lift_scale``, ``rudder_limit_deg``, ...) applied; a vehicle file with
+    ``dof = 6`` gives a :class:`~auvtrack.vehicles.sixdof.SixDofParams`."""
+    from auvtrack.scenarios.config import vehicle_dof_of
     from auvtrack.vehicles.remus100 import load_vehicle
     from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS
 
     v = sc.vehicle
+    if vehicle_dof_of(sc) == 6:
+        return _six_vehicle(v.file or v.name, v.fin_lift_scale, v.rudder_limit_deg,
+                            v.rudder_rate_limit_deg_s, v.top_speed_m_s)
     if v.file is not None:
         return load_vehicle(v.file, {k: getattr(v, k) for k in OVERRIDE_KEYS})
     return _named_vehicle(v.name or "remus100", v.fin_lift_scale, v.rudder_limit_deg,
                           v.rudder_rate_limit_deg_s, v.top_speed_m_s)
+
+
+@lru_cache(maxsize=16)
+def _six_vehicle(name_or_file: str, fin_lift_scale, rudder_limit_deg, rudder_rate_limit_deg_s,
+                 top_speed_m_s) -> SixDofParams:
+    from dataclasses import replace
+
+    from auvtrack.vehicles.sixdof import load_vehicle6
+
+    return replace(load_vehicle6(name_or_file), fin_lift_scale=fin_lift_scale,
+                   rudder_limit_deg=rudder_limit_deg,
+                   rudder_rate_limit_deg_s=rudder_rate_limit_deg_s, top_speed_m_s=top_speed_m_s)
+
+
+def horizontal_vehicle_of(sc: Scenario) -> Remus100Params:
+    """The horizontal-plane vehicle the controllers' nominal models and the envelope use: the
+    scenario's vehicle, or a 6-DOF vehicle's restriction to surge, sway and yaw
+    (:meth:`SixDofParams.horizontal`)."""
+    p = vehicle_of(sc)
+    if isinstance(p, SixDofParams):
+        try:
+            return p.horizontal()
+        except ValueError as exc:
+            raise ValueError(f"the controllers' nominal model is the horizontal plant: {exc}"
+                             ) from None
+    return p
+
+
+def depth_autopilot_of(sc: Scenario) -> DepthAutopilot | None:
+    """The stern plane's autopilot of a 6-DOF scenario (``controller.depth_autopilot``; its
+    schedule by default holds ``environment.depth_m``, its trim feedforward by default the
+    vehicle's level-flight stern plane at the cruise speed); None otherwise."""
+    d = sc.controller.depth_autopilot
+    if d is None:
+        return None
+    p = vehicle_of(sc)
+    trim_deg = d.stern_plane_trim_deg
+    if trim_deg is None:
+        trim_deg = _trim_plane_deg(p, sc.trajectory.cruise_speed_m_s)
+    schedule = tuple(tuple(r) for r in d.schedule) if d.schedule is not None else \
+        ((0.0, sc.environment.depth_m),)
+    return DepthAutopilot(schedule=schedule, kp_depth=d.kp_depth, ki_depth=d.ki_depth,
+                          pitch_limit_deg=d.pitch_limit_deg, kp_pitch=d.kp_pitch,
+                          ki_pitch=d.ki_pitch, kd_pitch=d.kd_pitch, k_heave=d.k_heave,
+                          reference_time_constant_s=d.reference_time_constant_s,
+                          stern_plane_trim_deg=trim_deg,
+                          stern_plane_limit_deg=p.stern_plane_limit_deg,
+                          period=sc.simulation.controller_period_s)
+
+
+@lru_cache(maxsize=16)
+def _trim_plane_deg(p: SixDofParams, speed: float) -> float:
+    from auvtrack.vehicles.trim import trim
+
+    return math.degrees(trim(p, min(speed, p.top_speed_m_s)).stern_plane_rad)
 
 
 @lru_cache(maxsize=64)
@@ -87,7 +150,7 @@ def trajectory_of(sc: Scenario) -> Trajectory:
 
     t = sc.trajectory
     for r in turn_radii(t):
-        r_min = _min_turn_radius(vehicle_of(sc), t.cruise_speed_m_s)
+        r_min = _min_turn_radius(horizontal_vehicle_of(sc), t.cruise_speed_m_s)
         key = "fillet_radius_m" if t.kind == "waypoints" else "turn_radius_m"
         if r_min is None or r < r_min:
             have = "no steady turn" if r_min is None else f"{r_min:.3g} m"
@@ -138,6 +201,11 @@ def make_plant(sc: Scenario, rng_current, rng_waves, duration: float,
         current = SteppedCurrent(current, steps, c.toward_deg)
     vehicle = vehicle_of(sc)
     pc = sc.plant_change
+    if isinstance(vehicle, SixDofParams):
+        if pc.active:
+            raise ValueError("plant_change is not available for a 6-DOF vehicle yet")
+        return Plant6(vehicle, current=current, waves=waves, depth_m=sc.environment.depth_m,
+                      current_down_m_s=c.vertical_speed_m_s, current_shear_per_m=c.shear_per_m)
     new = vehicle.changed(pc.fin_lift_factor, pc.mass_factor, pc.drag_factor) \
         if changed and pc.active else None
     return Plant(vehicle, current=current, waves=waves, depth_m=sc.environment.depth_m,
@@ -168,9 +236,15 @@ def fault_hooks(sc: Scenario, streams: dict):
 
 
 def initial_state(sc: Scenario) -> np.ndarray:
-    """At rest in the water at the start of the path, heading along it."""
+    """At rest in the water at the start of the path, heading along it (a 6-DOF vehicle
+    level, at ``environment.depth_m``)."""
     traj = trajectory_of(sc)
     d = traj.at(0.0)
+    if isinstance(vehicle_of(sc), SixDofParams):
+        x0 = np.zeros(len(STATE6))
+        x0[STATE6.x_n], x0[STATE6.y_e], x0[STATE6.psi] = d.north, d.east, d.heading
+        x0[STATE6.z_d] = sc.environment.depth_m
+        return x0
     x0 = np.zeros(N_STATE)
     x0[STATE.x_n], x0[STATE.y_e], x0[STATE.psi] = d.north, d.east, d.heading
     return x0
@@ -182,7 +256,7 @@ def sensors_of(sc: Scenario) -> SensorParams:
 
 def _base_parts(sc: Scenario):
     c = sc.controller
-    p = vehicle_of(sc)
+    p = horizontal_vehicle_of(sc)
     e = c.model_errors
     nominal = NominalModel.from_vehicle(p, ModelErrors(e.damping, e.added_mass, e.rudder,
                                                        e.sway_yaw_coupling),
@@ -351,7 +425,7 @@ def envelope_check(sc: Scenario) -> dict[str, Any]:
         n, e, _ = traj.path.point(s_worst)
         worst = {"s_m": s_worst, "north_m": n, "east_m": e, "curvature_1_m": k_signed}
     try:
-        res = envelope(vehicle_of(sc), radius, speed).to_dict()
+        res = envelope(horizontal_vehicle_of(sc), radius, speed).to_dict()
     except ValueError as exc:
         res = {"feasible": False, "reasons": [str(exc)]}
     res["worst_point"] = worst
@@ -361,7 +435,7 @@ def envelope_check(sc: Scenario) -> dict[str, Any]:
         if slow > 0.25:
             r_w = radius * slow / speed  # same yaw rate at the lower speed
             try:
-                res_w = envelope(vehicle_of(sc), r_w, slow).to_dict()
+                res_w = envelope(horizontal_vehicle_of(sc), r_w, slow).to_dict()
                 res["with_current_worst_case"] = {
                     "water_speed_m_s": slow, "water_relative_radius_m": abs(r_w),
                     "required_rudder_deg": res_w.get("required_rudder_deg"),
@@ -380,7 +454,7 @@ def acceleration_margin(sc: Scenario) -> dict[str, Any]:
     Surge balance m11 a + |X_u|u|| (U + V_c)^2 <= T_max (drag on the water-relative speed);
     a small margin means any disturbance saturates the propeller while the plan accelerates.
     """
-    p = vehicle_of(sc)
+    p = horizontal_vehicle_of(sc)
     t = sc.trajectory
     u_w = t.cruise_speed_m_s + sc.current.speed_m_s
     need = (p.mass - p.x_udot) * t.accel_m_s2 - p.x_uu * u_w * u_w
@@ -428,7 +502,8 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
                                elements)
         res = simulate(plant, ctrl, initial_state(csc), duration,
                        sc.simulation.controller_period_s, sc.simulation.substeps, sensors_of(sc),
-                       rng, config={"purpose": "data collection", "stage": stage})
+                       rng, config={"purpose": "data collection", "stage": stage},
+                       depth_autopilot=depth_autopilot_of(csc))
         if res.status != "ok":
             raise ValueError(f"the data-collection run failed: {res.message}")
         elements, reports, models = {}, {}, {}
@@ -444,7 +519,7 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
     return res, elements, reports, models
 
 
-def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Plant,
+def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Plant | Plant6,
                         metrics=None) -> tuple[SimulationResult, dict[str, Any]]:
     """One evaluation run of ``ctrl`` on ``plant`` (the scenario's sensors, fault hooks and
     divergence bound, the sensor draws of ``streams``) and its metrics: ``metrics(res, traj,
@@ -461,7 +536,8 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
                    np.random.default_rng(sensor_seed), sc.simulation.divergence_bound_m,
                    traj.position, config={"scenario": sc.model_dump(mode="json"),
                                           "controller": name, "seed": seed},
-                   seed=seed, hooks=fault_hooks(sc, streams))
+                   seed=seed, hooks=fault_hooks(sc, streams),
+                   depth_autopilot=depth_autopilot_of(sc))
     m = dict(metrics(res, traj, sc)) if metrics is not None else {}
     m["seed"] = seed
     m["controller"] = name

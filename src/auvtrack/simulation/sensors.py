@@ -19,18 +19,24 @@ from auvtrack._jit import jit
 # the layout lives with the vehicle (below the scenario schema, which checks signal names)
 from auvtrack.vehicles.measurements import (  # noqa: F401
     MEAS,
+    MEAS6,
+    MEASUREMENT6_LABELS,
     MEASUREMENT_LABELS,
     MEASUREMENT_UNITS,
     N_MEAS,
+    N_MEAS6,
 )
 from auvtrack.vehicles.remus100 import STATE
+from auvtrack.vehicles.sixdof import STATE as STATE6
 
 
 def _check_signals(name: str, d: dict[str, float]) -> dict[str, float]:
     out = {}
     for k, v in dict(d).items():
-        if k not in MEASUREMENT_LABELS:
-            raise ValueError(f"{name} has unknown signal {k!r}; expected one of {MEASUREMENT_LABELS}")
+        if k not in MEASUREMENT6_LABELS:
+            raise ValueError(f"{name} has unknown signal {k!r}; expected one of "
+                             f"{MEASUREMENT_LABELS} (and, of a 6-DOF vehicle, "
+                             f"{MEASUREMENT6_LABELS[N_MEAS:]})")
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             raise ValueError(f"{name}.{k} must be a finite number, got {v!r}")
         out[k] = float(v)
@@ -58,9 +64,16 @@ class SensorParams:
         object.__setattr__(self, "noise_std", ns)
         object.__setattr__(self, "bias", _check_signals("bias", self.bias))
 
-    def vectors(self) -> tuple[np.ndarray, np.ndarray]:
-        std = np.array([self.noise_std.get(k, 0.0) for k in MEASUREMENT_LABELS])
-        bias = np.array([self.bias.get(k, 0.0) for k in MEASUREMENT_LABELS])
+    def vectors(self, labels: tuple[str, ...] = MEASUREMENT_LABELS
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """The noise standard deviations and biases in the order of ``labels`` (the
+        horizontal plant's measurement, or ``MEASUREMENT6_LABELS`` of a 6-DOF plant); a
+        signal set that ``labels`` does not hold is an error."""
+        extra = [k for k in (*self.noise_std, *self.bias) if k not in labels]
+        if extra:
+            raise ValueError(f"sensor signal {extra[0]!r} is measured only on a 6-DOF vehicle")
+        std = np.array([self.noise_std.get(k, 0.0) for k in labels])
+        bias = np.array([self.bias.get(k, 0.0) for k in labels])
         return std, bias
 
 
@@ -86,6 +99,41 @@ def measure_kernel(x, cn, ce, bias, std, noisy, noise_row, y):
         y[q] += bias[q]
     if noisy:
         for q in range(N_MEAS):
+            y[q] += std[q] * noise_row[q]
+
+
+@jit
+def measure6_kernel(x, cn, ce, bias, std, noisy, noise_row, y):
+    """The measurement of 6-DOF state ``x`` (``sixdof.STATE``) into ``y`` (``MEAS6``): the
+    horizontal plant's signals (the ground velocity through the full rotation, with the
+    current (cn, ce) at the vehicle), then depth, heel, pitch, heave speed, roll and pitch rates
+    and the stern-plane angle; plus ``bias`` and, if ``noisy``, ``std`` times ``noise_row``."""
+    phi, theta, psi = x[STATE6.phi], x[STATE6.theta], x[STATE6.psi]
+    u, v, w = x[STATE6.u], x[STATE6.v], x[STATE6.w]
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    c, s = math.cos(psi), math.sin(psi)
+    y[MEAS6.x_n] = x[STATE6.x_n]
+    y[MEAS6.y_e] = x[STATE6.y_e]
+    y[MEAS6.psi] = psi
+    y[MEAS6.u] = u
+    y[MEAS6.v] = v
+    y[MEAS6.r] = x[STATE6.r]
+    y[MEAS6.vel_north] = c * ct * u + (c * st * sf - s * cf) * v + (s * sf + c * cf * st) * w + cn
+    y[MEAS6.vel_east] = s * ct * u + (c * cf + sf * st * s) * v + (st * s * cf - c * sf) * w + ce
+    y[MEAS6.shaft_speed] = x[STATE6.shaft_speed]
+    y[MEAS6.rudder_angle] = x[STATE6.rudder_angle]
+    y[MEAS6.z_d] = x[STATE6.z_d]
+    y[MEAS6.phi] = phi
+    y[MEAS6.theta] = theta
+    y[MEAS6.w] = w
+    y[MEAS6.p] = x[STATE6.p]
+    y[MEAS6.q] = x[STATE6.q]
+    y[MEAS6.stern_plane_angle] = x[STATE6.stern_plane_angle]
+    for q in range(N_MEAS6):
+        y[q] += bias[q]
+    if noisy:
+        for q in range(N_MEAS6):
             y[q] += std[q] * noise_row[q]
 
 

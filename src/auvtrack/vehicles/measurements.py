@@ -13,10 +13,18 @@ Examples
 (('x_n', 'y_e', 'psi'), ('m', 'm', 'rad'))
 """
 
-from auvtrack._layout import layout, units
+from auvtrack._layout import extend, layout, units
 
 # the measurement vector (a named layout: ``MEAS.psi`` is psi's index)
 MEAS = layout("Measurement", "x_n y_e psi u v r vel_north vel_east shaft_speed rudder_angle",
               units="m m rad m/s m/s rad/s m/s m/s rad/s rad")
 MEASUREMENT_LABELS, MEASUREMENT_UNITS = MEAS._fields, units(MEAS)
 N_MEAS = len(MEAS)
+
+# a six-degree-of-freedom vehicle's sensors: the same first slots (the horizontal controllers
+# read them unchanged), then depth (pressure sensor), heel and pitch (AHRS), heave speed (DVL),
+# roll and pitch rates (gyro) and the stern-plane angle (actuator feedback)
+MEAS6 = extend("Measurement6", MEAS, "z_d phi theta w p q stern_plane_angle",
+               "m rad rad m/s rad/s rad/s rad")
+MEASUREMENT6_LABELS, MEASUREMENT6_UNITS = MEAS6._fields, units(MEAS6)
+N_MEAS6 = len(MEAS6)

@@ -636,6 +636,9 @@ def _derivative(x, cmd, p, cur, tau, out):
                                        p.plane_rate)
 
 
+sixdof_inline_derivative = _derivative  # for the plants that step it with their environment
+
+
 @jit
 def sixdof_derivative(x, cmd, p, cur, tau, out):
     """x' of the 6-DOF plant into ``out`` (``STATE``): record ``p``, current ``cur``
