@@ -222,7 +222,10 @@ def test_the_3dof_loaders_refuse_a_6dof_file_and_back():
         load_vehicle6("remus100")
     from auvtrack.scenarios.config import ScenarioError, load_scenario
 
-    with pytest.raises(ScenarioError, match="dof = 6"):
+    # a scenario flies a 6-DOF vehicle whose horizontal terms the nominal model can take
+    assert load_scenario("paper", ["vehicle.name='remus100-6dof'"]).vehicle.name == \
+        "remus100-6dof"
+    with pytest.raises(ScenarioError, match="has x_u = -1.59"):
         load_scenario("paper", ["vehicle.name='remus100-fossen'"])
 
 

@@ -131,6 +131,11 @@ class TrackingEnv(gymnasium.Env):
         self.position_weight = _nonneg("position_weight", position_weight)
         self.actuator_penalty = _nonneg("actuator_penalty", actuator_penalty)
         self.scenario = load_scenario(scenario, list(overrides or []))
+        from auvtrack.scenarios.config import vehicle_dof_of
+
+        if vehicle_dof_of(self.scenario) != 3:
+            raise ValueError(f"scenario {scenario!r}: the environment flies a horizontal-plane "
+                             "(3-DOF) vehicle; this one has six degrees of freedom")
         sim = self.scenario.simulation
         self.period = float(sim.controller_period_s)
         self.substeps = int(sim.substeps)

@@ -779,7 +779,16 @@ def _cross_checks(sc: Scenario) -> None:
         raise ScenarioError(f"controller.guidance.fade_start_m_s={g.fade_start_m_s} must be below "
                             f"controller.guidance.fade_speed_m_s={g.fade_speed_m_s}")
     six = vehicle_dof_of(sc) == 6
-    if not six:
+    if six:
+        from auvtrack.vehicles.sixdof import load_vehicle6
+
+        try:
+            load_vehicle6(sc.vehicle.file or sc.vehicle.name).horizontal()
+        except ValueError as exc:
+            raise ScenarioError(f"vehicle {sc.vehicle.file or sc.vehicle.name!r}: the "
+                                f"controllers' nominal model is its horizontal plant: {exc}"
+                                ) from None
+    else:
         if sc.controller.depth_autopilot is not None:
             raise ScenarioError("controller.depth_autopilot needs a 6-DOF vehicle (a vehicle "
                                 "file with dof = 6, e.g. vehicle.name = 'remus100-6dof')")
