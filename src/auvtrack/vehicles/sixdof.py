@@ -365,7 +365,7 @@ class SixDofParams:
         minv = np.zeros((6, 6))
         if free:
             minv[np.ix_(free, free)] = np.linalg.inv(self.mass_matrix[np.ix_(free, free)])
-        return self.record._replace(minv=minv)
+        return self.record._replace(minv=_check_blocks(minv))
 
     @property
     def max_shaft_speed(self) -> float:
@@ -470,6 +470,14 @@ class SixDofParams:
 
 
 # ----- the record and the kernels ---------------------------------------------------------------
+class PropellerRecord(NamedTuple):
+    """The propeller's thrust law as :func:`thrust6_kernel` reads it: k_T [N/(rad/s)^2] and
+    k_Tu [N s/(m rad)]."""
+
+    kt: float
+    ktu: float
+
+
 class SixDofRecord(NamedTuple):
     """The 6-DOF vehicle as the kernels read it (:attr:`SixDofParams.record`): coefficients
     and limits as float64 in SI units, the inverse mass matrix ``minv`` (6, 6)."""
@@ -527,6 +535,7 @@ class SixDofRecord(NamedTuple):
     kt: float
     ktu: float
     kq: float
+    prop: PropellerRecord
     minv: np.ndarray
     n_max: float
     t_shaft: float
@@ -540,6 +549,31 @@ class SixDofRecord(NamedTuple):
     plane_rate: float
 
 
+def _block_inverse(m: np.ndarray) -> np.ndarray:
+    """The inverse of ``m`` block by block ({u, w, q} and {v, p, r}): exact zeros off the
+    blocks (a full inverse leaves rounding there)."""
+    out = np.zeros((6, 6))
+    for block in ([NU.u, NU.w, NU.q], [NU.v, NU.p, NU.r]):
+        idx = np.ix_(block, block)
+        out[idx] = np.linalg.inv(m[idx])
+    if not np.allclose(out @ m, np.eye(6), rtol=0, atol=1e-12):
+        raise ValueError("the mass matrix couples the longitudinal and lateral motions; the "
+                         "plant has no such term")
+    return out
+
+
+_OFF_BLOCK = np.ix_([NU.u, NU.w, NU.q], [NU.v, NU.p, NU.r])
+
+
+def _check_blocks(minv: np.ndarray) -> np.ndarray:
+    """``minv``, after checking that it couples only within {u, w, q} and {v, p, r} (what the
+    kernel's product assumes)."""
+    if np.any(minv[_OFF_BLOCK] != 0.0) or np.any(minv.T[_OFF_BLOCK] != 0.0):
+        raise ValueError("the mass matrix couples the longitudinal and lateral motions; the "
+                         "plant has no such term")
+    return minv
+
+
 def vehicle_record(p: SixDofParams) -> SixDofRecord:
     """The kernels' record of ``p``."""
     own = {f.name for f in fields(p)}
@@ -548,7 +582,8 @@ def vehicle_record(p: SixDofParams) -> SixDofRecord:
         m=float(p.mass), weight=p.weight_n, buoyancy=p.buoyancy_n, xg=p.cg_x, zg=p.cg_z,
         decay=p.linear_damping_decay_s_m, fin_scale=p.fin_lift_scale, kt=p.thrust_coefficient,
         ktu=p.thrust_speed_coefficient, kq=p.torque_coefficient,
-        minv=np.linalg.inv(p.mass_matrix), n_max=p.max_shaft_speed,
+        prop=PropellerRecord(kt=p.thrust_coefficient, ktu=p.thrust_speed_coefficient),
+        minv=_check_blocks(_block_inverse(p.mass_matrix)), n_max=p.max_shaft_speed,
         t_shaft=p.shaft_time_constant_s, rudder_limit=p.rudder_limit,
         t_rudder=p.rudder_time_constant_s, rudder_rate=math.radians(p.rudder_rate_limit_deg_s),
         rudder_rate_low=math.radians(p.rudder_rate_limit_low_speed_deg_s),
@@ -557,14 +592,16 @@ def vehicle_record(p: SixDofParams) -> SixDofRecord:
         plane_rate=math.radians(p.stern_plane_rate_limit_deg_s), **same)
 
 
-@jit
-def thrust6_kernel(n, u, p):
+@inline
+def thrust6_kernel(n, u, prop):
     """The propeller thrust [N] at shaft speed ``n`` [rad/s] and surge speed ``u`` [m/s] of
-    record ``p``: the horizontal plant's k_T n|n| (``remus100.thrust_kernel``) plus, for
-    n > 0, the speed term k_Tu u |n| (a propeller linear in the advance ratio)."""
-    t = thrust_kernel(n, p)
+    propeller record ``prop`` (:class:`PropellerRecord`, a vehicle record's ``prop``): the
+    horizontal plant's k_T n|n| (``remus100.thrust_kernel``) plus, for n > 0, the speed term
+    k_Tu u |n| (a propeller linear in the advance ratio). The small record keeps the call
+    cheap inside the derivative."""
+    t = thrust_kernel(n, prop)
     if n > 0.0:
-        t += p.ktu * u * abs(n)
+        t += prop.ktu * u * abs(n)
     return t
 
 
@@ -590,7 +627,7 @@ def _derivative(x, cmd, p, cur, tau, out):
     uu = u * u
     fx = (m * (v * r - w * q + xg * (q * q + r * r) - zg * pr * r)
           + p.x_uu * u * abs(u) + xu * u + p.x_wq * w * q + p.x_qq * q * q + p.x_vr * v * r
-          + p.x_rr * r * r - wb * sth + thrust6_kernel(n, u, p) + tau[LOAD.X])
+          + p.x_rr * r * r - wb * sth + thrust6_kernel(n, u, p.prop) + tau[LOAD.X])
     fy = (m * (w * pr - u * r - zg * q * r - xg * q * pr)
           + p.y_vv * v * abs(v) + yv * v + p.y_rr * r * abs(r) + p.y_uv * u * v + p.y_ur * u * r
           + p.y_wp * w * pr + p.y_pq * pr * q + p.fin_scale * p.y_uudr * uu * dr
@@ -610,19 +647,25 @@ def _derivative(x, cmd, p, cur, tau, out):
           + p.n_vv * v * abs(v) + p.n_r * r + p.n_rr * r * abs(r) + p.n_uv * u * v
           + p.n_ur * u * r + p.n_wp * w * pr + p.n_pq * pr * q
           + p.fin_scale * p.n_uudr * uu * dr + xg * p.weight * cth * sphi + tau[LOAD.N])
+    # M (and so M^-1) couples only within {u, w, q} and within {v, p, r} (no y_g, no products
+    # of inertia; vehicle_record checks it): 18 products instead of 36
     mi = p.minv
-    for i in range(len(NU)):
-        out[STATE.u + i] = (mi[i, NU.u] * fx + mi[i, NU.v] * fy + mi[i, NU.w] * fz
-                            + mi[i, NU.p] * fk + mi[i, NU.q] * fm + mi[i, NU.r] * fn)
+    out[STATE.u] = mi[NU.u, NU.u] * fx + mi[NU.u, NU.w] * fz + mi[NU.u, NU.q] * fm
+    out[STATE.w] = mi[NU.w, NU.u] * fx + mi[NU.w, NU.w] * fz + mi[NU.w, NU.q] * fm
+    out[STATE.q] = mi[NU.q, NU.u] * fx + mi[NU.q, NU.w] * fz + mi[NU.q, NU.q] * fm
+    out[STATE.v] = mi[NU.v, NU.v] * fy + mi[NU.v, NU.p] * fk + mi[NU.v, NU.r] * fn
+    out[STATE.p] = mi[NU.p, NU.v] * fy + mi[NU.p, NU.p] * fk + mi[NU.p, NU.r] * fn
+    out[STATE.r] = mi[NU.r, NU.v] * fy + mi[NU.r, NU.p] * fk + mi[NU.r, NU.r] * fn
     # kinematics, z-y-x Euler angles (Fossen 2021 eq. 2.18, 2.29)
     out[STATE.x_n] = (cpsi * cth * u + (cpsi * sth * sphi - spsi * cphi) * v
                       + (spsi * sphi + cpsi * cphi * sth) * w + cur[CURRENT.north])
     out[STATE.y_e] = (spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v
                       + (sth * spsi * cphi - cpsi * sphi) * w + cur[CURRENT.east])
     out[STATE.z_d] = -sth * u + cth * sphi * v + cth * cphi * w + cur[CURRENT.down]
-    out[STATE.phi] = pr + (q * sphi + r * cphi) * sth / cth
+    qr = (q * sphi + r * cphi) / cth
+    out[STATE.phi] = pr + qr * sth
     out[STATE.theta] = q * cphi - r * sphi
-    out[STATE.psi] = (q * sphi + r * cphi) / cth
+    out[STATE.psi] = qr
     # actuators: shaft lag; rudder and stern plane rate-limited lags, commands clipped
     n_cmd = min(max(cmd[INPUT.shaft_speed_cmd], -p.n_max), p.n_max)
     out[STATE.shaft_speed] = (n_cmd - n) / p.t_shaft
