@@ -81,25 +81,64 @@ def test_broached_when_the_buoyant_vehicle_reaches_the_surface():
     assert res["z_d"][-1] > 0.5 * p.diameter_m - 0.01
 
 
-def test_vertical_current_and_shear():
+def test_vertical_current_and_power_law_profile():
     """A neutrally buoyant vehicle at rest in a sinking current sinks with it; the horizontal
-    current grows with depth by the shear."""
+    current follows the seabed boundary layer's power law (DNV-RP-C205), written out here:
+    V(z) = V ((D - z) / (D - z_ref))^a, zero at the seabed, the surface's value above it."""
     f = load_vehicle6("remus100-fossen")
     plant = Plant6(f, current_down_m_s=0.1, depth_m=3.0)
     res = simulate(plant, OpenLoop(lambda t: (0.0, 0.0)), rest_state(3.0), 10.0)
     assert res["z_d"][-1] - 3.0 == pytest.approx(1.0, abs=1e-9)
     from auvtrack.environment.current import CurrentRealisation
 
+    bed, a = 20.0, 1.0 / 7.0
     plant = Plant6(f, current=CurrentRealisation.constant(0.2, 0.0), depth_m=3.0,
-                   current_shear_per_m=0.25)
-    assert plant.current_at(0.0, 5.0) == pytest.approx([0.2 * 1.5, 0.0, 0.0])
-    assert plant.current_at(0.0, 1.0) == pytest.approx([0.2 * 0.5, 0.0, 0.0])
-    steep = Plant6(f, current=CurrentRealisation.constant(0.2, 0.0), depth_m=3.0,
-                   current_shear_per_m=0.5)
-    assert steep.current_at(0.0, 0.0) == pytest.approx([0.0, 0.0, 0.0])  # not below zero
-    res = simulate(plant, OpenLoop(lambda t: (0.0, 0.0)), rest_state(5.0), 5.0)
-    assert res["x_n"][-1] == pytest.approx(0.3 * 5.0, rel=1e-9)
-    assert res["meas_vel_north"][-1] == pytest.approx(0.3, abs=1e-9)
+                   current_profile_exponent=a, seabed_depth_m=bed)
+    for z in (3.0, 0.5, 10.0, 19.9):
+        want = 0.2 * ((bed - z) / (bed - 3.0)) ** a
+        assert plant.current_at(0.0, z) == pytest.approx([want, 0.0, 0.0], rel=1e-14)
+    assert plant.current_at(0.0, -0.2)[0] == plant.current_at(0.0, 0.0)[0]  # above: the surface
+    assert plant.current_at(0.0, 25.0) == pytest.approx([0.0, 0.0, 0.0])  # below the seabed
+    # constant (exponent 0, the default): the same current at every depth
+    flat = Plant6(f, current=CurrentRealisation.constant(0.2, 0.0), depth_m=3.0)
+    assert flat.current_at(0.0, 15.0)[0] == 0.2
+    # the vehicle at rest at 10 m drifts with the current at its depth, and its sensors see it
+    res = simulate(plant, OpenLoop(lambda t: (0.0, 0.0)), rest_state(10.0), 5.0)
+    v10 = 0.2 * ((bed - 10.0) / (bed - 3.0)) ** a
+    assert res["x_n"][-1] == pytest.approx(v10 * 5.0, rel=1e-9)
+    assert res["meas_vel_north"][-1] == pytest.approx(v10, abs=1e-9)
+    with pytest.raises(ValueError, match="seabed_depth_m must be below depth_m=3.0, got 2.0"):
+        Plant6(f, depth_m=3.0, current_profile_exponent=a, seabed_depth_m=2.0)
+
+
+def test_the_profile_from_a_scenario():
+    """``current.profile = "power-law"`` reaches the plant; its errors are one line each."""
+    from auvtrack.scenarios.config import ScenarioError, load_scenario, scenario_from_dict
+    from auvtrack.simulation.scenario import make_plant
+
+    base = load_scenario("paper-6dof").model_dump(mode="json", exclude_none=True)
+    base["current"] = {**base["current"], "profile": "power-law", "seabed_depth_m": 30.0}
+    sc = scenario_from_dict(base)
+    plant = make_plant(sc, np.random.default_rng(0), np.random.default_rng(1), 10.0)
+    rec = plant.record
+    assert (rec.profile_exponent, rec.seabed, rec.ref_depth) == (1.0 / 7.0, 30.0, 5.0)
+    # the nominal current at the scenario's depth, less of it deeper down
+    assert np.hypot(*plant.current_at(0.0, 5.0)[:2]) == pytest.approx(0.2, rel=1e-12)
+    assert np.hypot(*plant.current_at(0.0, 20.0)[:2]) == pytest.approx(
+        0.2 * (10.0 / 25.0) ** (1.0 / 7.0), rel=1e-12)
+    bad = {**base, "current": {**base["current"], "seabed_depth_m": None}}
+    bad["current"].pop("seabed_depth_m")
+    with pytest.raises(ScenarioError, match="current.seabed_depth_m is required"):
+        scenario_from_dict(bad)
+    shallow = {**base, "current": {**base["current"], "seabed_depth_m": 4.0}}
+    with pytest.raises(ScenarioError, match="current.seabed_depth_m=4.0 must be below "
+                                            "environment.depth_m=5.0"):
+        scenario_from_dict(shallow)
+    flat = load_scenario("paper").model_dump(mode="json", exclude_none=True)
+    flat["current"] = {**flat["current"], "profile": "power-law", "seabed_depth_m": 30.0}
+    with pytest.raises(ScenarioError, match="current.profile='power-law': the 3-D current acts "
+                                            "on a 6-DOF vehicle only"):
+        scenario_from_dict(flat)
 
 
 def test_wave_loads_in_heave_and_pitch_match_a_direct_sum():
@@ -144,9 +183,11 @@ def test_6dof_sensor_noise_and_signals():
                  depth_autopilot=DepthAutopilot())
 
 
-def test_paper_6dof_scenario_flies_the_circle_and_holds_depth():
+def test_paper_6dof_scenario_flies_the_circle_and_holds_depth(tmp_path):
+    from auvtrack.analysis.figures import run_figures
     from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
+    from auvtrack.simulation.scenario import trajectory_of
 
     sc = load_scenario("paper-6dof")
     oc = run_scenario(sc, controllers=("di-pd",))
@@ -154,9 +195,20 @@ def test_paper_6dof_scenario_flies_the_circle_and_holds_depth():
     assert res.status == "ok" and res.engine == "compiled"
     three = run_scenario(load_scenario("paper"), controllers=("di-pd",)).metrics["di-pd"]
     assert m["rms_position_error_cruise_m"] < 1.5 * three["rms_position_error_cruise_m"]
-    assert np.all(np.abs(res["z_d"] - 2.0) < 0.4)
-    assert abs(res["z_d"][-1] - 2.0) < 0.3
-    assert res["depth_autopilot_depth_cmd"][0] == 2.0
+    depth = sc.environment.depth_m
+    assert depth == 5.0  # the issue's depth (paper flies at 2 m)
+    assert np.all(np.abs(res["z_d"] - depth) < 0.4)
+    assert abs(res["z_d"][-1] - depth) < 0.3
+    assert res["depth_autopilot_depth_cmd"][0] == depth
+    # the vertical plane's metrics, from the log (a horizontal run has none of them)
+    assert m["max_vertical_error_m"] == pytest.approx(np.max(np.abs(res["z_d"] - depth)),
+                                                      rel=1e-12)
+    assert m["max_abs_pitch_deg"] == pytest.approx(np.degrees(np.max(np.abs(res["theta"]))))
+    assert m["max_abs_heel_deg"] == pytest.approx(np.degrees(np.max(np.abs(res["phi"]))))
+    assert m["max_vertical_error_m"] < 0.5  # the issue's target
+    assert not {"max_vertical_error_m", "max_abs_pitch_deg", "max_abs_heel_deg"} & set(three)
+    written = {p.name for p in run_figures(res, trajectory_of(sc), tmp_path)}
+    assert "vertical.png" in written and "actuators.png" in written
 
 
 def test_scenario_checks_of_the_vertical_plane():
@@ -168,5 +220,8 @@ def test_scenario_checks_of_the_vertical_plane():
         load_scenario("paper", ["current.vertical_speed_m_s=0.1"])
     with pytest.raises(ScenarioError, match="sensors.noise_std.z_d"):
         load_scenario("paper", ["sensors.noise_std.z_d=0.1"])
+    with pytest.raises(ScenarioError, match="plant_change: a change of the plant during the "
+                                            "run is not available for a 6-DOF vehicle"):
+        load_scenario("paper-6dof", ["plant_change.mass_factor=1.2"])
     sc = load_scenario("paper-6dof", ["sensors.noise_std.z_d=0.1"])
     assert sc.sensors.noise_std["z_d"] == 0.1

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-from auvtrack.cli.run import _out_dir, _progress, add_scenario_args
+from auvtrack.cli.run import (
+    _out_dir,
+    _progress,
+    add_scenario_args,
+    report_failures,
+    report_incomplete,
+    vehicle_lines,
+)
 
 
 def register(sub) -> None:
@@ -12,7 +19,8 @@ def register(sub) -> None:
                    help="the controllers to compare (default: every built-in controller): "
                    "built-in names and your own, 'package.module:ClassName' or "
                    "'path/to/file.py:ClassName' (a relative path is relative to the working "
-                   "directory)")
+                   "directory). Only these controllers fly: a controller the scenario names is "
+                   "not, so compare needs no --allow-code")
     p.set_defaults(func=main)
 
 
@@ -42,8 +50,14 @@ def controllers_option(value: str | None) -> tuple[str, ...]:
     return tuple(out)
 
 
-def main(args) -> int:
+def given_names(value: str | None, controllers: tuple[str, ...]) -> tuple[str, ...]:
+    """The ``--controllers`` names as the user typed them, one per resolved controller."""
+    if value is None:
+        return controllers
+    return tuple(n.strip() for n in value.split(","))
 
+
+def main(args) -> int:
     from auvtrack.analysis.report import summary_table, write_run
     from auvtrack.analysis.runs import run_scenario
     from auvtrack.scenarios.config import load_scenario
@@ -53,9 +67,17 @@ def main(args) -> int:
     controllers = controllers_option(args.controllers)
     sc = load_scenario(args.scenario, args.overrides)
     out = _out_dir(args, sc, "-compare")
+    seed = sc.seed if args.seed is None else args.seed
+    print(f"auvtrack compare {sc.name}: seed {seed}, controllers "
+          + ", ".join(given_names(args.controllers, controllers)), flush=True)
+    vehicle_lines(sc)
     outcome = run_scenario(sc, args.seed, controllers=controllers, progress=_progress(args))
+    for c, given in zip(controllers, given_names(args.controllers, controllers), strict=True):
+        if given != c:  # a plug-in named by a relative path: the report shows it so
+            outcome.metrics[c]["controller_given"] = given
     write_run(outcome, out, figures=not args.no_figures)
-    print(f"auvtrack compare {sc.name}: seed {outcome.seed}")
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
-    return 0
+    report_incomplete(outcome)  # a path left incomplete at the time limit: a warning
+    # a controller whose code failed is an error; one that diverged is a result of the comparison
+    return 1 if report_failures(outcome, out, ("failed",)) else 0

@@ -22,17 +22,24 @@ def add_scenario_args(p, out_suffix: str = "") -> None:
 
 
 def register(sub) -> None:
+    from auvtrack.cli._trust import add_allow_code
+
     p = sub.add_parser("run", help="run a scenario (offline LSSVM training + closed loop)")
     add_scenario_args(p)
     p.add_argument("--print-scenario", action="store_true",
                    help="print the scenario fully resolved, as TOML (its extends chain merged, "
                    "--set and --seed applied, every default filled in), and exit without running")
+    add_allow_code(p)
     p.set_defaults(func=main)
 
 
 def _out_dir(args, sc, suffix: str = "") -> Path:
-    """The output folder, checked before any work is done (a file there is an error)."""
-    out = args.out if args.out is not None else Path("auvtrack-out") / (sc.name + suffix)
+    """The output folder, checked before any work is done (a file there is an error); by
+    default ``auvtrack-out/NAME`` with the scenario's name made one safe folder name."""
+    from auvtrack._safe import safe_component
+
+    out = args.out if args.out is not None else \
+        Path("auvtrack-out") / (safe_component(sc.name, "scenario") + suffix)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} exists and is not a folder")
     try:  # before the run, not after it
@@ -49,9 +56,26 @@ def _progress(args):
     return lambda msg: print(msg, file=sys.stderr, flush=True)
 
 
+def vehicle_lines(sc) -> None:
+    """The vehicle flown: its note or file, and one line per scenario value that replaces the
+    vehicle's own (``vehicle.fin_lift_scale 2 from the scenario replaces 0.7 from my.toml``)."""
+    from auvtrack.analysis.report import override_lines
+
+    vname = sc.vehicle.name or (Path(sc.vehicle.file).name if sc.vehicle.file else "remus100")
+    if sc.vehicle.note:
+        print(f"vehicle: {vname} ({sc.vehicle.note})")
+    elif sc.vehicle.file:
+        print(f"vehicle: {vname} ({sc.vehicle.file})")
+    for line in override_lines(sc):
+        print(line)
+    sys.stdout.flush()
+
+
 def main(args) -> int:
+    from auvtrack.analysis.formatting import controller_title
     from auvtrack.analysis.report import summary_table, write_run
     from auvtrack.analysis.runs import run_scenario
+    from auvtrack.cli._trust import names_controller, refuse_code
     from auvtrack.scenarios.config import load_scenario
 
     if args.seed is not None and args.seed < 0:
@@ -64,23 +88,25 @@ def main(args) -> int:
             sc = sc.model_copy(update={"seed": args.seed})
         print(scenario_toml(sc, f"auvtrack run {args.scenario} --print-scenario"), end="")
         return 0
+    if not names_controller(args.overrides):  # a controller named by the file is its code
+        refuse_code([sc.controller.name], f"scenario {args.scenario!r}", args.allow_code,
+                    " (or name the controller yourself: --set controller.name=...)")
     out = _out_dir(args, sc)
+    name = sc.controller.name
+    seed = sc.seed if args.seed is None else args.seed
+    # the title first, then what the run is about to fly, then the work's progress (stderr)
+    print(f"auvtrack run {sc.name}: controller {controller_title(name)}, seed {seed}",
+          flush=True)
+    vehicle_lines(sc)
     outcome = run_scenario(sc, args.seed, progress=_progress(args))
     write_run(outcome, out, figures=not args.no_figures)
-    name = sc.controller.name
-    print(f"auvtrack run {sc.name}: controller {name}, seed {outcome.seed}")
-    vname = sc.vehicle.name or sc.vehicle.file or "remus100"
-    if sc.vehicle.note:
-        print(f"vehicle: {vname} ({sc.vehicle.note})")
-    elif sc.vehicle.file:
-        print(f"vehicle: {vname}")
     env = outcome.envelope
     rudder = env.get("required_rudder_deg")  # None: no steady turn exists
     rudder_txt = "(no steady turn)" if rudder is None else f"{rudder:.1f} deg"
     print(f"envelope: feasible={env.get('feasible')} required rudder {rudder_txt} of "
           f"±{sc.vehicle.rudder_limit_deg:g}")
     tight = env.get("worst_point", {})
-    if "north_m" in tight:  # issue 13: the envelope is taken at the path's tightest point
+    if "north_m" in tight:  # the envelope is taken at the path's tightest point
         k = abs(tight["curvature_1_m"])
         print(f"  at the path's tightest point: s = {tight['s_m']:.1f} m, radius "
               + (f"{1.0 / k:.2f} m" if k > 0 else "infinite (straight)"))
@@ -92,13 +118,47 @@ def main(args) -> int:
     if worst and worst.get("required_rudder_deg") is not None:
         print(f"with the current: slowest water speed {worst['water_speed_m_s']:.2f} m/s needs about "
               f"{worst['required_rudder_deg']:.1f} deg of rudder in a steady turn")
-    for ch, rep in outcome.training.items():
-        print(f"offline LSSVM {ch}: train RMSE {rep.train_rmse:.4g}, test RMSE {rep.test_rmse:.4g} "
-              f"(target std {rep.target_std:.3g}), C={rep.C:.3g}, sigma={rep.sigma:.3g}")
+    if args.quiet:  # otherwise the progress has said it while training
+        for ch, rep in outcome.training.items():
+            print(f"offline LSSVM {ch}: train RMSE {rep.train_rmse:.4g}, test RMSE "
+                  f"{rep.test_rmse:.4g} (target std {rep.target_std:.3g}), C={rep.C:.3g}, "
+                  f"sigma={rep.sigma:.3g}")
     print(summary_table(outcome.metrics))
     print(f"outputs in {out}/")
-    failed = [(n, r) for n, r in outcome.results.items() if r.status != "ok"]
-    for n, r in failed:  # issue 7: the outputs above hold every sample up to the stop
-        msg = " ".join(f"{n}: run {r.status}: {r.message}".split())
-        print(f"error: {msg} (samples up to then saved in {out}/)", file=sys.stderr)
-    return 1 if failed else 0
+    report_incomplete(outcome)
+    return 1 if report_failures(outcome, out) else 0
+
+
+def report_incomplete(outcome) -> int:
+    """One ``warning:`` line per path-following run that did not reach the path's end by its
+    time limit (status ``incomplete``: a result, not an error); returns how many."""
+    from auvtrack._safe import one_line
+    from auvtrack.analysis.formatting import controller_label
+
+    n = 0
+    for name, r in outcome.results.items():
+        if r.status == "incomplete":
+            n += 1
+            print(f"warning: {one_line(f'{controller_label(name)}: run incomplete: {r.message}')}"
+                  " (raise trajectory.time_limit_factor to fly on)", file=sys.stderr)
+    return n
+
+
+def report_failures(outcome, out: Path, statuses: tuple[str, ...] | None = None) -> int:
+    """One ``error:`` line per controller whose run did not end ``ok`` (or, with ``statuses``,
+    ended with one of them; an ``incomplete`` run is a warning, :func:`report_incomplete`);
+    returns how many. The outputs hold every sample up to the stop."""
+    from auvtrack._safe import one_line
+
+    n = 0
+    for name, r in outcome.results.items():
+        if r.status in ("ok", "incomplete") or (statuses is not None
+                                                and r.status not in statuses):
+            continue
+        n += 1
+        if r.status == "failed":  # the message names the controller and the time
+            msg = f"run failed: {r.message}"
+        else:
+            msg = f"{name.rsplit('/', 1)[-1]}: run {r.status}: {r.message}"
+        print(f"error: {one_line(msg)} (samples up to then saved in {out}/)", file=sys.stderr)
+    return n

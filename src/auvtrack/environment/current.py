@@ -56,11 +56,13 @@ __all__ = [
     "CurrentSample",
     "body_current",
     "body_current_derivative",
+    "depth_factor",
     "realise_current",
 ]
 
 _CURRENT_MODELS = ("constant", "gauss-markov")
 _INITIAL_STATES = ("nominal", "stationary")
+_PROFILES = ("constant", "power-law")
 
 
 def _check_finite(name: str, value: float) -> None:
@@ -97,6 +99,20 @@ class CurrentParams:
     initial : {"nominal", "stationary"}
         State at ``t = 0``: the nominal values, or a draw from the stationary distribution
         (saturated to the bounds).
+    vertical_speed_m_s : float
+        The water's vertical speed [m/s], down positive (a six-degree-of-freedom vehicle's sea;
+        a horizontal-plane vehicle does not see it), in ``[-1, 1]``.
+    profile : {"constant", "power-law"}
+        How the horizontal current varies with depth ``z`` (a six-degree-of-freedom vehicle's
+        sea). ``"constant"``: the same at every depth. ``"power-law"``: the seabed boundary
+        layer's power law (DNV-RP-C205, tidal current), scaled so that the nominal current
+        holds at the reference depth ``z_ref`` (the scenario's ``environment.depth_m``):
+        ``V(z) = V (D - z)^a / (D - z_ref)^a`` above the seabed ``D``, zero at and below it,
+        the surface value above the surface (:func:`depth_factor`).
+    profile_exponent : float
+        The power law's exponent ``a`` (1/7 in DNV-RP-C205), in ``(0, 1]``.
+    seabed_depth_m : float
+        The seabed's depth ``D`` [m] of the power law (``> 0``; inf with ``"constant"``).
 
     Examples
     --------
@@ -119,12 +135,30 @@ class CurrentParams:
     direction_time_constant_s: float = 300.0
     direction_noise_std_deg: float = 0.0
     initial: str = "nominal"
+    vertical_speed_m_s: float = 0.0
+    profile: str = "constant"
+    profile_exponent: float = 1.0 / 7.0
+    seabed_depth_m: float = math.inf
 
     def __post_init__(self) -> None:
         if self.model not in _CURRENT_MODELS:
             raise ValueError(f"model must be one of {_CURRENT_MODELS}, got {self.model!r}")
         if self.initial not in _INITIAL_STATES:
             raise ValueError(f"initial must be one of {_INITIAL_STATES}, got {self.initial!r}")
+        if self.profile not in _PROFILES:
+            raise ValueError(f"profile must be one of {_PROFILES}, got {self.profile!r}")
+        _check_finite("vertical_speed_m_s", self.vertical_speed_m_s)
+        if abs(self.vertical_speed_m_s) > 1.0:
+            raise ValueError(f"vertical_speed_m_s must lie in [-1, 1], got "
+                             f"{self.vertical_speed_m_s!r}")
+        _check_finite("profile_exponent", self.profile_exponent)
+        if not 0.0 < self.profile_exponent <= 1.0:
+            raise ValueError(f"profile_exponent must lie in (0, 1], got {self.profile_exponent!r}")
+        bed = self.seabed_depth_m
+        if not isinstance(bed, Real) or isinstance(bed, bool) or math.isnan(bed) or bed <= 0:
+            raise ValueError(f"seabed_depth_m must be > 0 (inf allowed), got {bed!r}")
+        if self.profile == "power-law" and math.isinf(bed):
+            raise ValueError("seabed_depth_m must be finite with profile='power-law', got inf")
         for name in (
             "speed_m_s",
             "direction_to_deg",
@@ -158,6 +192,34 @@ class CurrentParams:
     def direction_to_rad(self) -> float:
         """Nominal direction the water flows toward [rad]."""
         return math.radians(self.direction_to_deg)
+
+    def profile_exponent_or_zero(self) -> float:
+        """The exponent :func:`depth_factor` takes: 0 for a ``"constant"`` profile."""
+        return self.profile_exponent if self.profile == "power-law" else 0.0
+
+
+@jit
+def depth_factor(z, ref_depth, seabed, exponent):
+    """The factor [-] of the current's depth profile at depth ``z`` [m] (down positive):
+    ``((seabed - z) / (seabed - ref_depth)) ** exponent`` above the seabed, 0 at and below
+    it, the surface's value above the surface; 1 everywhere with ``exponent = 0`` (a constant
+    profile, :class:`CurrentParams`).
+
+    Examples
+    --------
+    >>> depth_factor(5.0, 5.0, 40.0, 1 / 7), depth_factor(50.0, 5.0, 40.0, 1 / 7)
+    (1.0, 0.0)
+    >>> round(depth_factor(0.0, 5.0, 40.0, 1 / 7), 6)  # (40/35)^(1/7)
+    1.019259
+    >>> depth_factor(3.0, 5.0, 40.0, 0.0)
+    1.0
+    """
+    if exponent == 0.0:
+        return 1.0
+    zz = z if z > 0.0 else 0.0
+    if zz >= seabed:
+        return 0.0
+    return ((seabed - zz) / (seabed - ref_depth)) ** exponent
 
 
 class CurrentSample(NamedTuple):

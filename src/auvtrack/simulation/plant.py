@@ -24,6 +24,7 @@ from auvtrack.environment.current import (
     CurrentRecord,
     current_kernel,
     current_record,
+    depth_factor,
 )
 from auvtrack.environment.waves import (
     WaveRecord,
@@ -234,7 +235,8 @@ class Plant:
 # ----- the six-degree-of-freedom plant -----------------------------------------------------------
 class Plant6Record(NamedTuple):
     """The 6-DOF plant as the kernels read it: the vehicle, the current (its horizontal part
-    ``current``, scaled with depth by ``1 + shear (z - ref_depth)`` (not below 0), and a
+    ``current``, scaled with depth by the profile's factor
+    ``environment.current.depth_factor(z, ref_depth, seabed, profile_exponent)``, and a
     vertical speed ``current_down``), the waves on the hull (surge, sway, heave, pitch and yaw
     loads at the hull's depth, ``waves.wave_kernel6``) and the depth above which the vehicle
     has broached (``broach_depth``)."""
@@ -242,7 +244,8 @@ class Plant6Record(NamedTuple):
     vehicle: SixDofRecord
     current: CurrentRecord
     current_down: float
-    shear: float
+    profile_exponent: float
+    seabed: float
     ref_depth: float
     waves: WaveRecord
     broach_depth: float
@@ -273,9 +276,7 @@ def current6_kernel(t, z, p, cur, out):
     """The current at time ``t`` [s] and depth ``z`` [m] of plant record ``p`` into ``out``
     (``sixdof.CURRENT``, NED) [m/s]; ``cur`` (``CURRENT``) scratch."""
     current_kernel(t, p.current, cur)
-    f = 1.0 + p.shear * (z - p.ref_depth)
-    if f < 0.0:
-        f = 0.0
+    f = depth_factor(z, p.ref_depth, p.seabed, p.profile_exponent)
     out[CURRENT6.north] = f * cur[CURRENT.north]
     out[CURRENT6.east] = f * cur[CURRENT.east]
     out[CURRENT6.down] = p.current_down
@@ -344,9 +345,10 @@ class Plant6:
     ``current`` and ``waves`` as for :class:`Plant`; the waves act on the hull at its depth
     (surge, sway, heave, pitch and yaw, :func:`~auvtrack.environment.waves.wave_kernel6`).
     ``current_down_m_s`` is the current's vertical
-    speed (down positive), ``current_shear_per_m`` the fraction by which the horizontal current
-    grows per metre below ``depth_m`` (the current at depth z is
-    ``max(0, 1 + shear (z - depth_m))`` times the realisation's). The run ends ``"broached"``
+    speed (down positive); ``current_profile_exponent`` and ``seabed_depth_m`` the power-law
+    depth profile of the horizontal current (``environment.current.CurrentParams.profile``: the
+    realisation's current holds at ``depth_m``; exponent 0, the default, is a constant
+    profile). The run ends ``"broached"``
     when the depth of the centre of buoyancy is below ``broach_depth_m`` (by default half the
     hull's diameter: the hull breaks the surface).
 
@@ -363,19 +365,26 @@ class Plant6:
     waves: Any = None
     depth_m: float = 2.0
     current_down_m_s: float = 0.0
-    current_shear_per_m: float = 0.0
+    current_profile_exponent: float = 0.0
+    seabed_depth_m: float = math.inf
     broach_depth_m: float | None = None
     strips: HullStrips = field(default=None)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if not isinstance(self.vehicle, SixDofParams):
             raise TypeError(f"vehicle must be a SixDofParams, got {type(self.vehicle).__name__}")
-        for name in ("depth_m", "current_down_m_s", "current_shear_per_m"):
+        for name in ("depth_m", "current_down_m_s", "current_profile_exponent"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
                 raise ValueError(f"{name} must be a finite number, got {v!r}")
         if self.depth_m < 0:
             raise ValueError(f"depth_m must be >= 0, got {self.depth_m!r}")
+        if not 0.0 <= self.current_profile_exponent <= 1.0:
+            raise ValueError(f"current_profile_exponent must lie in [0, 1], got "
+                             f"{self.current_profile_exponent!r}")
+        if math.isnan(self.seabed_depth_m) or self.seabed_depth_m <= self.depth_m:
+            raise ValueError(f"seabed_depth_m must be below depth_m={self.depth_m!r}, got "
+                             f"{self.seabed_depth_m!r}")
         if self.broach_depth_m is not None and not math.isfinite(self.broach_depth_m):
             raise ValueError(f"broach_depth_m must be finite, got {self.broach_depth_m!r}")
         if self.strips is None:
@@ -390,7 +399,8 @@ class Plant6:
                   else float(self.broach_depth_m))
         return Plant6Record(vehicle=self.vehicle.record, current=current_record(self.current),
                             current_down=float(self.current_down_m_s),
-                            shear=float(self.current_shear_per_m), ref_depth=float(self.depth_m),
+                            profile_exponent=float(self.current_profile_exponent),
+                            seabed=float(self.seabed_depth_m), ref_depth=float(self.depth_m),
                             waves=wave_record(self.waves, float(self.depth_m), self.strips.x,
                                               self.strips.volume),
                             broach_depth=broach)
