@@ -3,8 +3,8 @@ as values.
 
 The dataclass reads its defaults from the shipped vehicle file (``_D["weight_n"]``, ...), which
 static analysis would print as that expression; this extension writes the value read from
-``src/auvtrack/vehicles/remus100.toml`` (``remus100-6dof.toml``) instead (the tree being documented, not an installed
-copy).
+``src/auvtrack/vehicles/remus100.toml`` (``remus100-6dof.toml``) instead (the tree being
+documented, not an installed copy).
 """
 
 from __future__ import annotations
