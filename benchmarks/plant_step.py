@@ -4,9 +4,12 @@ Three compiled RK4 steps, each driven by a compiled loop of ``N`` steps here, in
 of 7 batches each, in one run: the 6-DOF plant (``vehicles.sixdof.sixdof_steps``); the bare
 3-DOF vehicle (an RK4 step of ``vehicles.remus100.dynamics_kernel`` written here, the like for
 like); and the 3-DOF plant as the loop steps it (``simulation.plant.plant_steps``: the current
-and wave kernels and the plant-change switch on top, in still water). It prints the time per
-step of each and the ratios ``sixdof_over_3dof`` (against the bare vehicle; the brief's bound:
-at most 3) and ``sixdof_over_3dof_plant``. Both fly a
+and wave kernels and the plant-change switch on top, in still water). Then the two plants as the
+loop steps them in the paper's sea (``plant_steps`` of ``paper``'s plant against
+``plant6_steps`` of ``paper-6dof``'s: the 0.2 m/s current and the sea-state-2 waves on the hull,
+evaluated at every RK4 stage). It prints the time per step of each and the ratios
+``sixdof_over_3dof`` (the bare vehicles), ``sixdof_over_3dof_still`` and
+``sixdof_over_3dof_sea`` (the plants; the issue's bound: at most 3). Both fly a
 turning manoeuvre from a straight run (the rudder held at 10 deg, the stern plane at 2 deg), so
 neither the branches of the rate limits nor ``abs`` see a special case.
 
@@ -23,7 +26,16 @@ import time
 import numpy as np
 
 from auvtrack._jit import jit, jit_mode
-from auvtrack.simulation.plant import Plant, make_plant_scratch, plant_steps
+from auvtrack.scenarios.config import load_scenario
+from auvtrack.simulation.plant import (
+    Plant,
+    Plant6,
+    make_plant6_scratch,
+    make_plant_scratch,
+    plant6_steps,
+    plant_steps,
+)
+from auvtrack.simulation.scenario import make_plant
 from auvtrack.vehicles.remus100 import N_STATE as N_STATE3
 from auvtrack.vehicles.remus100 import STATE as STATE3
 from auvtrack.vehicles.remus100 import Remus100Params, dynamics_kernel
@@ -64,6 +76,13 @@ def _run6(n, x, cmd, h, p, ps):
     return x[STATE.x_n]
 
 
+@jit
+def _run6_plant(n, x, cmd, h, p, ps):
+    for k in range(n):
+        plant6_steps(k * h, x, cmd, h, 1, p, ps)
+    return x[STATE.x_n]
+
+
 def _time(fn, n: int, x0: np.ndarray, cmd: np.ndarray, h: float, rec, scratch) -> float:
     x = x0.copy()
     t0 = time.perf_counter()
@@ -86,26 +105,48 @@ def main(argv: list[str]) -> int:
     x6 = np.zeros(15)
     x6[STATE.u], x6[STATE.shaft_speed], x6[STATE.z_d] = 1.5, 157.0, 10.0
     cmd6 = np.array([157.0, math.radians(10.0), math.radians(2.0)])
-    _run3(10, x3.copy(), cmd3, h, rec3, ps3)  # compile (or load the cache)
-    _run3_bare(10, x3.copy(), cmd3, h, rec3.vehicle, ps3)
-    _run6(10, x6.copy(), cmd6, h, rec6, ps6)
-    t3, tb, t6 = [], [], []
-    for _ in range(7):
-        t3.append(_time(_run3, n, x3, cmd3, h, rec3, ps3))
-        tb.append(_time(_run3_bare, n, x3, cmd3, h, rec3.vehicle, ps3))
-        t6.append(_time(_run6, n, x6, cmd6, h, rec6, ps6))
-    out = {"jit": jit_mode(), "steps": n, "step_3dof_us": min(tb) * 1e6,
-           "step_3dof_plant_us": min(t3) * 1e6, "step_6dof_us": min(t6) * 1e6,
-           "sixdof_over_3dof": min(t6) / min(tb), "sixdof_over_3dof_plant": min(t6) / min(t3)}
+    rec6s = Plant6(SixDofParams(), depth_m=10.0).record
+    ps6s = make_plant6_scratch(rec6s)
+    duration = n * h + 10.0  # the sea realised over the whole timed run
+    sea3 = make_plant(load_scenario("paper"), np.random.default_rng(1), np.random.default_rng(2),
+                      duration).record
+    sea6 = make_plant(load_scenario("paper-6dof"), np.random.default_rng(1),
+                      np.random.default_rng(2), duration).record
+    assert isinstance(sea6.waves, type(sea3.waves)) and sea3.waves.has and sea6.waves.has
+    ps3w, ps6w = make_plant_scratch(sea3), make_plant6_scratch(sea6)
+    x6w = x6.copy()
+    x6w[STATE.z_d] = 5.0
+    cases = {  # name: (kernel, state, command, record, scratch)
+        "3dof": (_run3_bare, x3, cmd3, rec3.vehicle, ps3),
+        "6dof": (_run6, x6, cmd6, rec6, ps6),
+        "3dof_plant": (_run3, x3, cmd3, rec3, ps3),
+        "6dof_plant": (_run6_plant, x6, cmd6, rec6s, ps6s),
+        "3dof_sea": (_run3, x3, cmd3, sea3, ps3w),
+        "6dof_sea": (_run6_plant, x6w, cmd6, sea6, ps6w),
+    }
+    for fn, x, cmd, rec, ps in cases.values():
+        fn(10, x.copy(), cmd, h, rec, ps)  # compile (or load the cache)
+    best = {k: math.inf for k in cases}
+    for _ in range(7):  # interleaved: a busy moment slows every case alike
+        for k, (fn, x, cmd, rec, ps) in cases.items():
+            best[k] = min(best[k], _time(fn, n, x, cmd, h, rec, ps))
+    out = {"jit": jit_mode(), "steps": n, **{f"step_{k}_us": v * 1e6 for k, v in best.items()},
+           "sixdof_over_3dof": best["6dof"] / best["3dof"],
+           "sixdof_over_3dof_still": best["6dof_plant"] / best["3dof_plant"],
+           "sixdof_over_3dof_sea": best["6dof_sea"] / best["3dof_sea"]}
     if "--json" in argv:
         print(json.dumps(out))
     else:
-        print(f"3-DOF vehicle step (RK4 of dynamics_kernel):        {out['step_3dof_us']:.3f} us")
-        print(f"3-DOF plant step (plant_steps, still water):        "
-              f"{out['step_3dof_plant_us']:.3f} us")
-        print(f"6-DOF plant step (sixdof_steps, still water):       {out['step_6dof_us']:.3f} us")
-        print(f"ratio 6-DOF / 3-DOF vehicle: {out['sixdof_over_3dof']:.2f} (bound 3); "
-              f"6-DOF / 3-DOF plant: {out['sixdof_over_3dof_plant']:.2f}")
+        for k, what in (("3dof", "3-DOF vehicle (RK4 of dynamics_kernel)"),
+                        ("6dof", "6-DOF vehicle (sixdof_steps)"),
+                        ("3dof_plant", "3-DOF plant, still water (plant_steps)"),
+                        ("6dof_plant", "6-DOF plant, still water (plant6_steps)"),
+                        ("3dof_sea", "3-DOF plant, paper's sea (plant_steps)"),
+                        ("6dof_sea", "6-DOF plant, paper-6dof's sea (plant6_steps)")):
+            print(f"{what:<46} {out[f'step_{k}_us']:8.3f} us per step")
+        print(f"ratio 6-DOF / 3-DOF: vehicles {out['sixdof_over_3dof']:.2f}, plants in still "
+              f"water {out['sixdof_over_3dof_still']:.2f}, plants in the sea "
+              f"{out['sixdof_over_3dof_sea']:.2f} (bound 3)")
     return 0
 
 
