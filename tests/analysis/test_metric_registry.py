@@ -228,8 +228,8 @@ def test_a_campaign_begun_before_metrics_were_added_resumes_with_its_own_columns
         if a["run"][i] == 0:  # the row written before: as it was
             assert not set(added) & set(extra)
         else:
-            # (a metric the run does not report, as the NMPC's solve times of a run without
-            # it, is in neither)
+            # (a metric the run did not log the signals of, a 6-DOF one or the NMPC's solve
+            # times of a run without it, is in neither)
             assert {k: extra.pop(k) for k in added if k in extra} == {
                 k: b[k][i] for k in added if not pd.isna(b[k][i])}
         assert extra == json.loads(b["extra_metrics"][i] or "{}")

@@ -17,6 +17,7 @@ from pydantic import BaseModel
 
 from auvtrack.control.adaptive import LSSVMElement
 from auvtrack.control.controllers import DIController, LoopOptions, PIDGains
+from auvtrack.control.depth import DepthAutopilot
 from auvtrack.control.mpc import MPCParams
 from auvtrack.control.nominal import ModelErrors
 from auvtrack.control.robust_laws import LAW_OPTIONS
@@ -66,6 +67,7 @@ PAIRS = [
     ("controller.pid", _section(C.PIDConfig), set(), PIDGains),
     ("controller.loop", _section(C.LoopConfig), set(), LoopOptions),
     ("controller.mpc", _section(C.MPCConfig), set(), MPCParams),
+    ("controller.depth_autopilot", _section(C.DepthAutopilotConfig), set(), DepthAutopilot),
     ("controller", _section(C.ControllerConfig), set(), DIController),
     ("controller.lssvm", _section(C.LSSVMConfig), set(), LSSVMElement),
     ("vehicle", _section(C.VehicleConfig), set(), Remus100Params),
@@ -77,7 +79,12 @@ PAIRS = [
 #: (a fault's declaration, auvtrack.scenarios.faults, is the fault the loop flies: no dataclass)
 #: single fields whose None the loader maps to the dataclass's default
 #: (``current.speed_max_m_s``: no upper bound, inf; test below)
-NONE_FIELDS_LEFT_TO_DATACLASS = {(C.CurrentConfig, "speed_max_m_s")}
+NONE_FIELDS_LEFT_TO_DATACLASS = {(C.CurrentConfig, "speed_max_m_s"),
+                                 (C.CurrentConfig, "seabed_depth_m")}
+#: single fields whose None the loader computes from the rest of the scenario (the depth
+#: autopilot's schedule holds environment.depth_m, its trim is the vehicle's at the cruise speed)
+NONE_FIELDS_COMPUTED = {(C.DepthAutopilotConfig, "schedule"),
+                        (C.DepthAutopilotConfig, "stern_plane_trim_deg")}
 
 #: an option a law does not take (the config shows RobustLaw's value; build_law ignores it)
 NOT_TAKEN = {(cls.__name__, k) for _n, (cls, own) in LAW_OPTIONS.items()
@@ -117,8 +124,9 @@ def _shared_defaults(make, given, dc):
             # to be given is in ``given``; one its validator fills in is a default)
         if isinstance(a, BaseModel):
             continue  # a nested section: its own pair checks it
-        if a is None and any(issubclass(model, m) and f.name == n
-                             for m, n in NONE_FIELDS_LEFT_TO_DATACLASS):
+        if a is None and (any(issubclass(model, m) and f.name == n
+                              for m, n in NONE_FIELDS_LEFT_TO_DATACLASS)
+                          or (model, f.name) in NONE_FIELDS_COMPUTED):
             continue
         if (dc.__name__, f.name) in NOT_TAKEN:
             continue

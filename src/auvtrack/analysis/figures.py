@@ -295,6 +295,9 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
     axs[0].set_title("Actuators" + sub)
     paths.append(_save(fig, out / "actuators.png"))
 
+    if "z_d" in res:  # a six-degree-of-freedom run: the vertical plane and the heel
+        paths.append(vertical_figure(res, out / "vertical.png", sub))
+
     if "w_change_s" in res:
         # ||W|| is the wrong figure: the offline alpha sum to zero, so an update is almost
         # orthogonal to W; how far W moved, and what that adds to v_ad, show the learning.
@@ -350,6 +353,46 @@ def run_figures(res: SimulationResult, traj: Trajectory, out: Path, training=Non
             ax.grid(True)
         paths.append(_save(fig, out / "offline_fit.png"))
     return paths
+
+
+def vertical_figure(res: SimulationResult, path: Path, sub: str = "") -> Path:
+    """``vertical.png`` of a six-degree-of-freedom run: the depth (true, and the depth
+    autopilot's command and filtered reference if it flew one), the pitch (and its reference),
+    the heel, and the stern plane (command, actual, limit)."""
+    import matplotlib.pyplot as plt
+
+    t = res.time
+    fig, axs = plt.subplots(4, 1, figsize=(8.0, 8.0), sharex=True)
+    axs[0].plot(t, res["z_d"], "r-", label="true")
+    if "depth_autopilot_depth_cmd" in res:
+        axs[0].plot(t, res["depth_autopilot_depth_cmd"], "k--", lw=0.9, label="command")
+        axs[0].plot(t, res["depth_autopilot_depth_ref"], "c-", lw=0.8, label="reference")
+    axs[0].invert_yaxis()  # depth down
+    axs[0].set_ylabel("depth [m]")
+    axs[1].plot(t, np.degrees(res["theta"]), "r-", label="true")
+    if "depth_autopilot_pitch_ref" in res:
+        axs[1].plot(t, np.degrees(res["depth_autopilot_pitch_ref"]), "c-", lw=0.8,
+                    label="reference")
+    axs[1].set_ylabel("pitch [deg]")
+    axs[2].plot(t, np.degrees(res["phi"]), "r-", label="true")
+    axs[2].set_ylabel("heel [deg]")
+    axs[3].plot(t, np.degrees(res["stern_plane_cmd"]), "c-", lw=0.8, label="command")
+    axs[3].plot(t, np.degrees(res["stern_plane_angle"]), "r-", label="actual")
+    lim = (res.config or {}).get("scenario")
+    if lim:
+        from auvtrack.scenarios.config import scenario_from_dict
+        from auvtrack.simulation.scenario import vehicle_of
+
+        v = vehicle_of(scenario_from_dict(lim))
+        deg = float(np.degrees(v.stern_plane_limit))
+        _limit_lines(axs[3], deg, f"limit ±{deg:g} deg")
+    axs[3].set_ylabel("stern plane [deg]")
+    axs[3].set_xlabel("time [s]")
+    for ax in axs:
+        ax.grid(True)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axs[0].set_title("Vertical plane and heel" + sub)
+    return _save(fig, path)
 
 
 def planned_path_heading(traj: Trajectory, n: int = 2000) -> tuple[np.ndarray, np.ndarray]:

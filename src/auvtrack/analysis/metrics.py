@@ -253,6 +253,17 @@ def _completion_time(s: RunSignals) -> float | None:
     return float(s.t[done[0]]) if done.size else None
 
 
+def _vertical_error(s) -> float:
+    z = s.res["z_d"]
+    if "depth_autopilot_depth_cmd" in s.res:
+        want = s.res["depth_autopilot_depth_cmd"]
+    elif s.scenario is not None:
+        want = s.scenario.environment.depth_m
+    else:
+        return math.nan
+    return _max_abs(z - want)
+
+
 def _distance_flown(s: RunSignals) -> float:
     done = s.completed_at
     end = int(done[0]) if done.size else s.t.shape[0] - 1
@@ -507,6 +518,22 @@ def _registry() -> tuple[MetricSpec, ...]:
           "error against the timed reference when tracking, the cruise RMS cross-track error "
           "when following the path (the timed reference does not apply there).", "outcome",
           lambda s: HEADLINES[s.mode][0]),
+        # a six-degree-of-freedom run's vertical plane and roll (left out of a horizontal one;
+        # last: results.csv columns are appended, so older campaign folders resume)
+        M("max_vertical_error_m", "max |depth error|", "m",
+          "Largest |z - z_cmd| over the run: the true depth of the centre of buoyancy against "
+          "the depth the run is to hold, the depth autopilot's commanded depth (its schedule, "
+          "before the reference filter) or, without an autopilot, the scenario's "
+          "environment.depth_m (NaN without a scenario).", "actuation", _vertical_error,
+          requires=("z_d",), column=True),
+        M("max_abs_pitch_deg", "max |pitch|", "deg",
+          "Largest |theta| of the true pitch angle over the run.", "actuation",
+          lambda s: float(np.degrees(_max_abs(s.res["theta"]))), requires=("theta",),
+          column=True),
+        M("max_abs_heel_deg", "max |heel|", "deg",
+          "Largest |phi| of the true roll (heel) angle over the run.", "actuation",
+          lambda s: float(np.degrees(_max_abs(s.res["phi"]))), requires=("phi",),
+          column=True),
     ]
     return tuple(specs)
 

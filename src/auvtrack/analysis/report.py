@@ -60,11 +60,11 @@ def vehicle_overrides(scenario) -> dict[str, dict[str, Any]]:
     >>> vehicle_overrides(load_scenario("lawnmower"))
     {}
     """
-    from auvtrack.vehicles.remus100 import get_vehicle, load_vehicle
+    from auvtrack.scenarios.config import file_vehicle
     from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS
 
     v = scenario.vehicle
-    base = load_vehicle(v.file) if v.file is not None else get_vehicle(v.name or "remus100")
+    base = file_vehicle(v.name, v.file)
     out = {}
     for k in OVERRIDE_KEYS:
         mine, theirs = getattr(v, k), getattr(base, k)

@@ -23,7 +23,7 @@ from auvtrack._safe import one_line, printable
 
 SUBCOMMAND_MODULES = ("maneuver", "envelope", "run", "compare", "budget", "campaign", "replay",
                       "example")
-SUBCOMMAND_MODULES += ("scenarios", "reproduce", "report")
+SUBCOMMAND_MODULES += ("scenarios", "reproduce", "report", "trim")
 
 
 class UserError(Exception):

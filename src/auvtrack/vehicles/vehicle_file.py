@@ -4,7 +4,10 @@ A vehicle file has a top-level ``name`` and ``water_density_kg_m3`` and the tabl
 ``[rigid_body]``, ``[hydrodynamics]``, ``[propulsion]``, ``[actuators]``, ``[hull]`` and
 ``[provenance]``; the vehicle model declares its keys, each with its unit and field
 (:data:`auvtrack.vehicles.remus100.FILE_KEYS`: the one list of the model's parameters), and
-this module reads and checks a file against them. The shipped REMUS 100
+this module reads and checks a file against them. A file with ``dof = 6`` describes the
+six-degree-of-freedom plant (:mod:`auvtrack.vehicles.sixdof`, its keys
+:data:`auvtrack.vehicles.sixdof.FILE_KEYS`); without ``dof`` (or ``dof = 3``) it is the
+horizontal-plane plant, and each loader refuses the other kind in one line. The shipped REMUS 100
 (``auvtrack/vehicles/remus100.toml``) is the model to copy, and the single source of
 :class:`~auvtrack.vehicles.remus100.Remus100Params`' defaults. Every value is checked; a bad one
 raises :class:`VehicleFileError` (a ``ValueError``) in one line naming the file, the key and the
@@ -32,6 +35,7 @@ MYRING_KEYS = ("nose_length_m", "midbody_length_m", "tail_length_m", "nose_shape
 TABLES = ("rigid_body", "hydrodynamics", "propulsion", "actuators", "hull", "provenance")
 # the scenario's [vehicle] keys that override a file's value, spelled as in the file
 OVERRIDE_KEYS = ("fin_lift_scale", "rudder_limit_deg", "rudder_rate_limit_deg_s", "top_speed_m_s")
+DOFS = (3, 6)  # the plants a vehicle file may describe (its top-level ``dof``)
 _ROOT = "auvtrack.vehicles"
 
 
@@ -87,6 +91,21 @@ def _hull(label: str, table: Any):
         raise VehicleFileError(f"vehicle file {label}: hull.{exc}") from None
 
 
+def file_dof(data: Any, label: str = "") -> int:
+    """The degrees of freedom a parsed vehicle file declares (``dof``: 3 if absent, or 6).
+
+    Examples
+    --------
+    >>> file_dof({"dof": 6}), file_dof({})
+    (6, 3)
+    """
+    dof = data.get("dof", 3) if isinstance(data, dict) else 3
+    if isinstance(dof, bool) or dof not in DOFS:
+        raise VehicleFileError(f"vehicle file {repr(label) if label else '(unnamed)'}: "
+                               f"dof={dof!r}: expected 3 (horizontal plane) or 6")
+    return int(dof)
+
+
 def field_to_key(keys: Mapping[tuple[str, str], tuple[str, str]]) -> dict[str, str]:
     """The file key (``table.key``) of each field of ``keys`` (see :func:`vehicle_fields`)."""
     return {f: (f"{t}.{k}" if t else k) for (t, k), (f, _) in keys.items()}
@@ -107,10 +126,11 @@ def vehicle_fields(data: dict[str, Any], label: str, keys: Mapping[tuple[str, st
     >>> vehicle_fields(tomllib.loads(text), "remus100", FILE_KEYS, OPTIONAL_KEYS)["y_uudr"]
     9.64
     """
+    file_dof(data, label)
     label = repr(label) if label else "(unnamed)"
     if not isinstance(data, dict):
         raise VehicleFileError(f"vehicle file {label}: expected a TOML table")
-    top = {"name", "water_density_kg_m3", *TABLES}
+    top = {"name", "water_density_kg_m3", *TABLES} | ({"dof"} if "dof" in data else set())
     for k in data:
         if k not in top:
             raise VehicleFileError(f"vehicle file {label}: unknown key {k!r} (expected "
@@ -160,10 +180,30 @@ def vehicle_fields(data: dict[str, Any], label: str, keys: Mapping[tuple[str, st
     return out
 
 
+def _read(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
+    data, label, _ = read_named_toml(str(name_or_path), resources.files(_ROOT),
+                                     shipped_vehicles(), "vehicle", VehicleFileError)
+    return data, label
+
+
+def vehicle_dof(name_or_path: str | Path) -> int:
+    """The degrees of freedom (3 or 6) of a shipped vehicle name or a vehicle file.
+
+    Examples
+    --------
+    >>> vehicle_dof("remus100"), vehicle_dof("remus100-fossen")
+    (3, 6)
+    """
+    data, label = _read(name_or_path)
+    return file_dof(data, label)
+
+
 def read_vehicle_file(name_or_path: str | Path, keys: Mapping[tuple[str, str], tuple[str, str]],
-                      optional: Mapping[tuple[str, str], float]) -> tuple[dict[str, Any], str]:
+                      optional: Mapping[tuple[str, str], float], dof: int = 3
+                      ) -> tuple[dict[str, Any], str]:
     """The checked fields (:func:`vehicle_fields`) of a shipped vehicle name or a vehicle
-    file, and a label.
+    file of ``dof`` degrees of freedom, and a label; a file of the other kind is refused in
+    one line.
 
     Examples
     --------
@@ -172,6 +212,12 @@ def read_vehicle_file(name_or_path: str | Path, keys: Mapping[tuple[str, str], t
     >>> label, fields["n_uudr"]
     ('remus100', -6.15)
     """
-    data, label, _ = read_named_toml(str(name_or_path), resources.files(_ROOT),
-                                     shipped_vehicles(), "vehicle", VehicleFileError)
+    data, label = _read(name_or_path)
+    got = file_dof(data, label)
+    if got != dof:
+        what = {3: "a horizontal-plane (3-DOF) vehicle", 6: "a six-degree-of-freedom vehicle"}
+        hint = (" (the closed loop flies 3-DOF vehicles; a 6-DOF vehicle runs in `auvtrack trim`"
+                " and `auvtrack maneuver`)" if got == 6 else "")
+        raise VehicleFileError(f"vehicle file {label!r} is {what[got]} (dof = {got}), expected "
+                               f"{what[dof]}{hint}")
     return vehicle_fields(data, label, keys, optional), label
