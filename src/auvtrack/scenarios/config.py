@@ -545,10 +545,14 @@ BOUNDS = REFERENCES  # the name it had while it was called a bound
 
 
 class LoopConfig(_Section):
-    """Loop-level options of the DI controllers (``auvtrack.control.controllers.LoopOptions``)."""
+    """Loop-level options: the DI controllers' (``auvtrack.control.controllers.LoopOptions``)
+    and ``computation_delay``, which applies every controller's command one controller period
+    after the sample it was computed from (as it would run on a vehicle whose computer needs the
+    period to compute it; ``simulation.loop.simulate``)."""
 
     thrust_critical_margin: float = Field(0.0, ge=0, lt=1, allow_inf_nan=False)  # 0: off
     thrust_critical_lead_m: float = Field(0.15, ge=0, le=100, allow_inf_nan=False)
+    computation_delay: bool = False
 
 
 def check_controller_name(name: str) -> str:

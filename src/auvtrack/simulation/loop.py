@@ -314,8 +314,40 @@ def _broached(x, p):
 
 
 @jit
+def delay_command(cmd, pending):
+    """The computation delay: ``cmd`` (just computed) and ``pending`` (computed a period ago)
+    swapped in place, so ``cmd`` is what the actuators get now and ``pending`` what they get
+    next.
+
+    Examples
+    --------
+    >>> cmd, pending = np.array([1.0, 2.0]), np.array([3.0, 4.0])
+    >>> delay_command(cmd, pending)
+    >>> cmd.tolist(), pending.tolist()
+    ([3.0, 4.0], [1.0, 2.0])
+    """
+    for q in range(cmd.shape[0]):
+        now = pending[q]
+        pending[q] = cmd[q]
+        cmd[q] = now
+
+
+def hold_indices(six: bool) -> np.ndarray:
+    """The state index of each command slot's actuator (``INPUT`` order), of a 3-DOF or a 6-DOF
+    plant: the commands that hold the actuators where they are, the computation delay's first
+    command."""
+    if six:
+        return np.array([STATE6.shaft_speed, STATE6.rudder_angle, STATE6.stern_plane_angle],
+                        dtype=np.int64)
+    return np.array([STATE.shaft_speed, STATE.rudder_angle], dtype=np.int64)
+
+
+NO_HOLD = np.zeros(0, dtype=np.int64)
+
+
+@jit
 def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults, fnoise, c, st,
-                sc, div_mode, div_bound, div_ref, log, pe, n_cmd, d, ds):
+                sc, div_mode, div_bound, div_ref, log, pe, n_cmd, d, ds, hold):
     """The whole loop compiled: ``n`` + 1 samples of sensors, faults, controller record ``c``
     (:func:`~auvtrack.control.controllers.controller_update`) and the plant record ``p``
     (:func:`~auvtrack.simulation.plant.plant_steps`, scratch ``ps``), one ``log`` row
@@ -331,6 +363,10 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     ``x0``, the measurement (``bias``'s length) and the command (``n_cmd`` slots) are its
     layouts, the log row (``LOG`` or ``LOG6``) holds them in that order, then the controller's
     outputs and, with the depth autopilot ``d`` on (state ``ds``), its ``DEPTH_OUT``.
+    ``hold``: empty, or (the computation delay) the state index of each command slot's
+    actuator: the command computed at a sample is applied at the next, and the first sample
+    applies the actuators' initial states (:func:`delay_command`); the log holds the applied
+    command.
     Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, 4 incomplete, 5 broached (3
     is the Python loop's failed), error; for incomplete the progress along the path [m], for
     broached the depth [m]).
@@ -353,12 +389,17 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     fstate = np.zeros((5, max(10, faults.shape[0])))
     ptr = 0
     s_path, end_k, pbuf = 0.0, -1, np.empty(len(PROGRESS))
+    pending = np.empty(n_cmd)
+    for q in range(hold.shape[0]):
+        pending[q] = x[hold[q]]
     for k in range(n + 1):
         t = k * period
         ptr = sense_plant(t, x, p, bias, std, noisy, noise[k if noisy else 0], faults, fstate,
                           fnoise, ptr, cur, y)
         controller_update(t, y, c, st, sc, cmd, out)
         depth_update(t, y, d, ds, cmd, dout)
+        if hold.shape[0] > 0:
+            delay_command(cmd, pending)
         if has_faults:
             command_faults(t, cmd, faults)
         row = log[k]
@@ -404,7 +445,8 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
              divergence_bound_m: float | None = None, reference=None,
              config: dict | None = None, seed: int | None = None,
              hooks: FaultHooks | None = None, path_end: PathEnd | None = None,
-             depth_autopilot: DepthAutopilot | None = None) -> SimulationResult:
+             depth_autopilot: DepthAutopilot | None = None,
+             computation_delay: bool = False) -> SimulationResult:
     """Run the closed loop and return the labelled logs.
 
     Parameters
@@ -443,6 +485,11 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         Of a 6-DOF plant: the stern plane's autopilot (:mod:`auvtrack.control.depth`), its
         outputs logged after the controller's; without one the stern plane is commanded to 0.
         A 6-DOF run that comes above the plant's broach depth ends ``"broached"``.
+    computation_delay : bool
+        Apply each sample's command (the controller's, the depth autopilot's) one controller
+        period later, as on a vehicle whose computer needs the period to compute it; the first
+        sample holds the actuators at their initial states. The log's commands are the ones
+        applied. Every controller, compiled or in Python, flies with it alike.
 
     Returns
     -------
@@ -503,6 +550,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
     dstate = (depth_autopilot.initial_state(float(x[STATE6.z_d])) if depth_autopilot is not None
               else np.zeros(len(DEPTH_STATE)))
     pe = NO_PATH_END if path_end is None else path_end
+    hold = hold_indices(six) if computation_delay else NO_HOLD
     div_mode, div_ref = 0, np.zeros((1, len(REF_POSITION)))
     if divergence_bound_m is not None and reference is None and pe.active:
         div_mode = 2  # the distance from the path
@@ -522,7 +570,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         last, code, err = closed_loop(
             n, period, substeps, x, prec, scratch, bias, std, noisy, noise,
             faults, fnoise, crec, st, make_controller_scratch(st), div_mode,
-            float(divergence_bound_m or 0.0), div_ref, log, pe, n_cmd, drec, dstate)
+            float(divergence_bound_m or 0.0), div_ref, log, pe, n_cmd, drec, dstate, hold)
         if crec.kind == 1:
             weights = {"speed": st.w_s if controller.speed.element is not None else None,
                        "heading": st.w_p if controller.heading.element is not None else None}
@@ -532,7 +580,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
                                                substeps, bias, std, noisy, noise, faults,
                                                fnoise, fstate, ptr, div_mode,
                                                divergence_bound_m, div_ref, log, py_hooks,
-                                               pe, n_cmd, drec, dstate)
+                                               pe, n_cmd, drec, dstate, hold)
         if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
             weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
         engine = "python"
@@ -565,7 +613,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
 
 def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, std, noisy, noise,
                  faults, fnoise, fstate, ptr, div_mode, bound, div_ref, log, hooks=None,
-                 pe=NO_PATH_END, n_cmd=N_INPUT, drec=None, dstate=None):
+                 pe=NO_PATH_END, n_cmd=N_INPUT, drec=None, dstate=None, hold=NO_HOLD):
     """The loop with a controller (or plant load, or hooks) in Python, on the compiled plant,
     from sample 0's measurement ``y0`` (faults and hooks applied) and the fault state after it;
     ``hooks`` other than FaultHooks have ``measurement(t, y)`` and ``command(t, cmd, x)``.
@@ -585,6 +633,7 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
     h = period / substeps
     f = plant.derivative if not six else None
     s_path, end_k, pbuf = 0.0, -1, np.empty(len(PROGRESS))
+    pending = np.array([x[q] for q in hold], dtype=np.float64)
     for k in range(n + 1):
         t = k * period
         if k == 0:
@@ -605,6 +654,8 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
             full[:cmd.shape[0]] = cmd
             cmd = full
             depth_update(t, y, drec, dstate, cmd, dout)
+        if hold.shape[0] > 0:
+            delay_command(cmd, pending)
         if faults.shape[0]:
             command_faults(t, cmd, faults)
         if hooks is not None:

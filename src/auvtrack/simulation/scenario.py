@@ -335,7 +335,7 @@ def make_law(sc: Scenario, channel: str, gains: ChannelGains):
 
 
 def _loop_of(sc: Scenario) -> LoopOptions:
-    return LoopOptions(**sc.controller.loop.model_dump())
+    return LoopOptions(**sc.controller.loop.model_dump(exclude={"computation_delay"}))
 
 
 def make_controller(sc: Scenario, name: str, elements: dict | None = None):
@@ -564,7 +564,8 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
                        config={"scenario": sc.model_dump(mode="json"), "controller": name,
                                "seed": seed},
                        seed=seed, hooks=fault_hooks(sc, streams), path_end=end,
-                       depth_autopilot=depth_autopilot_of(sc))
+                       depth_autopilot=depth_autopilot_of(sc),
+                       computation_delay=sc.controller.loop.computation_delay)
     m = dict(metrics(res, traj, sc)) if metrics is not None else {}
     m["seed"] = seed
     m["controller"] = name
