@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from auvtrack.scenarios.config import load_scenario
+from auvtrack.scenarios.config import ScenarioError, load_scenario
 from auvtrack.simulation import scenario as S
 from auvtrack.simulation.loop import OpenLoop, delay_command, simulate
 from auvtrack.simulation.plant import Plant, Plant6
@@ -97,5 +97,6 @@ def test_delay_command_swaps():
     cmd, pending = np.array([1.0, 2.0, 3.0]), np.array([4.0, 5.0, 6.0])
     delay_command(cmd, pending)
     assert cmd.tolist() == [4.0, 5.0, 6.0] and pending.tolist() == [1.0, 2.0, 3.0]
-    with pytest.raises(Exception):
+    with pytest.raises(ScenarioError, match="controller.loop.computation_delay=2: Input should "
+                                            "be a valid boolean"):
         load_scenario("paper", ["controller.loop.computation_delay=2"])
