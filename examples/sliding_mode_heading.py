@@ -51,6 +51,8 @@ class _State:
     guidance: object  # the guidance's estimator state (current, drift)
     psi: float  # unwrapped heading [rad]
     int_u: float  # integral of the speed error [m]
+    samples: int = 0  # samples flown
+    reaching: int = 0  # samples outside the boundary layer (|s| > phi: the reaching law saturated)
 
 
 class SlidingModeHeading:
@@ -99,4 +101,11 @@ class SlidingModeHeading:
         int_u = min(max(st.int_u + eu * dt, -1.0), 1.0)
         shaft, _ = nominal.invert_speed(u, ref.s_accel_ref + g["kp_u"] * eu + g["ki_u"] * int_u)
         out = np.array([s, e, ref.heading_ref, u_ref, ref.e_along, ref.e_cross])
-        return np.array([shaft, rudder]), _State(st.guidance, psi, int_u), out
+        new = _State(st.guidance, psi, int_u, st.samples + 1, st.reaching + (abs(s) > g["phi"]))
+        return np.array([shaft, rudder]), new, out
+
+    def run_statistics(self, st: _State) -> dict:
+        """Run-level numbers for metrics.json: the fraction of the run spent reaching (outside
+        the boundary layer), and the samples flown."""
+        return {"smc_reaching_fraction": st.reaching / max(st.samples, 1),
+                "smc_samples": st.samples}

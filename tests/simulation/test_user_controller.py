@@ -59,6 +59,10 @@ def test_run_flies_a_user_controller_from_a_file_relative_to_the_scenario(user_d
     # sliding mode: once reached (after the start-up), the surface stays in the boundary layer
     cruise = ts[(ts["time"] > 15.0) & (ts["time"] < ts["time"].max() - 10.0)]
     assert (cruise["s_heading"].abs() <= 0.3).mean() > 0.95
+    # its run statistics (run_statistics(state)) in metrics.json, as the logged surface says
+    assert m["smc_samples"] == len(ts)
+    assert m["smc_reaching_fraction"] == pytest.approx((ts["s_heading"].abs() > 0.3).mean(),
+                                                       abs=1e-12)
     for fig in ("fig5_path.png",):
         matches = list(out.glob(fig)) or list(out.glob("*.png"))
         assert matches and matches[0].stat().st_size > 0
@@ -102,10 +106,34 @@ def test_a_tiny_campaign_with_the_user_controller_local_and_dask(user_dir, tmp_p
         df = read_results(tmp_path / name).sort_values(["run", "controller"]).reset_index(drop=True)
         assert (df["status"] == "ok").all(), df[["controller", "status", "error"]]
         assert len(df) == 2 and (df["max_position_error_m"] < 2.0).all()
+        extra = [json.loads(x) for x in df["extra_metrics"]]
+        assert all(0.0 <= e["smc_reaching_fraction"] < 0.5 and e["smc_samples"] > 100
+                   for e in extra)  # the controller's statistics reach the campaign's rows
         tables.append(df)
     pd.testing.assert_frame_equal(tables[0], tables[1], check_exact=True)
     saved = json.loads((tmp_path / "local" / "campaign.json").read_text())
     assert "Prestero" in saved["vehicle"]["provenance"]["source"]
+
+
+def test_malformed_run_statistics_fail_the_run_in_one_line(user_dir, tmp_path, capsys):
+    tail = "\n\nclass {name}(SlidingModeHeading):\n    def run_statistics(self, st):\n" \
+           "        return {value}\n"
+    cases = [("NotADict", "[1, 2]", "run_statistics() must return a dict of numbers, got list"),
+             ("BadKey", '{"Bad Key": 1.0}', "run_statistics() key 'Bad Key': expected 1 to 64"),
+             ("Taken", '{"status": 1.0}', "run_statistics() key 'status' is a metric auvtrack"),
+             ("NotNumber", '{"x": "a"}', "run_statistics()['x'] must be a number, got str"),
+             ("Raises", "1 / 0", "run_statistics() raised ZeroDivisionError")]
+    for name, value, msg in cases:
+        f = user_dir / f"stat_{name}.py"
+        f.write_text(EXAMPLE.read_text() + tail.format(name=name, value=value))
+        out = tmp_path / name
+        rc = main(["run", "paper", "--set", f"controller.name='{f}:{name}'", "--out", str(out),
+                   "--quiet", "--no-figures", *_args(CHEAP)])
+        err = capsys.readouterr().err
+        m = json.loads((out / "metrics.json").read_text())
+        assert m["status"] == "failed" and msg in m["message"], (name, m["message"])
+        assert "\n" not in m["message"] and "rms_position_error_cruise_m" in m  # kept
+        assert rc == 1, (name, rc, err)
 
 
 def test_user_controller_errors_are_one_line(user_dir, tmp_path, capsys):

@@ -39,6 +39,7 @@ from auvtrack.simulation.loop import path_end, simulate
 from auvtrack.simulation.plant import Plant, Plant6
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
+from auvtrack.control.user import PluginError
 from auvtrack.simulation.user_controller import ControllerParts, build_user_controller, flight
 from auvtrack.vehicles.remus100 import N_STATE, STATE, Remus100Params, get_vehicle
 from auvtrack.vehicles.sixdof import STATE as STATE6
@@ -571,6 +572,13 @@ def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Pla
     m["controller"] = name
     m["engine"] = res.engine
     m["is_reference"] = name in REFERENCES
+    stats = getattr(ctrl, "run_statistics", None)
+    if callable(stats) and res.status != "failed":  # a user controller's own numbers
+        try:
+            m.update(stats(set(m)))
+        except PluginError as exc:  # the run's samples are kept; it ends "failed"
+            res = dataclasses.replace(res, status="failed", message=str(exc))
+            m["status"], m["message"] = res.status, res.message
     return res, m
 
 

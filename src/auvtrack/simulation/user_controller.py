@@ -22,6 +22,12 @@ the :class:`auvtrack.simulation.loop.Controller` protocol:
     rudder-angle command [rad]); the actuators clip it to their limits. ``outputs`` has
     ``len(output_labels)`` values.
 
+``run_statistics(state) -> dict`` (optional)
+    Called once at the end of a run with the last state: run-level numbers the controller
+    reports (``{"name": number}``; names 1 to 64 characters of ``a-z``, ``0-9`` and ``_``,
+    starting with a letter, none a metric auvtrack computes). They go into ``metrics.json``
+    beside the run's metrics and into a campaign's rows (``extra_metrics``).
+
 Do not mutate ``self`` in ``update``: keep everything that changes in ``state`` (one controller
 object serves a whole comparison). An output label heads a column of ``timeseries.csv``: 1 to 64
 characters, no commas, quotes, brackets or control characters, none of the loop's own signal
@@ -158,6 +164,9 @@ def _check_labels(name: str, labels: tuple, units: tuple) -> None:
         raise ValueError(f"controller {name!r}: output_labels repeat a name: {labels!r}")
 
 
+_STAT_NAME = re.compile(r"[a-z][a-z0-9_]{0,63}")
+
+
 class _Checked:
     """A user controller with its interface checked, so that a mistake in user code gives one
     clear line naming the class instead of a broadcasting error deep in the loop, and with a
@@ -188,6 +197,7 @@ class _Checked:
         self._deadline = math.inf
         self._in_call = False
         self._expired = False
+        self._state, self._t = None, 0.0  # the run's last state, for run_statistics()
 
     # -- the budget --------------------------------------------------------------------------
     def _timeout(self, t: float) -> PluginError:
@@ -221,7 +231,9 @@ class _Checked:
     def initial_state(self, t0, y0):
         self._deadline = time.monotonic() + self.budget_s  # the run's clock starts here
         self._expired = False
-        return self._call("initial_state()", t0, self.inner.initial_state, t0, y0)
+        self._state = self._call("initial_state()", t0, self.inner.initial_state, t0, y0)
+        self._t = t0
+        return self._state
 
     def update(self, t, y, state):
         got = self._call("update()", t, self.inner.update, t, y, state)
@@ -241,7 +253,36 @@ class _Checked:
         if out.shape != (len(self.output_labels),):
             raise PluginError(f"controller {self.name!r}: {len(self.output_labels)} outputs "
                               f"declared, update() returned {out.size}", t)
+        self._state, self._t = state, t
         return cmd, state, out
+
+    def run_statistics(self, taken: set | frozenset = frozenset()) -> dict[str, float]:
+        """The run-level numbers the controller reports for the run just flown (its optional
+        ``run_statistics(state)``, called with the last state), checked: one
+        :class:`~auvtrack.control.user.PluginError` line for a malformed answer or a name in
+        ``taken`` (the run's own metrics). ``{}`` for a controller without the method."""
+        fn = getattr(self.inner, "run_statistics", None)
+        if not callable(fn):
+            return {}
+        got = self._call("run_statistics()", self._t, fn, self._state)
+        if not isinstance(got, dict):
+            raise PluginError(f"controller {self.label!r}: run_statistics() must return a dict "
+                              f"of numbers, got {type(got).__name__}", self._t)
+        out = {}
+        for key, value in got.items():
+            if not (isinstance(key, str) and _STAT_NAME.fullmatch(key)):
+                raise PluginError(f"controller {self.label!r}: run_statistics() key {key!r}: "
+                                  "expected 1 to 64 characters of a-z, 0-9 and _, starting "
+                                  "with a letter", self._t)
+            if key in taken:
+                raise PluginError(f"controller {self.label!r}: run_statistics() key {key!r} is "
+                                  "a metric auvtrack computes; name it otherwise", self._t)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
+                                                                 np.floating)):
+                raise PluginError(f"controller {self.label!r}: run_statistics()[{key!r}] must "
+                                  f"be a number, got {type(value).__name__}", self._t)
+            out[key] = int(value) if isinstance(value, (int, np.integer)) else float(value)
+        return out
 
 
 @contextmanager
