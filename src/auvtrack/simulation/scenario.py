@@ -25,6 +25,7 @@ from auvtrack.control.depth import DepthAutopilot
 from auvtrack.control.ideal import IdealCompensator
 from auvtrack.control.nominal import ModelErrors, NominalModel
 from auvtrack.control.reference_model import ChannelGains
+from auvtrack.control.user import PluginError
 from auvtrack.environment import WaveParams, realise_waves
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.scenarios.config import (
@@ -39,7 +40,6 @@ from auvtrack.simulation.loop import path_end, simulate
 from auvtrack.simulation.plant import Plant, Plant6
 from auvtrack.simulation.result import SimulationResult
 from auvtrack.simulation.sensors import SensorParams
-from auvtrack.control.user import PluginError
 from auvtrack.simulation.user_controller import ControllerParts, build_user_controller, flight
 from auvtrack.vehicles.remus100 import N_STATE, STATE, Remus100Params, get_vehicle
 from auvtrack.vehicles.sixdof import STATE as STATE6
