@@ -62,7 +62,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from auvtrack._layout import layout, units
-from auvtrack.control.nominal import ModelErrors
+from auvtrack.control.nominal import ModelErrors, nominal_vehicle  # noqa: F401 (re-exported)
 from auvtrack.environment.current import CURRENT
 from auvtrack.guidance.outer_loop import GuidanceParams
 from auvtrack.guidance.trajectory import TRAJ, Trajectory
@@ -227,41 +227,6 @@ class MPCParams:
         """The square roots of the weights, in the NLP's order (``WEIGHTS``: the NLP is a sum
         of squared residuals)."""
         return np.sqrt(np.array([float(getattr(self, k)) for k in WEIGHTS]))
-
-
-def nominal_vehicle(p: Remus100Params, errors: ModelErrors | None = None,
-                    coupling: bool | None = None) -> Remus100Params:
-    """The vehicle the controller believes in: ``p`` with the declared model errors.
-
-    As the DI controller's :class:`~auvtrack.control.nominal.NominalModel`, extended to sway:
-    every added mass times (1 + ``added_mass``), every damping and lift coefficient
-    (X_u|u|, X_vr, X_rr, Y_v|v|, Y_r|r|, Y_uv, Y_ur, N_v|v|, N_r|r|, N_uv, N_ur) times
-    (1 + ``damping``), the fin lift times (1 + ``rudder``). Without sway-yaw coupling
-    (``coupling``, by default ``errors.sway_yaw_coupling``) the yaw equation does not see
-    the sway velocity (N_uv = N_v|v| = N_vdot = 0), as the DI's one-degree-of-freedom heading
-    model does not. The actuators and the propeller are the vehicle's own.
-
-    Examples
-    --------
-    >>> p = Remus100Params()
-    >>> q = nominal_vehicle(p, ModelErrors(damping=-0.3, added_mass=-0.3, rudder=0.3))
-    >>> round(q.x_uu / p.x_uu, 12), round(q.fin_lift_scale, 12), abs(q.n_uv)
-    (0.7, 1.3, 0.0)
-    >>> round(q.max_shaft_speed / p.max_shaft_speed, 12)  # the propeller is the vehicle's
-    1.0
-    """
-    e = errors or ModelErrors()
-    kd, ka, kr = 1.0 + e.damping, 1.0 + e.added_mass, 1.0 + e.rudder
-    c = 1.0 if (e.sway_yaw_coupling if coupling is None else coupling) else 0.0
-    return replace(
-        p, x_udot=ka * p.x_udot, y_vdot=ka * p.y_vdot, y_rdot=ka * p.y_rdot,
-        n_vdot=c * ka * p.n_vdot, n_rdot=ka * p.n_rdot,
-        x_uu=kd * p.x_uu, x_vr=kd * p.x_vr, x_rr=kd * p.x_rr, y_vv=kd * p.y_vv,
-        y_rr=kd * p.y_rr, y_uv=kd * p.y_uv, y_ur=kd * p.y_ur, n_vv=c * kd * p.n_vv,
-        n_rr=kd * p.n_rr, n_uv=c * kd * p.n_uv, n_ur=kd * p.n_ur,
-        fin_lift_scale=kr * p.fin_lift_scale,
-        # the top speed sets the maximum shaft speed through X_u|u|: keep the propeller's
-        top_speed_m_s=p.top_speed_m_s / math.sqrt(kd), name=f"{p.name}+nominal")
 
 
 def vehicle_vector(rec: VehicleRecord) -> np.ndarray:

@@ -16,7 +16,7 @@ difference (hedging) instead of learning it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import NamedTuple
 
@@ -148,3 +148,71 @@ def invert_heading(nm, u, v, r, vp):
     delta = need / (nm.rudder_gain * u_eff * u_eff)
     delta = min(max(delta, -nm.rudder_limit), nm.rudder_limit)
     return delta, yaw_accel(nm, u, v, r, delta)
+
+
+def nominal_vehicle(p: Remus100Params, errors: ModelErrors | None = None,
+                    coupling: bool | None = None) -> Remus100Params:
+    """The vehicle the controller believes in: ``p`` with the declared model errors.
+
+    As the DI controller's :class:`~auvtrack.control.nominal.NominalModel`, extended to sway:
+    every added mass times (1 + ``added_mass``), every damping and lift coefficient
+    (X_u|u|, X_vr, X_rr, Y_v|v|, Y_r|r|, Y_uv, Y_ur, N_v|v|, N_r|r|, N_uv, N_ur) times
+    (1 + ``damping``), the fin lift times (1 + ``rudder``). Without sway-yaw coupling
+    (``coupling``, by default ``errors.sway_yaw_coupling``) the yaw equation does not see
+    the sway velocity (N_uv = N_v|v| = N_vdot = 0), as the DI's one-degree-of-freedom heading
+    model does not. The actuators and the propeller are the vehicle's own.
+
+    Examples
+    --------
+    >>> p = Remus100Params()
+    >>> q = nominal_vehicle(p, ModelErrors(damping=-0.3, added_mass=-0.3, rudder=0.3))
+    >>> round(q.x_uu / p.x_uu, 12), round(q.fin_lift_scale, 12), abs(q.n_uv)
+    (0.7, 1.3, 0.0)
+    >>> round(q.max_shaft_speed / p.max_shaft_speed, 12)  # the propeller is the vehicle's
+    1.0
+    """
+    e = errors or ModelErrors()
+    kd, ka, kr = 1.0 + e.damping, 1.0 + e.added_mass, 1.0 + e.rudder
+    c = 1.0 if (e.sway_yaw_coupling if coupling is None else coupling) else 0.0
+    return replace(
+        p, x_udot=ka * p.x_udot, y_vdot=ka * p.y_vdot, y_rdot=ka * p.y_rdot,
+        n_vdot=c * ka * p.n_vdot, n_rdot=ka * p.n_rdot,
+        x_uu=kd * p.x_uu, x_vr=kd * p.x_vr, x_rr=kd * p.x_rr, y_vv=kd * p.y_vv,
+        y_rr=kd * p.y_rr, y_uv=kd * p.y_uv, y_ur=kd * p.y_ur, n_vv=c * kd * p.n_vv,
+        n_rr=kd * p.n_rr, n_uv=c * kd * p.n_uv, n_ur=kd * p.n_ur,
+        fin_lift_scale=kr * p.fin_lift_scale,
+        # the top speed sets the maximum shaft speed through X_u|u|: keep the propeller's
+        top_speed_m_s=p.top_speed_m_s / math.sqrt(kd), name=f"{p.name}+nominal")
+
+
+@dataclass(frozen=True)
+class NominalPlant:
+    """The horizontal-plane plant a controller believes in: the right-hand side of the plant's
+    own equations (surge, sway and yaw with the sway-yaw coupling, the shaft's lag and the
+    rudder servo's lag, limit and rate limit: :func:`auvtrack.vehicles.remus100.dynamics`) on
+    the scenario's vehicle with its declared model errors (:func:`nominal_vehicle`).
+
+    The state is the plant's (``remus100.STATE``: x_n, y_e [m], psi [rad], u, v [m/s] through
+    the water, r [rad/s], shaft_speed [rad/s], rudder_angle [rad]) and the command the loop's
+    (shaft-speed command [rad/s], rudder-angle command [rad]). The model-error convention:
+    nominal coefficient = true x (1 + error); without ``controller.model_errors.
+    sway_yaw_coupling`` the yaw equation does not see the sway velocity.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> m = NominalPlant(nominal_vehicle(Remus100Params(), ModelErrors(damping=-0.2)))
+    >>> x = np.zeros(8); x[3] = 1.4; x[6] = 150.0
+    >>> d = m.derivative(x, np.array([150.0, 0.0]))
+    >>> round(float(d[0]), 6), bool(d[3] > 0)  # x_n' = u; the weaker drag lets it speed up
+    (1.4, True)
+    """
+
+    vehicle: Remus100Params
+
+    def derivative(self, x, cmd, current_ned: tuple[float, float] = (0.0, 0.0)):
+        """x' of the nominal plant at state ``x`` under command ``cmd`` in a uniform current
+        ``current_ned`` (north, east) [m/s]."""
+        from auvtrack.vehicles.remus100 import dynamics
+
+        return dynamics(0.0, x, cmd, self.vehicle, current_ned=current_ned)

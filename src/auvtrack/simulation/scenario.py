@@ -23,7 +23,7 @@ from auvtrack.control.adaptive import LSSVMElement
 from auvtrack.control.controllers import ChannelDesign, DIController, LoopOptions, PIDController, PIDGains
 from auvtrack.control.depth import DepthAutopilot
 from auvtrack.control.ideal import IdealCompensator
-from auvtrack.control.nominal import ModelErrors, NominalModel
+from auvtrack.control.nominal import ModelErrors, NominalModel, NominalPlant, nominal_vehicle
 from auvtrack.control.reference_model import ChannelGains
 from auvtrack.control.user import PluginError
 from auvtrack.environment import WaveParams, realise_waves
@@ -320,8 +320,12 @@ def controller_parts(sc: Scenario, name: str = "") -> ControllerParts:
     ('mine.py:Mine', 0.4363)
     """
     nominal, guidance, gs, gp = _base_parts(sc)
+    e = sc.controller.model_errors
+    plant = NominalPlant(nominal_vehicle(horizontal_vehicle_of(sc), ModelErrors(
+        e.damping, e.added_mass, e.rudder, e.sway_yaw_coupling)))
     return ControllerParts(name or sc.controller.name, trajectory_of(sc), nominal, guidance, gs,
-                           gp, sc.simulation.controller_period_s, dict(sc.controller.options), sc)
+                           gp, sc.simulation.controller_period_s, dict(sc.controller.options), sc,
+                           plant)
 
 
 def make_law(sc: Scenario, channel: str, gains: ChannelGains):

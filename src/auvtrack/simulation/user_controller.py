@@ -55,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.control.nominal import NominalModel
+from auvtrack.control.nominal import NominalModel, NominalPlant
 from auvtrack.control.reference_model import ChannelGains
 from auvtrack.control.user import PluginError, load_controller_class
 from auvtrack.guidance.outer_loop import (
@@ -83,9 +83,9 @@ class ControllerParts:
         arc length [m], speed [m/s], acceleration [m/s^2], yaw rate [rad/s] and yaw
         acceleration [rad/s^2] at time t.
     nominal : NominalModel
-        The scenario's nominal model (the true coefficients with ``controller.model_errors``):
-        ``speed_accel``/``invert_speed``, ``yaw_accel``/``invert_heading``, ``rudder_limit``
-        [rad], ``max_shaft_speed`` [rad/s].
+        The scenario's nominal model (the true coefficients with ``controller.model_errors``)
+        as the DI controllers' two decoupled channels: ``speed_accel``/``invert_speed``,
+        ``yaw_accel``/``invert_heading``, ``rudder_limit`` [rad], ``max_shaft_speed`` [rad/s].
     guidance : GuidanceParams
         The outer loop's settings (``controller.guidance``), for :meth:`references`.
     speed_gains, heading_gains : ChannelGains
@@ -96,6 +96,12 @@ class ControllerParts:
         The scenario's ``[controller.options]`` table, free for your controller's settings.
     scenario : Scenario
         The whole validated scenario, read-only.
+    plant : NominalPlant
+        The same nominal model as the whole horizontal-plane plant, for a predictive
+        controller: ``plant.derivative(x, cmd, current_ned)`` is the right-hand side of the
+        plant's own equations (sway, the sway-yaw coupling, the shaft's and the rudder's lags
+        and the rudder's rate limit) on ``plant.vehicle``, the scenario's vehicle with the
+        declared model errors (:class:`~auvtrack.control.nominal.NominalPlant`).
 
     Examples
     --------
@@ -104,6 +110,9 @@ class ControllerParts:
     >>> parts = controller_parts(load_scenario("paper"))
     >>> round(parts.period_s, 3), round(parts.trajectory.at(0.0).north, 6)
     (0.05, 0.0)
+    >>> times, rows = parts.plan(10.0, 3.0, 0.5)  # the reference over a 3 s horizon
+    >>> times.shape, rows.shape
+    ((7,), (7, 8))
     """
 
     name: str
@@ -115,6 +124,19 @@ class ControllerParts:
     period_s: float
     options: dict[str, Any] = field(default_factory=dict)
     scenario: Scenario | None = None
+    plant: NominalPlant | None = None
+
+    def plan(self, t: float, horizon_s: float, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The reference over a horizon: the times ``t, t + step_s, ..., t + horizon_s`` [s]
+        and the planned motion at each (rows of ``guidance.trajectory.TRAJ``: north, east [m],
+        path heading [rad], arc length [m], speed [m/s], acceleration [m/s^2], yaw rate
+        [rad/s], yaw acceleration [rad/s^2]); past the plan's end the end is held."""
+        for name, v in (("horizon_s", horizon_s), ("step_s", step_s)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        n = int(math.floor(horizon_s / step_s + 1e-9))
+        times = float(t) + step_s * np.arange(n + 1)
+        return times, self.trajectory.sample(times)
 
     def new_guidance_state(self) -> GuidanceState:
         """A fresh estimator state for :meth:`references` (keep it in your controller's state)."""
