@@ -64,3 +64,32 @@ def test_the_nominal_plant_is_the_loops_plant_with_the_declared_errors():
     assert p2.vehicle.x_udot == pytest.approx(0.7 * v2.x_udot, rel=1e-12)
     assert p2.vehicle.fin_lift_scale == pytest.approx(1.3 * v2.fin_lift_scale, rel=1e-12)
     assert p2.derivative(x, cmd)[STATE.u] > parts.plant.derivative(x, cmd)[STATE.u]
+
+
+def test_setup_runs_once_per_process_and_its_failure_is_one_line(tmp_path):
+    from auvtrack.simulation.user_controller import build_user_controller
+
+    f = tmp_path / "counted.py"
+    f.write_text("import numpy as np\n"
+                 "class Counted:\n"
+                 "    output_labels, output_units = (), ()\n"
+                 "    calls = 0\n"
+                 "    @classmethod\n"
+                 "    def setup(cls):\n"
+                 "        cls.calls += 1\n"
+                 "    def __init__(self, parts):\n"
+                 "        self.calls_seen = type(self).calls\n"
+                 "    def initial_state(self, t0, y0):\n"
+                 "        return None\n"
+                 "    def update(self, t, y, s):\n"
+                 "        return np.zeros(2), s, np.empty(0)\n"
+                 "class Broken(Counted):\n"
+                 "    @staticmethod\n"
+                 "    def setup():\n"
+                 "        raise RuntimeError('no licence')\n")
+    parts = controller_parts(load_scenario("paper"))
+    a = build_user_controller(parts, f"{f}:Counted")
+    b = build_user_controller(parts, f"{f}:Counted")
+    assert a.inner.calls_seen == b.inner.calls_seen == 1 and type(a.inner).calls == 1
+    with pytest.raises(ValueError, match=r"Broken.setup\(\) failed: RuntimeError: no licence"):
+        build_user_controller(parts, f"{f}:Broken")

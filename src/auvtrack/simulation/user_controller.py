@@ -22,6 +22,11 @@ the :class:`auvtrack.simulation.loop.Controller` protocol:
     rudder-angle command [rad]); the actuators clip it to their limits. ``outputs`` has
     ``len(output_labels)`` values.
 
+``setup()`` (optional, a ``classmethod`` or ``staticmethod``)
+    Called once per process, before the class is first built: the place for a one-time
+    set-up every run shares (compiling a solver whose coefficients are its parameters, say;
+    keep it on the class). A campaign's local workers and Dask workers are processes of their
+    own: each calls it once.
 ``run_statistics(state) -> dict`` (optional)
     Called once at the end of a run with the last state: run-level numbers the controller
     reports (``{"name": number}``; names 1 to 64 characters of ``a-z``, ``0-9`` and ``_``,
@@ -339,6 +344,10 @@ def flight(ctrl):
             signal.setitimer(signal.ITIMER_REAL, max(left, 1e-3), old_timer[1])
 
 
+#: the classes whose ``setup()`` has run in this process
+_SET_UP: set[type] = set()
+
+
 def build_user_controller(parts: ControllerParts, name: str):
     """Load the class ``name`` names and build it from ``parts``
     (:func:`auvtrack.simulation.scenario.controller_parts` of the scenario).
@@ -352,6 +361,14 @@ def build_user_controller(parts: ControllerParts, name: str):
     'auvtrack.simulation.loop:OpenLoop'
     """
     cls = load_controller_class(name)
+    setup = getattr(cls, "setup", None)
+    if callable(setup) and cls not in _SET_UP:  # once per class and process
+        try:
+            setup()
+        except Exception as exc:  # user code: one line
+            raise ValueError(f"controller {name!r}: {cls.__name__}.setup() failed: "
+                             f"{type(exc).__name__}: {exc}") from None
+        _SET_UP.add(cls)
     try:
         inner = cls(parts)
     except Exception as exc:  # user code: report it in one line, whatever it raised
