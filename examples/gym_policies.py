@@ -20,7 +20,8 @@ import numpy as np
 
 
 def pd_policy(obs: np.ndarray, cruise_fraction: float, lead_s: float = 1.0) -> np.ndarray:
-    """(shaft, rudder) in [-1, 1] from one observation of ``auvtrack/Tracking-v0``.
+    """(shaft, rudder) in [-1, 1] from one observation of ``auvtrack/Tracking-v0`` in physical
+    units (the observation times the environment's ``obs_scale``).
 
     Steers toward the reference point moved ``lead_s`` ahead along its velocity (its bearing in
     the body frame, damped by the yaw-rate error); the shaft follows the reference speed plus a
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     cruise = 1.4 / base.scenario.vehicle.top_speed_m_s
     seeds = range(1, args.episodes + 1)
     rand = evaluate(env, None, seeds, np.random.default_rng(0))
-    pd = evaluate(env, lambda o: pd_policy(o, cruise), seeds)
+    pd = evaluate(env, lambda o: pd_policy(o * base.obs_scale, cruise), seeds)
     print(f"random policy: mean return {np.mean(rand):.1f} over {len(rand)} episodes "
           f"({', '.join(f'{r:.1f}' for r in rand)})")
     print(f"PD policy:     mean return {np.mean(pd):.1f} over {len(pd)} episodes "

@@ -196,6 +196,7 @@ if _numba is not None:
         source stamp is the key itself."""
 
         def __init__(self, py_func, py_file):
+            self._py_file = py_file  # Numba's warnings about the cache name the file
             self._lineno = py_func.__code__.co_firstlineno
             rel = os.path.relpath(os.path.dirname(os.path.abspath(py_file)), _PKG_DIR)
             self._cache_path = os.path.normpath(os.path.join(_keyed_dir(), rel))
@@ -253,9 +254,14 @@ def _nocache(reason: str) -> None:
     _notice(f"numba cannot cache ({reason}); compiling the kernels on every start")
 
 
-def jit(fn):
+def jit(fn=None, *, parallel: bool = False):
     """``numba.njit`` cached by :func:`source_key` (Numba's own cache for functions outside the
-    package), or without cache if the cache is off or nothing is writable, or plain."""
+    package), or without cache if the cache is off or nothing is writable, or plain.
+
+    ``@jit(parallel=True)`` compiles with Numba's ``parallel=True`` (``numba.prange`` loops
+    spread over the cores); as plain Python, ``prange`` is ``range``."""
+    if fn is None:
+        return functools.partial(jit, parallel=parallel)
     if _numba is None or JIT_MODE == "python":
         return fn
     if JIT_MODE == "numba":
@@ -263,20 +269,24 @@ def jit(fn):
 
         if not _in_package(inspect.getfile(fn)):
             try:
-                return _numba.njit(cache=True)(fn)
+                return _numba.njit(cache=True, parallel=parallel)(fn)
             except RuntimeError:  # no writable locator for that file: uncached, no notice
-                return _numba.njit(cache=False)(fn)
+                return _numba.njit(cache=False, parallel=parallel)(fn)
         if _keyed_dir() is None:
             _nocache("no writable cache directory: " + ", ".join(_roots()))
         else:
-            disp = _numba.njit(cache=False)(fn)
+            disp = _numba.njit(cache=False, parallel=parallel)(fn)
             try:
                 disp._cache = SourceKeyedCache(fn)  # what Dispatcher.enable_caching does
             except RuntimeError as exc:  # no writable locator
                 _nocache(str(exc))
             else:
                 return disp
-    return _numba.njit(cache=False)(fn)
+    return _numba.njit(cache=False, parallel=parallel)(fn)
+
+
+#: ``numba.prange`` (a loop ``@jit(parallel=True)`` spreads over the cores), or ``range``
+prange = range if _numba is None else _numba.prange
 
 
 def inline(fn):

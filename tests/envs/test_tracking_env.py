@@ -22,13 +22,16 @@ def _example():
     return runpy.run_path(str(REPO / "examples/gym_policies.py"), run_name="gym_policies")
 
 
-def test_check_env_passes_without_warnings():
+@pytest.mark.parametrize("mode", ["direct", "residual"])
+def test_check_env_passes_without_warnings(mode):
     from gymnasium.utils.env_checker import check_env
 
-    env = TrackingEnv("paper")
+    # through make, so that the checker finds the spec and tries the other render modes
+    env = gymnasium.make(ENV_ID, scenario="paper", action_mode=mode,
+                         render_mode="rgb_array").unwrapped
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # any checker warning fails the test
-        check_env(env, skip_render_check=True)
+        check_env(env)
 
 
 def _rollout(env, seed, steps, action_seed=0):
@@ -65,7 +68,7 @@ def test_plant_matches_the_reference_loop(scenario, steps):
     from auvtrack.simulation.loop import OpenLoop, simulate
 
     sc = load_scenario(scenario)
-    env = TrackingEnv(scenario, actuator_penalty=0.0)
+    env = TrackingEnv(scenario, actuator_penalty=0.0, reward_clip=1e12)
     shaft, rudder = 0.5, -0.4  # a steady starboard turn; the faults act from 10 s on
     seed = 3
     obs0, _ = env.reset(seed=seed)
@@ -88,8 +91,9 @@ def test_plant_matches_the_reference_loop(scenario, steps):
     x_ref = res.data[:, :8]
     np.testing.assert_allclose(np.array(states), x_ref, rtol=0, atol=1e-8)
     obs = np.array(obs)
-    for j, label in ((3, "meas_u"), (4, "meas_v"), (5, "meas_r")):
-        np.testing.assert_allclose(obs[:, j], res[label].astype(np.float32), rtol=1e-6, atol=1e-6)
+    for j, label in ((3, "meas_u"), (4, "meas_v"), (5, "meas_r")):  # scaled by obs_scale
+        np.testing.assert_allclose(obs[:, j], (res[label] / env.obs_scale[j]).astype(np.float32),
+                                   rtol=1e-6, atol=1e-6)
     traj = S.trajectory_of(sc)
     e2 = [(res["x_n"][k] - traj.position(res.time[k])[0]) ** 2
           + (res["y_e"][k] - traj.position(res.time[k])[1]) ** 2 for k in range(1, steps + 1)]
@@ -100,11 +104,30 @@ def test_plant_matches_the_reference_loop(scenario, steps):
 
 
 def test_reward_penalises_the_action_as_documented():
-    env = TrackingEnv("paper", position_weight=2.0, actuator_penalty=0.5)
+    env = TrackingEnv("paper", error_scale_m=0.5, actuator_penalty=0.5)
     env.reset(seed=1)
     _, r, _, _, info = env.step(np.array([0.6, -0.8], dtype=np.float32))
     a0, a1 = float(np.float32(0.6)), float(np.float32(-0.8))
-    assert r == pytest.approx(-(2.0 * info["position_error_m"] ** 2 + 0.5 * (a0 ** 2 + a1 ** 2)))
+    e = info["position_error_m"]
+    assert r == pytest.approx(-((e / 0.5) ** 2 + 0.5 * (a0 ** 2 + a1 ** 2)))
+
+
+def test_reward_is_clipped_and_an_early_end_charges_the_clip_for_the_steps_left():
+    # full port rudder from the start: the vehicle leaves the starboard circle; a 1.5 m bound
+    env = TrackingEnv("paper", overrides=["simulation.divergence_bound_m=1.5"],
+                      error_scale_m=0.25, reward_clip=9.0, actuator_penalty=0.0)
+    env.reset(seed=1)
+    clipped = False
+    for k in range(1, env.n_steps + 1):
+        _, r, term, trunc, info = env.step(np.array([1.0, 1.0], dtype=np.float32))
+        e = info["position_error_m"]
+        if term:
+            assert info["status"] == "diverged" and e > 1.5
+            assert r == pytest.approx(-9.0 - 9.0 * (env.n_steps - k))  # (e / 0.25)^2 > 9
+            break
+        assert r == pytest.approx(-min((e / 0.25) ** 2, 9.0))
+        clipped |= (e / 0.25) ** 2 > 9.0
+    assert term and clipped and not trunc
 
 
 def test_scenario_file_and_module_syntax(tmp_path):
@@ -117,6 +140,12 @@ def test_scenario_file_and_module_syntax(tmp_path):
     assert env.unwrapped.trajectory.path.radius == 8.0 and obs.shape == (12,)
     with pytest.raises(ValueError, match="actuator_penalty"):
         TrackingEnv("paper", actuator_penalty=-1.0)
+    with pytest.raises(ValueError, match="error_scale_m must be a finite number > 0, got 0"):
+        TrackingEnv("paper", error_scale_m=0)
+    with pytest.raises(ValueError, match="action_mode must be one of"):
+        TrackingEnv("paper", action_mode="steer")
+    with pytest.raises(ValueError, match="residual_scale must be two numbers"):
+        TrackingEnv("paper", residual_scale=(1.0,))
 
 
 def test_episode_is_one_run_of_the_scenario():
@@ -126,8 +155,8 @@ def test_episode_is_one_run_of_the_scenario():
     done = False
     pd_policy = _example()["pd_policy"]
 
-    while not done:
-        obs, _, term, trunc, info = env.step(pd_policy(obs, 1.4 / 2.6))
+    while not done:  # the policy reads physical values: the observation times its scales
+        obs, _, term, trunc, info = env.step(pd_policy(obs * env.obs_scale, 1.4 / 2.6))
         n += 1
         done = term or trunc
     assert trunc and not term and info["status"] == "ok"

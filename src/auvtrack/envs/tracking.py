@@ -1,52 +1,93 @@
-"""``auvtrack/Tracking-v0``: track a scenario's trajectory with direct actuator commands.
+"""``auvtrack/Tracking-v0``: track a scenario's trajectory, with actuator commands or a residual.
 
-An episode is one run of a scenario (its trajectory, current, waves, sensors, actuator limits
-and faults; the length of ``auvtrack run``'s closed loop), stepped at the scenario's controller
-period. The agent takes the place of the controller: every step it sets the shaft-speed and
-rudder commands, which are held for one period while the compiled plant
+An episode is one run of a scenario (its trajectory, current, waves, sensors, actuator limits,
+plant change and faults; the length of ``auvtrack run``'s closed loop), stepped at the
+scenario's controller period. Every step the compiled plant
 (:func:`auvtrack.simulation.plant.plant_steps`, the RK4 substeps of the closed loop)
-integrates the REMUS 100 in the current and the waves. The actuators then follow the
-commands with their own lags, rate and angle limits, and the scenario's faults (rudder
-jam, thrust loss, sensor dropouts, noise bursts) act as in ``auvtrack run``.
+integrates the REMUS 100 in the current and the waves with the command held; the actuators
+follow the commands with their own lags, rate and angle limits, and the scenario's faults
+(rudder jam, thrust loss, sensor dropouts, noise bursts, current steps) act as in
+``auvtrack run``. The environment is the N = 1 case of the compiled batch of
+:mod:`auvtrack.envs.batch`, which :class:`~auvtrack.envs.vector.TrackingVectorEnv` steps for
+N sub-environments at once (``gymnasium.make_vec``).
 
-Action (``Box(-1, 1, (2,), float32)``)
-    ``a[0]``: shaft-speed command as a fraction of the maximum shaft speed (``a[0] = 1``:
-    ``vehicle.max_shaft_speed``, forward); ``a[1]``: rudder command as a fraction of the rudder
-    limit (positive turns to port, Prestero's sign). Values outside [-1, 1] are clipped.
+Action modes (``Box(-1, 1, (2,), float32)``; values outside [-1, 1] are clipped)
+    ``action_mode="direct"``: the agent takes the place of the controller. ``a[0]``: the
+    shaft-speed command as a fraction of the maximum shaft speed (``a[0] = 1``:
+    ``vehicle.max_shaft_speed``, forward); ``a[1]``: the rudder command as a fraction of the
+    rudder limit (positive turns to port, Prestero's sign).
 
-Observation (``Box(low, high, (12,), float32)``, bounds ±1e4 m on positions, ±pi on the
-heading error, ±50 on speeds and rates, ±10 on the actuator fractions, [0, 1] on the time;
-observations are clipped to them), from the *measurements* (sensor noise,
-biases and faults included) and the reference point of the trajectory at the step's time,
-in the body frame (x forward, y starboard):
+    ``action_mode="residual"``: the scenario's DI + PD controller (the ``di-pd`` of
+    ``auvtrack compare``: guidance, reference models, PD on the reference-model error,
+    inversion of the nominal model, hedging) flies the vehicle, and the action is the
+    compensation ``v_ad`` added to its two channel accelerations, the slot the paper's LSSVM
+    element fills: ``v_ad,s = a[0] * residual_scale[0]`` [m/s²] (speed channel) and
+    ``v_ad,psi = a[1] * residual_scale[1]`` [rad/s²] (heading channel); default scales
+    (1 m/s², 2 rad/s²), about twice the ideal compensator's largest on ``learning``. The zero
+    action is DI + PD itself, bit for bit.
 
-    ====  ===========================================================  ========
-    0     reference point relative to the vehicle, body x (ahead)      [m]
-    1     reference point relative to the vehicle, body y (starboard)  [m]
-    2     heading error: reference path heading minus heading, wrapped  [rad]
-    3-5   surge speed u, sway speed v, yaw rate r                        [m/s, m/s, rad/s]
-    6-7   reference velocity (ds/dt along the path) in body x, y         [m/s]
-    8     reference yaw rate                                             [rad/s]
-    9     shaft speed / maximum shaft speed                              [-]
-    10    rudder angle / rudder limit                                    [-]
-    11    time / episode duration                                        [-]
-    ====  ===========================================================  ========
+Observation (``Box(low, high, (n,), float32)``): each value divided by its scale, then clipped
+to ±10 (the time fraction to [0, 1]); values from the *measurements* (sensor noise, biases and
+faults included) and the plan at the step's time, in the body frame (x forward, y
+starboard). ``TrackingEnv.obs_scale`` holds the scales (``obs * obs_scale`` is the value).
+
+    Direct mode (12 values):
+
+    ====  ==========================================================  ==========  =====
+    0     reference point relative to the vehicle, body x (ahead)     m           5
+    1     reference point relative to the vehicle, body y (starboard) m           5
+    2     heading error: plan heading minus heading, wrapped          rad         pi
+    3-5   surge speed u, sway speed v, yaw rate r                     m/s, rad/s  2, 1, 1
+    6-7   plan velocity (ds/dt along the path) in body x, y           m/s         2, 2
+    8     plan yaw rate                                               rad/s       1
+    9     shaft speed / maximum shaft speed                           -           1
+    10    rudder angle / rudder limit                                 -           1
+    11    time / episode duration                                     -           1
+    ====  ==========================================================  ==========  =====
+
+    Residual mode (17 values): what the DI + PD controller sees at this sample before any
+    compensation (its outputs with ``v_ad = 0``, from a copy of its state), the LSSVM
+    element's inputs among them:
+
+    ====  ==========================================================  ==========  =====
+    0-1   speed channel: reference-model error e_s, its rate           m, m/s      0.1, 0.1
+    2     speed channel: saturated pseudo-control v_bar_s              m/s²        1
+    3     along-track speed of the vehicle (the channel's x')          m/s         2
+    4-5   heading channel: reference-model error e_psi, its rate       rad, rad/s  0.05, 0.05
+    6     heading channel: saturated pseudo-control v_bar_psi          rad/s²      1
+    7     yaw rate r                                                   rad/s       1
+    8-9   cos psi, sin psi                                             -           1, 1
+    10-11 along-track and cross-track position errors                  m           0.5, 0.5
+    12-13 surge and sway speeds u, v                                   m/s         2, 1
+    14-15 shaft speed and rudder angle as fractions of their limits    -           1, 1
+    16    time / episode duration                                      -           1
+    ====  ==========================================================  ==========  =====
 
 Reward
-    ``-position_weight * e**2 - actuator_penalty * (a[0]**2 + a[1]**2)`` per step, with ``e``
-    the *true* distance [m] from the vehicle to the reference point at the end of the step
-    (what the paper's figures 7-8 measure) and ``a`` the clipped action; defaults
-    ``position_weight=1``, ``actuator_penalty=0.01``.
+    ``-min((e / error_scale_m)**2, reward_clip) - actuator_penalty * (a[0]**2 + a[1]**2)``
+    per step, with ``e`` the *true* distance [m] from the vehicle to the reference point at
+    the end of the step (what the paper's figures 7-8 measure; ``info["position_error_m"]``)
+    and ``a`` the clipped action; defaults ``error_scale_m=1``, ``reward_clip=25`` (errors
+    above 5 m all cost 25), ``actuator_penalty=0.01``. An episode that ends early
+    (``terminated``) is charged ``reward_clip`` for every step it leaves out, so that ending
+    it never pays.
 
 Episode end
     ``truncated`` at the scenario's duration (trajectory + settle time); ``terminated`` when the
-    true position error exceeds ``simulation.divergence_bound_m`` or the state is not finite.
+    true position error exceeds ``simulation.divergence_bound_m`` or the state is not finite
+    (``info["status"]``: ``"ok"``, ``"diverged"`` or ``"nonfinite"``).
 
 Seeding
     ``reset(seed=s)`` uses ``s`` as the run seed of the scenario (the same current, waves, sensor
     noise and fault draws as ``auvtrack run SCENARIO --seed s``), so the same seed and actions
     give the same episode bit for bit. ``reset()`` without a seed draws the run seed from the
     environment's ``np_random``.
+
+Rendering
+    ``render_mode="rgb_array"``: :meth:`TrackingEnv.render` returns a plan view of the path,
+    the reference point, the vehicle and its track so far (``(480, 480, 3)`` uint8, Matplotlib
+    Agg). ``gymnasium.make(..., render_mode="human")`` shows those frames through Gymnasium's
+    ``HumanRendering`` wrapper (needs pygame); the class itself refuses ``"human"``.
 """
 
 from __future__ import annotations
@@ -58,52 +99,79 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from auvtrack._layout import layout
-from auvtrack.environment.current import CURRENT
-from auvtrack.simulation.faults import command_faults
-from auvtrack.simulation.loop import run_draws, sense
-from auvtrack.simulation.plant import PlantStepper
-from auvtrack.vehicles.measurements import MEAS, N_MEAS
-from auvtrack.vehicles.remus100 import INPUT, N_INPUT, STATE
+from auvtrack.envs.batch import ACTION, MODES, OBS_DIRECT, OBS_RESIDUAL, STATUS, Batch
 
-__all__ = ["TrackingEnv"]
+__all__ = ["ACTION", "OBS", "OBS_RESIDUAL", "RENDER_MODES", "TrackingEnv", "check_options"]
 
-# the action: shaft-speed and rudder commands as fractions of their limits
-ACTION = layout("TrackingAction", "shaft_fraction rudder_fraction")
-# the observation (the module docstring's table), name and bound (far outside any run that has
-# not diverged; observations are clipped to [-bound, bound], the time to [0, 1])
-_OBSERVATION = (
-    ("ref_ahead", 1e4), ("ref_starboard", 1e4), ("heading_error", math.pi), ("u", 50.0),
-    ("v", 50.0), ("r", 50.0), ("ref_velocity_ahead", 50.0), ("ref_velocity_starboard", 50.0),
-    ("ref_yaw_rate", 50.0), ("shaft_fraction", 10.0), ("rudder_fraction", 10.0),
-    ("time_fraction", 1.0),
-)
-OBS = layout("TrackingObservation", [n for n, _ in _OBSERVATION])
-_OBS_BOUND = np.array([b for _, b in _OBSERVATION], dtype=np.float32)
-_OBS_LOW = np.ones(len(OBS), dtype=np.float32)
-_OBS_LOW[OBS.time_fraction] = 0.0  # time runs from 0
+OBS = OBS_DIRECT  # the direct mode's observation layout (the older name)
+RENDER_MODES = ("rgb_array",)
 
 
-def _nonneg(name: str, value: float) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v >= 0.0):
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+def _nonneg(name: str, value: float, positive: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and (v > 0.0 if positive else v >= 0.0)):
+        raise ValueError(f"{name} must be a finite number {'>' if positive else '>='} 0, "
+                         f"got {value!r}")
     return v
 
 
+def check_options(action_mode: str, error_scale_m: float, reward_clip: float,
+                  actuator_penalty: float, residual_scale, render_mode: str | None) -> dict:
+    """The environments' options checked (one-line errors naming the parameter): a dict of
+    the keyword arguments of :class:`~auvtrack.envs.batch.Batch`.
+
+    Examples
+    --------
+    >>> check_options("residual", 0.5, 25, 0, (1, 2), None)["error_scale_m"]
+    0.5
+    >>> check_options("steer", 1, 25, 0, (1, 2), None)
+    Traceback (most recent call last):
+    ...
+    ValueError: action_mode must be one of ('direct', 'residual'), got 'steer'
+    """
+    if action_mode not in MODES:
+        raise ValueError(f"action_mode must be one of {MODES}, got {action_mode!r}")
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ValueError(f"render_mode must be None or one of {RENDER_MODES} (gymnasium.make("
+                         f"..., render_mode='human') shows the rgb_array frames through "
+                         f"Gymnasium's HumanRendering wrapper), got {render_mode!r}")
+    scale = tuple(residual_scale) if isinstance(residual_scale, (tuple, list)) else ()
+    if len(scale) != 2:
+        raise ValueError(f"residual_scale must be two numbers (speed [m/s^2], heading "
+                         f"[rad/s^2]), got {residual_scale!r}")
+    return {"mode": action_mode,
+            "error_scale_m": _nonneg("error_scale_m", error_scale_m, positive=True),
+            "reward_clip": _nonneg("reward_clip", reward_clip, positive=True),
+            "actuator_penalty": _nonneg("actuator_penalty", actuator_penalty),
+            "residual_scale": tuple(_nonneg("residual_scale", v, positive=True)
+                                    for v in scale)}
+
+
 class TrackingEnv(gymnasium.Env):
-    """Trajectory tracking of a scenario with (shaft, rudder) commands; see the module docstring.
+    """Trajectory tracking of a scenario, direct or residual; see the module docstring.
 
     Parameters
     ----------
     scenario : str
-        A shipped scenario name (``"paper"``, ...) or a scenario TOML file.
+        A shipped scenario name (``"paper"``, ``"learning"``, ...) or a scenario TOML file.
     overrides : list of str, optional
         ``dotted.key=value`` overrides, as ``auvtrack run --set``.
-    position_weight : float
-        Weight of the squared position error in the reward [1/m²] (default 1).
+    action_mode : {"direct", "residual"}
+        Shaft and rudder commands, or the compensation added to DI + PD's channel
+        accelerations.
+    error_scale_m : float
+        The position error [m] that costs 1 per step (default 1).
+    reward_clip : float
+        The largest position cost of a step (default 25).
     actuator_penalty : float
         Weight of the squared (scaled) action in the reward (default 0.01).
+    residual_scale : (float, float)
+        The residual mode's compensation at ``a = 1``: speed channel [m/s²], heading channel
+        [rad/s²] (default (1, 2)).
+    render_mode : {None, "rgb_array"}
 
     Examples
     --------
@@ -113,148 +181,86 @@ class TrackingEnv(gymnasium.Env):
     >>> obs.shape, env.action_space.shape
     ((12,), (2,))
     >>> obs, reward, terminated, truncated, info = env.step(np.array([0.5, 0.0], np.float32))
-    >>> bool(reward <= 0.0), terminated, truncated
-    (True, False, False)
+    >>> bool(reward <= 0.0), terminated, truncated, info["status"]
+    (True, False, False, 'ok')
+    >>> residual = TrackingEnv("paper", action_mode="residual")
+    >>> residual.reset(seed=1)[0].shape
+    (17,)
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 20}
 
     def __init__(self, scenario: str = "paper", overrides: list[str] | None = None,
-                 position_weight: float = 1.0, actuator_penalty: float = 0.01,
+                 action_mode: str = "direct", error_scale_m: float = 1.0,
+                 reward_clip: float = 25.0, actuator_penalty: float = 0.01,
+                 residual_scale: tuple[float, float] = (1.0, 2.0),
                  render_mode: str | None = None):
         from auvtrack.scenarios.config import load_scenario
-        from auvtrack.simulation.scenario import duration_of, trajectory_of, vehicle_of
 
-        if render_mode is not None:
-            raise ValueError(f"render_mode must be None (no rendering), got {render_mode!r}")
-        self.render_mode = None
-        self.position_weight = _nonneg("position_weight", position_weight)
-        self.actuator_penalty = _nonneg("actuator_penalty", actuator_penalty)
+        options = check_options(action_mode, error_scale_m, reward_clip, actuator_penalty,
+                                residual_scale, render_mode)
+        self.render_mode = render_mode
+        self.action_mode = action_mode
         self.scenario = load_scenario(scenario, list(overrides or []))
-        sim = self.scenario.simulation
-        self.period = float(sim.controller_period_s)
-        self.substeps = int(sim.substeps)
-        self.duration = duration_of(self.scenario)
-        self.n_steps = round(self.duration / self.period)
-        self.trajectory = trajectory_of(self.scenario)
-        p = vehicle_of(self.scenario)
-        self.max_shaft_speed = float(p.max_shaft_speed)
-        self.rudder_limit = float(p.rudder_limit)
+        self._batch = Batch(self.scenario, 1, record=True, parallel=False, **options)
+        b = self._batch
+        self.metadata = {**self.metadata, "render_fps": 1.0 / b.period}
+        self.period, self.substeps, self.duration = b.period, b.substeps, b.duration
+        self.n_steps = b.n
+        self.trajectory = b.trajectory
+        self.max_shaft_speed = float(b.vehicle.max_shaft_speed)
+        self.rudder_limit = float(b.vehicle.rudder_limit)
+        self.obs_scale = b.obs_scale.copy()
+        self.obs_names = b.obs_names
         self.action_space = spaces.Box(-1.0, 1.0, shape=(len(ACTION),), dtype=np.float32)
-        self.observation_space = spaces.Box(-_OBS_BOUND * _OBS_LOW, _OBS_BOUND, dtype=np.float32)
-        self._x: np.ndarray | None = None
-
-    # ----- the run's realisation ---------------------------------------------------------------
-    def _setup(self, run_seed: int) -> None:
-        from auvtrack.simulation.loop import check_run_inputs
-        from auvtrack.simulation.scenario import (
-            fault_hooks,
-            faults_of,
-            initial_state,
-            make_plant,
-            rngs,
-            sensors_of,
-        )
-
-        sc = self.scenario
-        streams = rngs(run_seed)
-        plant = make_plant(sc, streams["current"], streams["waves"], self.duration, faults_of(sc))
-        hooks = fault_hooks(sc, streams)
-        rng = np.random.default_rng(streams["sensors"].bit_generator.seed_seq)
-        n, _, std, bias, x = check_run_inputs(self.duration, self.period, self.substeps,
-                                              initial_state(sc), sensors_of(sc), rng)
-        # the run's draws in the loop's order (sensor noise, the noise bursts of the faults)
-        self._noisy, self._noise, self._faults, self._fnoise = run_draws(n, self.period, std, rng,
-                                                                        hooks)
-        self._std, self._bias = std, bias
-        self._fstate = np.zeros((5, max(10, self._faults.shape[0])))
-        self._fptr = 0
-        self._plant = PlantStepper(plant.record)
-        self._cbuf = np.empty(len(CURRENT))
-        self._y = np.empty(N_MEAS)
-        self._cmd = np.empty(N_INPUT)
-        self._x = np.array(x, dtype=np.float64)
-        self._step = 0
-        self.run_seed = run_seed
-
-    def _measure(self) -> np.ndarray:
-        t = self._step * self.period
-        row = self._noise[self._step if self._noisy else 0]
-        self._fptr = sense(t, self._x, self._plant.record.current, self._bias, self._std,
-                           self._noisy, row, self._faults, self._fstate, self._fnoise, self._fptr,
-                           self._cbuf, self._y)
-        return self._y
-
-    def _observation(self, y: np.ndarray) -> np.ndarray:
-        t = self._step * self.period
-        d = self.trajectory.at(t)
-        psi = y[MEAS.psi]
-        c, s = math.cos(psi), math.sin(psi)
-        dn, de = d.north - y[MEAS.x_n], d.east - y[MEAS.y_e]
-        vn, ve = d.speed * math.cos(d.heading), d.speed * math.sin(d.heading)
-        obs = np.empty(len(OBS))
-        obs[OBS.ref_ahead] = c * dn + s * de
-        obs[OBS.ref_starboard] = -s * dn + c * de
-        obs[OBS.heading_error] = (d.heading - psi + math.pi) % (2.0 * math.pi) - math.pi
-        obs[OBS.u], obs[OBS.v], obs[OBS.r] = y[MEAS.u], y[MEAS.v], y[MEAS.r]
-        obs[OBS.ref_velocity_ahead] = c * vn + s * ve
-        obs[OBS.ref_velocity_starboard] = -s * vn + c * ve
-        obs[OBS.ref_yaw_rate] = d.yaw_rate
-        obs[OBS.shaft_fraction] = y[MEAS.shaft_speed] / self.max_shaft_speed
-        obs[OBS.rudder_fraction] = y[MEAS.rudder_angle] / self.rudder_limit
-        obs[OBS.time_fraction] = t / self.duration
-        return obs.astype(np.float32).clip(-_OBS_BOUND * _OBS_LOW, _OBS_BOUND)
-
-    def _position_error(self) -> float:
-        pn, pe = self.trajectory.position(self._step * self.period)
-        return math.hypot(self._x[STATE.x_n] - pn, self._x[STATE.y_e] - pe)
+        self.observation_space = spaces.Box(b.obs_low, b.obs_high, dtype=np.float32)
+        self.run_seed: int | None = None
 
     @property
     def state(self) -> np.ndarray:
         """The plant's true state (a copy): x_n, y_e, psi, u, v, r, shaft speed, rudder angle."""
-        if self._x is None:
+        if self.run_seed is None:
             raise RuntimeError("call reset() first")
-        return self._x.copy()
+        return self._batch.items[0].x.copy()
+
+    def result(self):
+        """This episode so far as a :class:`~auvtrack.simulation.result.SimulationResult`
+        (:meth:`auvtrack.envs.batch.Batch.result`), e.g. for ``analysis.runs.run_metrics``."""
+        if self.run_seed is None:
+            raise RuntimeError("call reset() first")
+        return self._batch.result(0)
+
+    def _info(self) -> dict[str, Any]:
+        b = self._batch
+        return {"time_s": float(b.k[0] * b.period), "position_error_m": float(b.err[0]),
+                "run_seed": int(b.run_seed[0]), "status": STATUS[int(b.status[0])]}
 
     # ----- Gymnasium API -----------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
         if seed is not None and int(seed) < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
+        super().reset(seed=seed)
         run_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
-        self._setup(run_seed)
-        obs = self._observation(self._measure())
-        return obs, {"time_s": 0.0, "position_error_m": self._position_error(),
-                     "run_seed": run_seed}
+        obs = self._batch.reset([run_seed])
+        self.run_seed = run_seed
+        return obs[0].copy(), self._info()
 
     def step(self, action):
-        if self._x is None:
+        if self.run_seed is None:
             raise RuntimeError("call reset() before step()")
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(len(ACTION)), -1.0, 1.0)
-        t = self._step * self.period
-        sh, ru = a[ACTION.shaft_fraction], a[ACTION.rudder_fraction]
-        self._cmd[INPUT.shaft_speed_cmd] = sh * self.max_shaft_speed
-        self._cmd[INPUT.rudder_angle_cmd] = ru * self.rudder_limit
-        if self._faults.shape[0]:
-            command_faults(t, self._cmd, self._faults)
-        self._plant.step(t, self._x, self._cmd, self.period / self.substeps, self.substeps)
-        self._step += 1
-        finite = bool(np.all(np.isfinite(self._x)))
-        err = self._position_error() if finite else math.inf
-        status = "ok"
-        if not finite:
-            status = "nonfinite"
-            obs = np.zeros(len(OBS), dtype=np.float32)
-            reward = -1e6
-        else:
-            obs = self._observation(self._measure())
-            reward = -(self.position_weight * err * err
-                       + self.actuator_penalty * float(sh * sh + ru * ru))
-            bound = self.scenario.simulation.divergence_bound_m
-            if bound is not None and err > bound:
-                status = "diverged"
-        terminated = status != "ok"
-        truncated = (not terminated) and self._step >= self.n_steps
-        info = {"time_s": self._step * self.period, "position_error_m": err,
-                "run_seed": self.run_seed, "status": status}
-        return obs, float(reward), terminated, truncated, info
+        a = np.asarray(action, dtype=np.float64).reshape(1, len(ACTION))
+        obs, reward, terminated, truncated = self._batch.step(a)
+        return (obs[0].copy(), float(reward[0]), bool(terminated[0]), bool(truncated[0]),
+                self._info())
+
+    def render(self):
+        """The frame of the episode so far (``render_mode="rgb_array"``), else None."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode (use "
+                                  "render_mode='rgb_array')")
+            return None
+        from auvtrack.envs.render import plan_view
+
+        b = self._batch
+        return plan_view(b.ref, b.log(0) if self.run_seed is not None else None,
+                         int(b.k[0]), self.scenario.name)

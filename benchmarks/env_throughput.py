@@ -1,0 +1,136 @@
+"""Steps per second of ``auvtrack/Tracking-v0``: one environment, Gymnasium's SyncVectorEnv and
+the native vector environment, at several N, in calm water and in the scenario's sea.
+
+    python benchmarks/env_throughput.py                       # N = 1, 8, 64, 256; paper
+    python benchmarks/env_throughput.py --sizes 1,64 --seconds 2 --json out.json
+    python benchmarks/env_throughput.py --mode residual --scenario learning
+
+Every configuration steps uniform random actions (drawn beforehand) for about ``--seconds``
+of wall time after a warm-up, autoresets included (an episode of ``paper`` is 591 steps), and
+reports sub-environment steps per second. "single" is ``gymnasium.make`` (with its wrappers),
+"sync" ``gymnasium.make_vec(..., vectorization_mode="sync")``, "native"
+``vectorization_mode="vector_entry_point"``. Calm water is the same scenario with
+``waves.spectrum=none``. The machine's load average is printed beside the numbers: on a shared
+machine the ratios matter more than the absolute rates.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+
+def _rate(env, n_envs: int, seconds: float, vector: bool, seed: int = 0) -> float:
+    rng = np.random.default_rng(seed)
+    shape = (n_envs, 2) if vector else (2,)
+    actions = rng.uniform(-1.0, 1.0, (4096, *shape)).astype(np.float32)
+    env.reset(seed=seed)
+    for j in range(20):  # warm-up (compiled code loaded, caches warm)
+        out = env.step(actions[j])
+        if not vector and (out[2] or out[3]):
+            env.reset()
+    steps = 0
+    t0 = time.perf_counter()
+    while True:
+        for j in range(64):
+            out = env.step(actions[(steps + j) % 4096])
+            if not vector and (out[2] or out[3]):
+                env.reset()
+        steps += 64
+        elapsed = time.perf_counter() - t0
+        if elapsed >= seconds:
+            break
+    return steps * n_envs / elapsed
+
+
+def measure(scenario: str, mode: str, sizes: list[int], seconds: float,
+            kinds: tuple[str, ...] = ("single", "sync", "native")) -> list[dict]:
+    import gymnasium
+
+    import auvtrack.envs as envs
+
+    rows = []
+    for sea, overrides in (("calm", ["waves.spectrum=none"]), ("waves", [])):
+        kw = {"scenario": scenario, "overrides": overrides, "action_mode": mode}
+        if "single" in kinds:
+            env = gymnasium.make(envs.ENV_ID, **kw)
+            rows.append({"sea": sea, "kind": "single", "n": 1,
+                         "steps_per_s": _rate(env, 1, seconds, vector=False)})
+            env.close()
+            env = envs.TrackingEnv(**kw)
+            rows.append({"sea": sea, "kind": "single-unwrapped", "n": 1,
+                         "steps_per_s": _rate(env, 1, seconds, vector=False)})
+            _print(rows[-2:])
+        for n in sizes:
+            for kind in ("sync", "native"):
+                if kind not in kinds:
+                    continue
+                mode_name = "sync" if kind == "sync" else "vector_entry_point"
+                venv = gymnasium.make_vec(envs.ENV_ID, num_envs=n, vectorization_mode=mode_name,
+                                          **kw)
+                row = {"sea": sea, "kind": kind, "n": n,
+                       "steps_per_s": _rate(venv, n, seconds, vector=True)}
+                if kind == "native":
+                    row["parallel"] = bool(venv.unwrapped.parallel)
+                rows.append(row)
+                venv.close()
+                _print([row])
+    return rows
+
+
+def _print(rows):
+    for r in rows:
+        extra = f"  (parallel={r['parallel']})" if "parallel" in r else ""
+        print(f"{r['sea']:>5}  {r['kind']:>16}  N={r['n']:<4d} {r['steps_per_s']:>11,.0f} "
+              f"steps/s{extra}", flush=True)
+
+
+def summary(rows: list[dict]) -> dict:
+    out = {}
+    for sea in ("calm", "waves"):
+        one = next(r["steps_per_s"] for r in rows if r["sea"] == sea and r["kind"] == "single")
+        for r in rows:
+            if r["sea"] == sea and r["kind"] == "native":
+                out[f"{sea} native N={r['n']} / single"] = r["steps_per_s"] / one
+            if r["sea"] == sea and r["kind"] == "sync":
+                out[f"{sea} sync N={r['n']} / single"] = r["steps_per_s"] / one
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="paper")
+    ap.add_argument("--mode", default="direct", choices=("direct", "residual"))
+    ap.add_argument("--sizes", default="1,8,64,256", help="comma-separated N")
+    ap.add_argument("--seconds", type=float, default=3.0, help="wall time per configuration")
+    ap.add_argument("--kinds", default="single,sync,native")
+    ap.add_argument("--json", default=None, help="write the rows and the ratios here")
+    args = ap.parse_args(argv)
+    sizes = [int(v) for v in args.sizes.split(",")]
+    load0 = os.getloadavg()
+    print(f"load average {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f} on {os.cpu_count()} "
+          f"cores; scenario {args.scenario}, {args.mode} actions", flush=True)
+    t0 = time.time()
+    rows = measure(args.scenario, args.mode, sizes, args.seconds,
+                   tuple(args.kinds.split(",")))
+    load1 = os.getloadavg()
+    ratios = summary(rows) if "single" in args.kinds else {}
+    for k, v in ratios.items():
+        print(f"{k:>32}: {v:7.1f}x")
+    print(f"load average {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} after "
+          f"{time.time() - t0:.0f} s", flush=True)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"rows": rows, "ratios": ratios, "load_before": load0,
+                       "load_after": load1, "cores": os.cpu_count(),
+                       "scenario": args.scenario, "mode": args.mode}, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

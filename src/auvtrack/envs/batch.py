@@ -1,0 +1,646 @@
+"""The compiled core of the tracking environments: N sub-environments stepped in one call.
+
+:class:`TrackingEnv <auvtrack.envs.tracking.TrackingEnv>` is the N = 1 case and
+:class:`TrackingVectorEnv <auvtrack.envs.vector.TrackingVectorEnv>` the general one; both hold
+a :class:`Batch`. A sub-environment is one run of the scenario (:class:`SubEnv`: its plant
+record with its own realisation of current and waves, its sensor and fault draws, its state
+and, in residual mode, the DI + PD controller's state), and one compiled call (:meth:`Batch.step`)
+advances every sub-environment by one controller period with the kernels of the closed loop,
+written once: the action or the DI + PD controller (:func:`~auvtrack.control.controllers
+.di_update`), the command faults (:func:`~auvtrack.simulation.faults.command_faults`), the
+plant's RK4 substeps (:func:`~auvtrack.simulation.plant.plant_steps`), the sensors and the
+measurement faults (:func:`~auvtrack.simulation.loop.sense`). Sub-environments share nothing
+but the scenario's constants (:class:`EnvRecord`), so the loop over them runs on every core
+(``numba.prange``; :data:`PARALLEL_FROM` sub-environments up) and each one's numbers are the
+same whether it is stepped alone or among others.
+
+A run's random draws (current, waves, sensor noise, the faults' noise bursts) are made in
+Python when the sub-environment is reset, exactly as ``auvtrack run`` makes them for the same
+seed (:func:`auvtrack.simulation.scenario.rngs`, ``make_plant``,
+:func:`~auvtrack.simulation.loop.run_draws`), so an episode is the evaluation run of that seed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from auvtrack._jit import jit, prange
+from auvtrack._layout import layout
+from auvtrack.control.controllers import (
+    DI_OUT,
+    ControllerRecord,
+    ControllerScratch,
+    ControllerState,
+    di_update,
+    make_controller_scratch,
+    make_controller_state,
+    wrap_pi,
+)
+from auvtrack.environment.current import CURRENT
+from auvtrack.guidance.trajectory import TRAJ
+from auvtrack.simulation.faults import command_faults
+from auvtrack.simulation.loop import LOG, N_LOG, run_draws, sense
+from auvtrack.simulation.plant import PlantRecord, PlantScratch, make_plant_scratch, plant_steps
+from auvtrack.vehicles.measurements import MEAS, N_MEAS
+from auvtrack.vehicles.remus100 import INPUT, N_INPUT, N_STATE, STATE
+
+try:  # the typed list of sub-environments (without Numba the kernels take a Python list)
+    from numba import get_num_threads as _num_threads
+    from numba import typed as _typed
+except ImportError:  # pragma: no cover
+    _typed = None
+
+    def _num_threads() -> int:
+        return 1
+
+__all__ = ["ACTION", "DIRECT", "MODES", "OBS_DIRECT", "OBS_RESIDUAL", "PARALLEL_FROM",
+           "RESIDUAL", "STATUS", "Batch", "EnvRecord", "SubEnv"]
+
+MODES = ("direct", "residual")
+DIRECT, RESIDUAL = 0, 1
+#: a step's status code -> name (``info["status"]``)
+STATUS = ("ok", "nonfinite", "diverged")
+ST_OK, ST_NONFINITE, ST_DIVERGED = 0, 1, 2
+#: below this many sub-environments :meth:`Batch.step` always runs the serial loop; from it
+#: on, with ``parallel=None``, it times both loops and keeps the faster (:data:`AUTO_TRIALS`)
+PARALLEL_FROM = 8
+#: calls timed per loop when choosing (after one warm-up call each), and the calls between two
+#: choices (the machine's load changes; the two loops give the same numbers bit for bit)
+AUTO_TRIALS, AUTO_EVERY = 12, 4000
+
+# the action: two fractions in [-1, 1]; direct: of the maximum shaft speed and of the rudder
+# limit; residual: of the two channels' compensation scales (speed [m/s^2], heading [rad/s^2])
+ACTION = layout("TrackingAction", "a_speed a_heading")
+
+# the observations: name, scale (observation = value / scale, then clipped to the bound)
+OBS_DIRECT_SPEC = (
+    ("ref_ahead", "m", 5.0), ("ref_starboard", "m", 5.0), ("heading_error", "rad", math.pi),
+    ("u", "m/s", 2.0), ("v", "m/s", 1.0), ("r", "rad/s", 1.0),
+    ("ref_velocity_ahead", "m/s", 2.0), ("ref_velocity_starboard", "m/s", 2.0),
+    ("ref_yaw_rate", "rad/s", 1.0), ("shaft_fraction", "-", 1.0),
+    ("rudder_fraction", "-", 1.0), ("time_fraction", "-", 1.0),
+)
+OBS_RESIDUAL_SPEC = (
+    ("e_s", "m", 0.1), ("ed_s", "m/s", 0.1), ("vbar_s", "m/s^2", 1.0),
+    ("s_rate", "m/s", 2.0), ("e_psi", "rad", 0.05), ("ed_psi", "rad/s", 0.05),
+    ("vbar_psi", "rad/s^2", 1.0), ("r", "rad/s", 1.0), ("cos_psi", "-", 1.0),
+    ("sin_psi", "-", 1.0), ("e_along", "m", 0.5), ("e_cross", "m", 0.5), ("u", "m/s", 2.0),
+    ("v", "m/s", 1.0), ("shaft_fraction", "-", 1.0), ("rudder_fraction", "-", 1.0),
+    ("time_fraction", "-", 1.0),
+)
+OBS_DIRECT = layout("DirectObservation", [n for n, _, _ in OBS_DIRECT_SPEC],
+                    units=[u for _, u, _ in OBS_DIRECT_SPEC])
+OBS_RESIDUAL = layout("ResidualObservation", [n for n, _, _ in OBS_RESIDUAL_SPEC],
+                      units=[u for _, u, _ in OBS_RESIDUAL_SPEC])
+#: every scaled observation is clipped to [-OBS_BOUND, OBS_BOUND] (the time to [0, 1])
+OBS_BOUND = 10.0
+
+# per sub-environment counters: the sample index k and the fault-noise pointer
+IV = layout("EnvCounters", "k ptr")
+
+
+class EnvRecord(NamedTuple):
+    """The scenario's constants as the kernels read them (one per batch): the mode
+    (``DIRECT``, ``RESIDUAL``), the samples ``n`` of a run and the step ``horizon`` that
+    truncates an episode, the timing, the plan at every sample ``ref`` (n + 1, ``TRAJ``), the
+    fault rows, the sensors' bias and noise, the action's and the observation's scales and
+    bounds, the reward's parameters, the divergence bound [m] (inf: none), the actuator
+    limits, the residual mode's controller record and whether the sub-environments log their
+    samples. The kernels take it apart from the sub-environments, in a one-item typed list
+    (typing a record this deep at every call costs more than a sub-environment's step)."""
+
+    mode: int
+    n: int
+    horizon: int
+    period: float
+    h: float
+    substeps: int
+    ref: np.ndarray
+    faults: np.ndarray
+    bias: np.ndarray
+    std: np.ndarray
+    noisy: bool
+    act_scale: np.ndarray
+    obs_scale: np.ndarray
+    obs_low: np.ndarray
+    obs_high: np.ndarray
+    err_scale: float
+    reward_clip: float
+    act_penalty: float
+    div_bound: float
+    duration: float
+    max_shaft: float
+    rudder_limit: float
+    ctrl: ControllerRecord
+    record: bool
+
+
+class SubEnv(NamedTuple):
+    """One sub-environment as the kernels hold it (:class:`Batch` builds it): its plant
+    record and scratch, the controller's state (residual mode; ``pst`` the probe's copy), the
+    controller's scratch, the run's sensor noise rows, fault noise draws and fault state, the
+    true state ``x``, the last measurement ``y``, the command, the current scratch, the
+    controller's outputs (``out``; the probe's ``pout``, ``pcmd``), the counters (``IV``) and
+    the log (``LOG`` rows, then the controller's outputs; one row when not logging)."""
+
+    plant: PlantRecord
+    ps: PlantScratch
+    st: ControllerState
+    pst: ControllerState
+    csc: ControllerScratch
+    noise: np.ndarray
+    fnoise: np.ndarray
+    fstate: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    cmd: np.ndarray
+    cur: np.ndarray
+    out: np.ndarray
+    pout: np.ndarray
+    pcmd: np.ndarray
+    iv: np.ndarray
+    log: np.ndarray
+
+
+@jit
+def _clip1(a):
+    return min(max(a, -1.0), 1.0)
+
+
+@jit
+def _probe(sh, sub, t):
+    """The DI + PD controller's outputs at sample time ``t`` with zero compensation, on a copy
+    of its state (the real update of the step is left as it was) into ``sub.pout``."""
+    st, pst = sub.st, sub.pst
+    for q in range(st.cs.shape[0]):
+        pst.cs[q] = st.cs[q]
+    for q in range(st.gs.shape[0]):
+        pst.gs[q] = st.gs[q]
+    for q in range(st.yf.shape[0]):
+        pst.yf[q] = st.yf[q]
+    pst.w_s[0] = 0.0
+    pst.w_p[0] = 0.0
+    di_update(t, sub.y, sh.ctrl, pst, sub.csc, sub.pcmd, sub.pout)
+
+
+@jit
+def observe(sh, sub, k, obs):
+    """The observation of sample ``k`` (from the last measurement ``sub.y``) into ``obs``
+    (float32, ``OBS_DIRECT`` or ``OBS_RESIDUAL``): each value over its scale, clipped."""
+    y = sub.y
+    t = k * sh.period
+    d = sh.ref[k]
+    psi = y[MEAS.psi]
+    c, s = math.cos(psi), math.sin(psi)
+    n_obs = obs.shape[0]
+    vals = np.empty(n_obs)
+    if sh.mode == DIRECT:
+        dn, de = d[TRAJ.north] - y[MEAS.x_n], d[TRAJ.east] - y[MEAS.y_e]
+        vn = d[TRAJ.speed] * math.cos(d[TRAJ.heading])
+        ve = d[TRAJ.speed] * math.sin(d[TRAJ.heading])
+        vals[0] = c * dn + s * de
+        vals[1] = -s * dn + c * de
+        vals[2] = wrap_pi(d[TRAJ.heading] - psi)
+        vals[3] = y[MEAS.u]
+        vals[4] = y[MEAS.v]
+        vals[5] = y[MEAS.r]
+        vals[6] = c * vn + s * ve
+        vals[7] = -s * vn + c * ve
+        vals[8] = d[TRAJ.yaw_rate]
+        vals[9] = y[MEAS.shaft_speed] / sh.max_shaft
+        vals[10] = y[MEAS.rudder_angle] / sh.rudder_limit
+        vals[11] = t / sh.duration
+    else:
+        _probe(sh, sub, t)
+        po = sub.pout
+        vals[0] = po[DI_OUT.e_s]
+        vals[1] = po[DI_OUT.ed_s]
+        vals[2] = po[DI_OUT.vbar_s]
+        vals[3] = po[DI_OUT.s_rate_vehicle]
+        vals[4] = po[DI_OUT.e_psi]
+        vals[5] = po[DI_OUT.ed_psi]
+        vals[6] = po[DI_OUT.vbar_psi]
+        vals[7] = y[MEAS.r]
+        vals[8] = c
+        vals[9] = s
+        vals[10] = po[DI_OUT.e_along]
+        vals[11] = po[DI_OUT.e_cross]
+        vals[12] = y[MEAS.u]
+        vals[13] = y[MEAS.v]
+        vals[14] = y[MEAS.shaft_speed] / sh.max_shaft
+        vals[15] = y[MEAS.rudder_angle] / sh.rudder_limit
+        vals[16] = t / sh.duration
+    for q in range(n_obs):
+        v = vals[q] / sh.obs_scale[q]
+        obs[q] = min(max(v, sh.obs_low[q]), sh.obs_high[q])
+
+
+@jit
+def _log_row(sh, sub, k):
+    log = sub.log
+    if not sh.record or k >= log.shape[0]:
+        return
+    row = log[k]
+    for q in range(N_STATE):
+        row[LOG.x_n + q] = sub.x[q]
+    for q in range(N_INPUT):
+        row[LOG.shaft_speed_cmd + q] = sub.cmd[q]
+    for q in range(N_MEAS):
+        row[LOG.meas_x_n + q] = sub.y[q]
+    for q in range(log.shape[1] - N_LOG):
+        row[N_LOG + q] = sub.out[q]
+
+
+@jit
+def _error(sh, sub, k):
+    d = sh.ref[k]
+    return math.hypot(sub.x[STATE.x_n] - d[TRAJ.north], sub.x[STATE.y_e] - d[TRAJ.east])
+
+
+@jit
+def _sense(sh, sub, k):
+    row = sub.noise[k if sh.noisy else 0]
+    sub.iv[IV.ptr] = sense(k * sh.period, sub.x, sub.plant.current, sh.bias, sh.std, sh.noisy,
+                           row, sh.faults, sub.fstate, sub.fnoise, sub.iv[IV.ptr], sub.cur,
+                           sub.y)
+
+
+@jit
+def sub_step(sh, sub, a0, a1, fresh, obs):
+    """One sub-environment: a reset's first observation (``fresh``) or one step with the
+    action (a0, a1). Writes ``obs``; returns (reward, true position error [m], status code,
+    sample index after the step); ``sh`` the batch's :class:`EnvRecord`."""
+    if fresh:
+        sub.iv[IV.k] = 0
+        sub.iv[IV.ptr] = 0
+        _sense(sh, sub, 0)
+        observe(sh, sub, 0, obs)
+        return 0.0, _error(sh, sub, 0), ST_OK, 0
+    k = sub.iv[IV.k]
+    t = k * sh.period
+    a0 = _clip1(a0)
+    a1 = _clip1(a1)
+    cmd = sub.cmd
+    if sh.mode == RESIDUAL:  # the compensation v_ad of the two channels, then DI + PD
+        sub.st.w_s[0] = a0 * sh.act_scale[0]
+        sub.st.w_p[0] = a1 * sh.act_scale[1]
+        di_update(t, sub.y, sh.ctrl, sub.st, sub.csc, cmd, sub.out)
+    else:
+        cmd[INPUT.shaft_speed_cmd] = a0 * sh.act_scale[0]
+        cmd[INPUT.rudder_angle_cmd] = a1 * sh.act_scale[1]
+    if sh.faults.shape[0] > 0:
+        command_faults(t, cmd, sh.faults)
+    _log_row(sh, sub, k)
+    plant_steps(t, sub.x, cmd, sh.h, sh.substeps, sub.plant, sub.ps)
+    k += 1
+    sub.iv[IV.k] = k
+    finite = True
+    for q in range(N_STATE):
+        if not math.isfinite(sub.x[q]):
+            finite = False
+    status = ST_OK
+    err = math.inf
+    if finite:
+        err = _error(sh, sub, k)
+        _sense(sh, sub, k)
+        for q in range(N_MEAS):
+            if not math.isfinite(sub.y[q]):
+                finite = False
+    if not finite:
+        status = ST_NONFINITE
+        for q in range(obs.shape[0]):
+            obs[q] = 0.0
+    else:
+        observe(sh, sub, k, obs)
+        if err > sh.div_bound:
+            status = ST_DIVERGED
+    if status != ST_OK or k >= sh.horizon:
+        _log_row(sh, sub, k)
+    # -(e / e_ref)^2 clipped, minus the action penalty; an episode that ends early is charged
+    # the clip for every step it leaves out (so ending it never pays)
+    q_err = (err / sh.err_scale) ** 2 if finite else math.inf
+    reward = -min(q_err, sh.reward_clip) - sh.act_penalty * (a0 * a0 + a1 * a1)
+    if status != ST_OK:
+        reward -= sh.reward_clip * (sh.horizon - k)
+    return reward, err, status, k
+
+
+@jit
+def _step_one(sh, sub, actions, what, obs, reward, err, status, k_out, i):
+    if what[i] == 2:  # left as it is
+        return
+    r, e, c, k = sub_step(sh, sub, actions[i, 0], actions[i, 1], what[i] == 1, obs[i])
+    reward[i] = r
+    err[i] = e
+    status[i] = c
+    k_out[i] = k
+
+
+@jit
+def _steps_serial(shl, subs, actions, what, obs, reward, err, status, k_out):
+    """Every sub-environment of ``subs`` (:class:`SubEnv`) once, in turn (``shl[0]`` the
+    batch's :class:`EnvRecord`): ``what[i]`` 0 a step
+    with row i of ``actions`` (float64 (N, 2)), 1 a reset's first observation, 2 nothing;
+    writes row i of ``obs`` (float32), ``reward``, ``err`` (the true position error [m]),
+    ``status`` (``STATUS`` codes) and ``k_out`` (the sample index)."""
+    sh = shl[0]
+    n = np.int64(len(subs))
+    for i in range(n):
+        _step_one(sh, subs[i], actions, what, obs, reward, err, status, k_out, i)
+
+
+@jit(parallel=True)
+def _steps_parallel(shl, subs, actions, what, obs, reward, err, status, k_out, chunks):
+    """:func:`_steps_serial` with the sub-environments spread over the cores: ``chunks``
+    contiguous chunks (one per thread; each takes the record out of ``shl`` once)."""
+    n = np.int64(len(subs))
+    m = max(np.int64(1), min(n, np.int64(chunks)))
+    for c in prange(m):
+        sh = shl[0]
+        for i in range(c * n // m, (c + 1) * n // m):
+            _step_one(sh, subs[i], actions, what, obs, reward, err, status, k_out, i)
+
+
+# ----- the typed list of sub-environments, handled by compiled (cached) helpers -------------
+@jit
+def _new_list(item, n):
+    lst = _typed.List()
+    for _ in range(n):
+        lst.append(item)
+    return lst
+
+
+@jit
+def _set_item(lst, i, item):
+    lst[i] = item
+
+
+class Batch:
+    """N sub-environments of one scenario and their compiled step (see the module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A loaded scenario (``auvtrack.scenarios.config.load_scenario``).
+    num_envs : int
+    mode : {"direct", "residual"}
+    record : bool
+        Log every sample of every sub-environment (``LOG`` rows, then the controller's
+        outputs in residual mode): :meth:`result` and rendering read the log.
+    parallel : bool or None
+        The loop over the sub-environments on every core (True), in turn (False), or (None)
+        whichever is faster now: from :data:`PARALLEL_FROM` sub-environments on, both are
+        timed on :data:`AUTO_TRIALS` calls every :data:`AUTO_EVERY` (on a machine whose cores
+        are busy with other work, waiting for a second core costs more than it gains).
+    error_scale_m, reward_clip, actuator_penalty, residual_scale, max_episode_steps
+        As :class:`~auvtrack.envs.tracking.TrackingEnv`.
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> b = Batch(load_scenario("paper"), 2)
+    >>> obs = b.reset([1, 2])
+    >>> obs.shape, obs.dtype
+    ((2, 12), dtype('float32'))
+    >>> obs, reward, terminated, truncated = b.step(np.zeros((2, 2)))
+    >>> bool(np.all(reward <= 0.0)), terminated.tolist(), b.k.tolist()
+    (True, [False, False], [1, 1])
+    """
+
+    def __init__(self, scenario, num_envs: int, mode: str = "direct", record: bool = False,
+                 parallel: bool | None = None, error_scale_m: float = 1.0,
+                 reward_clip: float = 25.0, actuator_penalty: float = 0.01,
+                 residual_scale: tuple[float, float] = (1.0, 2.0),
+                 max_episode_steps: int | None = None):
+        from auvtrack.simulation import scenario as S
+        from auvtrack.simulation.loop import check_timing
+
+        if mode not in MODES:
+            raise ValueError(f"action_mode must be one of {MODES}, got {mode!r}")
+        if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) \
+                or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        num_envs = int(num_envs)
+        self.scenario = sc = scenario
+        self.num_envs = num_envs
+        self.mode = mode
+        self.record = bool(record)
+        self._auto = parallel is None and num_envs >= PARALLEL_FROM
+        self.parallel = False if parallel is None else bool(parallel)
+        self._calls = 0
+        self._times: dict[bool, list[float]] = {False: [], True: []}
+        simc = sc.simulation
+        self.period = float(simc.controller_period_s)
+        self.substeps = int(simc.substeps)
+        self.duration = S.duration_of(sc)
+        self.n = check_timing(self.duration, self.period, self.substeps)
+        if max_episode_steps is not None and int(max_episode_steps) < 1:
+            raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps!r}")
+        self.horizon = self.n if max_episode_steps is None else min(self.n,
+                                                                    int(max_episode_steps))
+        self.trajectory = S.trajectory_of(sc)
+        self.times = np.arange(self.n + 1) * self.period
+        self.ref = np.ascontiguousarray(self.trajectory.sample(self.times))
+        self.vehicle = S.vehicle_of(sc)
+        self._faults = S.faults_of(sc)
+        self._x0 = S.initial_state(sc)
+        self._std, self._bias = S.sensors_of(sc).vectors()
+        # the residual mode's controller: DI + PD with a bias-only element in each channel and
+        # no law, so v_ad = W[0], which the action sets every step (the ideal compensator's
+        # frame, auvtrack.control.ideal); in direct mode its state is carried but not used
+        self.controller = S.ideal_compensator(sc).inner
+        max_shaft = float(self.vehicle.max_shaft_speed)
+        rudder = float(self.vehicle.rudder_limit)
+        if mode == "direct":
+            act_scale = np.array([max_shaft, rudder])
+            spec = OBS_DIRECT_SPEC
+        else:
+            act_scale = np.array([float(v) for v in residual_scale])
+            spec = OBS_RESIDUAL_SPEC
+        self.obs_names = tuple(n for n, _, _ in spec)
+        self.obs_scale = np.array([s for _, _, s in spec])
+        low = np.full(len(spec), -OBS_BOUND)
+        high = np.full(len(spec), OBS_BOUND)
+        low[-1], high[-1] = 0.0, 1.0  # the time fraction
+        self.obs_low, self.obs_high = low.astype(np.float32), high.astype(np.float32)
+        self.act_scale = act_scale
+        bound = simc.divergence_bound_m
+        first = self._realise(0)  # the fault rows and the draws' shapes: the same every seed
+        self.shared = EnvRecord(
+            mode=MODES.index(mode), n=self.n, horizon=self.horizon, period=self.period,
+            h=self.period / self.substeps, substeps=self.substeps, ref=self.ref,
+            faults=first["faults"], bias=self._bias, std=self._std, noisy=first["noisy"],
+            act_scale=act_scale, obs_scale=self.obs_scale, obs_low=low, obs_high=high,
+            err_scale=float(error_scale_m), reward_clip=float(reward_clip),
+            act_penalty=float(actuator_penalty),
+            div_bound=math.inf if bound is None else float(bound), duration=self.duration,
+            max_shaft=max_shaft, rudder_limit=rudder, ctrl=self.controller.record,
+            record=self.record)
+        self.n_obs = len(spec)
+        self.obs = np.zeros((num_envs, self.n_obs), dtype=np.float32)
+        self.reward = np.zeros(num_envs)
+        self.err = np.zeros(num_envs)
+        self.status = np.zeros(num_envs, dtype=np.int64)
+        self.k = np.zeros(num_envs, dtype=np.int64)
+        self.run_seed = np.zeros(num_envs, dtype=np.int64)
+        sub = self._sub(first)
+        self.items: list[SubEnv] = [sub] * num_envs  # the Python side of each sub-environment
+        self._subs = _new_list(sub, num_envs) if _compiled() else [sub] * num_envs
+        self._shl = _new_list(self.shared, 1) if _compiled() else [self.shared]
+        self.started = np.zeros(num_envs, dtype=bool)  # reset at least once
+        self._all_started = False
+        self._what = np.zeros(num_envs, dtype=np.int64)
+
+    # ----- one run's realisation -------------------------------------------------------------
+    def _realise(self, run_seed: int) -> dict[str, Any]:
+        """The run's draws for ``run_seed``, as the evaluation run of ``auvtrack run`` makes
+        them: its plant (current and waves, plant change, current steps), the sensor noise
+        and the faults' noise bursts."""
+        from auvtrack.simulation import scenario as S
+
+        sc = self.scenario
+        streams = S.rngs(int(run_seed))
+        plant = S.make_plant(sc, streams["current"], streams["waves"], self.duration,
+                             self._faults, changed=True)
+        hooks = S.fault_hooks(sc, streams)
+        rng = np.random.default_rng(streams["sensors"].bit_generator.seed_seq)
+        noisy, noise, faults, fnoise = run_draws(self.n, self.period, self._std, rng, hooks)
+        return {"plant": plant.record, "noisy": noisy, "noise": noise, "faults": faults,
+                "fnoise": fnoise}
+
+    def _sub(self, r: dict[str, Any]) -> SubEnv:
+        prec = r["plant"]
+        fstate = np.zeros((5, max(10, r["faults"].shape[0])))
+        x = np.array(self._x0, dtype=np.float64)
+        y = np.zeros(N_MEAS)
+        cur = np.zeros(len(CURRENT))
+        # the controller's initial state from sample 0's measurement, measured here on a copy
+        # of the fault state (the kernel measures sample 0 again, identically, as the loop does)
+        sense(0.0, x, prec.current, self._bias, self._std, r["noisy"], r["noise"][0],
+              r["faults"], fstate.copy(), r["fnoise"], 0, cur, y)
+        cst = self.controller.initial_state(0.0, y.copy())
+        st = make_controller_state(cst)
+        pst = make_controller_state(cst)
+        n_out = len(DI_OUT)
+        width = N_LOG + (n_out if self.mode == "residual" else 0)
+        log = np.full((self.n + 1 if self.record else 1, width), np.nan)
+        return SubEnv(plant=prec, ps=make_plant_scratch(prec),
+                      st=st, pst=pst, csc=make_controller_scratch(st), noise=r["noise"],
+                      fnoise=r["fnoise"], fstate=fstate, x=x, y=y, cmd=np.zeros(N_INPUT),
+                      cur=cur, out=np.zeros(n_out), pout=np.zeros(n_out),
+                      pcmd=np.zeros(N_INPUT), iv=np.zeros(len(IV), dtype=np.int64), log=log)
+
+    def _place(self, i: int, run_seed: int) -> None:
+        sub = self._sub(self._realise(run_seed))
+        self.items[i] = sub
+        if _compiled():
+            _set_item(self._subs, i, sub)
+        else:
+            self._subs[i] = sub
+        self.run_seed[i] = int(run_seed)
+        self.started[i] = True
+
+    # ----- stepping --------------------------------------------------------------------------
+    def reset(self, run_seeds, mask: np.ndarray | None = None) -> np.ndarray:
+        """Start a new episode of run seed ``run_seeds[i]`` in every sub-environment ``i`` of
+        ``mask`` (all by default; the others are left as they are); returns the observations
+        (the batch's own array: copy it to keep it)."""
+        mask = np.ones(self.num_envs, dtype=bool) if mask is None else np.asarray(mask, bool)
+        seeds = list(run_seeds)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"run_seeds must have {self.num_envs} entries, got {len(seeds)}")
+        for i in np.flatnonzero(mask):
+            self._place(int(i), int(seeds[i]))
+        self._what[:] = np.where(mask, 1, 2)
+        self._run(np.zeros((self.num_envs, len(ACTION))))
+        return self.obs
+
+    def step(self, actions, reset_seeds: dict[int, int] | None = None):
+        """One period of every sub-environment with ``actions`` (N, 2); a sub-environment in
+        ``reset_seeds`` (index -> run seed) starts a new episode instead (its action is not
+        used, its reward is 0). Returns (obs, reward, terminated, truncated), the batch's own
+        arrays but the two flags."""
+        a = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.num_envs, len(ACTION))
+        self._what[:] = 0
+        for i, seed in (reset_seeds or {}).items():
+            self._place(int(i), int(seed))
+            self._what[i] = 1
+        if not self._all_started:
+            self._all_started = bool(np.all(self.started))
+            if not self._all_started:
+                raise RuntimeError("call reset() before step()")
+        self._run(a)
+        terminated = self.status != 0
+        truncated = ~terminated & (self.k >= self.horizon)
+        return self.obs, self.reward, terminated, truncated
+
+    def _run(self, actions: np.ndarray) -> None:
+        args = (self._shl, self._subs, actions, self._what, self.obs, self.reward, self.err,
+                self.status, self.k)
+        if not _compiled():
+            _steps_serial(*args)
+            return
+        if not self._auto:
+            self._call(self.parallel, args)
+            return
+        phase = self._calls % AUTO_EVERY
+        self._calls += 1
+        trial = 2 * (AUTO_TRIALS + 1)
+        if phase >= trial:
+            self._call(self.parallel, args)
+            return
+        par = phase % 2 == 1  # alternate, so that both meet the same load
+        t0 = time.perf_counter()
+        self._call(par, args)
+        if phase >= 2:  # the first call of each warms it up
+            self._times[par].append(time.perf_counter() - t0)
+        if phase == trial - 1:
+            self.parallel = bool(np.median(self._times[True]) < np.median(self._times[False]))
+            self._times = {False: [], True: []}
+
+    @staticmethod
+    def _call(parallel: bool, args) -> None:
+        if parallel:
+            _steps_parallel(*args, _num_threads())
+        else:
+            _steps_serial(*args)
+
+    # ----- what an episode left -------------------------------------------------------------
+    def log(self, i: int = 0) -> np.ndarray:
+        """The log of sub-environment ``i``'s episode so far (rows 0..k; ``record`` only)."""
+        if not self.record:
+            raise RuntimeError("the batch does not log its samples (record=False)")
+        return self.items[i].log[:int(self.k[i]) + 1]
+
+    def result(self, i: int = 0):
+        """Sub-environment ``i``'s episode so far as a
+        :class:`~auvtrack.simulation.result.SimulationResult` (``record`` only): the plant
+        state, the command and the measurement of every sample (``LOG``; the last sample
+        repeats the last command), then in residual mode the DI + PD controller's outputs
+        (``DI_OUT``), with the episode's status."""
+        from auvtrack.simulation.loop import make_result
+
+        log = self.log(i)
+        last = log.shape[0] - 1
+        labels = DI_OUT._fields if self.mode == "residual" else ()
+        from auvtrack.control.controllers import DI_OUTPUT_UNITS
+
+        class _Outputs:  # what make_result reads of a controller
+            output_labels = labels
+            output_units = DI_OUTPUT_UNITS if labels else ()
+
+        status = STATUS[int(self.status[i])]
+        return make_result(self.times, self.items[i].log, last, _Outputs, {"mode": self.mode},
+                           self.period, self.substeps, self.duration, int(self.run_seed[i]),
+                           status, "" if status == "ok" else f"episode ended: {status}",
+                           "compiled" if _compiled() else "python")
+
+
+def _compiled() -> bool:
+    from auvtrack._jit import engine_name
+
+    return engine_name() == "compiled"
