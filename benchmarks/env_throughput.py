@@ -7,7 +7,9 @@ the native vector environment, at several N, in calm water and in the scenario's
 
 Every configuration steps uniform random actions (drawn beforehand) for about ``--seconds``
 of wall time after a warm-up, autoresets included (an episode of ``paper`` is 591 steps), and
-reports sub-environment steps per second. "single" is ``gymnasium.make`` (with its wrappers),
+reports sub-environment steps per second of wall time and per second of this process's CPU
+time (the steps a core gives when it is not shared: with ``parallel`` the CPU time counts
+both threads). "single" is ``gymnasium.make`` (with its wrappers),
 "sync" ``gymnasium.make_vec(..., vectorization_mode="sync")``, "native"
 ``vectorization_mode="vector_entry_point"``. Calm water is the same scenario with
 ``waves.spectrum=none``. The machine's load average is printed beside the numbers: on a shared
@@ -25,7 +27,8 @@ import time
 import numpy as np
 
 
-def _rate(env, n_envs: int, seconds: float, vector: bool, seed: int = 0) -> float:
+def _rate(env, n_envs: int, seconds: float, vector: bool, seed: int = 0) -> tuple[float, float]:
+    """(sub-environment steps per wall second, per CPU second of this process)."""
     rng = np.random.default_rng(seed)
     shape = (n_envs, 2) if vector else (2,)
     actions = rng.uniform(-1.0, 1.0, (4096, *shape)).astype(np.float32)
@@ -35,7 +38,7 @@ def _rate(env, n_envs: int, seconds: float, vector: bool, seed: int = 0) -> floa
         if not vector and (out[2] or out[3]):
             env.reset()
     steps = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     while True:
         for j in range(64):
             out = env.step(actions[(steps + j) % 4096])
@@ -45,7 +48,8 @@ def _rate(env, n_envs: int, seconds: float, vector: bool, seed: int = 0) -> floa
         elapsed = time.perf_counter() - t0
         if elapsed >= seconds:
             break
-    return steps * n_envs / elapsed
+    cpu = time.process_time() - c0
+    return steps * n_envs / elapsed, steps * n_envs / cpu
 
 
 def measure(scenario: str, mode: str, sizes: list[int], seconds: float,
@@ -56,15 +60,19 @@ def measure(scenario: str, mode: str, sizes: list[int], seconds: float,
 
     rows = []
     for sea, overrides in (("calm", ["waves.spectrum=none"]), ("waves", [])):
-        kw = {"scenario": scenario, "overrides": overrides, "action_mode": mode}
+        kw = {"scenario": scenario, "overrides": overrides}
+        if mode != "direct":
+            kw["action_mode"] = mode
         if "single" in kinds:
             env = gymnasium.make(envs.ENV_ID, **kw)
-            rows.append({"sea": sea, "kind": "single", "n": 1,
-                         "steps_per_s": _rate(env, 1, seconds, vector=False)})
+            wall, cpu = _rate(env, 1, seconds, vector=False)
+            rows.append({"sea": sea, "kind": "single", "n": 1, "steps_per_s": wall,
+                         "steps_per_cpu_s": cpu})
             env.close()
             env = envs.TrackingEnv(**kw)
-            rows.append({"sea": sea, "kind": "single-unwrapped", "n": 1,
-                         "steps_per_s": _rate(env, 1, seconds, vector=False)})
+            wall, cpu = _rate(env, 1, seconds, vector=False)
+            rows.append({"sea": sea, "kind": "single-unwrapped", "n": 1, "steps_per_s": wall,
+                         "steps_per_cpu_s": cpu})
             _print(rows[-2:])
         for n in sizes:
             for kind in ("sync", "native"):
@@ -73,8 +81,9 @@ def measure(scenario: str, mode: str, sizes: list[int], seconds: float,
                 mode_name = "sync" if kind == "sync" else "vector_entry_point"
                 venv = gymnasium.make_vec(envs.ENV_ID, num_envs=n, vectorization_mode=mode_name,
                                           **kw)
-                row = {"sea": sea, "kind": kind, "n": n,
-                       "steps_per_s": _rate(venv, n, seconds, vector=True)}
+                wall, cpu = _rate(venv, n, seconds, vector=True)
+                row = {"sea": sea, "kind": kind, "n": n, "steps_per_s": wall,
+                       "steps_per_cpu_s": cpu}
                 if kind == "native":
                     row["parallel"] = bool(venv.unwrapped.parallel)
                 rows.append(row)
@@ -87,18 +96,19 @@ def _print(rows):
     for r in rows:
         extra = f"  (parallel={r['parallel']})" if "parallel" in r else ""
         print(f"{r['sea']:>5}  {r['kind']:>16}  N={r['n']:<4d} {r['steps_per_s']:>11,.0f} "
-              f"steps/s{extra}", flush=True)
+              f"steps/s  {r['steps_per_cpu_s']:>11,.0f} per CPU s{extra}", flush=True)
 
 
 def summary(rows: list[dict]) -> dict:
+    """Each vector row's rate over the single environment's (wall and CPU)."""
     out = {}
     for sea in ("calm", "waves"):
-        one = next(r["steps_per_s"] for r in rows if r["sea"] == sea and r["kind"] == "single")
+        one = next(r for r in rows if r["sea"] == sea and r["kind"] == "single")
         for r in rows:
-            if r["sea"] == sea and r["kind"] == "native":
-                out[f"{sea} native N={r['n']} / single"] = r["steps_per_s"] / one
-            if r["sea"] == sea and r["kind"] == "sync":
-                out[f"{sea} sync N={r['n']} / single"] = r["steps_per_s"] / one
+            if r["sea"] == sea and r["kind"] in ("native", "sync"):
+                out[f"{sea} {r['kind']} N={r['n']} / single"] = (
+                    r["steps_per_s"] / one["steps_per_s"],
+                    r["steps_per_cpu_s"] / one["steps_per_cpu_s"])
     return out
 
 
@@ -120,8 +130,8 @@ def main(argv=None) -> int:
                    tuple(args.kinds.split(",")))
     load1 = os.getloadavg()
     ratios = summary(rows) if "single" in args.kinds else {}
-    for k, v in ratios.items():
-        print(f"{k:>32}: {v:7.1f}x")
+    for k, (wall, cpu) in ratios.items():
+        print(f"{k:>32}: {wall:7.1f}x wall  {cpu:7.1f}x CPU")
     print(f"load average {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} after "
           f"{time.time() - t0:.0f} s", flush=True)
     if args.json:

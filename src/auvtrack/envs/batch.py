@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from auvtrack._jit import jit, prange
+from auvtrack._jit import inline, jit, prange
 from auvtrack._layout import layout
 from auvtrack.control.controllers import (
     DI_OUT,
@@ -166,12 +166,12 @@ class SubEnv(NamedTuple):
     log: np.ndarray
 
 
-@jit
+@inline
 def _clip1(a):
     return min(max(a, -1.0), 1.0)
 
 
-@jit
+@inline
 def _probe(sh, sub, t):
     """The DI + PD controller's outputs at sample time ``t`` with zero compensation, on a copy
     of its state (the real update of the step is left as it was) into ``sub.pout``."""
@@ -187,7 +187,7 @@ def _probe(sh, sub, t):
     di_update(t, sub.y, sh.ctrl, pst, sub.csc, sub.pcmd, sub.pout)
 
 
-@jit
+@inline
 def observe(sh, sub, k, obs):
     """The observation of sample ``k`` (from the last measurement ``sub.y``) into ``obs``
     (float32, ``OBS_DIRECT`` or ``OBS_RESIDUAL``): each value over its scale, clipped."""
@@ -239,7 +239,7 @@ def observe(sh, sub, k, obs):
         obs[q] = min(max(v, sh.obs_low[q]), sh.obs_high[q])
 
 
-@jit
+@inline
 def _log_row(sh, sub, k):
     log = sub.log
     if not sh.record or k >= log.shape[0]:
@@ -255,13 +255,13 @@ def _log_row(sh, sub, k):
         row[N_LOG + q] = sub.out[q]
 
 
-@jit
+@inline
 def _error(sh, sub, k):
     d = sh.ref[k]
     return math.hypot(sub.x[STATE.x_n] - d[TRAJ.north], sub.x[STATE.y_e] - d[TRAJ.east])
 
 
-@jit
+@inline
 def _sense(sh, sub, k):
     row = sub.noise[k if sh.noisy else 0]
     sub.iv[IV.ptr] = sense(k * sh.period, sub.x, sub.plant.current, sh.bias, sh.std, sh.noisy,
