@@ -21,18 +21,24 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+# OpenMP workers that spin while they wait (the default) take a core from the learner on a
+# machine with few cores: torch's and Numba's runtimes read this when they load
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 #: the hyper-parameters of the recipe (``--set name=value`` changes one)
 HYPER = {
     "n_envs": 32, "n_steps": 256, "batch_size": 1024, "n_epochs": 5, "learning_rate": 3e-4,
     "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0, "vf_coef": 0.5,
     "max_grad_norm": 0.5, "log_std_init": -1.0, "net_arch": 64, "error_scale_m": 0.25,
-    "reward_clip": 25.0, "actuator_penalty": 0.0, "torch_threads": 1,
+    "reward_clip": 25.0, "actuator_penalty": 0.0, "torch_threads": 1, "target_kl": 0.02,
+    "lr_decay": 1, "parallel": 0, "use_sde": 0, "sde_sample_freq": -1, "norm_obs": 1,
 }
 #: what differs in direct mode: errors of metres, not decimetres, and more exploration
 DIRECT = {"error_scale_m": 1.0, "log_std_init": -0.5, "actuator_penalty": 0.01}
@@ -67,10 +73,10 @@ def make_training_env(scenario: str, mode: str, hp: dict, seed: int):
     from auvtrack.envs.vector import TrackingVectorEnv
 
     venv = NativeVecEnv(TrackingVectorEnv(int(hp["n_envs"]), scenario=scenario,
-                                          **env_kwargs(mode, hp)))
+                                          parallel=bool(hp["parallel"]), **env_kwargs(mode, hp)))
     venv.seed(seed)
-    return VecNormalize(VecMonitor(venv), norm_obs=True, norm_reward=True, clip_obs=10.0,
-                        gamma=hp["gamma"])
+    return VecNormalize(VecMonitor(venv), norm_obs=bool(hp["norm_obs"]), norm_reward=True,
+                        clip_obs=10.0, gamma=hp["gamma"])
 
 
 def policy_actions(model, vecnorm, obs: np.ndarray) -> np.ndarray:
@@ -124,14 +130,23 @@ def train(scenario: str, mode: str, minutes: float, timesteps: int, seed: int, h
     torch.set_num_threads(int(hp["torch_threads"]))
     env = make_training_env(scenario, mode, hp, seed)
     w = int(hp["net_arch"])
+    t0 = time.time()
+    lr0 = float(hp["learning_rate"])
+
+    def learning_rate(_progress: float) -> float:  # linear to 5 % over the wall-time budget
+        if not hp["lr_decay"]:
+            return lr0
+        return lr0 * max(0.05, 1.0 - (time.time() - t0) / (minutes * 60))
+
     model = sb3.PPO("MlpPolicy", env, n_steps=int(hp["n_steps"]), batch_size=int(hp["batch_size"]),
-                    n_epochs=int(hp["n_epochs"]), learning_rate=hp["learning_rate"],
+                    n_epochs=int(hp["n_epochs"]), learning_rate=learning_rate,
+                    target_kl=float(hp["target_kl"]) or None, use_sde=bool(hp["use_sde"]),
+                    sde_sample_freq=int(hp["sde_sample_freq"]),
                     gamma=hp["gamma"], gae_lambda=hp["gae_lambda"], clip_range=hp["clip_range"],
                     ent_coef=hp["ent_coef"], vf_coef=hp["vf_coef"],
                     max_grad_norm=hp["max_grad_norm"], seed=seed, verbose=0, device="cpu",
                     policy_kwargs={"log_std_init": hp["log_std_init"],
                                    "net_arch": {"pi": [w, w], "vf": [w, w]}})
-    t0 = time.time()
     curve: list[dict] = []
     every = max(1, int(minutes * 60 / 12))  # about 12 validation points over the budget [s]
 
@@ -155,10 +170,13 @@ def train(scenario: str, mode: str, minutes: float, timesteps: int, seed: int, h
                                                               for r in res]))
                 row["validation_return"] = float(np.mean([r["return"] for r in res]))
                 tr = row["train_return"]
+                std = self.model.policy.log_std.exp().detach().numpy().reshape(-1)[:4]
+                row["action_std"] = [float(v) for v in std]
                 log(f"{elapsed:7.0f} s {row['timesteps']:>9d} steps  train return "
                     f"{float('nan') if tr is None else tr:10.1f}  validation: last-lap RMS "
                     f"{row['validation_last_lap_m']:.4f} m, return "
-                    f"{row['validation_return']:.1f}", flush=True)
+                    f"{row['validation_return']:.1f}  action std "
+                    f"{' '.join(f'{v:.3f}' for v in std)}", flush=True)
             curve.append(row)
 
     model.learn(total_timesteps=int(timesteps), callback=Budget())
