@@ -7,6 +7,7 @@ A campaign file is TOML::
     runs = 24
     seed = 2024
     failure_bound_m = 10.0              # optional: a run beyond this position error diverged
+    timeout_s = 600.0                   # optional: a run still going after this is stopped
 
     [parameters]                        # dotted scenario path -> distribution
     "current.speed_m_s" = {dist = "uniform", low = 0.0, high = 0.3}
@@ -37,6 +38,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from auvtrack._safe import BOOL_FOR_NUMBER, NoBoolNumbers
 from auvtrack.scenarios.config import (
     CONTROLLER_NAMES,
     Scenario,
@@ -47,6 +49,7 @@ from auvtrack.scenarios.config import (
     scenario_from_dict,
     shipped_scenarios,
 )
+from auvtrack.scenarios.kinds import members
 
 Scalar = bool | int | float | str
 
@@ -55,7 +58,7 @@ class CampaignError(ValueError):
     """A campaign file or campaign folder that cannot be used; the message is one line."""
 
 
-class _Dist(BaseModel):
+class _Dist(NoBoolNumbers):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     def sample(self, rng: np.random.Generator, k: int) -> Any:  # pragma: no cover - abstract
@@ -150,19 +153,36 @@ def _check_dotted(key: str) -> list[str]:
         raise ValueError(f"expected a dotted scenario path like current.speed_m_s, got {key!r}")
     model: Any = Scenario
     for i, p in enumerate(parts):
-        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        fields = _fields_of(model)
+        if fields is None:
             if typing.get_origin(model) is dict:
                 break  # below a free-form table (e.g. sensors.noise_std): anything goes
             where = ".".join(parts[:i])
             kind = ("a list" if typing.get_origin(model) in (list, tuple)
                     else "a value, not a section")
             raise ValueError(f"{key!r} is not a scenario field: {where} is {kind}")
-        if p not in model.model_fields:
+        if p not in fields:
             where = ".".join(parts[:i]) or "the scenario"
             raise ValueError(f"{key!r} is not a scenario field ({where} has "
-                             f"{', '.join(model.model_fields)})")
-        model = _section_type(model.model_fields[p].annotation)
+                             f"{', '.join(fields)})")
+        model = _section_type(fields[p].annotation)
     return parts
+
+
+def _fields_of(model: Any) -> dict[str, Any] | None:
+    """The fields of a section: a model's, or those of any kind of a family of kinds (which
+    kind a run flies depends on its selector); None for a value."""
+    if isinstance(model, type) and issubclass(model, BaseModel):
+        return dict(model.model_fields)
+    if typing.get_origin(model) in (list, tuple):
+        return None
+    kinds = members(model)
+    if not kinds:
+        return None
+    fields: dict[str, Any] = {}
+    for k in kinds:
+        fields = {**k.model_fields, **fields}
+    return fields
 
 
 def _section_type(annotation: Any) -> Any:
@@ -173,7 +193,7 @@ def _section_type(annotation: Any) -> Any:
     return annotation
 
 
-class CampaignSpec(BaseModel):
+class CampaignSpec(NoBoolNumbers):
     """A validated campaign file. Build it with :func:`load_campaign` or :func:`campaign_from_dict`."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -185,6 +205,9 @@ class CampaignSpec(BaseModel):
     runs: int = Field(ge=1, le=10_000_000)
     seed: int = Field(ge=0, le=2**63 - 1)
     failure_bound_m: float | None = Field(None, gt=0, allow_inf_nan=False)
+    #: wall time a run may take in its worker [s]; a run still going then is stopped and
+    #: recorded with status ``"timeout"`` (``None``: no limit)
+    timeout_s: float | None = Field(None, gt=0, allow_inf_nan=False)
     parameters: dict[str, Distribution] = {}
     scenario_overrides: dict[str, Any] = {}
 
@@ -192,7 +215,7 @@ class CampaignSpec(BaseModel):
     @classmethod
     def _controllers_ok(cls, v: list[str]) -> list[str]:
         for name in v:
-            if ":" in name:  # a user controller (issue 13)
+            if ":" in name:  # a user controller
                 check_controller_name(name)
             elif name not in CONTROLLER_NAMES:
                 raise ValueError(f"{name!r} is not a controller; expected a subset of "
@@ -245,6 +268,8 @@ def _format_error(exc: ValidationError, source: str) -> str:
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             parts.append(f"unknown key {loc!r}")
+        elif err["type"] == BOOL_FOR_NUMBER:  # the message names the field below loc
+            parts.append(msg if loc == "(top level)" else f"{loc}.{msg}")
         elif err["type"] == "missing":
             parts.append(f"missing key {loc!r}")
         elif "input" in err and not isinstance(err["input"], dict):
@@ -254,6 +279,44 @@ def _format_error(exc: ValidationError, source: str) -> str:
     more = len(exc.errors()) - 3
     return f"invalid campaign {source}: " + "; ".join(parts) + (f" (and {more} more)" if more > 0
                                                                  else "")
+
+
+#: scenario keys naming a file (or a controller's file): relative to the campaign file
+_FILE_KEYS = ("controller.name", "vehicle.file", "trajectory.file")
+
+
+def _files_relative_to(data: dict[str, Any], base: Path) -> dict[str, Any]:
+    """The campaign table with the relative files its overrides and parameters name (a user
+    controller, a vehicle file, a path file) made absolute against ``base``, the campaign
+    file's folder: a file named in a file is relative to it, never to the working directory."""
+    from auvtrack.control.user import resolve_controller_spec
+
+    def fix(key: str, v: Any) -> Any:
+        if not isinstance(v, str) or not v:
+            return v
+        if key == "controller.name":
+            return resolve_controller_spec(v, base)
+        p = Path(v).expanduser()
+        return str(p if p.is_absolute() else (base / p).resolve())
+
+    out = dict(data)
+    over = out.get("scenario_overrides")
+    if isinstance(over, dict):
+        out["scenario_overrides"] = {k: fix(k, v) if k in _FILE_KEYS else v
+                                     for k, v in over.items()}
+    params = out.get("parameters")
+    if isinstance(params, dict):
+        new = {}
+        for k, d in params.items():
+            if k in _FILE_KEYS and isinstance(d, dict):
+                d = dict(d)
+                if isinstance(d.get("values"), list):
+                    d["values"] = [fix(k, v) for v in d["values"]]
+                if "value" in d:
+                    d["value"] = fix(k, d["value"])
+            new[k] = d
+        out["parameters"] = new
+    return out
 
 
 def shipped_campaigns() -> list[str]:
@@ -269,7 +332,7 @@ def campaign_from_dict(data: dict[str, Any], source: str = "", base_dir: Path | 
         raise CampaignError(f"invalid campaign {source}: expected a table")
     data = dict(data)
     if base_dir is not None and isinstance(data.get("controllers"), list):
-        # a user controller's file is relative to the campaign file (issue 13)
+        # a user controller's file is relative to the campaign file
         from auvtrack.control.user import resolve_controller_spec
 
         data["controllers"] = [resolve_controller_spec(c, base_dir) if isinstance(c, str) else c
@@ -277,6 +340,8 @@ def campaign_from_dict(data: dict[str, Any], source: str = "", base_dir: Path | 
     for key, stop in (("parameters", True), ("scenario_overrides", False)):
         if isinstance(data.get(key), dict):
             data[key] = _flatten(data[key], stop_at_dist=stop)
+    if base_dir is not None:
+        data = _files_relative_to(data, base_dir)
     try:
         spec = CampaignSpec.model_validate(data)
     except ValidationError as exc:

@@ -16,7 +16,7 @@ with the same kernels (``engine`` ``"python"``); so does a plant with a Python `
 from __future__ import annotations
 
 import math
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -28,9 +28,11 @@ from auvtrack.control.controllers import (
     make_controller_scratch,
     make_controller_state,
 )
+from auvtrack.control.user import PluginError
 from auvtrack.environment.current import CURRENT, current_kernel
+from auvtrack.guidance.paths import COMPLETION_TOLERANCE_M, projection_table, track_kernel
 from auvtrack.guidance.trajectory import TRAJ, Trajectory
-from auvtrack.simulation.faults import FaultHooks, command_faults, measurement_faults
+from auvtrack.simulation.faults import NO_FAULT_ROWS, FaultHooks, command_faults, measurement_faults
 from auvtrack.simulation.integrators import rk4_step
 from auvtrack.simulation.plant import Plant, PlantStepper, make_plant_scratch, plant_steps
 from auvtrack.simulation.result import SimulationResult
@@ -133,7 +135,7 @@ def run_draws(n: int, period: float, std: np.ndarray, rng, hooks):
         noise = np.empty((n + 1, N_MEAS))
         for k in range(n + 1):  # one call per sample, in order
             noise[k] = rng.standard_normal(N_MEAS)
-    faults, fnoise = np.zeros((0, 5)), np.zeros(1)
+    faults, fnoise = NO_FAULT_ROWS, np.zeros(1)
     if isinstance(hooks, FaultHooks):
         faults = hooks.rows
         fnoise = np.array([v for k in range(n + 1) for v in hooks.draws(k * period)] + [0.0])
@@ -152,9 +154,68 @@ def sense(t, x, current, bias, std, noisy, noise_row, faults, fstate, fnoise, pt
     return ptr
 
 
+class PathEnd(NamedTuple):
+    """Path following's end (:func:`path_end`): the run ends ``settle`` samples after the
+    projection of the true position onto the path first reaches ``end_s`` [m] (the path's
+    length less ``COMPLETION_TOLERANCE_M``), found sample by sample as the metrics find it
+    (:func:`~auvtrack.guidance.paths.track_kernel` on the table of
+    :func:`~auvtrack.guidance.paths.projection_table`, a window of ``back``/``ahead`` [m]
+    around the previous sample's arc length); a run that has not by its last sample (the time
+    limit) ends ``"incomplete"``. ``active`` False: tracking, no such end."""
+
+    active: bool
+    s_tab: np.ndarray
+    n_tab: np.ndarray
+    e_tab: np.ndarray
+    ds: float
+    back: float
+    ahead: float
+    end_s: float
+    settle: int
+
+
+NO_PATH_END = PathEnd(active=False, s_tab=np.zeros(2), n_tab=np.zeros(2), e_tab=np.zeros(2),
+                      ds=1.0, back=2.0, ahead=5.0, end_s=0.0, settle=0)
+#: the scratch of :func:`path_progress`: the position, its projection's arc length and the
+#: cross-track error, each a one-sample array for ``track_kernel``
+PROGRESS = layout("PathProgress", "north east s cross", units="m m m m")
+
+
+def path_end(traj: Trajectory, settle_s: float, period: float) -> PathEnd:
+    """The :class:`PathEnd` of following ``traj``'s path: its end reached, ``settle_s`` [s]
+    more at controller period ``period`` [s].
+
+    Examples
+    --------
+    >>> from auvtrack.guidance.paths import LinePath
+    >>> pe = path_end(Trajectory.along(LinePath((0.0, 0.0), 0.0, 20.0), 1.0, 0.5), 1.0, 0.05)
+    >>> pe.active, round(pe.end_s, 9), pe.settle
+    (True, 19.9, 20)
+    """
+    total = float(traj.profile.length)
+    s_tab, n_tab, e_tab, ds = projection_table(traj.path, total)
+    return PathEnd(active=True, s_tab=s_tab, n_tab=n_tab, e_tab=e_tab, ds=ds, back=2.0,
+                   ahead=5.0, end_s=total - COMPLETION_TOLERANCE_M,
+                   settle=int(round(settle_s / period)))
+
+
+@jit
+def path_progress(pe, x, s_prev, buf):
+    """The arc length of the true position's projection onto the path (``buf`` scratch in the
+    ``PROGRESS`` layout); returns it, ``buf[PROGRESS.cross]`` the signed cross-track error
+    [m]."""
+    buf[PROGRESS.north] = x[STATE.x_n]
+    buf[PROGRESS.east] = x[STATE.y_e]
+    track_kernel(pe.s_tab, pe.n_tab, pe.e_tab, pe.ds,
+                 buf[PROGRESS.north:PROGRESS.north + 1], buf[PROGRESS.east:PROGRESS.east + 1],
+                 s_prev, pe.back, pe.ahead, buf[PROGRESS.s:PROGRESS.s + 1],
+                 buf[PROGRESS.cross:PROGRESS.cross + 1])
+    return buf[PROGRESS.s]
+
+
 @jit
 def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults, fnoise, c, st,
-                sc, div_mode, div_bound, div_ref, log):
+                sc, div_mode, div_bound, div_ref, log, pe):
     """The whole loop compiled: ``n`` + 1 samples of sensors, faults, controller record ``c``
     (:func:`~auvtrack.control.controllers.controller_update`) and the plant record ``p``
     (:func:`~auvtrack.simulation.plant.plant_steps`, scratch ``ps``), one ``log`` row
@@ -163,8 +224,11 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     ``noise`` (n + 1, ``MEAS``) the sensor draws (if ``noisy``), ``faults`` / ``fnoise`` the
     fault rows and the noise bursts' draws (``faults.measurement_faults``); the controller
     state ``st`` (a ``ControllerState``) is updated in place, ``sc`` its scratch.
-    ``div_mode``: 0 none, 1 the reference positions ``div_ref`` (n + 1, ``REF_POSITION``).
-    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, error).
+    ``div_mode``: 0 none, 1 the reference positions ``div_ref`` (n + 1, ``REF_POSITION``),
+    2 the distance from the path (path following). ``pe``: the :class:`PathEnd` of path
+    following (``NO_PATH_END`` when tracking).
+    Returns (last index, status: 0 ok, 1 nonfinite, 2 diverged, 4 incomplete (3 is the
+    Python loop's failed), error; for incomplete the progress along the path [m]).
     """
     x = x0.copy()
     y = np.empty(N_MEAS)
@@ -176,6 +240,7 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
     has_faults = faults.shape[0] > 0
     fstate = np.zeros((5, max(10, faults.shape[0])))
     ptr = 0
+    s_path, end_k, pbuf = 0.0, -1, np.empty(len(PROGRESS))
     for k in range(n + 1):
         t = k * period
         ptr = sense(t, x, p.current, bias, std, noisy, noise[k if noisy else 0], faults, fstate,
@@ -195,14 +260,24 @@ def closed_loop(n, period, substeps, x0, p, ps, bias, std, noisy, noise, faults,
         for q in range(N_LOG + n_out):
             if not math.isfinite(row[q]):
                 return k, 1, 0.0
-        if div_mode != 0:
+        if div_mode == 1:
             xr, yr = div_ref[k, REF_POSITION.north], div_ref[k, REF_POSITION.east]
             err = math.hypot(x[STATE.x_n] - xr, x[STATE.y_e] - yr)
             if err > div_bound:
                 return k, 2, err
+        if pe.active:
+            s_path = path_progress(pe, x, s_path, pbuf)
+            if div_mode == 2 and abs(pbuf[PROGRESS.cross]) > div_bound:
+                return k, 2, abs(pbuf[PROGRESS.cross])
+            if end_k < 0 and s_path >= pe.end_s:
+                end_k = k + pe.settle
+            if k == end_k:
+                return k, 0, 0.0
         if k == n:
             break
         plant_steps(t, x, cmd, h, substeps, p, ps)
+    if pe.active and end_k < 0:
+        return n, 4, s_path
     return n, 0, 0.0
 
 
@@ -211,7 +286,8 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
              sensors: SensorParams | None = None, rng: np.random.Generator | None = None,
              divergence_bound_m: float | None = None, reference=None,
              config: dict | None = None, seed: int | None = None,
-             hooks: FaultHooks | None = None) -> SimulationResult:
+             hooks: FaultHooks | None = None, path_end: PathEnd | None = None
+             ) -> SimulationResult:
     """Run the closed loop and return the labelled logs.
 
     Parameters
@@ -232,12 +308,17 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         early has consumed the remaining samples' draws too).
     divergence_bound_m : float, optional
         With ``reference(t) -> (x_n, y_e)``, end the run as ``"diverged"`` when the position
-        error exceeds this bound.
+        error exceeds this bound; with ``path_end`` and no reference, when the distance from
+        the path (the cross-track error of the projection) does.
     hooks : FaultHooks or object, optional
         Fault injection: :class:`~auvtrack.simulation.faults.FaultHooks` (every fault kind runs
         compiled; the noise bursts are drawn from the hooks' generator, sample by sample, fault
         by fault, before the loop), or any object with ``measurement(t, y)`` and
         ``command(t, cmd, x)`` methods, called from the Python loop.
+    path_end : PathEnd, optional
+        Path following (:func:`path_end`): the run ends once the vehicle has reached the
+        path's end (and its settle time has passed); ``duration_s`` is then the time limit,
+        and a run that reaches it first ends ``"incomplete"``.
 
     Returns
     -------
@@ -245,8 +326,9 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         Signals (``LOG``, then the controller's outputs): plant state, commands, measurements
         (prefixed ``meas_``) and controller outputs.
         A run that meets a NaN/inf or diverges keeps every sample up to that point, with
-        ``status`` and ``message`` saying which signal and when. ``engine`` is ``"compiled"``
-        or ``"python"`` (which driver ran the loop).
+        ``status`` and ``message`` saying which signal and when; one that did not reach the
+        path's end by the time limit is ``"incomplete"``, the message saying how far it got.
+        ``engine`` is ``"compiled"`` or ``"python"`` (which driver ran the loop).
 
     Examples
     --------
@@ -273,11 +355,19 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
                 np.empty(len(CURRENT)), y0)
     if py_hooks is not None:
         y0 = np.array(py_hooks.measurement(0.0, y0.copy()), dtype=np.float64)
-    cstate = controller.initial_state(0.0, y0)
+    try:
+        cstate = controller.initial_state(0.0, y0)
+    except PluginError as exc:  # a user controller's code failed: a run of its first sample
+        log[0, :8], log[0, 10:20] = x, y0
+        return make_result(time, log, 0, controller, config, controller_period_s, substeps,
+                           duration_s, seed, "failed", str(exc), "python")
     crec = getattr(controller, "record", None)
     compiled = (isinstance(crec, ControllerRecord) and plant.extra_load is None
                 and py_hooks is None)
+    pe = NO_PATH_END if path_end is None else path_end
     div_mode, div_ref = 0, np.zeros((1, len(REF_POSITION)))
+    if divergence_bound_m is not None and reference is None and pe.active:
+        div_mode = 2  # the distance from the path
     if divergence_bound_m is not None and reference is not None:
         owner = getattr(reference, "__self__", None)
         div_mode = 1
@@ -293,7 +383,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         last, code, err = closed_loop(
             n, period, substeps, x, prec, make_plant_scratch(prec), bias, std, noisy, noise,
             faults, fnoise, crec, st, make_controller_scratch(st), div_mode,
-            float(divergence_bound_m or 0.0), div_ref, log)
+            float(divergence_bound_m or 0.0), div_ref, log, pe)
         if crec.kind == 1:
             weights = {"speed": st.w_s if controller.speed.element is not None else None,
                        "heading": st.w_p if controller.heading.element is not None else None}
@@ -302,7 +392,7 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         last, code, err, cstate = _python_loop(plant, controller, cstate, x, y0, n, period,
                                                substeps, bias, std, noisy, noise, faults,
                                                fnoise, fstate, ptr, div_mode,
-                                               divergence_bound_m, div_ref, log, py_hooks)
+                                               divergence_bound_m, div_ref, log, py_hooks, pe)
         if hasattr(cstate, "w_s") and hasattr(cstate, "w_psi"):
             weights = {"speed": cstate.w_s, "heading": cstate.w_psi}
         engine = "python"
@@ -314,13 +404,22 @@ def simulate(plant: Plant, controller: Controller, x0: np.ndarray, duration_s: f
         status, message = "nonfinite", f"non-finite {bad} at t = {time[last]:.3f} s"
     elif code == 2:
         status = "diverged"
-        message = divergence_message(err, divergence_bound_m, time[last])
+        message = divergence_message(err, divergence_bound_m, time[last],
+                                     "cross-track error" if div_mode == 2 else "position error")
+    elif code == 3:  # a user controller's code failed (err: the message)
+        status, message = "failed", err
+    elif code == 4:
+        status = "incomplete"
+        message = (f"the path's end was not reached within the time limit of "
+                   f"{time[last]:.1f} s (progress {err:.1f} of "
+                   f"{pe.end_s + COMPLETION_TOLERANCE_M:.1f} m)")
     return make_result(time, log, last, controller, config, controller_period_s, substeps,
                        duration_s, seed, status, message, engine, final_weights=weights)
 
 
 def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, std, noisy, noise,
-                 faults, fnoise, fstate, ptr, div_mode, bound, div_ref, log, hooks=None):
+                 faults, fnoise, fstate, ptr, div_mode, bound, div_ref, log, hooks=None,
+                 pe=NO_PATH_END):
     """The loop with a controller (or plant load, or hooks) in Python, on the compiled plant,
     from sample 0's measurement ``y0`` (faults and hooks applied) and the fault state after it;
     ``hooks`` other than FaultHooks have ``measurement(t, y)`` and ``command(t, cmd, x)``."""
@@ -330,6 +429,7 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
     cur = np.empty(len(CURRENT))
     h = period / substeps
     f = plant.derivative
+    s_path, end_k, pbuf = 0.0, -1, np.empty(len(PROGRESS))
     for k in range(n + 1):
         t = k * period
         if k == 0:
@@ -339,7 +439,11 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
                         fstate, fnoise, ptr, cur, y)
             if hooks is not None:
                 y[:] = hooks.measurement(t, y.copy())
-        cmd, cstate, out = controller.update(t, y.copy(), cstate)
+        try:
+            cmd, cstate, out = controller.update(t, y.copy(), cstate)
+        except PluginError as exc:  # the run ends here; the samples before it are kept
+            log[k, :8], log[k, 10:20] = x, y
+            return k, 3, str(exc), cstate
         cmd = np.array(cmd, dtype=np.float64)
         if faults.shape[0]:
             command_faults(t, cmd, faults)
@@ -352,11 +456,19 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
         row[N_LOG:] = out
         if not np.all(np.isfinite(row)):
             return k, 1, 0.0, cstate
-        if div_mode:
+        if div_mode == 1:
             xr, yr = div_ref[k, REF_POSITION.north], div_ref[k, REF_POSITION.east]
             err = math.hypot(x[STATE.x_n] - xr, x[STATE.y_e] - yr)
             if err > bound:
                 return k, 2, err, cstate
+        if pe.active:
+            s_path = path_progress(pe, x, s_path, pbuf)
+            if div_mode == 2 and abs(pbuf[PROGRESS.cross]) > bound:
+                return k, 2, abs(pbuf[PROGRESS.cross]), cstate
+            if end_k < 0 and s_path >= pe.end_s:
+                end_k = k + pe.settle
+            if k == end_k:
+                return k, 0, 0.0, cstate
         if k == n:
             break
         if plant.extra_load is None:
@@ -364,6 +476,8 @@ def _python_loop(plant, controller, cstate, x, y0, n, period, substeps, bias, st
         else:
             for i in range(substeps):
                 x = rk4_step(f, t + i * h, x, cmd, h)
+    if pe.active and end_k < 0:
+        return n, 4, s_path, cstate
     return n, 0, 0.0, cstate
 
 
@@ -382,8 +496,8 @@ def check_run_inputs(duration_s, controller_period_s, substeps, x0, sensors, rng
     return n, sensors, std, bias, x
 
 
-def divergence_message(err: float, bound: float, t: float) -> str:
-    return f"position error {err:.2f} m exceeds the divergence bound {bound} m at t = {t:.3f} s"
+def divergence_message(err: float, bound: float, t: float, what: str = "position error") -> str:
+    return f"{what} {err:.2f} m exceeds the divergence bound {bound} m at t = {t:.3f} s"
 
 
 def make_result(time, log, last: int, controller, config, controller_period_s: float,
@@ -407,7 +521,7 @@ def _first_nonfinite(row, x, cmd, y, out, out_labels) -> str:
     if np.all(np.isfinite(row)):
         return ""
     # measurement before command: a NaN measured spreads to the command in the same sample, and
-    # the message should name where it entered (issue 7)
+    # the message should name where it entered
     for name, arr, labels in (("state", x, STATE_LABELS), ("measurement", y, MEASUREMENT_LABELS),
                               ("command", cmd, INPUT_LABELS),
                               ("controller output", out, out_labels)):
