@@ -199,3 +199,49 @@ def test_same_seed_same_episode_other_seed_other_waves():
     b = [envs.step(np.full((2, 2), 0.3, np.float32))[0] for _ in range(60)]
     assert not np.array_equal(np.array(b)[:, 1], a[1:, 1])
     assert math.isfinite(float(np.sum(a)))
+
+
+LOS_ONE_LANE = ["trajectory.lanes=1", "trajectory.time_limit_factor=1", "simulation.settle_s=0"]
+
+
+@pytest.mark.parametrize(("current", "status", "flag"), [
+    (["current.direction_from_deg=180", "current.speed_m_s=0.6"], "ok", "terminated"),
+    (["current.direction_from_deg=0", "current.speed_m_s=0.6"], "incomplete", "truncated"),
+])
+def test_path_following_episode_ends_where_auvtrack_run_ends(current, status, flag):
+    """LOS guidance: the episode ends as ``auvtrack run``'s closed loop ends the run, at the
+    path's end (terminated, status ok) before the time limit, or at the time limit when the
+    path's end was not reached (truncated, status incomplete, the same message), with the
+    same states bit for bit; the native vector environment the same."""
+    from auvtrack.scenarios.config import load_scenario
+    from auvtrack.simulation import scenario as S
+
+    ov = LOS_ONE_LANE + current  # a following current (ends early), an opposing one (late)
+    sc = load_scenario("survey-los", ov)
+    seed = 5
+    streams = S.rngs(seed)
+    plant = S.make_plant(sc, streams["current"], streams["waves"], S.run_duration(sc),
+                         S.faults_of(sc), changed=True)
+    res, _ = S.evaluate_controller(sc, S.make_controller(sc, "di-pd"), seed, streams, plant)
+    assert res.status == status
+    env = TrackingEnv("survey-los", ov, action_mode="residual")
+    envs = _native(2, scenario="survey-los", overrides=ov, action_mode="residual")
+    env.reset(seed=seed)
+    envs.reset(seed=[seed, seed])
+    steps, done = 0, False
+    while not done:
+        _, r, term, trunc, info = env.step(np.zeros(2, np.float32))
+        _, rv, tv, uv, iv = envs.step(np.zeros((2, 2), np.float32))
+        assert rv.tolist() == [r, r] and tv.tolist() == [term, term] == [done or term] * 2
+        assert uv.tolist() == [trunc, trunc] and iv["status"].tolist() == [info["status"]] * 2
+        steps += 1
+        done = term or trunc
+    assert {"terminated": term, "truncated": trunc}[flag] and not (term and trunc)
+    assert info["status"] == status
+    mine = env.result()
+    assert mine.status == status and mine.message == res.message
+    assert len(mine.time) == len(res.time) == steps + 1
+    if status == "ok":
+        assert steps < env.n_steps  # before the time limit: not at the planned time
+    for label in ("x_n", "y_e", "psi", "u", "v", "r", "shaft_speed", "rudder_angle"):
+        assert _same(mine[label], res[label]), label

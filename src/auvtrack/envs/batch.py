@@ -43,7 +43,16 @@ from auvtrack.control.controllers import (
 from auvtrack.environment.current import CURRENT
 from auvtrack.guidance.trajectory import TRAJ
 from auvtrack.simulation.faults import command_faults
-from auvtrack.simulation.loop import LOG, N_LOG, run_draws, sense
+from auvtrack.simulation.loop import (
+    LOG,
+    N_LOG,
+    NO_PATH_END,
+    PROGRESS,
+    PathEnd,
+    path_progress,
+    run_draws,
+    sense,
+)
 from auvtrack.simulation.plant import PlantRecord, PlantScratch, make_plant_scratch, plant_steps
 from auvtrack.vehicles.measurements import MEAS, N_MEAS
 from auvtrack.vehicles.remus100 import INPUT, N_INPUT, N_STATE, STATE
@@ -57,14 +66,19 @@ except ImportError:  # pragma: no cover
     def _num_threads() -> int:
         return 1
 
-__all__ = ["ACTION", "DIRECT", "MODES", "OBS_DIRECT", "OBS_RESIDUAL", "PARALLEL_FROM",
-           "RESIDUAL", "STATUS", "Batch", "EnvRecord", "SubEnv"]
+__all__ = ["ACTION", "DIRECT", "DONE", "MODES", "OBS_DIRECT", "OBS_RESIDUAL", "PARALLEL_FROM",
+           "RESIDUAL", "SHARED", "STATUS", "WEIGHT", "Batch", "EnvRecord", "SubEnv"]
 
 MODES = ("direct", "residual")
 DIRECT, RESIDUAL = 0, 1
-#: a step's status code -> name (``info["status"]``)
-STATUS = ("ok", "nonfinite", "diverged")
-ST_OK, ST_NONFINITE, ST_DIVERGED = 0, 1, 2
+#: a step's status code -> name (``info["status"]``); "incomplete": path following that had not
+#: reached the path's end by the time limit (``auvtrack run``'s status of that run)
+STATUS = ("ok", "nonfinite", "diverged", "incomplete")
+ST_OK, ST_NONFINITE, ST_DIVERGED, ST_INCOMPLETE = 0, 1, 2, 3
+#: a step's end code: running, terminated (divergence, a non-finite state, or the path's end
+#: reached in path following), truncated (the horizon: the run's duration or time limit)
+DONE = ("running", "terminated", "truncated")
+RUNNING, TERMINATED, TRUNCATED = 0, 1, 2
 #: below this many sub-environments :meth:`Batch.step` always runs the serial loop; from it
 #: on, with ``parallel=None``, it times both loops and keeps the faster (:data:`AUTO_TRIALS`)
 PARALLEL_FROM = 8
@@ -99,8 +113,13 @@ OBS_RESIDUAL = layout("ResidualObservation", [n for n, _, _ in OBS_RESIDUAL_SPEC
 #: every scaled observation is clipped to [-OBS_BOUND, OBS_BOUND] (the time to [0, 1])
 OBS_BOUND = 10.0
 
-# per sub-environment counters: the sample index k and the fault-noise pointer
-IV = layout("EnvCounters", "k ptr")
+# per sub-environment counters: the sample index k, the fault-noise pointer and, in path
+# following, the sample at which the run ends (-1 until the path's end is reached)
+IV = layout("EnvCounters", "k ptr end_k")
+#: the residual mode's compensator is a bias-only element: its one weight (regressor [1])
+WEIGHT = layout("CompensatorWeight", "bias")
+#: the kernels take the EnvRecord out of a one-item typed list
+SHARED = layout("SharedRecord", "record")
 
 
 class EnvRecord(NamedTuple):
@@ -109,9 +128,11 @@ class EnvRecord(NamedTuple):
     truncates an episode, the timing, the plan at every sample ``ref`` (n + 1, ``TRAJ``), the
     fault rows, the sensors' bias and noise, the action's and the observation's scales and
     bounds, the reward's parameters, the divergence bound [m] (inf: none), the actuator
-    limits, the residual mode's controller record and whether the sub-environments log their
-    samples. The kernels take it apart from the sub-environments, in a one-item typed list
-    (typing a record this deep at every call costs more than a sub-environment's step)."""
+    limits, the residual mode's controller record, whether the sub-environments log their
+    samples, and whether the scenario follows its path (guidance ``los``/``ilos``) with its
+    :class:`~auvtrack.simulation.loop.PathEnd` (``NO_PATH_END`` when tracking). The kernels
+    take it apart from the sub-environments, in a one-item typed list (typing a record this
+    deep at every call costs more than a sub-environment's step)."""
 
     mode: int
     n: int
@@ -137,6 +158,8 @@ class EnvRecord(NamedTuple):
     rudder_limit: float
     ctrl: ControllerRecord
     record: bool
+    follow: bool
+    pe: PathEnd
 
 
 class SubEnv(NamedTuple):
@@ -144,8 +167,10 @@ class SubEnv(NamedTuple):
     record and scratch, the controller's state (residual mode; ``pst`` the probe's copy), the
     controller's scratch, the run's sensor noise rows, fault noise draws and fault state, the
     true state ``x``, the last measurement ``y``, the command, the current scratch, the
-    controller's outputs (``out``; the probe's ``pout``, ``pcmd``), the counters (``IV``) and
-    the log (``LOG`` rows, then the controller's outputs; one row when not logging)."""
+    controller's outputs (``out``; the probe's ``pout``, ``pcmd``), the counters (``IV``), the
+    path progress (``PROGRESS``: the last projection's arc length and cross-track error, path
+    following) and the log (``LOG`` rows, then the controller's outputs; one row when not
+    logging)."""
 
     plant: PlantRecord
     ps: PlantScratch
@@ -163,6 +188,7 @@ class SubEnv(NamedTuple):
     pout: np.ndarray
     pcmd: np.ndarray
     iv: np.ndarray
+    prog: np.ndarray
     log: np.ndarray
 
 
@@ -182,8 +208,8 @@ def _probe(sh, sub, t):
         pst.gs[q] = st.gs[q]
     for q in range(st.yf.shape[0]):
         pst.yf[q] = st.yf[q]
-    pst.w_s[0] = 0.0
-    pst.w_p[0] = 0.0
+    pst.w_s[WEIGHT.bias] = 0.0
+    pst.w_p[WEIGHT.bias] = 0.0
     di_update(t, sub.y, sh.ctrl, pst, sub.csc, sub.pcmd, sub.pout)
 
 
@@ -202,38 +228,38 @@ def observe(sh, sub, k, obs):
         dn, de = d[TRAJ.north] - y[MEAS.x_n], d[TRAJ.east] - y[MEAS.y_e]
         vn = d[TRAJ.speed] * math.cos(d[TRAJ.heading])
         ve = d[TRAJ.speed] * math.sin(d[TRAJ.heading])
-        vals[0] = c * dn + s * de
-        vals[1] = -s * dn + c * de
-        vals[2] = wrap_pi(d[TRAJ.heading] - psi)
-        vals[3] = y[MEAS.u]
-        vals[4] = y[MEAS.v]
-        vals[5] = y[MEAS.r]
-        vals[6] = c * vn + s * ve
-        vals[7] = -s * vn + c * ve
-        vals[8] = d[TRAJ.yaw_rate]
-        vals[9] = y[MEAS.shaft_speed] / sh.max_shaft
-        vals[10] = y[MEAS.rudder_angle] / sh.rudder_limit
-        vals[11] = t / sh.duration
+        vals[OBS_DIRECT.ref_ahead] = c * dn + s * de
+        vals[OBS_DIRECT.ref_starboard] = -s * dn + c * de
+        vals[OBS_DIRECT.heading_error] = wrap_pi(d[TRAJ.heading] - psi)
+        vals[OBS_DIRECT.u] = y[MEAS.u]
+        vals[OBS_DIRECT.v] = y[MEAS.v]
+        vals[OBS_DIRECT.r] = y[MEAS.r]
+        vals[OBS_DIRECT.ref_velocity_ahead] = c * vn + s * ve
+        vals[OBS_DIRECT.ref_velocity_starboard] = -s * vn + c * ve
+        vals[OBS_DIRECT.ref_yaw_rate] = d[TRAJ.yaw_rate]
+        vals[OBS_DIRECT.shaft_fraction] = y[MEAS.shaft_speed] / sh.max_shaft
+        vals[OBS_DIRECT.rudder_fraction] = y[MEAS.rudder_angle] / sh.rudder_limit
+        vals[OBS_DIRECT.time_fraction] = t / sh.duration
     else:
         _probe(sh, sub, t)
         po = sub.pout
-        vals[0] = po[DI_OUT.e_s]
-        vals[1] = po[DI_OUT.ed_s]
-        vals[2] = po[DI_OUT.vbar_s]
-        vals[3] = po[DI_OUT.s_rate_vehicle]
-        vals[4] = po[DI_OUT.e_psi]
-        vals[5] = po[DI_OUT.ed_psi]
-        vals[6] = po[DI_OUT.vbar_psi]
-        vals[7] = y[MEAS.r]
-        vals[8] = c
-        vals[9] = s
-        vals[10] = po[DI_OUT.e_along]
-        vals[11] = po[DI_OUT.e_cross]
-        vals[12] = y[MEAS.u]
-        vals[13] = y[MEAS.v]
-        vals[14] = y[MEAS.shaft_speed] / sh.max_shaft
-        vals[15] = y[MEAS.rudder_angle] / sh.rudder_limit
-        vals[16] = t / sh.duration
+        vals[OBS_RESIDUAL.e_s] = po[DI_OUT.e_s]
+        vals[OBS_RESIDUAL.ed_s] = po[DI_OUT.ed_s]
+        vals[OBS_RESIDUAL.vbar_s] = po[DI_OUT.vbar_s]
+        vals[OBS_RESIDUAL.s_rate] = po[DI_OUT.s_rate_vehicle]
+        vals[OBS_RESIDUAL.e_psi] = po[DI_OUT.e_psi]
+        vals[OBS_RESIDUAL.ed_psi] = po[DI_OUT.ed_psi]
+        vals[OBS_RESIDUAL.vbar_psi] = po[DI_OUT.vbar_psi]
+        vals[OBS_RESIDUAL.r] = y[MEAS.r]
+        vals[OBS_RESIDUAL.cos_psi] = c
+        vals[OBS_RESIDUAL.sin_psi] = s
+        vals[OBS_RESIDUAL.e_along] = po[DI_OUT.e_along]
+        vals[OBS_RESIDUAL.e_cross] = po[DI_OUT.e_cross]
+        vals[OBS_RESIDUAL.u] = y[MEAS.u]
+        vals[OBS_RESIDUAL.v] = y[MEAS.v]
+        vals[OBS_RESIDUAL.shaft_fraction] = y[MEAS.shaft_speed] / sh.max_shaft
+        vals[OBS_RESIDUAL.rudder_fraction] = y[MEAS.rudder_angle] / sh.rudder_limit
+        vals[OBS_RESIDUAL.time_fraction] = t / sh.duration
     for q in range(n_obs):
         v = vals[q] / sh.obs_scale[q]
         obs[q] = min(max(v, sh.obs_low[q]), sh.obs_high[q])
@@ -269,29 +295,46 @@ def _sense(sh, sub, k):
                            sub.y)
 
 
+@inline
+def _progress(sh, sub, k):
+    """Path following at sample ``k``, as the closed loop judges it
+    (:func:`~auvtrack.simulation.loop.path_progress` from the last sample's arc length): notes
+    the sample at which the run ends once the projection reaches the path's end, and returns
+    the distance from the path [m]."""
+    buf = sub.prog
+    s = path_progress(sh.pe, sub.x, buf[PROGRESS.s], buf)
+    if sub.iv[IV.end_k] < 0 and s >= sh.pe.end_s:
+        sub.iv[IV.end_k] = k + sh.pe.settle
+    return abs(buf[PROGRESS.cross])
+
+
 @jit
 def sub_step(sh, sub, a0, a1, fresh, obs):
     """One sub-environment: a reset's first observation (``fresh``) or one step with the
-    action (a0, a1). Writes ``obs``; returns (reward, true position error [m], status code,
-    sample index after the step); ``sh`` the batch's :class:`EnvRecord`."""
+    action (a0, a1). Writes ``obs``; returns (reward, true error [m] (to the reference point,
+    or from the path in path following), status code, sample index after the step, end code
+    ``DONE``); ``sh`` the batch's :class:`EnvRecord`."""
     if fresh:
         sub.iv[IV.k] = 0
         sub.iv[IV.ptr] = 0
+        sub.iv[IV.end_k] = -1
+        sub.prog[PROGRESS.s] = 0.0
         _sense(sh, sub, 0)
         observe(sh, sub, 0, obs)
-        return 0.0, _error(sh, sub, 0), ST_OK, 0
+        e0 = _progress(sh, sub, 0) if sh.follow else _error(sh, sub, 0)
+        return 0.0, e0, ST_OK, 0, RUNNING
     k = sub.iv[IV.k]
     t = k * sh.period
     a0 = _clip1(a0)
     a1 = _clip1(a1)
     cmd = sub.cmd
     if sh.mode == RESIDUAL:  # the compensation v_ad of the two channels, then DI + PD
-        sub.st.w_s[0] = a0 * sh.act_scale[0]
-        sub.st.w_p[0] = a1 * sh.act_scale[1]
+        sub.st.w_s[WEIGHT.bias] = a0 * sh.act_scale[ACTION.a_speed]
+        sub.st.w_p[WEIGHT.bias] = a1 * sh.act_scale[ACTION.a_heading]
         di_update(t, sub.y, sh.ctrl, sub.st, sub.csc, cmd, sub.out)
     else:
-        cmd[INPUT.shaft_speed_cmd] = a0 * sh.act_scale[0]
-        cmd[INPUT.rudder_angle_cmd] = a1 * sh.act_scale[1]
+        cmd[INPUT.shaft_speed_cmd] = a0 * sh.act_scale[ACTION.a_speed]
+        cmd[INPUT.rudder_angle_cmd] = a1 * sh.act_scale[ACTION.a_heading]
     if sh.faults.shape[0] > 0:
         command_faults(t, cmd, sh.faults)
     _log_row(sh, sub, k)
@@ -305,7 +348,7 @@ def sub_step(sh, sub, a0, a1, fresh, obs):
     status = ST_OK
     err = math.inf
     if finite:
-        err = _error(sh, sub, k)
+        err = _progress(sh, sub, k) if sh.follow else _error(sh, sub, k)
         _sense(sh, sub, k)
         for q in range(N_MEAS):
             if not math.isfinite(sub.y[q]):
@@ -318,51 +361,65 @@ def sub_step(sh, sub, a0, a1, fresh, obs):
         observe(sh, sub, k, obs)
         if err > sh.div_bound:
             status = ST_DIVERGED
-    if status != ST_OK or k >= sh.horizon:
+    # the end as the closed loop has it: divergence or a non-finite state, then (path
+    # following) the path's end reached and its settle time passed, then the run's last sample
+    # (path following: the time limit, "incomplete" if the path's end was not reached)
+    done = RUNNING
+    if status != ST_OK:
+        done = TERMINATED
+    elif sh.follow and k == sub.iv[IV.end_k]:
+        done = TERMINATED
+    elif k >= sh.horizon:
+        done = TRUNCATED
+        if sh.follow and k >= sh.n and sub.iv[IV.end_k] < 0:
+            status = ST_INCOMPLETE
+    if done != RUNNING:
         _log_row(sh, sub, k)
     # -(e / e_ref)^2 clipped, minus the action penalty; an episode that ends early is charged
     # the clip for every step it leaves out (so ending it never pays)
     q_err = (err / sh.err_scale) ** 2 if finite else math.inf
     reward = -min(q_err, sh.reward_clip) - sh.act_penalty * (a0 * a0 + a1 * a1)
-    if status != ST_OK:
+    if status == ST_NONFINITE or status == ST_DIVERGED:
         reward -= sh.reward_clip * (sh.horizon - k)
-    return reward, err, status, k
+    return reward, err, status, k, done
 
 
 @jit
-def _step_one(sh, sub, actions, what, obs, reward, err, status, k_out, i):
+def _step_one(sh, sub, actions, what, obs, reward, err, status, k_out, done, i):
     if what[i] == 2:  # left as it is
         return
-    r, e, c, k = sub_step(sh, sub, actions[i, 0], actions[i, 1], what[i] == 1, obs[i])
+    r, e, c, k, d = sub_step(sh, sub, actions[i, ACTION.a_speed], actions[i, ACTION.a_heading],
+                             what[i] == 1, obs[i])
     reward[i] = r
     err[i] = e
     status[i] = c
     k_out[i] = k
+    done[i] = d
 
 
 @jit
-def _steps_serial(shl, subs, actions, what, obs, reward, err, status, k_out):
-    """Every sub-environment of ``subs`` (:class:`SubEnv`) once, in turn (``shl[0]`` the
-    batch's :class:`EnvRecord`): ``what[i]`` 0 a step
-    with row i of ``actions`` (float64 (N, 2)), 1 a reset's first observation, 2 nothing;
-    writes row i of ``obs`` (float32), ``reward``, ``err`` (the true position error [m]),
-    ``status`` (``STATUS`` codes) and ``k_out`` (the sample index)."""
-    sh = shl[0]
+def _steps_serial(shl, subs, actions, what, obs, reward, err, status, k_out, done):
+    """Every sub-environment of ``subs`` (:class:`SubEnv`) once, in turn
+    (``shl[SHARED.record]`` the batch's :class:`EnvRecord`): ``what[i]`` 0 a step with row
+    i of ``actions`` (float64 (N, 2)), 1 a reset's first observation, 2 nothing; writes
+    row i of ``obs`` (float32), ``reward``, ``err`` (the true error [m]), ``status``
+    (``STATUS`` codes), ``k_out`` (the sample index) and ``done`` (``DONE`` codes)."""
+    sh = shl[SHARED.record]
     n = np.int64(len(subs))
     for i in range(n):
-        _step_one(sh, subs[i], actions, what, obs, reward, err, status, k_out, i)
+        _step_one(sh, subs[i], actions, what, obs, reward, err, status, k_out, done, i)
 
 
 @jit(parallel=True)
-def _steps_parallel(shl, subs, actions, what, obs, reward, err, status, k_out, chunks):
+def _steps_parallel(shl, subs, actions, what, obs, reward, err, status, k_out, done, chunks):
     """:func:`_steps_serial` with the sub-environments spread over the cores: ``chunks``
     contiguous chunks (one per thread; each takes the record out of ``shl`` once)."""
     n = np.int64(len(subs))
     m = max(np.int64(1), min(n, np.int64(chunks)))
     for c in prange(m):
-        sh = shl[0]
+        sh = shl[SHARED.record]
         for i in range(c * n // m, (c + 1) * n // m):
-            _step_one(sh, subs[i], actions, what, obs, reward, err, status, k_out, i)
+            _step_one(sh, subs[i], actions, what, obs, reward, err, status, k_out, done, i)
 
 
 # ----- the typed list of sub-environments, handled by compiled (cached) helpers -------------
@@ -417,7 +474,7 @@ class Batch:
                  residual_scale: tuple[float, float] = (1.0, 2.0),
                  max_episode_steps: int | None = None):
         from auvtrack.simulation import scenario as S
-        from auvtrack.simulation.loop import check_timing
+        from auvtrack.simulation.loop import check_timing, path_end
 
         if mode not in MODES:
             raise ValueError(f"action_mode must be one of {MODES}, got {mode!r}")
@@ -436,13 +493,18 @@ class Batch:
         simc = sc.simulation
         self.period = float(simc.controller_period_s)
         self.substeps = int(simc.substeps)
-        self.duration = S.duration_of(sc)
+        # tracking: the scenario's duration; path following (los/ilos): its time limit, the
+        # run ending earlier at the path's end (as auvtrack run's, simulation.loop.path_end)
+        self.following = S.following(sc)
+        self.duration = S.run_duration(sc)
         self.n = check_timing(self.duration, self.period, self.substeps)
         if max_episode_steps is not None and int(max_episode_steps) < 1:
             raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps!r}")
         self.horizon = self.n if max_episode_steps is None else min(self.n,
                                                                     int(max_episode_steps))
         self.trajectory = S.trajectory_of(sc)
+        self.path_end = path_end(self.trajectory, float(simc.settle_s), self.period) \
+            if self.following else NO_PATH_END
         self.times = np.arange(self.n + 1) * self.period
         self.ref = np.ascontiguousarray(self.trajectory.sample(self.times))
         self.vehicle = S.vehicle_of(sc)
@@ -479,13 +541,14 @@ class Batch:
             act_penalty=float(actuator_penalty),
             div_bound=math.inf if bound is None else float(bound), duration=self.duration,
             max_shaft=max_shaft, rudder_limit=rudder, ctrl=self.controller.record,
-            record=self.record)
+            record=self.record, follow=self.following, pe=self.path_end)
         self.n_obs = len(spec)
         self.obs = np.zeros((num_envs, self.n_obs), dtype=np.float32)
         self.reward = np.zeros(num_envs)
         self.err = np.zeros(num_envs)
         self.status = np.zeros(num_envs, dtype=np.int64)
         self.k = np.zeros(num_envs, dtype=np.int64)
+        self.done = np.zeros(num_envs, dtype=np.int64)
         self.run_seed = np.zeros(num_envs, dtype=np.int64)
         sub = self._sub(first)
         self.items: list[SubEnv] = [sub] * num_envs  # the Python side of each sub-environment
@@ -532,7 +595,8 @@ class Batch:
                       st=st, pst=pst, csc=make_controller_scratch(st), noise=r["noise"],
                       fnoise=r["fnoise"], fstate=fstate, x=x, y=y, cmd=np.zeros(N_INPUT),
                       cur=cur, out=np.zeros(n_out), pout=np.zeros(n_out),
-                      pcmd=np.zeros(N_INPUT), iv=np.zeros(len(IV), dtype=np.int64), log=log)
+                      pcmd=np.zeros(N_INPUT), iv=np.zeros(len(IV), dtype=np.int64),
+                      prog=np.zeros(len(PROGRESS)), log=log)
 
     def _place(self, i: int, run_seed: int) -> None:
         sub = self._sub(self._realise(run_seed))
@@ -574,13 +638,11 @@ class Batch:
             if not self._all_started:
                 raise RuntimeError("call reset() before step()")
         self._run(a)
-        terminated = self.status != 0
-        truncated = ~terminated & (self.k >= self.horizon)
-        return self.obs, self.reward, terminated, truncated
+        return self.obs, self.reward, self.done == TERMINATED, self.done == TRUNCATED
 
     def _run(self, actions: np.ndarray) -> None:
         args = (self._shl, self._subs, actions, self._what, self.obs, self.reward, self.err,
-                self.status, self.k)
+                self.status, self.k, self.done)
         if not _compiled():
             _steps_serial(*args)
             return
@@ -634,10 +696,17 @@ class Batch:
             output_units = DI_OUTPUT_UNITS if labels else ()
 
         status = STATUS[int(self.status[i])]
+        message = "" if status == "ok" else f"episode ended: {status}"
+        if status == "incomplete":  # auvtrack run's message
+            from auvtrack.guidance.paths import COMPLETION_TOLERANCE_M
+
+            message = (f"the path's end was not reached within the time limit of "
+                       f"{self.times[last]:.1f} s (progress "
+                       f"{self.items[i].prog[PROGRESS.s]:.1f} of "
+                       f"{self.path_end.end_s + COMPLETION_TOLERANCE_M:.1f} m)")
         return make_result(self.times, self.items[i].log, last, _Outputs, {"mode": self.mode},
                            self.period, self.substeps, self.duration, int(self.run_seed[i]),
-                           status, "" if status == "ok" else f"episode ended: {status}",
-                           "compiled" if _compiled() else "python")
+                           status, message, "compiled" if _compiled() else "python")
 
 
 def _compiled() -> bool:

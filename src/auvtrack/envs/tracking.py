@@ -67,15 +67,22 @@ Reward
     ``-min((e / error_scale_m)**2, reward_clip) - actuator_penalty * (a[0]**2 + a[1]**2)``
     per step, with ``e`` the *true* distance [m] from the vehicle to the reference point at
     the end of the step (what the paper's figures 7-8 measure; ``info["position_error_m"]``)
-    and ``a`` the clipped action; defaults ``error_scale_m=1``, ``reward_clip=25`` (errors
-    above 5 m all cost 25), ``actuator_penalty=0.01``. An episode that ends early
-    (``terminated``) is charged ``reward_clip`` for every step it leaves out, so that ending
-    it never pays.
+    and ``a`` the clipped action (in path following, guidance ``los``/``ilos``, ``e`` is the
+    true distance from the path, which is what such a run is judged by); defaults
+    ``error_scale_m=1``, ``reward_clip=25`` (errors above 5 m all cost 25),
+    ``actuator_penalty=0.01``. An episode that diverges or turns non-finite is charged
+    ``reward_clip`` for every step it leaves out, so that ending it never pays (reaching the
+    path's end is not charged).
 
 Episode end
-    ``truncated`` at the scenario's duration (trajectory + settle time); ``terminated`` when the
-    true position error exceeds ``simulation.divergence_bound_m`` or the state is not finite
-    (``info["status"]``: ``"ok"``, ``"diverged"`` or ``"nonfinite"``).
+    Where ``auvtrack run`` ends the run. Tracking: ``truncated`` at the scenario's duration
+    (trajectory + settle time). Path following (guidance ``los``/``ilos``): ``terminated`` with
+    status ``"ok"`` once the vehicle has reached the path's end and ``simulation.settle_s``
+    has passed (:func:`auvtrack.simulation.loop.path_end`), else ``truncated`` at the time
+    limit (``trajectory.time_limit_factor`` times the planned time plus the settle time) with
+    status ``"incomplete"``. Both: ``terminated`` when the true error exceeds
+    ``simulation.divergence_bound_m`` or the state is not finite (``info["status"]``:
+    ``"ok"``, ``"diverged"``, ``"nonfinite"`` or ``"incomplete"``).
 
 Seeding
     ``reset(seed=s)`` uses ``s`` as the run seed of the scenario (the same current, waves, sensor
