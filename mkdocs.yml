@@ -45,6 +45,7 @@ nav:
   - LSSVM estimator: lssvm.md
   - Theory: theory.md
   - Reproducing the paper: reproduction.md
+  - Reinforcement learning: rl.md
   - Trust and received files: trust.md
   - API reference: api.md
   - Cite: cite.md

@@ -4,6 +4,7 @@ the native vector environment, at several N, in calm water and in the scenario's
     python benchmarks/env_throughput.py                       # N = 1, 8, 64, 256; paper
     python benchmarks/env_throughput.py --sizes 1,64 --seconds 2 --json out.json
     python benchmarks/env_throughput.py --mode residual --scenario learning
+    python benchmarks/env_throughput.py --repeat 3            # the spread over 3 passes
 
 Every configuration steps uniform random actions (drawn beforehand) for about ``--seconds``
 of wall time after a warm-up, autoresets included (an episode of ``paper`` is 591 steps), and
@@ -13,7 +14,10 @@ both threads). "single" is ``gymnasium.make`` (with its wrappers),
 "sync" ``gymnasium.make_vec(..., vectorization_mode="sync")``, "native"
 ``vectorization_mode="vector_entry_point"``. Calm water is the same scenario with
 ``waves.spectrum=none``. The machine's load average is printed beside the numbers: on a shared
-machine the ratios matter more than the absolute rates.
+machine the ratios matter more than the absolute rates. With ``--repeat R`` the whole
+measurement runs R times (the passes interleaved, so that each meets the machine's load of its
+time) and the summary gives each rate's median and its range over the passes; the ratios are
+those of the medians, and their range the worst and best pass's own ratio.
 """
 
 from __future__ import annotations
@@ -112,6 +116,22 @@ def summary(rows: list[dict]) -> dict:
     return out
 
 
+def spread(passes: list[list[dict]]) -> list[dict]:
+    """The passes' rows merged: each configuration's median rate (wall, CPU) and its range
+    over the passes (``steps_per_s_min`` / ``_max``, ``passes``)."""
+    out = []
+    for j, first in enumerate(passes[0]):
+        walls = [p[j]["steps_per_s"] for p in passes]
+        cpus = [p[j]["steps_per_cpu_s"] for p in passes]
+        row = {**first, "steps_per_s": float(np.median(walls)),
+               "steps_per_cpu_s": float(np.median(cpus)), "steps_per_s_min": min(walls),
+               "steps_per_s_max": max(walls), "passes": len(passes)}
+        if "parallel" in first:
+            row["parallel"] = [p[j]["parallel"] for p in passes]
+        out.append(row)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="paper")
@@ -119,6 +139,7 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", default="1,8,64,256", help="comma-separated N")
     ap.add_argument("--seconds", type=float, default=3.0, help="wall time per configuration")
     ap.add_argument("--kinds", default="single,sync,native")
+    ap.add_argument("--repeat", type=int, default=1, help="passes over every configuration")
     ap.add_argument("--json", default=None, help="write the rows and the ratios here")
     args = ap.parse_args(argv)
     sizes = [int(v) for v in args.sizes.split(",")]
@@ -126,17 +147,33 @@ def main(argv=None) -> int:
     print(f"load average {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f} on {os.cpu_count()} "
           f"cores; scenario {args.scenario}, {args.mode} actions", flush=True)
     t0 = time.time()
-    rows = measure(args.scenario, args.mode, sizes, args.seconds,
-                   tuple(args.kinds.split(",")))
+    passes = []
+    for p in range(max(1, args.repeat)):
+        if args.repeat > 1:
+            print(f"pass {p + 1} of {args.repeat}", flush=True)
+        passes.append(measure(args.scenario, args.mode, sizes, args.seconds,
+                              tuple(args.kinds.split(","))))
+    rows = spread(passes)
     load1 = os.getloadavg()
     ratios = summary(rows) if "single" in args.kinds else {}
+    each = [summary(p) for p in passes] if "single" in args.kinds else []
+    if args.repeat > 1:
+        print(f"median over {len(passes)} passes [min, max]:")
+        for r in rows:
+            print(f"{r['sea']:>5}  {r['kind']:>16}  N={r['n']:<4d} {r['steps_per_s']:>11,.0f} "
+                  f"steps/s  [{r['steps_per_s_min']:,.0f}, {r['steps_per_s_max']:,.0f}]")
     for k, (wall, cpu) in ratios.items():
-        print(f"{k:>32}: {wall:7.1f}x wall  {cpu:7.1f}x CPU")
+        rng = ""
+        if len(each) > 1:
+            lo, hi = min(e[k][0] for e in each), max(e[k][0] for e in each)
+            rng = f"  (passes {lo:.1f}x-{hi:.1f}x)"
+        print(f"{k:>32}: {wall:7.1f}x wall  {cpu:7.1f}x CPU{rng}")
     print(f"load average {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} after "
           f"{time.time() - t0:.0f} s", flush=True)
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"rows": rows, "ratios": ratios, "load_before": load0,
+            json.dump({"rows": rows, "passes": passes, "ratios": ratios,
+                       "ratios_per_pass": each, "load_before": load0,
                        "load_after": load1, "cores": os.cpu_count(),
                        "scenario": args.scenario, "mode": args.mode}, f, indent=1)
     return 0
