@@ -46,8 +46,9 @@ def _example(name: str) -> dict:
     return runpy.run_path(str(ROOT / "examples" / name), run_name=name.removesuffix(".py"))
 
 
-def residual_experiment(tr, minutes: float, seeds, out: Path, train_seed: int) -> dict:
-    hp = tr["hyper"]("residual")
+def residual_experiment(tr, minutes: float, seeds, out: Path, train_seed: int,
+                        sets: dict | None = None) -> dict:
+    hp = tr["hyper"]("residual", sets)
     t0 = time.time()
     model, vecnorm, meta = tr["train"]("learning", "residual", minutes, 50_000_000, train_seed,
                                        hp, out / "residual")
@@ -86,8 +87,9 @@ def residual_experiment(tr, minutes: float, seeds, out: Path, train_seed: int) -
             "curve": meta["curve"], "hyper": hp}
 
 
-def direct_experiment(tr, minutes: float, seeds, out: Path, train_seed: int) -> dict:
-    hp = tr["hyper"]("direct")
+def direct_experiment(tr, minutes: float, seeds, out: Path, train_seed: int,
+                      sets: dict | None = None) -> dict:
+    hp = tr["hyper"]("direct", sets)
     t0 = time.time()
     model, vecnorm, meta = tr["train"]("paper", "direct", minutes, 50_000_000, train_seed, hp,
                                        out / "direct", validation_seeds=(201, 202))
@@ -155,6 +157,16 @@ def figure(result: dict, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
+def _sets(hp: dict, items: list[str]) -> dict:
+    out = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        if key not in hp:
+            raise SystemExit(f"error: unknown hyper-parameter {key!r}; one of {sorted(hp)}")
+        out[key] = type(hp[key])(float(value))
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=20.0, help="residual training budget")
@@ -162,26 +174,43 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", default="101-105", help="held-out evaluation seeds")
     ap.add_argument("--train-seed", type=int, default=0)
     ap.add_argument("--out", default="runs/rl")
+    ap.add_argument("--only", default="both", choices=("both", "residual", "direct"),
+                    help="run one experiment (the other's results from --merge, if given)")
+    ap.add_argument("--merge", default=None, help="a results JSON to take the other from")
+    ap.add_argument("--set", dest="sets", action="append", default=[],
+                    help="residual hyper-parameter name=value (examples/train_residual.py)")
+    ap.add_argument("--direct-set", dest="direct_sets", action="append", default=[],
+                    help="direct hyper-parameter name=value")
     ap.add_argument("--json", default=None)
     ap.add_argument("--figure", default=None)
     args = ap.parse_args(argv)
     tr = _example("train_residual.py")
+    sets = {m: _sets(tr["hyper"](m), items)
+            for m, items in (("residual", args.sets), ("direct", args.direct_sets))}
     seeds = seeds_of(args.seeds)
     out = Path(args.out)
     load0 = os.getloadavg()
     print(f"load average {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f} on {os.cpu_count()} cores",
           flush=True)
     result = {"load_before": load0}
-    result["residual"] = residual_experiment(tr, args.minutes, seeds, out, args.train_seed)
-    r = result["residual"]
-    print(f"residual: {r['timesteps']} steps in {r['train_wall_s']:.0f} s; last-lap cruise RMS "
-          f"over seeds {seeds}: PPO {np.mean(r['rl_last_lap_m']):.4f} m, DI + PD "
-          f"{np.mean(r['di_pd_last_lap_m']):.4f} m, adaptive LSSVM "
-          f"{np.mean(r['adaptive_last_lap_m']):.4f} m; PPO / DI + PD {r['rl/di_pd']:.3f}, "
-          f"adaptive / DI + PD {r['adaptive/di_pd']:.3f}", flush=True)
-    if args.direct_minutes > 0:
+    if args.merge:
+        old = json.loads(Path(args.merge).read_text())
+        result.update({k: old[k] for k in ("residual", "direct") if k in old})
+        result["merged_from"] = args.merge
+    if args.only != "direct":
+        result["residual"] = residual_experiment(tr, args.minutes, seeds, out, args.train_seed,
+                                                 sets["residual"])
+    r = result.get("residual")
+    if r:
+        print(f"residual: {r['timesteps']} steps in {r['train_wall_s']:.0f} s; last-lap cruise "
+              f"RMS over seeds {r['seeds']}: PPO {np.mean(r['rl_last_lap_m']):.4f} m, DI + PD "
+              f"{np.mean(r['di_pd_last_lap_m']):.4f} m, adaptive LSSVM "
+              f"{np.mean(r['adaptive_last_lap_m']):.4f} m; PPO / DI + PD {r['rl/di_pd']:.3f}, "
+              f"adaptive / DI + PD {r['adaptive/di_pd']:.3f}", flush=True)
+    if args.direct_minutes > 0 and args.only != "residual":
         result["direct"] = direct_experiment(tr, args.direct_minutes, seeds, out,
-                                             args.train_seed)
+                                             args.train_seed, sets["direct"])
+    if "direct" in result:
         d = result["direct"]
         print(f"direct: {d['timesteps']} steps in {d['train_wall_s']:.0f} s; mean return "
               f"(sum of -e^2) over seeds {seeds}: PPO {np.mean(d['ppo_return']):.1f} "

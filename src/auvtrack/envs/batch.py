@@ -308,8 +308,8 @@ def _progress(sh, sub, k):
     return abs(buf[PROGRESS.cross])
 
 
-@jit
-def sub_step(sh, sub, a0, a1, fresh, obs):
+@inline
+def _sub_step_inline(sh, sub, a0, a1, fresh, obs):
     """One sub-environment: a reset's first observation (``fresh``) or one step with the
     action (a0, a1). Writes ``obs``; returns (reward, true error [m] (to the reference point,
     or from the path in path following), status code, sample index after the step, end code
@@ -384,9 +384,30 @@ def sub_step(sh, sub, a0, a1, fresh, obs):
     return reward, err, status, k, done
 
 
-@jit
+# the step of one sub-environment twice: inlined into the serial loop (no call, so none of the
+# records' arrays is counted in and out: about a third of a calm step's cost), and as its own
+# function for the parallel loop, where inlined its scratch (``observe``'s values) would be
+# hoisted out of the ``prange`` loop and shared between the threads
+sub_step = jit(getattr(_sub_step_inline, "py_func", _sub_step_inline))
+
+
+@inline
 def _step_one(sh, sub, actions, what, obs, reward, err, status, k_out, done, i):
     if what[i] == 2:  # left as it is
+        return
+    r, e, c, k, d = _sub_step_inline(sh, sub, actions[i, ACTION.a_speed],
+                                     actions[i, ACTION.a_heading], what[i] == 1, obs[i])
+    reward[i] = r
+    err[i] = e
+    status[i] = c
+    k_out[i] = k
+    done[i] = d
+
+
+@jit
+def _step_one_call(sh, sub, actions, what, obs, reward, err, status, k_out, done, i):
+    """:func:`_step_one` calling :func:`sub_step` (the parallel loop's)."""
+    if what[i] == 2:
         return
     r, e, c, k, d = sub_step(sh, sub, actions[i, ACTION.a_speed], actions[i, ACTION.a_heading],
                              what[i] == 1, obs[i])
@@ -419,7 +440,7 @@ def _steps_parallel(shl, subs, actions, what, obs, reward, err, status, k_out, d
     for c in prange(m):
         sh = shl[SHARED.record]
         for i in range(c * n // m, (c + 1) * n // m):
-            _step_one(sh, subs[i], actions, what, obs, reward, err, status, k_out, done, i)
+            _step_one_call(sh, subs[i], actions, what, obs, reward, err, status, k_out, done, i)
 
 
 # ----- the typed list of sub-environments, handled by compiled (cached) helpers -------------
