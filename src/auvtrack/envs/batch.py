@@ -85,6 +85,11 @@ PARALLEL_FROM = 8
 #: calls timed per loop when choosing (after one warm-up call each), and the calls between two
 #: choices (the machine's load changes; the two loops give the same numbers bit for bit)
 AUTO_TRIALS, AUTO_EVERY = 12, 4000
+#: between two choices the kept loop's calls stay timed (a moving average, weight
+#: :data:`AUTO_WEIGHT`); once it is :data:`AUTO_WORSE` times the other loop's time at the last
+#: choice, the two are timed again at once (a second core that the machine's other work takes
+#: makes every parallel call wait for it: tens of times slower, not a few per cent)
+AUTO_WEIGHT, AUTO_WORSE = 0.05, 2.0
 
 # the action: two fractions in [-1, 1]; direct: of the maximum shaft speed and of the rudder
 # limit; residual: of the two channels' compensation scales (speed [m/s^2], heading [rad/s^2])
@@ -472,8 +477,9 @@ class Batch:
     parallel : bool or None
         The loop over the sub-environments on every core (True), in turn (False), or (None)
         whichever is faster now: from :data:`PARALLEL_FROM` sub-environments on, both are
-        timed on :data:`AUTO_TRIALS` calls every :data:`AUTO_EVERY` (on a machine whose cores
-        are busy with other work, waiting for a second core costs more than it gains).
+        timed on :data:`AUTO_TRIALS` calls every :data:`AUTO_EVERY`, and again at once when
+        the kept loop's calls slow to :data:`AUTO_WORSE` times the other's (on a machine whose
+        cores are busy with other work, waiting for a second core costs more than it gains).
     error_scale_m, reward_clip, actuator_penalty, residual_scale, max_episode_steps
         As :class:`~auvtrack.envs.tracking.TrackingEnv`.
 
@@ -511,6 +517,7 @@ class Batch:
         self.parallel = False if parallel is None else bool(parallel)
         self._calls = 0
         self._times: dict[bool, list[float]] = {False: [], True: []}
+        self._kept = self._other = math.inf  # the kept loop's average call, the other's [s]
         simc = sc.simulation
         self.period = float(simc.controller_period_s)
         self.substeps = int(simc.substeps)
@@ -674,7 +681,12 @@ class Batch:
         self._calls += 1
         trial = 2 * (AUTO_TRIALS + 1)
         if phase >= trial:
+            t0 = time.perf_counter()
             self._call(self.parallel, args)
+            dt = time.perf_counter() - t0
+            self._kept += AUTO_WEIGHT * (dt - self._kept)
+            if self._kept > AUTO_WORSE * self._other:
+                self._calls = 0  # time both again from the next call
             return
         par = phase % 2 == 1  # alternate, so that both meet the same load
         t0 = time.perf_counter()
@@ -682,7 +694,9 @@ class Batch:
         if phase >= 2:  # the first call of each warms it up
             self._times[par].append(time.perf_counter() - t0)
         if phase == trial - 1:
-            self.parallel = bool(np.median(self._times[True]) < np.median(self._times[False]))
+            med = {par: float(np.median(v)) for par, v in self._times.items()}
+            self.parallel = med[True] < med[False]
+            self._kept, self._other = med[self.parallel], med[not self.parallel]
             self._times = {False: [], True: []}
 
     @staticmethod
