@@ -245,3 +245,11 @@ def test_path_following_episode_ends_where_auvtrack_run_ends(current, status, fl
         assert steps < env.n_steps  # before the time limit: not at the planned time
     for label in ("x_n", "y_e", "psi", "u", "v", "r", "shaft_speed", "rudder_angle"):
         assert _same(mine[label], res[label]), label
+
+
+def test_a_six_dof_scenario_is_refused_in_one_line():
+    for make in (lambda: TrackingEnv("paper-6dof"), lambda: _native(2, scenario="paper-6dof")):
+        with pytest.raises(ValueError, match=r"^scenario 'paper-6dof': the environment flies a "
+                                             r"horizontal-plane \(3-DOF\) vehicle; this one has "
+                                             r"six degrees of freedom$"):
+            make()

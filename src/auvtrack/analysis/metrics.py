@@ -49,8 +49,8 @@ from auvtrack.analysis.signals import (  # noqa: F401  (desired_positions, ...: 
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.simulation.result import SimulationResult
 
-__all__ = ["COMPLETION_TOLERANCE_M", "GROUPS", "HEADLINES", "METRICS", "MODES", "MetricSpec",
-           "VIEWS", "column_names", "compute_metrics", "desired_positions", "evaluate",
+__all__ = ["COMPLETION_TOLERANCE_M", "GROUPS", "HEADLINES", "MACHINE_DEPENDENT", "METRICS",
+           "MODES", "MetricSpec", "VIEWS", "column_names", "compute_metrics", "desired_positions", "evaluate",
            "failure_metric", "headline", "metric", "metrics_in", "mode_of", "path_metrics",
            "planned_arc_length"]
 
@@ -116,6 +116,9 @@ class MetricSpec:
         of the timed reference, which path following does not have.
     nan_ok : bool
         NaN is one of its values ("never"): a campaign run with it is not ``"nonfinite"``.
+    machine_dependent : bool
+        A wall-clock measurement (the NMPC's solve times): a rerun on another machine, or
+        under another load, does not reproduce it, so a replay does not compare it.
 
     Examples
     --------
@@ -140,6 +143,7 @@ class MetricSpec:
     compare: int = 0
     modes: tuple[str, ...] = MODES
     nan_ok: bool = False
+    machine_dependent: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -249,6 +253,17 @@ def _completion_time(s: RunSignals) -> float | None:
     return float(s.t[done[0]]) if done.size else None
 
 
+def _vertical_error(s) -> float:
+    z = s.res["z_d"]
+    if "depth_autopilot_depth_cmd" in s.res:
+        want = s.res["depth_autopilot_depth_cmd"]
+    elif s.scenario is not None:
+        want = s.scenario.environment.depth_m
+    else:
+        return math.nan
+    return _max_abs(z - want)
+
+
 def _distance_flown(s: RunSignals) -> float:
     done = s.completed_at
     end = int(done[0]) if done.size else s.t.shape[0] - 1
@@ -263,6 +278,36 @@ def _per_lap(s: RunSignals) -> list[float | None] | None:
 
 _CHANNELS = (("speed", "s", "m/s²"), ("heading", "psi", "rad/s²"))  # name, log suffix, unit
 _FIT = "auvtrack.simulation.scenario.run_scenario (the offline LSSVM fit's test report)"
+
+
+#: the NMPC's solve statistics (``auvtrack.control.mpc.solve_statistics``): key, label, unit,
+#: description, whether it is a wall-clock measurement
+_MPC_STATISTICS = (
+    ("mpc_solve_median_ms", "median NMPC solve time", "ms",
+     "Median wall-clock time of the NMPC's solve per sample (machine-dependent: the one "
+     "metric a rerun does not reproduce).", True),
+    ("mpc_solve_p95_ms", "95th percentile NMPC solve time", "ms",
+     "95th percentile of the NMPC's wall-clock solve time per sample (machine-dependent).",
+     True),
+    ("mpc_solve_max_ms", "longest NMPC solve", "ms",
+     "Largest wall-clock solve time of the NMPC over the run (machine-dependent).", True),
+    ("mpc_solve_failures", "NMPC solves failed", "-",
+     "Samples whose solve failed (non-finite or infeasible): the previous plan, shifted, was "
+     "flown.", False),
+    ("mpc_unconverged", "NMPC plans used unconverged", "-",
+     "Samples whose plan was used without the solver's convergence (a real-time iteration "
+     "every sample; the iteration limit with the dynamics satisfied).", False),
+    ("mpc_overruns", "NMPC solves over the period", "-",
+     "Samples whose wall-clock solve took longer than the controller period "
+     "(machine-dependent).", True),
+)
+
+
+def _solve_statistics(s: RunSignals) -> dict[str, Any]:
+    from auvtrack.control.mpc import solve_statistics
+
+    period = s.scenario.simulation.controller_period_s if s.scenario is not None else s.dt
+    return solve_statistics(s.res["mpc_solve_ms"], s.res["mpc_status"], period)
 
 
 def _registry() -> tuple[MetricSpec, ...]:
@@ -428,6 +473,11 @@ def _registry() -> tuple[MetricSpec, ...]:
           "(NaN without a scenario: the vehicle gives the thrust).", "actuation",
           lambda s: s.integrate(s.thrust * s.res["u"]), requires=("shaft_speed", "u"),
           column=True, summary=10),
+        # the nmpc controller's solver, from its logged solve times and status codes
+        *(M(key, label, unit, desc, "actuation",
+            lambda s, k=key: _solve_statistics(s)[k], requires=("mpc_solve_ms", "mpc_status"),
+            column=True, machine_dependent=timed)
+          for key, label, unit, desc, timed in _MPC_STATISTICS),
         # the path metrics: the true position projected onto the path
         M("max_cross_track_error_m", "max |cross-track error|", "m",
           "Largest |signed distance| of the true position's projection onto the path "
@@ -468,6 +518,22 @@ def _registry() -> tuple[MetricSpec, ...]:
           "error against the timed reference when tracking, the cruise RMS cross-track error "
           "when following the path (the timed reference does not apply there).", "outcome",
           lambda s: HEADLINES[s.mode][0]),
+        # a six-degree-of-freedom run's vertical plane and roll (left out of a horizontal one;
+        # last: results.csv columns are appended, so older campaign folders resume)
+        M("max_vertical_error_m", "max |depth error|", "m",
+          "Largest |z - z_cmd| over the run: the true depth of the centre of buoyancy against "
+          "the depth the run is to hold, the depth autopilot's commanded depth (its schedule, "
+          "before the reference filter) or, without an autopilot, the scenario's "
+          "environment.depth_m (NaN without a scenario).", "actuation", _vertical_error,
+          requires=("z_d",), column=True),
+        M("max_abs_pitch_deg", "max |pitch|", "deg",
+          "Largest |theta| of the true pitch angle over the run.", "actuation",
+          lambda s: float(np.degrees(_max_abs(s.res["theta"]))), requires=("theta",),
+          column=True),
+        M("max_abs_heel_deg", "max |heel|", "deg",
+          "Largest |phi| of the true roll (heel) angle over the run.", "actuation",
+          lambda s: float(np.degrees(_max_abs(s.res["phi"]))), requires=("phi",),
+          column=True),
     ]
     return tuple(specs)
 
@@ -486,6 +552,7 @@ def _check(specs: tuple[MetricSpec, ...]) -> tuple[MetricSpec, ...]:
 
 #: Every metric (see the module docstring).
 METRICS: tuple[MetricSpec, ...] = _check(_registry())
+MACHINE_DEPENDENT = tuple(s.name for s in METRICS if s.machine_dependent)
 _BY_NAME = {s.name: s for s in METRICS}
 
 

@@ -18,6 +18,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from auvtrack._safe import FolderError, check_no_link, open_inside, read_inside
+from auvtrack.analysis.metrics import MACHINE_DEPENDENT
 from auvtrack.campaigns import runner
 from auvtrack.campaigns.spec import (
     CampaignError,
@@ -151,6 +152,8 @@ def replay_run(folder: Path, k: int, out: Path | None = None, figures: bool = Tr
             rep.mismatches.append(f"{c}: no campaign row")
             continue
         for col, a, b in zip(cols, row, old, strict=True):
+            if col in MACHINE_DEPENDENT:  # wall-clock (the NMPC's solve times)
+                continue
             rep.n_compared += 1
             if a != b:
                 rep.mismatches.append(f"{c}.{col}: replay {a} vs campaign {b}")

@@ -510,6 +510,11 @@ class Batch:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         num_envs = int(num_envs)
         self.scenario = sc = scenario
+        from auvtrack.scenarios.config import vehicle_dof_of
+
+        if vehicle_dof_of(sc) != 3:  # both environments, single and vector, come here
+            raise ValueError(f"scenario {sc.name!r}: the environment flies a horizontal-plane "
+                             "(3-DOF) vehicle; this one has six degrees of freedom")
         self.num_envs = num_envs
         self.mode = mode
         self.record = bool(record)

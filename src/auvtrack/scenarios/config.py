@@ -18,6 +18,7 @@ from pydantic import ConfigDict, Field, ValidationError, field_validator, model_
 from auvtrack._safe import NoBoolNumbers
 from auvtrack._toml import read_named_toml  # noqa: F401  (used by campaigns.spec too)
 from auvtrack.control.adaptive import PaperLaw
+from auvtrack.control.depth import DepthAutopilot
 from auvtrack.control.robust_laws import EModLaw, ProjectionLaw, RobustLaw, SigmaModLaw
 from auvtrack.environment.current import CurrentParams, realise_current
 from auvtrack.environment.waves import WaveParams
@@ -68,8 +69,7 @@ class VehicleConfig(_Section):
     def _defaults_from_vehicle(cls, data: Any) -> Any:
         if not isinstance(data, dict):
             return data
-        from auvtrack.vehicles.remus100 import VEHICLES, get_vehicle, load_vehicle
-        from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS, shipped_vehicles
+        from auvtrack.vehicles.vehicle_file import OVERRIDE_KEYS
 
         name, file = data.get("name"), data.get("file")
         if name is not None and file is not None:
@@ -78,15 +78,35 @@ class VehicleConfig(_Section):
         if file is not None:
             if not isinstance(file, str) or not file:
                 raise ValueError(f"vehicle.file={file!r}: expected the path of a vehicle file")
-            base = load_vehicle(file)
             data = {**data, "file": str(Path(file).resolve())}
-        else:
-            names = sorted(set(VEHICLES) | set(shipped_vehicles()))
-            if name is not None and name not in names:
-                raise ValueError(f"vehicle.name={name!r}: expected one of {', '.join(names)} "
-                                 "(or give vehicle.file)")
-            base = get_vehicle(name or "remus100")
+        base = file_vehicle(name, file)
         return {**{k: getattr(base, k) for k in OVERRIDE_KEYS}, **data}
+
+
+def file_vehicle(name: str | None = None, file: str | None = None):
+    """The vehicle a scenario's ``vehicle.name`` or ``vehicle.file`` names, as its file (or
+    the shipped table) gives it, before the scenario's overrides: a
+    :class:`~auvtrack.vehicles.remus100.Remus100Params`, or a
+    :class:`~auvtrack.vehicles.sixdof.SixDofParams` for a file with ``dof = 6``.
+
+    Examples
+    --------
+    >>> type(file_vehicle("remus100-6dof")).__name__, file_vehicle().fin_lift_scale
+    ('SixDofParams', 1.0)
+    """
+    from auvtrack.vehicles.remus100 import VEHICLES, get_vehicle, load_vehicle
+    from auvtrack.vehicles.sixdof import load_vehicle6
+    from auvtrack.vehicles.vehicle_file import shipped_vehicles, vehicle_dof
+
+    if file is not None:
+        six = Path(file).is_file() and vehicle_dof(file) == 6
+        return load_vehicle6(file) if six else load_vehicle(file)
+    names = sorted(set(VEHICLES) | set(shipped_vehicles()))
+    if name is not None and name not in names:
+        raise ValueError(f"vehicle.name={name!r}: expected one of {', '.join(names)} "
+                         "(or give vehicle.file)")
+    six = name not in VEHICLES and name is not None and vehicle_dof(name) == 6
+    return load_vehicle6(name) if six else get_vehicle(name or "remus100")
 
 
 class _Directional(_Section):
@@ -135,6 +155,14 @@ class CurrentConfig(_Directional, Kind):
     speed_min_m_s: float = Field(_default_of(CurrentParams, "speed_min_m_s"), ge=0,
                                  allow_inf_nan=False)
     speed_max_m_s: float | None = Field(None, gt=0, allow_inf_nan=False)  # None: no upper bound
+    # the 3-D parts of a 6-DOF vehicle's sea: a vertical speed (down positive) and a depth
+    # profile of the horizontal current (the nominal speed holds at environment.depth_m)
+    vertical_speed_m_s: float = Field(_default_of(CurrentParams, "vertical_speed_m_s"), ge=-1,
+                                      le=1, allow_inf_nan=False)
+    profile: Literal["constant", "power-law"] = _default_of(CurrentParams, "profile")
+    profile_exponent: float = Field(_default_of(CurrentParams, "profile_exponent"), gt=0, le=1,
+                                    allow_inf_nan=False)
+    seabed_depth_m: float | None = Field(None, gt=0, le=11000, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _one_direction(self):
@@ -143,6 +171,9 @@ class CurrentConfig(_Directional, Kind):
         if not self.speed_min_m_s <= self.speed_m_s <= top:
             raise ValueError(f"current.speed_m_s={self.speed_m_s} must lie in [speed_min_m_s, "
                              f"speed_max_m_s] = [{self.speed_min_m_s}, {top}]")
+        if self.profile == "power-law" and self.seabed_depth_m is None:
+            raise ValueError("current.seabed_depth_m is required with current.profile="
+                             "'power-law'")
         return self
 
     def build(self) -> CurrentParams:
@@ -151,7 +182,10 @@ class CurrentConfig(_Directional, Kind):
         return CurrentParams(speed_m_s=self.speed_m_s, direction_to_deg=self.toward_deg,
                              model=self.model, speed_min_m_s=self.speed_min_m_s,
                              speed_max_m_s=math.inf if self.speed_max_m_s is None
-                             else self.speed_max_m_s, **own)
+                             else self.speed_max_m_s, vertical_speed_m_s=self.vertical_speed_m_s,
+                             profile=self.profile, profile_exponent=self.profile_exponent,
+                             seabed_depth_m=math.inf if self.seabed_depth_m is None
+                             else self.seabed_depth_m, **own)
 
     def realise(self, duration_s: float, dt_s: float, rng):
         """One realisation on the grid ``0, dt_s, ... >= duration_s`` [s] (``rng`` draws a
@@ -497,8 +531,13 @@ class PIDConfig(_Section):
 
 CONTROLLER_NAMES = ("di-pd", "di-pd-i", "di-pd-lssvm-frozen", "adaptive-lssvm",
                     "lssvm-learned-frozen", "pid", "ideal-compensator")
+#: built-in controllers that need an optional extra (``nmpc``: CasADi, ``auvtrack[mpc]``):
+#: valid names everywhere, flown only where named (not in the default comparison, whose rows
+#: should not depend on what is installed)
+OPTIONAL_CONTROLLERS = ("nmpc", "lssvm-mpc", "lssvm-mpc-frozen")
 #: controllers that need the offline-trained elements
-LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen")
+LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen",
+                     "lssvm-mpc", "lssvm-mpc-frozen")
 #: rows of a comparison that are references, not controllers one could build (the ideal
 #: compensator: the inversion error one period late; not a lower bound: a controller may beat it)
 REFERENCES = ("ideal-compensator",)
@@ -528,10 +567,92 @@ def check_controller_name(name: str) -> str:
     if is_user_spec(name):
         check_user_spec(name)
         return name
+    if name in OPTIONAL_CONTROLLERS:
+        from auvtrack.control.mpc import require_casadi
+
+        require_casadi()  # one error naming the extra, before anything is flown
+        return name
     if name not in CONTROLLER_NAMES:
-        raise ValueError(f"controller {name!r} is not one of {', '.join(CONTROLLER_NAMES)} nor "
+        raise ValueError(f"controller {name!r} is not one of "
+                         f"{', '.join(CONTROLLER_NAMES + OPTIONAL_CONTROLLERS)} nor "
                          "'package.module:ClassName' / 'path/to/file.py:ClassName'")
     return name
+
+
+def _mpc_default(name: str):
+    from auvtrack.control.mpc import MPCParams
+
+    return _default_of(MPCParams, name)
+
+
+class MPCConfig(_Section):
+    """The ``nmpc`` controller (:class:`auvtrack.control.mpc.MPCParams` says what each key
+    does; the defaults are its)."""
+
+    horizon_s: float = Field(_mpc_default("horizon_s"), gt=0, le=60, allow_inf_nan=False)
+    step_s: float = Field(_mpc_default("step_s"), gt=0, le=10, allow_inf_nan=False)
+    along_weight: float = Field(_mpc_default("along_weight"), ge=0, le=1e6, allow_inf_nan=False)
+    cross_weight: float = Field(_mpc_default("cross_weight"), ge=0, le=1e6, allow_inf_nan=False)
+    velocity_weight: float = Field(_mpc_default("velocity_weight"), ge=0, le=1e6,
+                                   allow_inf_nan=False)
+    heading_weight: float = Field(_mpc_default("heading_weight"), ge=0, le=1e6,
+                                  allow_inf_nan=False)
+    shaft_accel_weight: float = Field(_mpc_default("shaft_accel_weight"), ge=0, le=1e6,
+                                      allow_inf_nan=False)
+    rudder_rate_weight: float = Field(_mpc_default("rudder_rate_weight"), ge=0, le=1e6,
+                                      allow_inf_nan=False)
+    terminal_weight: float = Field(_mpc_default("terminal_weight"), ge=0, le=1e6,
+                                   allow_inf_nan=False)
+    sway_yaw_coupling: bool = _mpc_default("sway_yaw_coupling")
+    disturbance_estimate: bool = _mpc_default("disturbance_estimate")
+    disturbance_filter_s: float = Field(_mpc_default("disturbance_filter_s"), ge=0, le=1e4,
+                                        allow_inf_nan=False)
+    current_filter_s: float = Field(_mpc_default("current_filter_s"), ge=0, le=1e4,
+                                    allow_inf_nan=False)
+    computation_delay: bool = _mpc_default("computation_delay")
+    solver: Literal["sqp", "ipopt"] = _mpc_default("solver")
+    real_time_iteration: bool = _mpc_default("real_time_iteration")
+    max_iter: int = Field(_mpc_default("max_iter"), ge=1, le=10000)
+    tolerance: float = Field(_mpc_default("tolerance"), gt=0, le=1, allow_inf_nan=False)
+    discard_late: bool = _mpc_default("discard_late")
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        self.params()  # the cross-checks (step within the horizon, ...) are MPCParams'
+        return self
+
+    def params(self):
+        """The :class:`auvtrack.control.mpc.MPCParams` of this section."""
+        from auvtrack.control.mpc import MPCParams
+
+        return MPCParams(**self.model_dump())
+
+
+class DepthAutopilotConfig(_Section):
+    """``[controller.depth_autopilot]``: the stern plane's cascaded depth -> pitch autopilot
+    of a 6-DOF vehicle (:class:`auvtrack.control.depth.DepthAutopilot`). ``schedule``:
+    [[t, depth], ...] from t = 0 (left out: hold ``environment.depth_m``);
+    ``stern_plane_trim_deg`` left out: the vehicle's level-flight trim at the cruise speed."""
+
+    schedule: list[tuple[float, float]] | None = Field(None, min_length=1, max_length=1000)
+    kp_depth: float = Field(_default_of(DepthAutopilot, "kp_depth"), ge=0, le=100,
+                            allow_inf_nan=False)
+    ki_depth: float = Field(_default_of(DepthAutopilot, "ki_depth"), ge=0, le=100,
+                            allow_inf_nan=False)
+    pitch_limit_deg: float = Field(_default_of(DepthAutopilot, "pitch_limit_deg"), gt=0, le=80,
+                                   allow_inf_nan=False)
+    kp_pitch: float = Field(_default_of(DepthAutopilot, "kp_pitch"), ge=0, le=1000,
+                            allow_inf_nan=False)
+    ki_pitch: float = Field(_default_of(DepthAutopilot, "ki_pitch"), ge=0, le=1000,
+                            allow_inf_nan=False)
+    kd_pitch: float = Field(_default_of(DepthAutopilot, "kd_pitch"), ge=0, le=1000,
+                            allow_inf_nan=False)
+    k_heave: float = Field(_default_of(DepthAutopilot, "k_heave"), ge=0, le=1000,
+                           allow_inf_nan=False)
+    reference_time_constant_s: float = Field(
+        _default_of(DepthAutopilot, "reference_time_constant_s"), ge=0, le=1e4,
+        allow_inf_nan=False)
+    stern_plane_trim_deg: float | None = Field(None, ge=-60, le=60, allow_inf_nan=False)
 
 
 class ControllerConfig(_Section):
@@ -549,6 +670,10 @@ class ControllerConfig(_Section):
     adaptation: union(AdaptationConfig) = RobustLawConfig()
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
+    mpc: MPCConfig = MPCConfig()
+
+
+    depth_autopilot: DepthAutopilotConfig | None = None  # of a 6-DOF vehicle
     # a user controller's wall-clock budget per run [s] (docs/trust.md); unused by the built-ins
     plugin_timeout_s: float = Field(600.0, gt=0, le=1e7, allow_inf_nan=False)
     # handed to a user controller as ControllerParts.options; unused by the built-ins
@@ -811,19 +936,60 @@ def scenario_from_dict(data: dict[str, Any], source: str = "") -> Scenario:
 MAX_CONTROLLER_SAMPLES = 2e6  # about 28 h at 20 Hz; the log is preallocated
 
 
+def vehicle_dof_of(sc: Scenario) -> int:
+    """The degrees of freedom (3 or 6) of the scenario's vehicle."""
+    from auvtrack.vehicles.remus100 import VEHICLES
+    from auvtrack.vehicles.vehicle_file import vehicle_dof
+
+    v = sc.vehicle
+    if v.file is not None:
+        return vehicle_dof(v.file)
+    return 3 if (v.name or "remus100") in VEHICLES else vehicle_dof(v.name)
+
+
 def _cross_checks(sc: Scenario) -> None:
     sim = sc.simulation
     g = sc.controller.guidance
     if g.fade_start_m_s >= g.fade_speed_m_s:
         raise ScenarioError(f"controller.guidance.fade_start_m_s={g.fade_start_m_s} must be below "
                             f"controller.guidance.fade_speed_m_s={g.fade_speed_m_s}")
-    for key in ("noise_std", "bias"):
-        from auvtrack.vehicles.measurements import MEASUREMENT_LABELS
+    six = vehicle_dof_of(sc) == 6
+    if six:
+        from auvtrack.vehicles.sixdof import load_vehicle6
 
+        try:
+            load_vehicle6(sc.vehicle.file or sc.vehicle.name).horizontal()
+        except ValueError as exc:
+            raise ScenarioError(f"vehicle {sc.vehicle.file or sc.vehicle.name!r}: the "
+                                f"controllers' nominal model is its horizontal plant: {exc}"
+                                ) from None
+        if sc.plant_change.active:
+            raise ScenarioError("plant_change: a change of the plant during the run is not "
+                                "available for a 6-DOF vehicle (its file's coefficients are "
+                                "Prestero's set; scale them in a copy of the file instead)")
+    else:
+        if sc.controller.depth_autopilot is not None:
+            raise ScenarioError("controller.depth_autopilot needs a 6-DOF vehicle (a vehicle "
+                                "file with dof = 6, e.g. vehicle.name = 'remus100-6dof')")
+        if sc.current.vertical_speed_m_s != 0.0:
+            raise ScenarioError(f"current.vertical_speed_m_s={sc.current.vertical_speed_m_s!r}: "
+                                "the 3-D current acts on a 6-DOF vehicle only")
+        if sc.current.profile != "constant":
+            raise ScenarioError(f"current.profile={sc.current.profile!r}: the 3-D current acts "
+                                "on a 6-DOF vehicle only")
+    bed = sc.current.seabed_depth_m
+    if sc.current.profile == "power-law" and bed is not None and bed <= sc.environment.depth_m:
+        raise ScenarioError(f"current.seabed_depth_m={bed!r} must be below "
+                            f"environment.depth_m={sc.environment.depth_m!r} (the depth the "
+                            "nominal current holds at)")
+    for key in ("noise_std", "bias"):
+        from auvtrack.vehicles.measurements import MEASUREMENT6_LABELS, MEASUREMENT_LABELS
+
+        labels = MEASUREMENT6_LABELS if six else MEASUREMENT_LABELS
         for sig, v in getattr(sc.sensors, key).items():
-            if sig not in MEASUREMENT_LABELS:
+            if sig not in labels:
                 raise ScenarioError(f"unknown key 'sensors.{key}.{sig}': expected one of "
-                                    f"{', '.join(MEASUREMENT_LABELS)}")
+                                    f"{', '.join(labels)}")
             if not math.isfinite(v) or (key == "noise_std" and v < 0):
                 raise ScenarioError(f"sensors.{key}.{sig}={v!r}: expected a finite number"
                                     + (" >= 0" if key == "noise_std" else ""))
