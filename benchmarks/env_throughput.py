@@ -57,7 +57,8 @@ def _rate(env, n_envs: int, seconds: float, vector: bool, seed: int = 0) -> tupl
 
 
 def measure(scenario: str, mode: str, sizes: list[int], seconds: float,
-            kinds: tuple[str, ...] = ("single", "sync", "native")) -> list[dict]:
+            kinds: tuple[str, ...] = ("single", "sync", "native"),
+            parallel: bool | None = None) -> list[dict]:
     import gymnasium
 
     import auvtrack.envs as envs
@@ -83,8 +84,9 @@ def measure(scenario: str, mode: str, sizes: list[int], seconds: float,
                 if kind not in kinds:
                     continue
                 mode_name = "sync" if kind == "sync" else "vector_entry_point"
+                extra = {"parallel": parallel} if kind == "native" else {}
                 venv = gymnasium.make_vec(envs.ENV_ID, num_envs=n, vectorization_mode=mode_name,
-                                          **kw)
+                                          **kw, **extra)
                 wall, cpu = _rate(venv, n, seconds, vector=True)
                 row = {"sea": sea, "kind": kind, "n": n, "steps_per_s": wall,
                        "steps_per_cpu_s": cpu}
@@ -140,6 +142,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=3.0, help="wall time per configuration")
     ap.add_argument("--kinds", default="single,sync,native")
     ap.add_argument("--repeat", type=int, default=1, help="passes over every configuration")
+    ap.add_argument("--parallel", default="auto", choices=("auto", "true", "false"),
+                    help="the native loop: chosen by timing (auto), on every core, or in turn")
     ap.add_argument("--json", default=None, help="write the rows and the ratios here")
     args = ap.parse_args(argv)
     sizes = [int(v) for v in args.sizes.split(",")]
@@ -152,7 +156,8 @@ def main(argv=None) -> int:
         if args.repeat > 1:
             print(f"pass {p + 1} of {args.repeat}", flush=True)
         passes.append(measure(args.scenario, args.mode, sizes, args.seconds,
-                              tuple(args.kinds.split(","))))
+                              tuple(args.kinds.split(",")),
+                              {"auto": None, "true": True, "false": False}[args.parallel]))
     rows = spread(passes)
     load1 = os.getloadavg()
     ratios = summary(rows) if "single" in args.kinds else {}
@@ -175,7 +180,8 @@ def main(argv=None) -> int:
             json.dump({"rows": rows, "passes": passes, "ratios": ratios,
                        "ratios_per_pass": each, "load_before": load0,
                        "load_after": load1, "cores": os.cpu_count(),
-                       "scenario": args.scenario, "mode": args.mode}, f, indent=1)
+                       "scenario": args.scenario, "mode": args.mode,
+                       "parallel": args.parallel}, f, indent=1)
     return 0
 
 
