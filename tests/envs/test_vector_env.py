@@ -253,3 +253,9 @@ def test_a_six_dof_scenario_is_refused_in_one_line():
                                              r"horizontal-plane \(3-DOF\) vehicle; this one has "
                                              r"six degrees of freedom$"):
             make()
+
+
+def test_the_loops_computation_delay_is_refused_in_one_line():
+    with pytest.raises(ValueError, match=r"^scenario 'paper': controller.loop.computation_delay "
+                                         r"is not available in the environment"):
+        TrackingEnv("paper", ["controller.loop.computation_delay=true"])

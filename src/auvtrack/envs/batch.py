@@ -515,6 +515,10 @@ class Batch:
         if vehicle_dof_of(sc) != 3:  # both environments, single and vector, come here
             raise ValueError(f"scenario {sc.name!r}: the environment flies a horizontal-plane "
                              "(3-DOF) vehicle; this one has six degrees of freedom")
+        if sc.controller.loop.computation_delay:
+            raise ValueError(f"scenario {sc.name!r}: controller.loop.computation_delay is not "
+                             "available in the environment (the action is applied in the "
+                             "step it is given)")
         self.num_envs = num_envs
         self.mode = mode
         self.record = bool(record)
