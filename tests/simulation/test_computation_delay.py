@@ -39,16 +39,7 @@ def test_an_open_loop_schedule_is_applied_one_period_late():
 
 
 def test_the_compiled_and_the_python_driver_delay_alike():
-    class PythonWrapped:  # a built-in controller called from Python: the Python driver
-        def __init__(self, inner):
-            self.inner = inner
-            self.output_labels, self.output_units = inner.output_labels, inner.output_units
-
-        def initial_state(self, t0, y0):
-            return self.inner.initial_state(t0, y0)
-
-        def update(self, t, y, st):
-            return self.inner.update(t, y, st)
+    from test_engine_record import PythonWrapped  # a built-in controller called from Python
 
     sc = load_scenario("paper")
     st = S.rngs(1)
