@@ -569,10 +569,11 @@ def _deg(v: float | None) -> float | None:
     return None if v is None else math.degrees(v)
 
 
-def _turning_circle6(params: SixDofParams, rudder_deg, speed_m_s, *, approach_s, duration_s,
-                     plant, controller_period_s, substeps) -> dict:
-    """:func:`turning_circle` of a 6-DOF vehicle: from the trim at the approach speed, the
-    rudder put over at the execute, the shaft and the stern plane held at the trim."""
+def _start6(params: SixDofParams, rudder_deg, speed_m_s, approach_s, plant,
+            controller_period_s, substeps):
+    """The checked inputs and the start of a 6-DOF rudder manoeuvre: (rudder [deg], speed
+    [m/s], period [s], substeps, approach [s], the trim at the speed, the rudder [rad], the
+    turn's sign, the execute sample)."""
     rudder_deg = check_rudder_deg(params, rudder_deg)
     speed = check_speed(params, speed_m_s)
     _no_environment6(plant)
@@ -583,7 +584,16 @@ def _turning_circle6(params: SixDofParams, rudder_deg, speed_m_s, *, approach_s,
     tr = _trim6(params, speed_m_s=speed)
     delta = math.radians(rudder_deg)
     sign = _turn_sign(params, delta)
-    k_exec = round(approach_s / period)
+    return (rudder_deg, speed, period, substeps, approach_s, tr, delta, sign,
+            round(approach_s / period))
+
+
+def _turning_circle6(params: SixDofParams, rudder_deg, speed_m_s, *, approach_s, duration_s,
+                     plant, controller_period_s, substeps) -> dict:
+    """:func:`turning_circle` of a 6-DOF vehicle: from the trim at the approach speed, the
+    rudder put over at the execute, the shaft and the stern plane held at the trim."""
+    rudder_deg, speed, period, substeps, approach_s, tr, delta, sign, k_exec = _start6(
+        params, rudder_deg, speed_m_s, approach_s, plant, controller_period_s, substeps)
     turn = tr.command.copy()
     turn[INPUT6.rudder_angle_cmd] = delta
     stop = None
@@ -626,18 +636,9 @@ def _zigzag6(params: SixDofParams, rudder_deg, heading_deg, speed_m_s, *, approa
              duration_s, plant, controller_period_s, substeps) -> dict:
     """:func:`zigzag` of a 6-DOF vehicle from its trim, the stern plane held at the trim; the
     rudder logic of :class:`ZigzagController` on the true heading."""
-    rudder_deg = check_rudder_deg(params, rudder_deg)
     heading_deg = check_heading_deg(heading_deg)
-    speed = check_speed(params, speed_m_s)
-    _no_environment6(plant)
-    period, substeps = _timing6(controller_period_s, substeps)
-    approach_s = _finite("approach_s", approach_s)
-    if approach_s < 0:
-        raise ValueError(f"approach_s must be >= 0, got {approach_s!r}")
-    tr = _trim6(params, speed_m_s=speed)
-    delta = math.radians(rudder_deg)
-    sign = _turn_sign(params, delta)
-    k_exec = round(approach_s / period)
+    rudder_deg, speed, period, substeps, approach_s, tr, delta, sign, k_exec = _start6(
+        params, rudder_deg, speed_m_s, approach_s, plant, controller_period_s, substeps)
     logic = ZigzagController(tr.shaft_speed_rad_s, delta, math.radians(heading_deg), sign,
                              (k_exec - 0.5) * period)
     y = np.zeros(len(MEAS))

@@ -46,13 +46,13 @@ from auvtrack.vehicles.remus100 import (
 )
 from auvtrack.vehicles.sixdof import CURRENT as CURRENT6
 from auvtrack.vehicles.sixdof import LOAD as LOAD6
-from auvtrack.vehicles.sixdof import N_STATE as N_STATE6
 from auvtrack.vehicles.sixdof import STATE as STATE6
 from auvtrack.vehicles.sixdof import (
     SixDofParams,
     SixDofRecord,
     SixDofScratch,
     make_sixdof_scratch,
+    rk4_stage,
     sixdof_inline_derivative,
 )
 
@@ -300,7 +300,6 @@ def plant6_steps(t, x, cmd, h, substeps, p, ps):
     rk = ps.rk
     xs, k, acc = rk.xs, rk.k, rk.acc
     hh = 0.5 * h
-    h6 = h / 6.0
     for i in range(substeps):
         ti = t + i * h
         for stage in range(4):
@@ -308,21 +307,7 @@ def plant6_steps(t, x, cmd, h, substeps, p, ps):
             xin = x if stage == 0 else xs
             plant6_environment(ts, xin, p, stage == 0, ps)
             sixdof_inline_derivative(xin, cmd, p.vehicle, ps.cur3, ps.tau6, k)
-            if stage == 0:
-                for q in range(N_STATE6):
-                    acc[q] = k[q]
-                    xs[q] = x[q] + hh * k[q]
-            elif stage == 1:
-                for q in range(N_STATE6):
-                    acc[q] += 2.0 * k[q]
-                    xs[q] = x[q] + hh * k[q]
-            elif stage == 2:
-                for q in range(N_STATE6):
-                    acc[q] += 2.0 * k[q]
-                    xs[q] = x[q] + h * k[q]
-            else:
-                for q in range(N_STATE6):
-                    x[q] = x[q] + h6 * (acc[q] + k[q])
+            rk4_stage(stage, x, xs, k, acc, h)
 
 
 class Plant6Stepper:

@@ -710,6 +710,38 @@ def make_sixdof_scratch() -> SixDofScratch:
     return SixDofScratch(xs=np.empty(N_STATE), k=np.empty(N_STATE), acc=np.empty(N_STATE))
 
 
+@inline
+def rk4_stage(stage, x, xs, k, acc, h):
+    """Stage ``stage`` (0..3) of a classical RK4 step of ``h`` [s] on ``x`` (in place at the
+    last stage), its slope ``k`` given: the next stage's state into ``xs``, the weighted sum
+    k1 + 2 k2 + 2 k3 + k4 (in that order) into ``acc``. One step of every 6-DOF stepper.
+
+    Examples
+    --------
+    >>> x, xs, acc = np.array([1.0]), np.empty(1), np.empty(1)
+    >>> for stage in range(4):  # x' = 2: k = 2 at every stage
+    ...     rk4_stage(stage, x, xs, np.array([2.0]), acc, 0.5)
+    >>> float(x[0])
+    2.0
+    """
+    n = x.shape[0]
+    if stage == 0:
+        for i in range(n):
+            acc[i] = k[i]
+            xs[i] = x[i] + 0.5 * h * k[i]
+    elif stage == 1:
+        for i in range(n):
+            acc[i] += 2.0 * k[i]
+            xs[i] = x[i] + 0.5 * h * k[i]
+    elif stage == 2:
+        for i in range(n):
+            acc[i] += 2.0 * k[i]
+            xs[i] = x[i] + h * k[i]
+    else:
+        for i in range(n):
+            x[i] = x[i] + h / 6.0 * (acc[i] + k[i])
+
+
 @jit
 def sixdof_steps(x, cmd, h, substeps, p, cur, tau, ws):
     """``substeps`` classical RK4 steps of ``h`` [s] of the 6-DOF plant with ``cmd``, the
@@ -717,26 +749,10 @@ def sixdof_steps(x, cmd, h, substeps, p, cur, tau, ws):
     scratch (:class:`SixDofScratch`). The four stages share one call of the (inlined)
     derivative; the sum k1 + 2 k2 + 2 k3 + k4 is formed in that order."""
     xs, k, acc = ws.xs, ws.k, ws.acc
-    hh = 0.5 * h
-    h6 = h / 6.0
     for _ in range(substeps):
         for stage in range(4):
             _derivative(x if stage == 0 else xs, cmd, p, cur, tau, k)
-            if stage == 0:
-                for i in range(N_STATE):
-                    acc[i] = k[i]
-                    xs[i] = x[i] + hh * k[i]
-            elif stage == 1:
-                for i in range(N_STATE):
-                    acc[i] += 2.0 * k[i]
-                    xs[i] = x[i] + hh * k[i]
-            elif stage == 2:
-                for i in range(N_STATE):
-                    acc[i] += 2.0 * k[i]
-                    xs[i] = x[i] + h * k[i]
-            else:
-                for i in range(N_STATE):
-                    x[i] = x[i] + h6 * (acc[i] + k[i])
+            rk4_stage(stage, x, xs, k, acc, h)
 
 
 class SixDofStepper:
