@@ -30,7 +30,7 @@ INPUT_SCALE = np.array([1.0, 1.0, 1.0, 1.0, 100.0])
 
 def flight(sc, seed, ctrl):
     from auvtrack.analysis.runs import evaluate_controller
-    from auvtrack.simulation.scenario import make_plant, rngs, run_duration, faults_of
+    from auvtrack.simulation.scenario import faults_of, make_plant, rngs, run_duration
     streams = rngs(seed)
     plant = make_plant(sc, streams["current"], streams["waves"], run_duration(sc),
                        faults_of(sc), changed=True)
@@ -141,6 +141,7 @@ def element_casadi(ca, x, el):
 def build_problem(base, el, p):
     """base._problem with the element added to the model acceleration of each interval."""
     import casadi as ca
+
     from auvtrack.control import mpc as M
     n, h = base.problem.n, base.problem.h
     orig = M._rhs_function
