@@ -16,13 +16,13 @@ import time
 from dataclasses import replace
 
 import numpy as np
-
 import own_flight as OF
 
 
 def build_problem_param(base, p):
     """The NLP with the element's weights Wp (8, 3) as trailing parameters."""
     import casadi as ca
+
     from auvtrack.control import mpc as M
     n, h = base.problem.n, base.problem.h
     Wsym = ca.SX.sym("Wp", 8, 3)

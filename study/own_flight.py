@@ -76,7 +76,7 @@ def training_set(ctrl, rows, t_min=5.0, smooth=10):
     samples (offline, non-causal: the raw one-period error is measurement noise / T)."""
     T = ctrl.period
     Z, A = [], []
-    for (t, x, cmd, cur), (_, x1, _, _) in zip(rows[:-1], rows[1:]):
+    for (t, x, cmd, cur), (_, x1, _, _) in zip(rows[:-1], rows[1:], strict=True):
         if t < t_min:
             continue
         pred = ctrl._predict(x, cmd, cur, np.zeros(3))
@@ -109,21 +109,23 @@ def fit(Z, A, n_centres, sigma, ridge, basis="rbf"):
     idx = [0] if n_centres > 0 else []
     d = np.sum((Zs - Zs[0]) ** 2, 1)
     for _ in range(n_centres - 1):
-        i = int(np.argmax(d)); idx.append(i)
+        i = int(np.argmax(d))
+        idx.append(i)
         d = np.minimum(d, np.sum((Zs - Zs[i]) ** 2, 1))
     C = Zs[idx]
     def feats(Zq):
         d2 = np.sum((Zq[:, None, :] - C[None]) ** 2, 2)
         return np.hstack([np.ones((len(Zq), 1)), np.exp(-d2 / (2 * sigma**2))])
     P = feats(Zs)
-    reg = ridge * np.eye(P.shape[1]); reg[0, 0] = 0
+    reg = ridge * np.eye(P.shape[1])
+    reg[0, 0] = 0
     W = np.linalg.solve(P.T @ P + reg, P.T @ A)  # (N+1, 3)
     return {"C": C, "mean": mean, "scale": scale, "sigma": sigma, "W": W, "feats":
             lambda Zq: feats((Zq - mean) / scale)}
 
 
 def element_casadi(ca, x, el):
-    z = ca.vertcat(*[x[i] / s for i, s in zip(INPUT_STATES, INPUT_SCALE)])
+    z = ca.vertcat(*[x[i] / s for i, s in zip(INPUT_STATES, INPUT_SCALE, strict=True)])
     if el.get("basis") == "phys":
         return ca.mtimes(ca.DM(el["Wp"]).T, ca.vertcat(*phys([z[i] for i in range(5)], ca.fabs)))
     zs = (z - ca.DM(el["mean"])) / ca.DM(el["scale"])
@@ -144,7 +146,6 @@ def build_problem(base, el, p):
 
     from auvtrack.control import mpc as M
     n, h = base.problem.n, base.problem.h
-    orig = M._rhs_function
 
     # the NLP built by M._nlp with the rate rhs wrapped: accel + g(x at the interval start)
     # is what the compensator path does; here: g evaluated inside f at every RK4 stage is
@@ -251,7 +252,8 @@ def main():
                        np.random.default_rng(1000 + s))
         res, m = flight(sc_tr, s, rec)
         Z, A = training_set(rec.ctrl, rec.rows, smooth=args.smooth)
-        Zs.append(Z); As.append(A)
+        Zs.append(Z)
+        As.append(A)
         print(f"train seed {s}: {metrics_line('nmpc (training flight)', res, m)[2:]}; "
               f"{len(Z)} samples", flush=True)
     Z, A = np.vstack(Zs), np.vstack(As)
@@ -259,7 +261,8 @@ def main():
     ho = (np.arange(len(Z)) // 100) % 4 == 3
     el = fit(Z[~ho], A[~ho], args.centres, args.sigma, args.ridge, args.basis)
     pred = el["feats"](Z[ho]) @ el["W"]
-    rm = np.sqrt(np.mean((pred - A[ho]) ** 2, 0)); sd = A[ho].std(0)
+    rm = np.sqrt(np.mean((pred - A[ho]) ** 2, 0))
+    sd = A[ho].std(0)
     print(f"mean target u' {A.mean(0)[0]:.4f} v' {A.mean(0)[1]:.4f} r' {A.mean(0)[2]:.4f}; "
           f"|W| {np.linalg.norm(el['W'][1:], axis=0).round(2)}")
     print(f"fit N={args.centres} sigma={args.sigma} ridge={args.ridge}: hold-out RMSE "
