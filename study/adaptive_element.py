@@ -124,6 +124,8 @@ def main():
     ap.add_argument("--trace-max", type=float, default=None)
     ap.add_argument("--init", default="zero", choices=("zero", "offline"))
     ap.add_argument("--estimate", default="false")
+    ap.add_argument("--scenario", default="learning")
+    ap.add_argument("--baseline", action="store_true")
     args = ap.parse_args()
     base_sets = [f"trajectory.laps={args.laps}", 'controller.name="di-pd"']
     W0 = np.zeros((8, 3))
@@ -138,8 +140,14 @@ def main():
             Zs.append(Z)
             As.append(A)
         W0 = OF.fit(np.vstack(Zs), np.vstack(As), 0, 1.0, 1e-2, "phys")["Wp"]
-    sc = OF.load(base_sets + [f"controller.mpc.disturbance_estimate={args.estimate}"])
+    from auvtrack.scenarios.config import load_scenario
+    sets = (base_sets if args.scenario == "learning" else ['controller.name="di-pd"'])
+    sc = load_scenario(args.scenario, sets + [f"controller.mpc.disturbance_estimate="
+                                              f"{args.estimate}"])
     for s in (int(v) for v in args.seeds.split(",")):
+        if args.baseline:
+            res, m = OF.flight(sc, s, make_controller(sc, "nmpc"))
+            print(f"seed {s} nmpc est {args.estimate}:" + OF.metrics_line("", res, m)[30:])
         t0 = time.time()
         ctrl = AdaptiveElementNMPC(make_controller(sc, "nmpc"), W0, args.lam, args.p0,
                                    trace_max=args.trace_max)
