@@ -69,8 +69,13 @@ class _SolverWithW:
 class AdaptiveElementNMPC:
     """nmpc (estimate off) + the physical-basis element, adapted by RLS with forgetting."""
 
-    def __init__(self, base, W0, lam, p0, name="nmpc+adaptive element", trace_max=1e4):
+    def __init__(self, base, W0, lam, p0, name="nmpc+adaptive element", trace_max=1e4,
+                 filter_s=0.0):
         self.base, self.name = base, name
+        # the same first-order low pass on the target and the regressor (filtered-regressor
+        # RLS: err ~ W^T phi holds for the filtered pair too; waves averaged out)
+        self.a_f = 1.0 if filter_s == 0 else min(1.0, base.period / filter_s)
+        self.err_f, self.phi_f = None, None
         self.W0, self.W = W0.copy(), W0.copy()
         self.lam, self.P, self.trace_max = lam, p0 * np.eye(8), 8 * p0 if trace_max is None \
             else trace_max
@@ -97,6 +102,11 @@ class AdaptiveElementNMPC:
             err = (x[OF.NU] - pred[OF.NU]) / self.base.period  # the model's error, raw
             ph = self.phi(xp)
             if np.all(np.isfinite(err)) and np.all(np.isfinite(ph)):
+                if self.err_f is None:
+                    self.err_f, self.phi_f = err.copy(), ph.copy()
+                self.err_f += self.a_f * (err - self.err_f)
+                self.phi_f += self.a_f * (ph - self.phi_f)
+                err, ph = self.err_f, self.phi_f
                 Pp = self.P @ ph
                 k = Pp / (self.lam + ph @ Pp)
                 self.W += np.outer(k, err - ph @ self.W)
@@ -126,6 +136,8 @@ def main():
     ap.add_argument("--estimate", default="false")
     ap.add_argument("--scenario", default="learning")
     ap.add_argument("--baseline", action="store_true")
+    ap.add_argument("--filter-s", type=float, default=0.0)
+    ap.add_argument("--set", action="append", default=[], dest="sets")
     args = ap.parse_args()
     base_sets = [f"trajectory.laps={args.laps}", 'controller.name="di-pd"']
     W0 = np.zeros((8, 3))
@@ -142,7 +154,7 @@ def main():
         W0 = OF.fit(np.vstack(Zs), np.vstack(As), 0, 1.0, 1e-2, "phys")["Wp"]
     from auvtrack.scenarios.config import load_scenario
     sets = (base_sets if args.scenario == "learning" else ['controller.name="di-pd"'])
-    sc = load_scenario(args.scenario, sets + [f"controller.mpc.disturbance_estimate="
+    sc = load_scenario(args.scenario, sets + args.sets + [f"controller.mpc.disturbance_estimate="
                                               f"{args.estimate}"])
     for s in (int(v) for v in args.seeds.split(",")):
         if args.baseline:
@@ -150,7 +162,7 @@ def main():
             print(f"seed {s} nmpc est {args.estimate}:" + OF.metrics_line("", res, m)[30:])
         t0 = time.time()
         ctrl = AdaptiveElementNMPC(make_controller(sc, "nmpc"), W0, args.lam, args.p0,
-                                   trace_max=args.trace_max)
+                                   trace_max=args.trace_max, filter_s=args.filter_s)
         res, m = OF.flight(sc, s, ctrl)
         wc = res["w_change"]
         half = len(wc) // 2

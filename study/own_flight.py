@@ -206,9 +206,14 @@ class ElementNMPC:
         return getattr(self.base, k)
 
 
+SCENARIO = ["learning"]
+
+
 def load(sets):
     from auvtrack.scenarios.config import load_scenario
-    return load_scenario("learning", sets)
+    if SCENARIO[0] != "learning":
+        sets = [s for s in sets if not s.startswith("trajectory.laps")]
+    return load_scenario(SCENARIO[0], sets)
 
 
 def metrics_line(tag, res, m):
@@ -227,6 +232,7 @@ def main():
     from auvtrack.simulation.scenario import make_controller
     ap = argparse.ArgumentParser()
     ap.add_argument("--laps", type=int, default=2)
+    ap.add_argument("--scenario", default="learning")
     ap.add_argument("--train-seeds", default="11")
     ap.add_argument("--train-estimate", default="true")
     ap.add_argument("--seeds", default="1,2")
@@ -243,6 +249,7 @@ def main():
     ap.add_argument("--modes", default="est-off,est-on")
     ap.add_argument("--baseline", action="store_true")
     args = ap.parse_args()
+    SCENARIO[0] = args.scenario
     base_sets = [f"trajectory.laps={args.laps}", 'controller.name="di-pd"']
     sc_tr = load(base_sets + [f"controller.mpc.disturbance_estimate={args.train_estimate}"])
     Zs, As = [], []
