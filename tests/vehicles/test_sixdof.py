@@ -139,6 +139,7 @@ def test_prestero_file_holds_appendix_c_and_the_horizontal_file():
     for choice in ("(1) Z_ww", "(2) M_qq", "(3) K_pp", "(4) B = 306", "(5) Y_uv", "(6) Y_uudr",
                    "(7) X_uu"):
         assert choice in notes, choice
+    assert "(1) Z_ww = -1310," in notes  # the note states the value the file uses
     # the horizontal-plane vehicle is this one restricted, the same numbers
     h = SixDofParams().horizontal()
     assert {k: v for k, v in h.to_dict().items() if k not in ("name", "provenance")} == \
