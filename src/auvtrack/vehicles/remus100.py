@@ -115,6 +115,31 @@ def _require(name: str, value: float, *, positive: bool = False, nonneg: bool = 
         raise ValueError(f"{name} must be >= 0, got {value!r}")
 
 
+#: the fields of a vehicle's parameters that are not numbers (the last ones of each class)
+DESCRIPTIVE_FIELDS = ("name", "hull", "provenance")
+
+
+def check_descriptive_fields(p) -> None:
+    """The checks of a vehicle's :data:`DESCRIPTIVE_FIELDS` (``Remus100Params``,
+    ``SixDofParams``): a non-empty name, a hull profile, (key, text) provenance pairs.
+
+    Examples
+    --------
+    >>> from dataclasses import replace
+    >>> replace(Remus100Params(), name="")
+    Traceback (most recent call last):
+    ...
+    ValueError: name must be a non-empty string, got ''
+    """
+    if not isinstance(p.name, str) or not p.name:
+        raise ValueError(f"name must be a non-empty string, got {p.name!r}")
+    if not isinstance(p.hull, (MyringHull, TableHull)):
+        raise ValueError(f"hull must be a MyringHull or TableHull, got {p.hull!r}")
+    if not all(isinstance(kv, tuple) and len(kv) == 2 and all(isinstance(x, str) for x in kv)
+               for kv in p.provenance):
+        raise ValueError(f"provenance must be (key, text) string pairs, got {p.provenance!r}")
+
+
 @dataclass(frozen=True)
 class Remus100Params:
     """Parameters of the REMUS 100 horizontal-plane model, SI units.
@@ -180,21 +205,9 @@ class Remus100Params:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            if f.name == "name":
-                if not isinstance(self.name, str) or not self.name:
-                    raise ValueError(f"name must be a non-empty string, got {self.name!r}")
-                continue
-            if f.name == "hull":
-                if not isinstance(self.hull, (MyringHull, TableHull)):
-                    raise ValueError(f"hull must be a MyringHull or TableHull, got {self.hull!r}")
-                continue
-            if f.name == "provenance":
-                if not all(isinstance(kv, tuple) and len(kv) == 2 and all(isinstance(x, str)
-                           for x in kv) for kv in self.provenance):
-                    raise ValueError("provenance must be (key, text) string pairs, got "
-                                     f"{self.provenance!r}")
-                continue
-            _require(f.name, getattr(self, f.name))
+            if f.name not in DESCRIPTIVE_FIELDS:
+                _require(f.name, getattr(self, f.name))
+        check_descriptive_fields(self)
         for name in ("weight_n", "buoyancy_n", "izz", "length_m", "diameter_m", "rho",
                      "thrust_coefficient", "shaft_time_constant_s", "top_speed_m_s",
                      "rudder_time_constant_s", "rudder_rate_limit_deg_s", "rudder_limit_deg",

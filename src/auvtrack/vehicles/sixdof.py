@@ -61,9 +61,15 @@ import numpy as np
 from auvtrack._jit import inline, jit
 from auvtrack._layout import layout, units
 from auvtrack.vehicles.hull import MyringHull, TableHull
+from auvtrack.vehicles.remus100 import (
+    DESCRIPTIVE_FIELDS,
+    G,
+    Remus100Params,
+    check_descriptive_fields,
+    thrust_kernel,
+)
 from auvtrack.vehicles.remus100 import FILE_KEYS as FILE_KEYS_3DOF
 from auvtrack.vehicles.remus100 import OPTIONAL_KEYS as OPTIONAL_KEYS_3DOF
-from auvtrack.vehicles.remus100 import G, Remus100Params, thrust_kernel
 from auvtrack.vehicles.vehicle_file import VehicleFileError, field_to_key, read_vehicle_file
 
 __all__ = ["STATE", "INPUT", "NU", "LOAD", "CURRENT", "FILE_KEYS", "OPTIONAL_KEYS",
@@ -278,19 +284,9 @@ class SixDofParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            if f.name == "name":
-                if not isinstance(self.name, str) or not self.name:
-                    raise ValueError(f"name must be a non-empty string, got {self.name!r}")
-            elif f.name == "hull":
-                if not isinstance(self.hull, (MyringHull, TableHull)):
-                    raise ValueError(f"hull must be a MyringHull or TableHull, got {self.hull!r}")
-            elif f.name == "provenance":
-                if not all(isinstance(kv, tuple) and len(kv) == 2 and all(isinstance(x, str)
-                           for x in kv) for kv in self.provenance):
-                    raise ValueError("provenance must be (key, text) string pairs, got "
-                                     f"{self.provenance!r}")
-            else:
+            if f.name not in DESCRIPTIVE_FIELDS:
                 _require(f.name, getattr(self, f.name), positive=f.name in _POSITIVE)
+        check_descriptive_fields(self)
         for lim in ("rudder_limit_deg", "stern_plane_limit_deg"):
             if getattr(self, lim) >= 60.0:
                 raise ValueError(f"{lim} must be < 60 (fins stall), got {getattr(self, lim)}")
