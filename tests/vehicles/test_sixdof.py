@@ -176,22 +176,9 @@ def test_every_parameter_is_in_the_file():
 
 
 def _write(path, table: dict):
-    import json
+    from test_vehicle_file import _write as write  # a vehicle file from a table
 
-    def val(v):
-        if isinstance(v, str):
-            return json.dumps(v)
-        if isinstance(v, list):
-            return "[" + ", ".join(val(x) for x in v) + "]"
-        return repr(v)
-
-    lines = [f"{k} = {val(v)}" for k, v in table.items() if not isinstance(v, dict)]
-    for k, v in table.items():
-        if isinstance(v, dict):
-            lines.append(f"[{k}]")
-            lines += [f"{kk} = {val(vv)}" for kk, vv in v.items()]
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return write(path, table)
 
 
 @pytest.mark.parametrize("edit,match", [
