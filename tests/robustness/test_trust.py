@@ -96,8 +96,8 @@ def test_a_scenario_naming_code_is_refused_without_allow_code(tmp_path, capsys, 
     capsys.readouterr()
     assert main(["run", "paper", "--out", "o2", "--set", "controller.name=ctl.py:C", *FAST]) in (0, 1)
     assert "names code" not in capsys.readouterr().err
-    assert json.loads((tmp_path / "o2" / "metrics.json").read_text())["controller"].endswith(
-        "ctl.py:C")
+    m = json.loads((tmp_path / "o2" / "metrics.json").read_text())
+    assert m["controller"] == "C" and m["controller_class"] == f"{tmp_path / 'ctl.py'}:C"
 
 
 def test_a_campaign_naming_code_is_refused_without_allow_code(tmp_path, capsys):
@@ -241,7 +241,12 @@ def test_two_plugins_with_one_file_name_get_two_files(tmp_path, monkeypatch):
     assert main(["compare", "paper", "--controllers", "a/ctl.py:C,b/ctl.py:C", "--out", "o",
                  *FAST]) == 0
     names = sorted(p.name for p in (tmp_path / "o").glob("timeseries_*.csv"))
-    assert len(names) == 2 and all(n.startswith("timeseries_ctl.py_C_") for n in names)
+    assert len(names) == 2, names
+    # two keys as short as tells them apart, each with the file it flew
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]
+    assert list(m) == ["a/ctl.C", "b/ctl.C"]
+    assert [v["controller_class"] for v in m.values()] == [
+        f"{tmp_path / d / 'ctl.py'}:C" for d in ("a", "b")]
 
 
 # ----- one line, never a traceback ---------------------------------------------------------
@@ -254,13 +259,13 @@ def test_a_plugin_that_raises_ends_its_run_and_keeps_the_others(tmp_path, monkey
     assert main(["compare", "paper", "--controllers", "di-pd,boom.py:C", "--out", "o",
                  *FAST]) == 1
     line = _one_error(capsys, 1)
-    assert "controller 'boom.py:C': update() raised ZeroDivisionError: boom at t = 1.050 s" in line
+    assert "controller 'C': update() raised ZeroDivisionError: boom at t = 1.050 s" in line
     m = json.loads((tmp_path / "o" / "metrics.json").read_text())["controllers"]
     assert m["di-pd"]["status"] == "ok" and (tmp_path / "o" / "timeseries_di-pd.csv").is_file()
-    boom = next(v for k, v in m.items() if k.endswith("boom.py:C"))
+    boom = m["C"]
     assert boom["status"] == "failed" and "t = 1.050 s" in boom["message"]
     # its samples up to the failure: 0 .. 1.05 s at 20 Hz
-    rows = (tmp_path / "o" / "timeseries_boom.py_C.csv").read_text().splitlines()
+    rows = (tmp_path / "o" / "timeseries_C.csv").read_text().splitlines()
     assert len(rows) == 1 + 22
 
 
@@ -307,7 +312,7 @@ def test_a_plugin_that_hangs_stops_at_its_budget(tmp_path, monkeypatch, capsys):
         signal.signal(signal.SIGALRM, old)
     assert rc == 1 and took < 60
     line = _one_error(capsys, 1)
-    assert "controller 'sleepy.py:C': over its wall-clock budget controller.plugin_timeout_s = " \
+    assert "controller 'C': over its wall-clock budget controller.plugin_timeout_s = " \
            "1.5 s at t = 0.550 s" in line
     assert not fired
 
@@ -325,7 +330,7 @@ def test_the_budget_holds_in_a_thread_without_an_alarm(tmp_path, monkeypatch):
     th = threading.Thread(target=lambda: got.update(out=run_scenario(sc)))
     th.start()
     th.join(120)
-    m = got["out"].metrics[sc.controller.name]
+    m = got["out"].metrics["Slow"]
     assert m["status"] == "failed" and "over its wall-clock budget" in m["message"]
 
 
@@ -445,5 +450,5 @@ def test_a_hanging_plugin_in_a_campaign_worker_is_a_failed_row(tmp_path):
     assert time.monotonic() - t0 < 120
     df = read_results(tmp_path / "out").set_index("controller")
     assert df.loc["di-pd", "status"] == "ok"
-    row = df.loc[f"{tmp_path / 'sleepy.py'}:C"]
+    row = df.loc["C"]
     assert row["status"] == "failed" and "over its wall-clock budget" in row["error"]

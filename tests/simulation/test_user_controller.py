@@ -50,7 +50,10 @@ def test_run_flies_a_user_controller_from_a_file_relative_to_the_scenario(user_d
                *_args(CHEAP)])
     assert rc == 0
     m = json.loads((out / "metrics.json").read_text())
-    assert m["controller"] == f"{(user_dir / EXAMPLE.name).resolve()}:SlidingModeHeading"
+    # the key is short (the class); the code it came from is kept, resolved
+    assert m["controller"] == "SlidingModeHeading"
+    assert m["controller_class"] == f"{(user_dir / EXAMPLE.name).resolve()}:SlidingModeHeading"
+    assert m["controller_options"] == {"lambda": 1.5}  # the shared [controller.options]
     assert m["status"] == "ok"
     assert m["vehicle"]["name"].startswith("remus100")
     assert m["rms_position_error_cruise_m"] < 0.3  # it tracks the circle in calm water
@@ -76,14 +79,15 @@ def test_compare_with_controllers_option_relative_to_the_working_directory(user_
                "--quiet", "--no-figures", *_args(CHEAP)])
     assert rc == 0
     m = json.loads((out / "metrics.json").read_text())
-    names = list(m["controllers"])
-    assert names[0] == "di-pd" and names[1].endswith(SPEC) and Path(names[1].split(":")[0]).is_absolute()
+    assert list(m["controllers"]) == ["di-pd", "SlidingModeHeading"]
+    assert m["controllers"]["SlidingModeHeading"]["controller_class"] == \
+        f"{(user_dir / EXAMPLE.name).resolve()}:SlidingModeHeading"
     assert all(c["status"] == "ok" for c in m["controllers"].values())
     assert (out / "timeseries_di-pd.csv").is_file()
-    assert (out / "timeseries_sliding_mode_heading.py_SlidingModeHeading.csv").is_file()
+    assert (out / "timeseries_SlidingModeHeading.csv").is_file()
     # both flew the same plant and reference from the same start
     a = _csv(out / "timeseries_di-pd.csv")
-    b = _csv(out / "timeseries_sliding_mode_heading.py_SlidingModeHeading.csv")
+    b = _csv(out / "timeseries_SlidingModeHeading.csv")
     assert len(a) == len(b) and a["x_n"].iloc[0] == b["x_n"].iloc[0]
     assert not np.allclose(a["rudder_angle_cmd"], b["rudder_angle_cmd"])
 
@@ -106,6 +110,7 @@ def test_a_tiny_campaign_with_the_user_controller_local_and_dask(user_dir, tmp_p
         df = read_results(tmp_path / name).sort_values(["run", "controller"]).reset_index(drop=True)
         assert (df["status"] == "ok").all(), df[["controller", "status", "error"]]
         assert len(df) == 2 and (df["max_position_error_m"] < 2.0).all()
+        assert (df["controller"] == "SlidingModeHeading").all()  # the short key
         extra = [json.loads(x) for x in df["extra_metrics"]]
         assert all(0.0 <= e["smc_reaching_fraction"] < 0.5 and e["smc_samples"] > 100
                    for e in extra)  # the controller's statistics reach the campaign's rows
@@ -176,6 +181,7 @@ def test_module_spec_and_public_parts(user_dir, monkeypatch):
     shutil.copy(user_dir / EXAMPLE.name, user_dir / "smc_module.py")
     monkeypatch.syspath_prepend(str(user_dir))
     out = run_scenario(sc, controllers=("smc_module:SlidingModeHeading",))
-    assert out.metrics["smc_module:SlidingModeHeading"]["status"] == "ok"
+    assert out.metrics["SlidingModeHeading"]["status"] == "ok"
+    assert out.metrics["SlidingModeHeading"]["controller_class"] == "smc_module:SlidingModeHeading"
     with pytest.raises(ValueError, match=r"LoopOptions\(parts\) failed"):
         make_controller(sc, "auvtrack.control.controllers:LoopOptions")  # not a controller

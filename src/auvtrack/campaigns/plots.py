@@ -81,7 +81,7 @@ def campaign_figures(df, spec: CampaignSpec, out: Path,
     out = Path(out)
     files = []
     ok = df[df["status"] == "ok"]
-    ctrls = spec.controllers
+    ctrls = list(spec.keys)
     colors = {c: f"C{i}" for i, c in enumerate(ctrls)}
     modes = campaign_modes(df) if modes is None else modes
     rows = 1 if len(ctrls) <= 4 else 2
@@ -175,7 +175,7 @@ def per_run_figure(df, spec: CampaignSpec, path: Path,
     import matplotlib.pyplot as plt
 
     ok = df[df["status"] == "ok"]
-    ctrls = spec.controllers
+    ctrls = list(spec.keys)
     fig, axes = _panels(plt, len(metrics))
     for ax, m in zip(axes, metrics, strict=True):
         wide = ok.pivot_table(index="run", columns="controller", values=m, aggfunc="first")

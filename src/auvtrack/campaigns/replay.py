@@ -25,10 +25,15 @@ from auvtrack.campaigns.spec import (
     CampaignSpec,
     RunPlan,
     _format_error,
+    check_labels,
     plan_run,
     scenario_for_run,
 )
-from auvtrack.scenarios.config import ScenarioError, resolve_relative_files
+from auvtrack.scenarios.config import (
+    ScenarioError,
+    resolve_plugin_classes,
+    resolve_relative_files,
+)
 
 #: the largest campaign.json read [bytes] (one campaign and its base scenario: a few kB)
 MAX_CAMPAIGN_JSON = 16 * 1024 * 1024
@@ -83,11 +88,15 @@ def load_replay(folder: Path) -> tuple[CampaignSpec, dict[str, Any], str]:
     if isinstance(camp.get("controllers"), list):  # relative to the folder, not the cwd
         camp["controllers"] = [resolve_controller_spec(c, folder.resolve()) if isinstance(c, str)
                                else c for c in camp["controllers"]]
+    if isinstance(camp.get("plugins"), dict):
+        camp["plugins"] = resolve_plugin_classes(camp["plugins"], folder.resolve())
     try:
         spec = CampaignSpec.model_validate(camp)
     except ValidationError as exc:
         raise CampaignError(_format_error(exc, repr(label))) from None
-    return spec, resolve_relative_files(base, folder.resolve()), str(doc.get("scenario_label", ""))
+    base = resolve_relative_files(base, folder.resolve())
+    check_labels(spec, label, base)  # a label flown is defined in the saved base scenario
+    return spec, base, str(doc.get("scenario_label", ""))
 
 
 def _saved_rows(folder: Path, k: int, n_cols: int) -> dict[str, list[str]]:
@@ -140,14 +149,18 @@ def replay_run(folder: Path, k: int, out: Path | None = None, figures: bool = Tr
                   **runner.metric_row(outcome.metrics[c], spec.failure_bound_m,
                                       metric_columns)}.get(col)
                  for col in cols)]
-            for c in spec.controllers}
+            for c in spec.keys}
     rep = Replay(plan, "ok", rows=rows, outcome=outcome)
     saved = _saved_rows(folder, k, len(cols))
     if not saved:
         rep.campaign_row_missing = True
         return rep
+    written = dict(zip(spec.keys, spec.controllers, strict=True))
     for c, row in rows.items():
         old = saved.get(c)
+        if old is None and written[c] in saved:  # a folder from before the short keys: its
+            old = list(saved[written[c]])  # rows named a plug-in by its resolved spec
+            old[2] = c
         if old is None:
             rep.mismatches.append(f"{c}: no campaign row")
             continue

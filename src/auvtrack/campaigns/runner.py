@@ -46,9 +46,11 @@ from auvtrack.campaigns.spec import (
     plan_run,
     scenario_for_run,
 )
-from auvtrack.scenarios.config import ScenarioError
+from auvtrack.scenarios.config import ScenarioError, controller_keys
 
-_DROPPED = ("status", "message", "seed", "controller", "envelope")
+_DROPPED = ("status", "message", "seed", "controller", "envelope",
+            # a plug-in's code and options: in campaign.json, not in every row
+            "controller_class", "controller_options")
 #: Column metrics whose value is read from elsewhere in the record (the envelope check's)
 _READ = tuple(m for m in METRICS if m.column and m.read is not None)
 #: metrics whose NaN is a value ("never reached"), not a sign of a broken run
@@ -180,19 +182,20 @@ def execute_run(task: RunTask) -> list[dict[str, Any]]:
     """
     plan = task.plan
     head = {"run": plan.index, "run_seed": plan.run_seed, **plan.parameters}
+    keys = controller_keys(task.controllers)  # the rows' names (a plug-in's label)
     try:
         sc = scenario_for_run(task.base, plan, task.label)
     except (ScenarioError, CampaignError) as exc:
         return [{**head, "controller": c, "status": "invalid", "error": _one_line(exc)}
-                for c in task.controllers]
+                for c in keys]
     try:
         outcome = _run_scenario(sc, plan.run_seed, task.controllers)
     except Exception as exc:  # noqa: BLE001 - a crashed run is recorded, the campaign goes on
         return [{**head, "controller": c, "status": "failed",
-                 "error": _one_line(f"{type(exc).__name__}: {exc}")} for c in task.controllers]
+                 "error": _one_line(f"{type(exc).__name__}: {exc}")} for c in keys]
     return [{**head, "controller": c,
              **metric_row(outcome.metrics[c], task.failure_bound_m, task.metric_columns)}
-            for c in task.controllers]
+            for c in keys]
 
 
 # ----- files -----------------------------------------------------------------------------------
@@ -220,6 +223,8 @@ def saved_campaign(spec: CampaignSpec) -> dict[str, Any]:
     campaign = spec.model_dump(mode="json")
     if campaign.get("timeout_s") is None:  # as saved before the field existed: such folders
         campaign.pop("timeout_s", None)  # resume
+    if not campaign.get("plugins"):  # likewise
+        campaign.pop("plugins", None)
     doc = {"format": 1, "campaign": campaign, "base_scenario": base,
            "scenario_label": label,
            # the base scenario's vehicle, its file and provenance
@@ -310,7 +315,7 @@ def timeout_rows(task: RunTask, timeout_s: float) -> list[dict[str, Any]]:
     head = {"run": plan.index, "run_seed": plan.run_seed, **plan.parameters}
     return [{**head, "controller": c, "status": "timeout",
              "error": f"the run took longer than timeout_s={timeout_s:g} s and was stopped"}
-            for c in task.controllers]
+            for c in controller_keys(task.controllers)]
 
 
 #: the lock file of a campaign folder (held while a campaign runs in it)
@@ -479,7 +484,7 @@ def _run_locked(spec: CampaignSpec, out: Path, doc: dict[str, Any], executor, ma
     results = out / "results.csv"
     cols = file_columns(spec, results)
     raw, untidy = _read_raw(results, cols) if results.is_file() else ([], False)
-    complete, ignored = _complete_runs(raw, spec.controllers, spec.runs)
+    complete, ignored = _complete_runs(raw, list(spec.keys), spec.runs)
     if ignored:
         from auvtrack.campaigns.executors import _warn
 

@@ -42,11 +42,16 @@ from auvtrack._safe import BOOL_FOR_NUMBER, NoBoolNumbers
 from auvtrack.scenarios.config import (
     CONTROLLER_NAMES,
     OPTIONAL_CONTROLLERS,
+    PLUGIN_LABEL,
+    PluginConfig,
     Scenario,
     ScenarioError,
     check_controller_name,
+    check_plugins,
+    controller_keys,
     read_named_toml,
     read_scenario_dict,
+    resolve_plugin_classes,
     scenario_from_dict,
     shipped_scenarios,
 )
@@ -211,6 +216,10 @@ class CampaignSpec(NoBoolNumbers):
     timeout_s: float | None = Field(None, gt=0, allow_inf_nan=False)
     parameters: dict[str, Distribution] = {}
     scenario_overrides: dict[str, Any] = {}
+    #: labelled plug-in entries, ``[plugins.LABEL]`` with ``class`` and ``options``, as a
+    #: scenario's ``[controller.plugins.LABEL]`` (they are added to the base scenario's, a
+    #: label of both taking the campaign's entry)
+    plugins: dict[str, PluginConfig] = Field(default_factory=dict, max_length=100)
 
     @field_validator("controllers")
     @classmethod
@@ -220,12 +229,27 @@ class CampaignSpec(NoBoolNumbers):
                 check_controller_name(name)
             elif name in OPTIONAL_CONTROLLERS:
                 check_controller_name(name)  # its extra installed
-            elif name not in CONTROLLER_NAMES:
+            elif name not in CONTROLLER_NAMES and not PLUGIN_LABEL.fullmatch(name):
                 raise ValueError(f"{name!r} is not a controller; expected a subset of "
-                                 f"{', '.join(CONTROLLER_NAMES + OPTIONAL_CONTROLLERS)} or "
-                                 "'package.module:ClassName' / 'path/to/file.py:ClassName'")
+                                 f"{', '.join(CONTROLLER_NAMES + OPTIONAL_CONTROLLERS)}, "
+                                 "labels of [plugins] or the scenario's [controller.plugins], "
+                                 "or 'package.module:ClassName' / 'path/to/file.py:ClassName'")
         if len(set(v)) != len(v):
             raise ValueError(f"controllers must not repeat, got {v!r}")
+        return v
+
+    @field_validator("plugins")
+    @classmethod
+    def _plugins_ok(cls, v: dict[str, Any]) -> dict[str, Any]:
+        return check_plugins(v, "plugins")
+
+    @field_validator("parameters")
+    @classmethod
+    def _plugins_fixed(cls, v: dict[str, Any]) -> dict[str, Any]:
+        for key in v:
+            if key.split(".")[:2] == ["controller", "plugins"]:
+                raise ValueError(f"{key!r}: the plug-ins a campaign flies are fixed; declare "
+                                 "each variant under its own label in [plugins]")
         return v
 
     @field_validator("parameters", "scenario_overrides")
@@ -241,6 +265,20 @@ class CampaignSpec(NoBoolNumbers):
         if both:
             raise ValueError(f"{both[0]!r} is both in [parameters] and in [scenario_overrides]")
         return self
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """Each controller's key in the rows, summaries and figures
+        (:func:`auvtrack.scenarios.config.controller_keys`: a built-in name or a label as it
+        is, a plug-in named directly by its class name).
+
+        Examples
+        --------
+        >>> campaign_from_dict({"scenario": "paper", "runs": 1, "seed": 1,
+        ...                     "controllers": ["di-pd", "auvtrack.simulation.loop:OpenLoop"]}).keys
+        ('di-pd', 'OpenLoop')
+        """
+        return controller_keys(self.controllers)
 
     @property
     def varied_parameters(self) -> list[str]:
@@ -288,6 +326,11 @@ def _format_error(exc: ValidationError, source: str) -> str:
 _FILE_KEYS = ("controller.name", "vehicle.file", "trajectory.file")
 
 
+def _is_plugin_class(key: str) -> bool:
+    parts = key.split(".")
+    return len(parts) == 4 and parts[:2] == ["controller", "plugins"] and parts[3] == "class"
+
+
 def _files_relative_to(data: dict[str, Any], base: Path) -> dict[str, Any]:
     """The campaign table with the relative files its overrides and parameters name (a user
     controller, a vehicle file, a path file) made absolute against ``base``, the campaign
@@ -297,7 +340,7 @@ def _files_relative_to(data: dict[str, Any], base: Path) -> dict[str, Any]:
     def fix(key: str, v: Any) -> Any:
         if not isinstance(v, str) or not v:
             return v
-        if key == "controller.name":
+        if key == "controller.name" or _is_plugin_class(key):
             return resolve_controller_spec(v, base)
         p = Path(v).expanduser()
         return str(p if p.is_absolute() else (base / p).resolve())
@@ -305,8 +348,8 @@ def _files_relative_to(data: dict[str, Any], base: Path) -> dict[str, Any]:
     out = dict(data)
     over = out.get("scenario_overrides")
     if isinstance(over, dict):
-        out["scenario_overrides"] = {k: fix(k, v) if k in _FILE_KEYS else v
-                                     for k, v in over.items()}
+        out["scenario_overrides"] = {k: fix(k, v) if k in _FILE_KEYS or _is_plugin_class(k)
+                                     else v for k, v in over.items()}
     params = out.get("parameters")
     if isinstance(params, dict):
         new = {}
@@ -340,6 +383,8 @@ def campaign_from_dict(data: dict[str, Any], source: str = "", base_dir: Path | 
 
         data["controllers"] = [resolve_controller_spec(c, base_dir) if isinstance(c, str) else c
                                for c in data["controllers"]]
+    if base_dir is not None and isinstance(data.get("plugins"), dict):  # relative to the file
+        data["plugins"] = resolve_plugin_classes(data["plugins"], base_dir)
     for key, stop in (("parameters", True), ("scenario_overrides", False)):
         if isinstance(data.get(key), dict):
             data[key] = _flatten(data[key], stop_at_dist=stop)
@@ -358,7 +403,66 @@ def campaign_from_dict(data: dict[str, Any], source: str = "", base_dir: Path | 
                                 f"neither a shipped scenario ({', '.join(shipped_scenarios())}) "
                                 f"nor a file (looked for {str(path)!r})")
         spec = spec.model_copy(update={"scenario": str(path.resolve())})
+    check_labels(spec, source)
     return spec
+
+
+def _labels_of(spec: CampaignSpec) -> list[str]:
+    """The controllers of ``spec`` that are plug-in labels (not built-ins, not specs)."""
+    return [c for c in spec.controllers if ":" not in c
+            and c not in CONTROLLER_NAMES + OPTIONAL_CONTROLLERS]
+
+
+def check_labels(spec: CampaignSpec, source: str = "", base: dict[str, Any] | None = None
+                 ) -> None:
+    """:class:`CampaignError` (one line) if a controller of ``spec`` is a label that neither
+    its ``[plugins]`` nor its base scenario's ``[controller.plugins]`` defines."""
+    labels = _labels_of(spec)
+    if not labels:
+        return
+    plugins = _base_plugins(spec, base)
+    for label in labels:
+        if label not in plugins:
+            raise CampaignError(f"invalid campaign {source!r}: controllers: {label!r} is not a "
+                                "built-in controller nor a label of [plugins] or of the "
+                                f"scenario's [controller.plugins] ({', '.join(plugins) or 'none'})")
+
+
+def _base_plugins(spec: CampaignSpec, base: dict[str, Any] | None = None) -> dict[str, Any]:
+    if base is None:
+        try:
+            base, _ = base_scenario_dict(spec)
+        except ScenarioError as exc:
+            raise CampaignError(str(exc)) from None
+    ctrl = base.get("controller")
+    plugins = ctrl.get("plugins") if isinstance(ctrl, dict) else None
+    return plugins if isinstance(plugins, dict) else {}
+
+
+def campaign_code(spec: CampaignSpec, base: dict[str, Any] | None = None) -> list:
+    """What each controller of the campaign would run, for the trust check
+    (:func:`auvtrack.cli._trust.refuse_code`): ``(label, class)`` for a plug-in label (its
+    class from ``[plugins]`` or the base scenario ``base``, default the campaign's own), the
+    name otherwise. Nothing is imported.
+
+    Examples
+    --------
+    >>> campaign_code(load_campaign("paper-mc"))
+    ['di-pd', 'adaptive-lssvm']
+    """
+    labels = _labels_of(spec)
+    if not labels:
+        return list(spec.controllers)
+    check_labels(spec, spec.name, base)
+    plugins = _base_plugins(spec, base)
+    out: list = []
+    for c in spec.controllers:
+        cls = plugins[c].get("class") if c in labels and isinstance(plugins[c], dict) else None
+        if c in labels and not (isinstance(cls, str) and ":" in cls):
+            raise CampaignError(f"campaign {spec.name!r}: plug-in {c!r} has no class "
+                                "('path/to/file.py:ClassName')")
+        out.append((c, cls) if c in labels else c)
+    return out
 
 
 def load_campaign(name_or_path: str | Path) -> CampaignSpec:
@@ -393,11 +497,19 @@ def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
 
 
 def base_scenario_dict(spec: CampaignSpec) -> tuple[dict[str, Any], str]:
-    """The base scenario table with the fixed overrides applied, checked to be a valid scenario."""
+    """The base scenario table with the fixed overrides applied and the campaign's
+    ``[plugins]`` added to its ``controller.plugins``."""
     data, label = read_scenario_dict(spec.scenario)
     data = copy.deepcopy(data)
     for key, value in spec.scenario_overrides.items():
         set_dotted(data, key, value)
+    if spec.plugins:  # the campaign's plug-in entries beside (over) the scenario's
+        ctrl = data.setdefault("controller", {})
+        if not isinstance(ctrl, dict):
+            raise CampaignError(f"scenario {label!r}: controller is a value, not a section")
+        old = ctrl.get("plugins")
+        ctrl["plugins"] = {**(old if isinstance(old, dict) else {}),
+                           **{k: p.model_dump(mode="json") for k, p in spec.plugins.items()}}
     return data, label
 
 

@@ -177,12 +177,12 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
     rng = stats_rng(spec.seed)  # the bootstrap draws from the campaign's seed
     modes = campaign_modes(df)
     metrics = summary_metrics(df, modes)
-    records = summarize(df, spec.controllers, rng, metrics)
-    paired = paired_comparisons(df, spec.controllers, metrics,
+    records = summarize(df, list(spec.keys), rng, metrics)
+    paired = paired_comparisons(df, list(spec.keys), metrics,
                                 bootstrap_streams(rng, metrics, 1))
     counts = {c: {str(k): int(v) for k, v in
                   df[df["controller"] == c]["status"].value_counts().items()}
-              for c in spec.controllers}
+              for c in list(spec.keys)}
     files = [atomic_write_text(out / "summary.csv", pd.DataFrame(records).to_csv(index=False))]
     if paired:
         files.append(atomic_write_text(out / "summary_paired.csv",
@@ -196,7 +196,7 @@ def write_summary(spec: CampaignSpec, out: Path, figures: bool = True):
                "n_runs": next(r["n_runs"] for r in records if r["controller"] == c),
                "success_rate": next(r["success_rate"] for r in records
                                     if r["controller"] == c)}
-           for c in spec.controllers}
+           for c in list(spec.keys)}
     files.append(atomic_write_text(out / "summary.json",
                                    json.dumps(doc, indent=2, allow_nan=True) + "\n"))
     if figures:

@@ -95,11 +95,11 @@ def main(args) -> int:
     from auvtrack.analysis.report import literal_figure_text
     from auvtrack.campaigns.executors import make_executor
     from auvtrack.campaigns.runner import run_campaign
-    from auvtrack.campaigns.spec import load_campaign
+    from auvtrack.campaigns.spec import campaign_code, load_campaign
     from auvtrack.cli._trust import refuse_code
 
     spec = load_campaign(args.campaign)
-    refuse_code(spec.controllers, f"campaign {args.campaign!r}", args.allow_code)
+    refuse_code(campaign_code(spec), f"campaign {args.campaign!r}", args.allow_code)
     tls = {k: v for k, v in (("ca_file", args.tls_ca_file), ("cert", args.tls_cert),
                              ("key", args.tls_key)) if v is not None}
     if args.executor != "dask" and (args.scheduler or args.local_workers is not None or tls
@@ -131,7 +131,7 @@ def main(args) -> int:
                                      **({} if warn_s is None else {"no_worker_warning_s": warn_s}))
             # the title first (once the executor is there), then the work, then what it found
             print(f"auvtrack campaign {spec.name}: {spec.runs} runs of {spec.scenario}, "
-                  "controllers " + ", ".join(controller_title(c) for c in spec.controllers),
+                  "controllers " + ", ".join(controller_title(c) for c in spec.keys),
                   flush=True)
             with literal_figure_text():  # a '$' in a name is text, not mathtext
                 res = run_campaign(spec, out, executor, max_runs=args.max_runs,

@@ -25,10 +25,11 @@ def register(sub) -> None:
 
 def main(args) -> int:
     from auvtrack.campaigns.replay import load_replay, replay_run
+    from auvtrack.campaigns.spec import campaign_code
     from auvtrack.cli._trust import refuse_code
 
-    spec, _, _ = load_replay(args.dir)  # regular files inside DIR only; nothing imported
-    refuse_code(spec.controllers, f"campaign folder {str(args.dir)!r}", args.allow_code)
+    spec, base, _ = load_replay(args.dir)  # regular files inside DIR only; nothing imported
+    refuse_code(campaign_code(spec, base), f"campaign folder {str(args.dir)!r}", args.allow_code)
     out = args.out if args.out is not None else args.dir / f"replay-{args.run}"
     rep = replay_run(args.dir, args.run, args.out, figures=not args.no_figures)
     print(f"auvtrack replay: run {args.run} (run seed {rep.plan.run_seed}) of {args.dir} -> {out}")

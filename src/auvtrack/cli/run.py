@@ -75,7 +75,7 @@ def main(args) -> int:
     from auvtrack.analysis.formatting import controller_title
     from auvtrack.analysis.report import summary_table, write_run
     from auvtrack.analysis.runs import run_scenario
-    from auvtrack.cli._trust import names_controller, refuse_code
+    from auvtrack.cli._trust import command_line_code, plugin_code, refuse_code
     from auvtrack.scenarios.config import load_scenario
 
     if args.seed is not None and args.seed < 0:
@@ -88,9 +88,11 @@ def main(args) -> int:
             sc = sc.model_copy(update={"seed": args.seed})
         print(scenario_toml(sc, f"auvtrack run {args.scenario} --print-scenario"), end="")
         return 0
-    if not names_controller(args.overrides):  # a controller named by the file is its code
-        refuse_code([sc.controller.name], f"scenario {args.scenario!r}", args.allow_code,
-                    " (or name the controller yourself: --set controller.name=...)")
+    # a controller (or a plug-in label) the file names is its code, unless --set names it
+    refuse_code(plugin_code([sc.controller.name], sc.controller.plugins),
+                f"scenario {args.scenario!r}", args.allow_code,
+                " (or name the controller yourself: --set controller.name=...)",
+                trusted=command_line_code(args.overrides))
     out = _out_dir(args, sc)
     name = sc.controller.name
     seed = sc.seed if args.seed is None else args.seed
@@ -149,6 +151,7 @@ def report_failures(outcome, out: Path, statuses: tuple[str, ...] | None = None)
     ended with one of them; an ``incomplete`` run is a warning, :func:`report_incomplete`);
     returns how many. The outputs hold every sample up to the stop."""
     from auvtrack._safe import one_line
+    from auvtrack.analysis.formatting import controller_label
 
     n = 0
     for name, r in outcome.results.items():
@@ -159,6 +162,6 @@ def report_failures(outcome, out: Path, statuses: tuple[str, ...] | None = None)
         if r.status == "failed":  # the message names the controller and the time
             msg = f"run failed: {r.message}"
         else:
-            msg = f"{name.rsplit('/', 1)[-1]}: run {r.status}: {r.message}"
+            msg = f"{controller_label(name)}: run {r.status}: {r.message}"
         print(f"error: {one_line(msg)} (samples up to then saved in {out}/)", file=sys.stderr)
     return n

@@ -8,6 +8,7 @@ and what was expected.  Angles are degrees here (the user-facing edge), radians 
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -555,14 +556,17 @@ class LoopConfig(_Section):
     computation_delay: bool = False
 
 
-def check_controller_name(name: str) -> str:
-    """``name`` if it is one of ``CONTROLLER_NAMES`` or a user controller
-    (``package.module:ClassName``, ``path/to/file.py:ClassName``); ValueError otherwise.
+def check_controller_name(name: str, plugins=None) -> str:
+    """``name`` if it is one of ``CONTROLLER_NAMES``, a user controller
+    (``package.module:ClassName``, ``path/to/file.py:ClassName``) or a label of ``plugins``
+    (a scenario's ``controller.plugins``); ValueError otherwise.
 
     Examples
     --------
     >>> check_controller_name("pid"), check_controller_name("auvtrack.simulation.loop:OpenLoop")
     ('pid', 'auvtrack.simulation.loop:OpenLoop')
+    >>> check_controller_name("smc", {"smc": None})
+    'smc'
     """
     from auvtrack.control.user import check_user_spec, is_user_spec
 
@@ -576,11 +580,145 @@ def check_controller_name(name: str) -> str:
 
         require_casadi()  # one error naming the extra, before anything is flown
         return name
+    if plugins and name in plugins:
+        return name
     if name not in CONTROLLER_NAMES:
+        labels = (f", a label of [controller.plugins] ({', '.join(plugins)})" if plugins
+                  else ", a label of [controller.plugins]")
         raise ValueError(f"controller {name!r} is not one of "
-                         f"{', '.join(CONTROLLER_NAMES + OPTIONAL_CONTROLLERS)} nor "
+                         f"{', '.join(CONTROLLER_NAMES + OPTIONAL_CONTROLLERS)}{labels} nor "
                          "'package.module:ClassName' / 'path/to/file.py:ClassName'")
     return name
+
+
+#: a plug-in's label (``[controller.plugins.LABEL]``, a campaign's ``[plugins.LABEL]``): its
+#: key in tables, metrics.json, results.csv and figures
+PLUGIN_LABEL = re.compile(r"[A-Za-z][A-Za-z0-9_-]{0,63}")
+
+
+def check_plugin_label(label: Any, where: str = "controller.plugins") -> str:
+    """``label`` if it can name a plug-in entry: 1 to 64 characters of letters, digits, ``_``
+    and ``-``, starting with a letter, and not the name of a built-in controller;
+    ValueError (one line naming ``where`` and the label) otherwise.
+
+    Examples
+    --------
+    >>> check_plugin_label("smc-soft")
+    'smc-soft'
+    >>> check_plugin_label("pid")
+    Traceback (most recent call last):
+    ...
+    ValueError: controller.plugins.pid: the label 'pid' is a built-in controller's name; choose another
+    """
+    if not (isinstance(label, str) and PLUGIN_LABEL.fullmatch(label)):
+        raise ValueError(f"{where}: label {label!r}: expected 1 to 64 characters of letters, "
+                         "digits, '_' and '-', starting with a letter")
+    if label in CONTROLLER_NAMES + OPTIONAL_CONTROLLERS + REFERENCES:
+        raise ValueError(f"{where}.{label}: the label {label!r} is a built-in controller's name; "
+                         "choose another")
+    return label
+
+
+def _check_plugin_class(v: Any, base: Path | None = None) -> str:
+    from auvtrack.control.user import check_user_spec, is_user_spec, resolve_controller_spec
+
+    if not (isinstance(v, str) and is_user_spec(v)):
+        raise ValueError(f"expected 'package.module:ClassName' or 'path/to/file.py:ClassName', "
+                         f"got {v!r}")
+    v = resolve_controller_spec(v, Path.cwd() if base is None else base)
+    check_user_spec(v)
+    return v
+
+
+def controller_keys(names) -> tuple[str, ...]:
+    """The key of each controller of a comparison (its row in tables, metrics.json,
+    results.csv, its figure legend), in order: a built-in name or a plug-in label as it is; a
+    plug-in named directly (``path/to/file.py:Class``, ``package.module:Class``) by its class
+    name, or, where that is not unique among ``names``, by as much of its file's path or its
+    module as tells them apart (``a/ctl.Class`` and ``b/ctl.Class``, ``pkg.mod.Class``). The
+    resolved spec is kept in metrics.json (``controller_class``).
+
+    Examples
+    --------
+    >>> controller_keys(["di-pd", "/home/me/smc.py:Sliding", "soft"])
+    ('di-pd', 'Sliding', 'soft')
+    >>> controller_keys(["/x/a/ctl.py:C", "/x/b/ctl.py:C", "pkg.ctl:C"])
+    ('a/ctl.C', 'b/ctl.C', 'pkg.ctl.C')
+    """
+    from auvtrack.control.user import is_user_spec
+
+    names = list(names)
+    level = [0] * len(names)
+
+    def key(i: int) -> str:
+        n = names[i]
+        if not is_user_spec(n):
+            return n
+        target, _, cls = n.rpartition(":")
+        if level[i] == 0:
+            return cls
+        if not target.endswith(".py"):
+            return f"{target}.{cls}"
+        parts = Path(target[:-3]).parts
+        return "/".join(parts[-min(level[i], len(parts)):]).lstrip("/") + f".{cls}"
+
+    while True:
+        keys = [key(i) for i in range(len(names))]
+        seen: dict[str, list[int]] = {}
+        for i, k in enumerate(keys):
+            seen.setdefault(k, []).append(i)
+        bump = [i for idx in seen.values() if len(idx) > 1 for i in idx
+                if is_user_spec(names[i]) and key(i) != _full_key(names[i])]
+        if not bump:
+            return tuple(keys)
+        for i in bump:
+            level[i] += 1
+
+
+def _full_key(name: str) -> str:
+    target, _, cls = name.rpartition(":")
+    if not target.endswith(".py"):
+        return f"{target}.{cls}"
+    return "/".join(Path(target[:-3]).parts).lstrip("/") + f".{cls}"
+
+
+#: what a plug-in's options may hold (``[controller.options]``, ``[controller.plugins.L]``)
+PluginOptions = dict[str, bool | int | float | str | list[float]]
+
+
+class PluginConfig(_Section):
+    """One plug-in entry, ``[controller.plugins.LABEL]`` of a scenario (``[plugins.LABEL]`` of
+    a campaign): the class (``class = "path/to/file.py:ClassName"``, a relative file relative
+    to the file that says it, or ``"package.module:ClassName"``) and its own ``options``
+    (handed to it as ``ControllerParts.options``; the shared ``[controller.options]`` is not
+    merged in). The same class may be listed under two labels with different options.
+
+    Examples
+    --------
+    >>> p = PluginConfig.model_validate({"class": "auvtrack.simulation.loop:OpenLoop",
+    ...                                  "options": {"gain": 2.0}})
+    >>> p.class_, p.options, p.model_dump()["class"]
+    ('auvtrack.simulation.loop:OpenLoop', {'gain': 2.0}, 'auvtrack.simulation.loop:OpenLoop')
+    """
+
+    model_config = ConfigDict(serialize_by_alias=True, validate_by_alias=True,
+                              validate_by_name=False)
+
+    class_: str = Field(alias="class", max_length=4096)
+    options: PluginOptions = Field(default_factory=dict, max_length=1000)
+
+    @field_validator("class_")
+    @classmethod
+    def _class_ok(cls, v: Any) -> str:
+        # a file still relative here came from --set: relative to the working directory
+        return _check_plugin_class(v)
+
+
+def check_plugins(v: dict[str, Any], where: str = "controller.plugins") -> dict[str, Any]:
+    """The labels of a plug-in table checked (:func:`check_plugin_label`)."""
+    for label in v:
+        check_plugin_label(label, where)
+    return v
 
 
 def _mpc_default(name: str):
@@ -680,16 +818,54 @@ class ControllerConfig(_Section):
     depth_autopilot: DepthAutopilotConfig | None = None  # of a 6-DOF vehicle
     # a user controller's wall-clock budget per run [s] (docs/trust.md); unused by the built-ins
     plugin_timeout_s: float = Field(600.0, gt=0, le=1e7, allow_inf_nan=False)
-    # handed to a user controller as ControllerParts.options; unused by the built-ins
-    options: dict[str, bool | int | float | str | list[float]] = Field(default_factory=dict)
+    # shared: handed to every plug-in named directly (name = "file.py:Class") as
+    # ControllerParts.options; unused by the built-ins and by the labelled entries of plugins
+    options: PluginOptions = Field(default_factory=dict)
+    # labelled plug-in entries, each with its own class and options: [controller.plugins.LABEL]
+    plugins: dict[str, PluginConfig] = Field(default_factory=dict, max_length=100)
 
     @field_validator("name")
     @classmethod
     def _name_ok(cls, v: str) -> str:
-        from auvtrack.control.user import resolve_controller_spec
+        from auvtrack.control.user import is_user_spec, resolve_controller_spec
 
         # a file still relative here came from --set: relative to the working directory
-        return check_controller_name(resolve_controller_spec(v, Path.cwd()))
+        v = resolve_controller_spec(v, Path.cwd())
+        if isinstance(v, str) and not is_user_spec(v) and PLUGIN_LABEL.fullmatch(v) \
+                and v not in CONTROLLER_NAMES + OPTIONAL_CONTROLLERS:
+            return v  # a label: checked against plugins below
+        return check_controller_name(v)
+
+    @field_validator("plugins")
+    @classmethod
+    def _plugins_ok(cls, v: dict[str, Any]) -> dict[str, Any]:
+        return check_plugins(v)
+
+    @model_validator(mode="after")
+    def _label_defined(self):
+        check_controller_name(self.name, self.plugins)
+        return self
+
+    def plugin(self, name: str) -> tuple[str, dict[str, Any]] | None:
+        """The class spec and options of the plug-in ``name`` flies: a label's own
+        (``[controller.plugins.LABEL]``), a plug-in named directly (``file.py:Class``) with the
+        shared ``[controller.options]``; None for a built-in controller.
+
+        Examples
+        --------
+        >>> c = ControllerConfig.model_validate({"plugins": {"open": {
+        ...     "class": "auvtrack.simulation.loop:OpenLoop", "options": {"k": 1}}}})
+        >>> c.plugin("open"), c.plugin("di-pd")
+        (('auvtrack.simulation.loop:OpenLoop', {'k': 1}), None)
+        """
+        from auvtrack.control.user import is_user_spec
+
+        if name in self.plugins:
+            entry = self.plugins[name]
+            return entry.class_, dict(entry.options)
+        if is_user_spec(name):
+            return name, dict(self.options)
+        return None
 
 
 class TrainingConfig(_Section):
@@ -863,9 +1039,10 @@ def merge_scenario_tables(base: dict[str, Any], over: dict[str, Any],
 
 
 def resolve_relative_files(data: dict[str, Any], base: Path) -> dict[str, Any]:
-    """``vehicle.file``, ``trajectory.file`` and a ``controller.name`` naming a ``.py`` file,
-    made absolute against ``base`` (the scenario file's folder, a shipped scenario's the
-    package's scenarios folder) where they are relative.
+    """``vehicle.file``, ``trajectory.file``, a ``controller.name`` naming a ``.py`` file and
+    the ``class`` files of ``controller.plugins``, made absolute against ``base`` (the scenario
+    file's folder, a shipped scenario's the package's scenarios folder) where they are
+    relative.
 
     Examples
     --------
@@ -884,8 +1061,26 @@ def resolve_relative_files(data: dict[str, Any], base: Path) -> dict[str, Any]:
         out["trajectory"] = {**t, "file": str(f if f.is_absolute() else base / f)}
     c = out.get("controller")
     if isinstance(c, dict) and isinstance(c.get("name"), str):
-        out["controller"] = {**c, "name": resolve_controller_spec(c["name"], base)}
+        out["controller"] = c = {**c, "name": resolve_controller_spec(c["name"], base)}
+    if isinstance(c, dict) and isinstance(c.get("plugins"), dict):
+        out["controller"] = {**c, "plugins": resolve_plugin_classes(c["plugins"], base)}
     return out
+
+
+def resolve_plugin_classes(plugins: dict[str, Any], base: Path) -> dict[str, Any]:
+    """A plug-in table (``controller.plugins``, a campaign's ``plugins``) with each entry's
+    relative ``class`` file made absolute against ``base``.
+
+    Examples
+    --------
+    >>> resolve_plugin_classes({"a": {"class": "ctl.py:C"}}, Path("/data"))
+    {'a': {'class': '/data/ctl.py:C'}}
+    """
+    from auvtrack.control.user import resolve_controller_spec
+
+    return {k: ({**e, "class": resolve_controller_spec(e["class"], base)}
+                if isinstance(e, dict) and isinstance(e.get("class"), str) else e)
+            for k, e in plugins.items()}
 
 
 def parse_override(item: str) -> tuple[list[str], Any]:

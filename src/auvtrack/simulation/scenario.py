@@ -35,6 +35,7 @@ from auvtrack.scenarios.config import (
     REFERENCES,
     Scenario,
     check_controller_name,
+    controller_keys,
 )
 from auvtrack.simulation.loop import path_end, simulate
 from auvtrack.simulation.plant import Plant, Plant6
@@ -308,9 +309,11 @@ def noise_floor(sc: Scenario, channel: str) -> float:
     return math.hypot(se, sed)
 
 
-def controller_parts(sc: Scenario, name: str = "") -> ControllerParts:
+def controller_parts(sc: Scenario, name: str = "", options: dict | None = None
+                     ) -> ControllerParts:
     """The :class:`~auvtrack.simulation.user_controller.ControllerParts` of a scenario (what a
-    user controller is built from).
+    user controller is built from); ``options`` its options (default the shared
+    ``[controller.options]``).
 
     Examples
     --------
@@ -324,8 +327,8 @@ def controller_parts(sc: Scenario, name: str = "") -> ControllerParts:
     plant = NominalPlant(nominal_vehicle(horizontal_vehicle_of(sc), ModelErrors(
         e.damping, e.added_mass, e.rudder, e.sway_yaw_coupling)))
     return ControllerParts(name or sc.controller.name, trajectory_of(sc), nominal, guidance, gs,
-                           gp, sc.simulation.controller_period_s, dict(sc.controller.options), sc,
-                           plant)
+                           gp, sc.simulation.controller_period_s,
+                           dict(sc.controller.options if options is None else options), sc, plant)
 
 
 def make_law(sc: Scenario, channel: str, gains: ChannelGains):
@@ -343,13 +346,19 @@ def _loop_of(sc: Scenario) -> LoopOptions:
     return LoopOptions(**sc.controller.loop.model_dump(exclude={"computation_delay"}))
 
 
-def make_controller(sc: Scenario, name: str, elements: dict | None = None):
+def make_controller(sc: Scenario, name: str, elements: dict | None = None,
+                    key: str | None = None):
     """One of ``CONTROLLER_NAMES`` for this scenario (LSSVM ones need ``elements``; for
-    ``lssvm-learned-frozen`` the elements whose ``weights0`` are the adapted weights), or a
-    user controller ``"module:Class"`` / ``"file.py:Class"``
-    (auvtrack.simulation.user_controller)."""
-    if ":" in name:  # a user controller, "file.py:Class" or "module:Class"
-        return build_user_controller(controller_parts(sc, name), name)
+    ``lssvm-learned-frozen`` the elements whose ``weights0`` are the adapted weights), a
+    label of ``controller.plugins`` (its class with its own options) or a user controller
+    named directly, ``"module:Class"`` / ``"file.py:Class"`` (with the shared
+    ``controller.options``; auvtrack.simulation.user_controller). ``key``: the plug-in's name
+    in the results (default ``name``)."""
+    plugin = sc.controller.plugin(name)
+    if plugin is not None:  # a user controller: a label, "file.py:Class" or "module:Class"
+        spec, options = plugin
+        key = key or name
+        return build_user_controller(controller_parts(sc, key, options), spec, key)
     if name not in CONTROLLER_NAMES + OPTIONAL_CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLER_NAMES + OPTIONAL_CONTROLLERS},"
                          f" got {name!r}")
@@ -598,6 +607,13 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
                  progress=None, metrics=None) -> ScenarioOutcome:
     """Run a scenario for one or several controllers on the same seed.
 
+    ``controllers``: built-in names, labels of the scenario's ``[controller.plugins]`` and
+    plug-ins named directly (``file.py:Class``, ``module:Class``); default the scenario's
+    ``controller.name``. The outcome's ``results`` and ``metrics`` are keyed by each
+    controller's key (:func:`auvtrack.scenarios.config.controller_keys`: a label as it is, a
+    plug-in named directly by its class name); a plug-in's metrics record its resolved
+    ``controller_class`` and the ``controller_options`` it was built with.
+
     ``metrics``: ``metrics(res, traj, sc) -> dict``, each evaluation run's metrics, supplied by
     the analysis layer (the simulation layer does not import it); without it
     ``ScenarioOutcome.metrics`` holds only each run's bookkeeping (seed, controller, engine,
@@ -622,7 +638,11 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         raise ValueError(f"seed must be >= 0, got {seed}")
     controllers = tuple(controllers or (sc.controller.name,))
     for name in controllers:
-        check_controller_name(name)  # a built-in or a user controller
+        check_controller_name(name, sc.controller.plugins)  # a built-in, a label or a plug-in
+    keys = controller_keys(controllers)
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"controllers must not repeat, got {controllers!r}")
+    key_of = dict(zip(controllers, keys, strict=True))
     streams = rngs(seed)
     env = envelope_check(sc)
     if progress and not env.get("feasible", False):
@@ -644,17 +664,22 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         if name == "lssvm-learned-frozen":
             els = learned_elements(elements, runs["adaptive-lssvm"][0])
         ctrl = make_controller(sc, "di-pd-lssvm-frozen" if name == "lssvm-learned-frozen"
-                               else name, els)
+                               else name, els, key_of.get(name, name))
         if name == "lssvm-learned-frozen":
             ctrl = dataclasses.replace(ctrl, name=name)
         runs[name] = evaluate_controller(sc, ctrl, seed, streams, plant, metrics)
+        plugin = sc.controller.plugin(name)
+        if plugin is not None:  # where its code came from (the key is short)
+            runs[name][1]["controller_class"] = plugin[0]
+            runs[name][1]["controller_options"] = plugin[1]
         if progress:
             res = runs[name][0]
-            short = name.rsplit(":", 1)[-1] if ":" in name else name
-            progress(f"{short}: flown to t = {res.time[-1]:.1f} s ({res.status})")
+            progress(f"{key_of.get(name, name)}: flown to t = {res.time[-1]:.1f} s "
+                     f"({res.status})")
     results, run_metrics = {}, {}
     for name in controllers:
         res, m = runs[name]
+        name = key_of[name]
         results[name] = res
         m["envelope"] = env
         for ch, rep in reports.items():

@@ -5,7 +5,23 @@ Name it in a scenario, ``controller.name = "my_pkg.ctrl:MyController"`` or
 scenario file), in ``auvtrack compare --controllers`` (relative to the working directory) or in
 a campaign's ``controllers`` list (relative to the campaign file). It flies in the same loop as
 the built-in controllers (:func:`auvtrack.simulation.loop.simulate`), with the scenario's
-sensors, faults, metrics and figures.
+sensors, faults, metrics and figures. Named so, it gets the shared ``[controller.options]``
+table and its class name as its key in the results.
+
+Or declare labelled entries, each with its own options (the same class may be listed twice)::
+
+    [controller.plugins.smc-soft]
+    class = "sliding_mode_heading.py:SlidingModeHeading"
+    options = {k = 1.0, phi = 0.5}
+
+    [controller.plugins.smc-stiff]
+    class = "sliding_mode_heading.py:SlidingModeHeading"
+    options = {k = 4.0}
+
+and name the labels: ``controller.name = "smc-soft"``, ``auvtrack compare my.toml
+--controllers di-pd,smc-soft,smc-stiff --allow-code``, a campaign's ``controllers``. The label
+is the controller's key everywhere (tables, metrics.json, results.csv, figures); the resolved
+class is kept in metrics.json (``controller_class``, ``controller_options``).
 
 The class is built as ``MyController(parts)`` with one :class:`ControllerParts` and must follow
 the :class:`auvtrack.simulation.loop.Controller` protocol:
@@ -82,7 +98,9 @@ class ControllerParts:
     Attributes
     ----------
     name : str
-        The controller's name as the scenario or command line spells it.
+        The controller's key: its label (``[controller.plugins.LABEL]``), or for a plug-in
+        named directly (``file.py:Class``) its class name
+        (:func:`auvtrack.scenarios.config.controller_keys`).
     trajectory : Trajectory
         The reference: ``trajectory.at(t)`` is the planned north, east [m], path heading [rad],
         arc length [m], speed [m/s], acceleration [m/s^2], yaw rate [rad/s] and yaw
@@ -98,7 +116,9 @@ class ControllerParts:
     period_s : float
         Controller period [s] (``simulation.controller_period_s``).
     options : dict
-        The scenario's ``[controller.options]`` table, free for your controller's settings.
+        Your controller's settings: the ``options`` of its entry
+        ``[controller.plugins.LABEL]`` (each label its own), or, for a plug-in named directly
+        (``controller.name = "file.py:Class"``), the shared ``[controller.options]`` table.
     scenario : Scenario
         The whole validated scenario, read-only.
     plant : NominalPlant
@@ -205,9 +225,10 @@ class _Checked:
     timer, so a call that never returns (a sleep, an endless loop) is interrupted; elsewhere
     (a Dask worker thread) the budget is checked when each call returns."""
 
-    def __init__(self, inner, name: str, budget_s: float = DEFAULT_PLUGIN_TIMEOUT_S):
-        self.inner, self.name = inner, name
-        self.label = name.rsplit("/", 1)[-1]
+    def __init__(self, inner, name: str, budget_s: float = DEFAULT_PLUGIN_TIMEOUT_S,
+                 key: str | None = None):
+        self.inner, self.name = inner, name if key is None else key
+        self.label = name.rsplit("/", 1)[-1] if key is None else key
         self.budget_s = float(budget_s)
         labels = getattr(inner, "output_labels", ())
         units = getattr(inner, "output_units", ())
@@ -348,9 +369,10 @@ def flight(ctrl):
 _SET_UP: set[type] = set()
 
 
-def build_user_controller(parts: ControllerParts, name: str):
+def build_user_controller(parts: ControllerParts, name: str, key: str | None = None):
     """Load the class ``name`` names and build it from ``parts``
-    (:func:`auvtrack.simulation.scenario.controller_parts` of the scenario).
+    (:func:`auvtrack.simulation.scenario.controller_parts` of the scenario); ``key``: its name
+    in the results and in messages (a label, default ``name``).
 
     Examples
     --------
@@ -359,21 +381,24 @@ def build_user_controller(parts: ControllerParts, name: str):
     >>> spec = "auvtrack.simulation.loop:OpenLoop"
     >>> build_user_controller(controller_parts(load_scenario("paper"), spec), spec).name
     'auvtrack.simulation.loop:OpenLoop'
+    >>> build_user_controller(controller_parts(load_scenario("paper"), "open"), spec, "open").name
+    'open'
     """
     cls = load_controller_class(name)
+    who = repr(name) if key in (None, name) else f"{key!r} ({name})"
     setup = getattr(cls, "setup", None)
     if callable(setup) and cls not in _SET_UP:  # once per class and process
         try:
             setup()
         except Exception as exc:  # user code: one line
-            raise ValueError(f"controller {name!r}: {cls.__name__}.setup() failed: "
+            raise ValueError(f"controller {who}: {cls.__name__}.setup() failed: "
                              f"{type(exc).__name__}: {exc}") from None
         _SET_UP.add(cls)
     try:
         inner = cls(parts)
     except Exception as exc:  # user code: report it in one line, whatever it raised
-        raise ValueError(f"controller {name!r}: {cls.__name__}(parts) failed: "
+        raise ValueError(f"controller {who}: {cls.__name__}(parts) failed: "
                          f"{type(exc).__name__}: {exc}") from None
     sc = parts.scenario
     budget = getattr(sc.controller, "plugin_timeout_s", None) if sc is not None else None
-    return _Checked(inner, name, DEFAULT_PLUGIN_TIMEOUT_S if budget is None else budget)
+    return _Checked(inner, name, DEFAULT_PLUGIN_TIMEOUT_S if budget is None else budget, key)
