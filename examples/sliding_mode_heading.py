@@ -7,8 +7,18 @@ Fly it from any folder (this file need not be inside the package):
 
 or name it in a scenario, ``controller.name = "sliding_mode_heading.py:SlidingModeHeading"``
 (relative to the scenario file) and run that with ``auvtrack run my.toml --allow-code`` (a
-scenario that names code is flown only when you allow it; see docs/trust.md). Settings go in
-the scenario's ``[controller.options]`` table (keys of ``DEFAULTS``).
+scenario that names code is flown only when you allow it; see docs/trust.md). Settings (keys
+of ``DEFAULTS``) go in the options of a labelled entry, one per variant, so that it flies
+twice with two settings beside other plug-ins (``two_sliding_modes.toml`` beside this file)::
+
+    [controller.plugins.smc-soft]
+    class = "sliding_mode_heading.py:SlidingModeHeading"
+    options = {k = 1.0, phi = 0.6}
+
+    auvtrack compare examples/two_sliding_modes.toml --controllers di-pd,smc-soft,smc-stiff --allow-code
+
+Named directly (``file.py:Class``), it reads the scenario's shared ``[controller.options]``
+table, which every plug-in named so shares: an unknown key there is refused.
 
 Heading channel: the sliding surface s = e' + lambda e, e = psi - psi_ref, with the reaching law
 s' = -k sat(s / phi) (a boundary layer of width phi against chattering; Slotine & Li 1991,
@@ -73,12 +83,12 @@ class SlidingModeHeading:
     def __init__(self, parts: ControllerParts):
         unknown = set(parts.options) - set(DEFAULTS)
         if unknown:
-            raise ValueError(f"unknown controller.options {sorted(unknown)}; expected {sorted(DEFAULTS)}")
+            raise ValueError(f"unknown options {sorted(unknown)}; expected {sorted(DEFAULTS)}")
         self.parts = parts
         self.gains = {**DEFAULTS, **parts.options}
         for key, value in self.gains.items():
-            if not (isinstance(value, (int, float)) and value > 0):
-                raise ValueError(f"controller.options.{key} must be > 0, got {value!r}")
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and value > 0):
+                raise ValueError(f"options.{key} must be a number > 0, got {value!r}")
 
     def initial_state(self, t0, y0):
         d = self.parts.trajectory.at(t0)
