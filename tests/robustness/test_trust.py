@@ -142,6 +142,112 @@ def test_replay_resolves_code_against_the_folder_and_asks_first(campaign_dir, tm
     assert in_dir.exists() and not in_cwd.exists()
 
 
+# ----- plug-in labels: a label a file defines names that file's code -------------------------
+def _labelled(folder: Path, label: str = "mine") -> Path:
+    (folder / "lab.toml").write_text(f'[controller]\nname = "{label}"\n'
+                                     f'[controller.plugins.{label}]\nclass = "ctl.py:C"\n'
+                                     'options = {gain = 2.0}\n')
+    return folder / "lab.toml"
+
+
+def test_run_asks_before_flying_a_label_the_file_defines(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    marker = _plugin(tmp_path)
+    _labelled(tmp_path)
+    assert main(["run", "lab.toml", "--out", "o", *FAST]) == 2
+    line = _one_error(capsys, 2)
+    assert f"names code: controller 'mine' ({tmp_path / 'ctl.py'}:C)" in line
+    assert "--allow-code" in line and not marker.exists()
+    # naming the file's label on the command line does not make its code yours
+    assert main(["run", "paper", "--out", "o", "--set", "controller.name=mine", "--set",
+                 "controller.plugins.mine.class='/no/such.py:C'", *FAST]) == 2
+    assert "no file" in _one_error(capsys, 2)
+    assert main(["run", "lab.toml", "--out", "o", "--set", "controller.name=mine", *FAST]) == 2
+    assert "names code: controller 'mine'" in _one_error(capsys, 2) and not marker.exists()
+    # its class named on the command line is: flown without the flag
+    assert main(["run", "lab.toml", "--out", "o2", "--set",
+                 "controller.plugins.mine.class='ctl.py:C'", *FAST]) in (0, 1)
+    assert marker.read_text() == "ran\n"
+    m = json.loads((tmp_path / "o2" / "metrics.json").read_text())
+    assert m["controller"] == "mine" and m["controller_options"] == {"gain": 2.0}
+    assert main(["run", "lab.toml", "--out", "o3", "--allow-code", *FAST]) in (0, 1)
+
+
+def test_compare_asks_before_flying_a_scenario_label(tmp_path, capsys, monkeypatch):
+    """compare flies only what --controllers names; a label there is the scenario's code, so
+    compare asks for --allow-code; a file named there is the user's, as before."""
+    monkeypatch.chdir(tmp_path)
+    marker = _plugin(tmp_path)
+    _labelled(tmp_path)
+    assert main(["compare", "lab.toml", "--controllers", "di-pd,mine", "--out", "o", *FAST]) == 2
+    line = _one_error(capsys, 2)
+    assert "names code: controller 'mine'" in line and "--allow-code" in line
+    assert not marker.exists() and not (tmp_path / "o").exists()  # refused before any work
+    assert main(["compare", "lab.toml", "--controllers", "di-pd,nosuch", "--out", "o",
+                 *FAST]) == 2
+    assert "--controllers: controller 'nosuch' is not one of" in _one_error(capsys, 2)
+    # the scenario's own controller.name (the label) is not flown by compare: no question
+    assert main(["compare", "lab.toml", "--controllers", "di-pd,ctl.py:C", "--out", "o",
+                 *FAST]) in (0, 1)
+    assert marker.read_text() == "ran\n"
+    assert main(["compare", "lab.toml", "--controllers", "di-pd,mine,ctl.py:C", "--out", "o4",
+                 "--allow-code", *FAST]) in (0, 1)
+    m = json.loads((tmp_path / "o4" / "metrics.json").read_text())["controllers"]
+    assert list(m) == ["di-pd", "mine", "C"]
+    assert m["mine"]["controller_options"] == {"gain": 2.0} and m["C"]["controller_options"] == {}
+
+
+def test_a_campaign_label_is_code_and_replays_the_same_code(tmp_path, capsys, monkeypatch):
+    """A campaign's [plugins] entries (relative to the campaign file) and its scenario's are
+    refused without --allow-code by campaign and replay; the folder saves the resolved class,
+    and replay flies the same code with the same rows, keyed by the labels."""
+    from auvtrack.campaigns.spec import CampaignError, load_campaign
+
+    d = tmp_path / "c"
+    d.mkdir()
+    marker = _plugin(d)
+    _labelled(d, "scen")
+    over = "".join(f'"{o.split("=")[0]}" = {o.split("=", 1)[1].replace(chr(39), chr(34))}\n'
+                   for o in CHEAP)
+    camp = d / "c.toml"
+    camp.write_text('scenario = "lab.toml"\ncontrollers = ["di-pd", "a", "b", "scen"]\n'
+                    'runs = 1\nseed = 3\n[plugins.a]\nclass = "ctl.py:C"\n'
+                    'options = {gain = 1.0}\n[plugins.b]\nclass = "ctl.py:C"\n'
+                    'options = {gain = 3.0}\n[scenario_overrides]\n' + over)
+    monkeypatch.chdir(tmp_path)
+    for bad, needle in ((camp.read_text().replace('"scen"]', '"nope"]'), "'nope' is not a built-in"),
+                        (camp.read_text() + '[parameters]\n"controller.plugins.a.options.gain" = '
+                         '{dist = "uniform", low = 0.0, high = 1.0}\n', "are fixed")):
+        (d / "bad.toml").write_text(bad)
+        with pytest.raises(CampaignError, match=needle):
+            load_campaign(d / "bad.toml")
+    assert main(["campaign", str(camp), "--out", "out", "--executor", "serial", "--quiet",
+                 "--no-figures"]) == 2
+    line = _one_error(capsys, 2)
+    assert "names code: controller 'a'" in line and "(and 2 more)" in line
+    assert not marker.exists() and not (tmp_path / "out").exists()
+    assert main(["campaign", str(camp), "--out", "out", "--executor", "serial", "--quiet",
+                 "--no-figures", "--allow-code"]) == 0
+    saved = json.loads((tmp_path / "out" / "campaign.json").read_text())
+    assert saved["campaign"]["plugins"]["a"]["class"] == f"{d / 'ctl.py'}:C"
+    assert set(saved["base_scenario"]["controller"]["plugins"]) == {"a", "b", "scen"}
+    rows = (tmp_path / "out" / "results.csv").read_text().splitlines()
+    assert sorted(r.split(",")[2] for r in rows[1:]) == ["a", "b", "di-pd", "scen"]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert set(summary) == {"a", "b", "di-pd", "scen"}
+    assert set(summary["a"]["paired"]) == {"b", "di-pd", "scen"}  # paired stats by label
+    marker.unlink()
+    assert main(["replay", "out", "--run", "0", "--no-figures"]) == 2
+    assert "names code: controller 'a'" in _one_error(capsys, 2) and not marker.exists()
+    assert main(["replay", "out", "--run", "0", "--no-figures", "--allow-code"]) == 0
+    assert "metrics equal the campaign's rows exactly (4 controllers" in capsys.readouterr().out
+    m = json.loads((tmp_path / "out" / "replay-0" / "metrics.json").read_text())["controllers"]
+    assert {k: v.get("controller_class") for k, v in m.items()} == {
+        "di-pd": None, "a": f"{d / 'ctl.py'}:C", "b": f"{d / 'ctl.py'}:C",
+        "scen": f"{d / 'ctl.py'}:C"}  # the same code, resolved as the campaign saved it
+    assert [m[k]["controller_options"] for k in ("a", "b")] == [{"gain": 1.0}, {"gain": 3.0}]
+
+
 @pytest.mark.parametrize("spec,needle", [
     ("antigravity:C", "standard library"), ("os:system", "standard library"),
     ("auvtrack.__main__:X", "dunder"), ("pkg.class:X", "neither a module path"),

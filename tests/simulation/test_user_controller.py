@@ -98,22 +98,31 @@ def test_a_tiny_campaign_with_the_user_controller_local_and_dask(user_dir, tmp_p
     from auvtrack.campaigns.spec import load_campaign
 
     camp = user_dir / "camp.toml"
-    camp.write_text(f'scenario = "paper"\ncontrollers = ["{SPEC}"]\nruns = 2\nseed = 5\n'
-                    '[parameters]\n"current.speed_m_s" = {dist = "uniform", low = 0.0, high = 0.2}\n'
+    # the class named directly (the shared options) and twice more under labels, each with
+    # its own options (issue 20)
+    camp.write_text(f'scenario = "paper"\ncontrollers = ["{SPEC}", "soft", "stiff"]\nruns = 2\n'
+                    'seed = 5\n[parameters]\n'
+                    '"current.speed_m_s" = {dist = "uniform", low = 0.0, high = 0.2}\n'
                     '[scenario_overrides]\n"trajectory.radius_m" = 6.0\n'
-                    '"trajectory.cruise_speed_m_s" = 1.2\n"controller.name" = "di-pd"\n')
+                    '"trajectory.cruise_speed_m_s" = 1.2\n"controller.name" = "di-pd"\n'
+                    f'[plugins.soft]\nclass = "{SPEC}"\noptions = {{k = 1.0, phi = 0.6}}\n'
+                    f'[plugins.stiff]\nclass = "{SPEC}"\noptions = {{k = 4.0, phi = 0.15}}\n')
     spec = load_campaign(camp)
     assert spec.controllers[0] == f"{(user_dir / EXAMPLE.name).resolve()}:SlidingModeHeading"
+    assert spec.keys == ("SlidingModeHeading", "soft", "stiff")
     tables = []
     for name, ex in (("local", LocalExecutor(workers=2)), ("dask", DaskExecutor(local_workers=1))):
         run_campaign(spec, tmp_path / name, ex, figures=False)
         df = read_results(tmp_path / name).sort_values(["run", "controller"]).reset_index(drop=True)
         assert (df["status"] == "ok").all(), df[["controller", "status", "error"]]
-        assert len(df) == 2 and (df["max_position_error_m"] < 2.0).all()
-        assert (df["controller"] == "SlidingModeHeading").all()  # the short key
+        assert len(df) == 6 and (df["max_position_error_m"] < 2.0).all()
+        assert sorted(set(df["controller"])) == ["SlidingModeHeading", "soft", "stiff"]
+        by = df.set_index(["controller", "run"])["rms_position_error_cruise_m"]
+        assert by["soft"].to_list() != by["stiff"].to_list()  # each flew its own options
         extra = [json.loads(x) for x in df["extra_metrics"]]
         assert all(0.0 <= e["smc_reaching_fraction"] < 0.5 and e["smc_samples"] > 100
                    for e in extra)  # the controller's statistics reach the campaign's rows
+        assert not any("controller_class" in e for e in extra)  # provenance: campaign.json
         tables.append(df)
     pd.testing.assert_frame_equal(tables[0], tables[1], check_exact=True)
     saved = json.loads((tmp_path / "local" / "campaign.json").read_text())
