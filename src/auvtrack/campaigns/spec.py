@@ -19,6 +19,10 @@ A campaign file is TOML::
     [scenario_overrides]                # fixed values applied before sampling
     "trajectory.laps" = 1
 
+    [plugins.smc-soft]                  # a plug-in entry: its class and its own options;
+    class = "smc.py:SlidingModeHeading" # list its label in controllers (the scenario's
+    options = {k = 1.0}                 # [controller.plugins] labels may be listed too)
+
 Run ``k`` draws its parameters and its run seed from
 ``numpy.random.SeedSequence(seed).spawn(runs)[k]``, so a run's inputs depend on nothing but the
 campaign file and ``k`` (not on the executor or the order in which runs finish).
@@ -416,7 +420,16 @@ def _labels_of(spec: CampaignSpec) -> list[str]:
 def check_labels(spec: CampaignSpec, source: str = "", base: dict[str, Any] | None = None
                  ) -> None:
     """:class:`CampaignError` (one line) if a controller of ``spec`` is a label that neither
-    its ``[plugins]`` nor its base scenario's ``[controller.plugins]`` defines."""
+    its ``[plugins]`` nor its base scenario's ``[controller.plugins]`` defines.
+
+    Examples
+    --------
+    >>> check_labels(load_campaign("paper-mc"))
+    >>> campaign_from_dict({"scenario": "paper", "runs": 1, "seed": 1, "controllers": ["mine"]})
+    Traceback (most recent call last):
+    ...
+    auvtrack.campaigns.spec.CampaignError: invalid campaign '': controllers: 'mine' is not a ...
+    """
     labels = _labels_of(spec)
     if not labels:
         return

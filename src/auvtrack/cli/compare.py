@@ -47,7 +47,12 @@ def controllers_option(value: str | None) -> tuple[str, ...]:
     from pathlib import Path
 
     from auvtrack.control.user import is_user_spec, resolve_controller_spec
-    from auvtrack.scenarios.config import CONTROLLER_NAMES, PLUGIN_LABEL, check_controller_name
+    from auvtrack.scenarios.config import (
+        CONTROLLER_NAMES,
+        OPTIONAL_CONTROLLERS,
+        PLUGIN_LABEL,
+        check_controller_name,
+    )
 
     if value is None:
         return tuple(CONTROLLER_NAMES)
@@ -57,7 +62,8 @@ def controllers_option(value: str | None) -> tuple[str, ...]:
     out = []
     for n in names:
         n = resolve_controller_spec(n, Path.cwd())
-        if is_user_spec(n) or not PLUGIN_LABEL.fullmatch(n) or n in CONTROLLER_NAMES:
+        if is_user_spec(n) or not PLUGIN_LABEL.fullmatch(n) or \
+                n in CONTROLLER_NAMES + OPTIONAL_CONTROLLERS:
             try:
                 check_controller_name(n)
             except ValueError as exc:
@@ -70,7 +76,17 @@ def controllers_option(value: str | None) -> tuple[str, ...]:
 
 def check_labels(controllers: tuple[str, ...], sc) -> None:
     """Each ``--controllers`` name that is neither a built-in nor a plug-in named directly is a
-    label of the scenario's ``[controller.plugins]``; ValueError (one line) otherwise."""
+    label of the scenario's ``[controller.plugins]``; ValueError (one line) otherwise.
+
+    Examples
+    --------
+    >>> from auvtrack.scenarios.config import load_scenario
+    >>> check_labels(("di-pd",), load_scenario("paper"))
+    >>> check_labels(("di-pd", "mine"), load_scenario("paper"))
+    Traceback (most recent call last):
+    ...
+    ValueError: --controllers: controller 'mine' is not one of di-pd, ...
+    """
     from auvtrack.scenarios.config import check_controller_name
 
     for n in controllers:

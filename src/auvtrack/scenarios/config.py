@@ -715,7 +715,17 @@ class PluginConfig(_Section):
 
 
 def check_plugins(v: dict[str, Any], where: str = "controller.plugins") -> dict[str, Any]:
-    """The labels of a plug-in table checked (:func:`check_plugin_label`)."""
+    """The labels of a plug-in table checked (:func:`check_plugin_label`).
+
+    Examples
+    --------
+    >>> list(check_plugins({"soft": {}, "stiff": {}}))
+    ['soft', 'stiff']
+    >>> check_plugins({"a b": {}}, "plugins")
+    Traceback (most recent call last):
+    ...
+    ValueError: plugins: label 'a b': expected 1 to 64 characters of letters, digits, '_' and ...
+    """
     for label in v:
         check_plugin_label(label, where)
     return v
@@ -843,7 +853,14 @@ class ControllerConfig(_Section):
 
     @model_validator(mode="after")
     def _label_defined(self):
-        check_controller_name(self.name, self.plugins)
+        try:
+            check_controller_name(self.name, self.plugins)
+        except ValueError as exc:  # reported at controller.name, as the field's own check is
+            from pydantic_core import InitErrorDetails, PydanticCustomError
+
+            raise ValidationError.from_exception_data(type(self).__name__, [InitErrorDetails(
+                type=PydanticCustomError("value_error", "{msg}", {"msg": str(exc)}),
+                loc=("name",), input=self.name)]) from None
         return self
 
     def plugin(self, name: str) -> tuple[str, dict[str, Any]] | None:
