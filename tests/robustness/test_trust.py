@@ -248,6 +248,29 @@ def test_a_campaign_label_is_code_and_replays_the_same_code(tmp_path, capsys, mo
     assert [m[k]["controller_options"] for k in ("a", "b")] == [{"gain": 1.0}, {"gain": 3.0}]
 
 
+def test_replay_of_a_folder_keyed_by_the_resolved_spec(tmp_path, capsys, monkeypatch):
+    """A campaign folder written before the short keys named a plug-in's rows by its resolved
+    spec: replay still finds them (and compares every other cell)."""
+    monkeypatch.chdir(tmp_path)
+    _plugin(tmp_path)
+    over = "".join(f'"{o.split("=")[0]}" = {o.split("=", 1)[1].replace(chr(39), chr(34))}\n'
+                   for o in CHEAP)
+    (tmp_path / "c.toml").write_text('scenario = "paper"\ncontrollers = ["di-pd", "ctl.py:C"]\n'
+                                     'runs = 1\nseed = 2\n[scenario_overrides]\n' + over)
+    assert main(["campaign", "c.toml", "--out", "out", "--executor", "serial", "--quiet",
+                 "--no-figures", "--allow-code"]) == 0
+    res = tmp_path / "out" / "results.csv"
+    lines = res.read_text().splitlines()
+    assert sorted(ln.split(",")[2] for ln in lines[1:]) == ["C", "di-pd"]
+    old = f"{tmp_path / 'ctl.py'}:C"
+    res.write_text("\n".join([lines[0]] + [",".join(old if i == 2 and c == "C" else c
+                                                   for i, c in enumerate(ln.split(",")))
+                                           for ln in lines[1:]]) + "\n")
+    capsys.readouterr()
+    assert main(["replay", "out", "--run", "0", "--no-figures", "--allow-code"]) == 0
+    assert "metrics equal the campaign's rows exactly (2 controllers" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize("spec,needle", [
     ("antigravity:C", "standard library"), ("os:system", "standard library"),
     ("auvtrack.__main__:X", "dunder"), ("pkg.class:X", "neither a module path"),
