@@ -215,7 +215,7 @@ def test_a_campaign_label_is_code_and_replays_the_same_code(tmp_path, capsys, mo
                     'options = {gain = 1.0}\n[plugins.b]\nclass = "ctl.py:C"\n'
                     'options = {gain = 3.0}\n[scenario_overrides]\n' + over)
     monkeypatch.chdir(tmp_path)
-    for bad, needle in ((camp.read_text().replace('"scen"]', '"nope"]'), "'nope' is not a built-in"),
+    for bad, needle in ((camp.read_text().replace('"scen"]', '"nope"]'), "'nope' is not a controller"),
                         (camp.read_text() + '[parameters]\n"controller.plugins.a.options.gain" = '
                          '{dist = "uniform", low = 0.0, high = 1.0}\n', "are fixed")):
         (d / "bad.toml").write_text(bad)

@@ -428,7 +428,7 @@ def check_labels(spec: CampaignSpec, source: str = "", base: dict[str, Any] | No
     >>> campaign_from_dict({"scenario": "paper", "runs": 1, "seed": 1, "controllers": ["mine"]})
     Traceback (most recent call last):
     ...
-    auvtrack.campaigns.spec.CampaignError: invalid campaign '': controllers: 'mine' is not a ...
+    auvtrack.campaigns.spec.CampaignError: invalid campaign '': controllers: 'mine' is not a controller; ...
     """
     labels = _labels_of(spec)
     if not labels:
@@ -437,8 +437,11 @@ def check_labels(spec: CampaignSpec, source: str = "", base: dict[str, Any] | No
     for label in labels:
         if label not in plugins:
             raise CampaignError(f"invalid campaign {source!r}: controllers: {label!r} is not a "
-                                "built-in controller nor a label of [plugins] or of the "
-                                f"scenario's [controller.plugins] ({', '.join(plugins) or 'none'})")
+                                "controller; expected a subset of "
+                                f"{', '.join(CONTROLLER_NAMES + OPTIONAL_CONTROLLERS)}, labels of "
+                                "[plugins] or of the scenario's [controller.plugins] "
+                                f"({', '.join(plugins) or 'none'}), or "
+                                "'package.module:ClassName' / 'path/to/file.py:ClassName'")
 
 
 def _base_plugins(spec: CampaignSpec, base: dict[str, Any] | None = None) -> dict[str, Any]:
