@@ -2,9 +2,12 @@
 HTML report, axis labels and legends of the figures.
 
 Numbers get three significant digits (:func:`fmt`), a missing value is an en dash, never
-Python's ``None``. A controller is named as the user gave it (:func:`controller_title`: a plug-in
-file under the working directory relative to it) and, where room is short (figure labels,
-console columns), by its class name (:func:`controller_label`).
+Python's ``None``. A controller is named by its key: a built-in name, a plug-in's label, or the
+class name of a plug-in named directly (``auvtrack.scenarios.config.controller_keys``). A
+results folder written before the short keys names a plug-in by its resolved spec: it is shown
+as the user gave it (:func:`controller_title`: a plug-in file under the working directory
+relative to it) and, where room is short (figure labels, console columns), by its class name
+(:func:`controller_label`).
 """
 
 from __future__ import annotations
