@@ -229,6 +229,135 @@ class MPCParams:
         return np.sqrt(np.array([float(getattr(self, k)) for k in WEIGHTS]))
 
 
+@dataclass(frozen=True)
+class MPCElementParams:
+    """The learning element inside the NMPC (``lssvm-mpc``; the ``[controller.mpc_element]``
+    scenario section; defaults here).
+
+    The element (:class:`ModelErrorElement`) predicts what the NMPC's own model gets wrong:
+    the one-period acceleration error (nu_{k+1} - nu_pred,k) / T on (u', v', r') the
+    offset-free estimate measures, from the NMPC's own state (u, v, r, rudder, shaft). It is
+    fitted offline on the scenario's data-collection run flown by ``nmpc`` with a dither on its
+    commands (a random level, uniform within +/- the amplitudes, held ``dither_hold_s``): on a
+    flight that only follows the plan the regressors are collinear and the optimiser exploits
+    where a fit is wrong. ``lssvm-mpc`` then adapts the weights online by recursive least
+    squares on the same error (forgetting factor, covariance trace bounded); ``lssvm-mpc-frozen``
+    keeps the offline ones.
+
+    Attributes
+    ----------
+    basis : str
+        ``"physical"``: the 8 ``PHYSICAL_TERMS`` (u|u|, v|v|, r|r|, uv, ur, vr, u^2 delta,
+        n|n|) per acceleration; ``"rbf"``: a fixed-size LSSVM (bias + ``centres`` Gaussian
+        kernels of width ``sigma`` on the standardised inputs), about 3x the solve time.
+    centres : int
+        Kernel centres of ``"rbf"`` (farthest-point sampling of the training inputs).
+    sigma : float
+        Kernel width of ``"rbf"`` (in standard deviations of the inputs).
+    ridge : float
+        Ridge of the offline least squares.
+    initial_weights : str
+        ``"offline"``: ``lssvm-mpc`` starts from the offline fit; ``"zero"``: from zero weights
+        (no data-collection run; ``"physical"`` only).
+    forgetting : float
+        The identifier's forgetting factor lambda (0 < lambda <= 1).
+    initial_covariance : float
+        P_0 = this x identity.
+    trace_max : float
+        The covariance is scaled down whenever its trace exceeds this (no wind-up, and so no
+        drift, in directions the flight does not excite).
+    dither_rudder_deg, dither_shaft_rad_s, dither_hold_s : float
+        The data-collection run's dither.
+    smoothing_samples : int
+        The offline targets are smoothed by a centred moving average of this many samples (the
+        raw one-period error is mostly measurement noise / T).
+    skip_s : float
+        The data-collection run's first seconds, left out of the fit (the start-up).
+
+    Examples
+    --------
+    >>> MPCElementParams().basis, MPCElementParams(forgetting=0.99).forgetting
+    ('physical', 0.99)
+    >>> MPCElementParams(forgetting=1.5)
+    Traceback (most recent call last):
+    ...
+    ValueError: controller.mpc_element.forgetting must be in (0, 1], got 1.5
+    """
+
+    basis: str = "physical"
+    centres: int = 10
+    sigma: float = 2.0
+    ridge: float = 1e-2
+    initial_weights: str = "offline"
+    forgetting: float = 0.999
+    initial_covariance: float = 10.0
+    trace_max: float = 1.0
+    dither_rudder_deg: float = 10.0
+    dither_shaft_rad_s: float = 50.0
+    dither_hold_s: float = 1.0
+    smoothing_samples: int = 10
+    skip_s: float = 5.0
+
+    def __post_init__(self) -> None:
+        pre = "controller.mpc_element."
+        if self.basis not in BASES:
+            raise ValueError(f"{pre}basis must be one of {', '.join(BASES)}, got {self.basis!r}")
+        if self.initial_weights not in ("offline", "zero"):
+            raise ValueError(f"{pre}initial_weights must be 'offline' or 'zero', got "
+                             f"{self.initial_weights!r}")
+        if self.initial_weights == "zero" and self.basis != "physical":
+            raise ValueError(f"{pre}initial_weights='zero' needs basis='physical' (the rbf "
+                             "basis's centres come from the offline data), got basis="
+                             f"{self.basis!r}")
+        f = self.forgetting
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0 < f <= 1:
+            raise ValueError(f"{pre}forgetting must be in (0, 1], got {f!r}")
+        for k in ("centres", "smoothing_samples"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{pre}{k} must be an integer >= 1, got {v!r}")
+        for k in ("sigma", "initial_covariance", "trace_max"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v > 0):
+                raise ValueError(f"{pre}{k} must be a finite number > 0, got {v!r}")
+        for k in ("ridge", "dither_rudder_deg", "dither_shaft_rad_s", "dither_hold_s", "skip_s"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v >= 0):
+                raise ValueError(f"{pre}{k} must be a finite number >= 0, got {v!r}")
+
+    @property
+    def needs_collection(self) -> bool:
+        """Whether ``lssvm-mpc`` needs the data-collection run (``lssvm-mpc-frozen`` always
+        does)."""
+        return self.initial_weights == "offline"
+
+
+def rls_step(w: np.ndarray, p: np.ndarray, phi: np.ndarray, err: np.ndarray,
+             forgetting: float, trace_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """One step of recursive least squares with forgetting for err ~ W^T phi (W (n, 3), one
+    covariance P (n, n) shared by the three outputs), P scaled down to ``trace_max``.
+
+    Examples
+    --------
+    >>> w, p = np.zeros((2, 3)), 1e8 * np.eye(2)
+    >>> for phi in ([1.0, 0.0], [0.0, 1.0], [1.0, 1.0]) * 20:
+    ...     w, p = rls_step(w, p, np.array(phi), np.array(phi) @ [[1, 2, 3], [4, 5, 6]], 1.0,
+    ...                     1e9)  # lambda = 1: least squares
+    >>> np.round(w, 6).tolist()
+    [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]
+    """
+    pp = p @ phi
+    k = pp / (forgetting + phi @ pp)
+    w = w + np.outer(k, err - phi @ w)
+    p = (p - np.outer(k, pp)) / forgetting
+    tr = float(np.trace(p))
+    if tr > trace_max:
+        p = p * (trace_max / tr)
+    return w, p
+
+
 def vehicle_vector(rec: VehicleRecord) -> np.ndarray:
     """The record's values in ``VEHICLE_FIELDS`` order (the NLP's coefficient parameters)."""
     return np.array([float(getattr(rec, f)) for f in VEHICLE_FIELDS])
@@ -378,135 +507,229 @@ def _stage_residuals(ca, xk, ref, cur, w, scale):
                       wh * (cpsi - cd), wh * (spsi - sd))
 
 
-#: the compensator's logged outputs (``lssvm-mpc``; the adaptive element's log names, so
-#: that the learning metrics read them: ``_s`` the speed channel, ``_psi`` the heading channel)
-COMP_OUT = layout("MPCCompensatorOutput", "v_ad_s v_ad_psi w_change_s w_change_psi "
-                  "vad_learned_s vad_learned_psi adapt_s adapt_psi w_norm_s w_norm_psi "
-                  "e_s ed_s e_psi ed_psi")
-COMP_UNITS = ("m/s^2", "rad/s^2", "-", "-", "m/s^2", "rad/s^2", "-", "-", "-", "-", "m", "m/s",
-              "rad", "rad/s")
-CHANNELS = ("speed", "heading")
+#: the model-error element's inputs (``lssvm-mpc``): the NMPC's own state, the shaft speed
+#: per ``SHAFT_SCALE``
+ELEMENT_IN = layout("MPCElementInput", "u v r rudder_angle shaft_speed",
+                    units="m/s m/s rad/s rad 100rad/s")
+ELEMENT_STATES = np.array([getattr(STATE, f) for f in ELEMENT_IN._fields])
+ELEMENT_SCALE = np.array([SHAFT_SCALE if f == "shaft_speed" else 1.0 for f in ELEMENT_IN._fields])
+#: the physical basis: the terms of the surge, sway and yaw equations (zero at rest)
+PHYSICAL_TERMS = ("u|u|", "v|v|", "r|r|", "u v", "u r", "v r", "u^2 delta", "n|n|")
+BASES = ("physical", "rbf")
+#: the element's logged outputs: its accelerations at the measured state, the change of its
+#: weights from the offline ones, the trace of the identifier's covariance (0: frozen), and the
+#: model's one-period acceleration error the identifier learns from (0 before it is measured)
+COMP_OUT = layout("MPCElementOutput", "element_u element_v element_r w_change p_trace "
+                  "model_error_u model_error_v model_error_r",
+                  units="m/s^2 m/s^2 rad/s^2 - - m/s^2 m/s^2 rad/s^2")
+COMP_UNITS = units(COMP_OUT)
 
 
-def channel_inputs(ca, x, ref, cur):
-    """The DI channels' element quantities at one node, as the NMPC forms them: per channel
-    (speed, heading) x (the along-track position s, the unwrapped heading psi), x', e, e',
-    v_bar, with the plan in place of the DI's reference model: the speed channel's e the
-    position error along the planned heading, x' the ground velocity along it, e' = x' minus
-    the planned speed, v_bar the planned acceleration; the heading channel's e = psi - psi_d
-    (wrapped), x' = r, e' = r - r_d, v_bar the planned yaw acceleration. Returns a (10,)
-    expression: speed (x, xd, e, ed, vbar), heading (x, xd, e, ed, vbar)."""
-    cd, sd = ref[NODE.cos_heading], ref[NODE.sin_heading]
-    psi, u, v, r = x[STATE.psi], x[STATE.u], x[STATE.v], x[STATE.r]
-    cpsi, spsi = ca.cos(psi), ca.sin(psi)
-    dn, de = x[STATE.x_n] - ref[NODE.north], x[STATE.y_e] - ref[NODE.east]
-    e_s = dn * cd + de * sd
-    vgn = cpsi * u - spsi * v + cur[CURRENT.north]
-    vge = spsi * u + cpsi * v + cur[CURRENT.east]
-    xd_s = vgn * cd + vge * sd
-    speed_d = ref[NODE.vel_north] * cd + ref[NODE.vel_east] * sd
-    e_psi = ca.atan2(spsi * cd - cpsi * sd, cpsi * cd + spsi * sd)
-    return ca.vertcat(ref[NODE.s] + e_s, xd_s, e_s, xd_s - speed_d, ref[NODE.accel],
-                      ref[NODE.heading] + e_psi, r, e_psi, r - ref[NODE.yaw_rate],
-                      ref[NODE.yaw_accel])
+def element_inputs(x):
+    """The element's input z (``ELEMENT_IN``) of a plant state (``STATE``): numpy or CasADi."""
+    return [x[i] / s for i, s in zip(ELEMENT_STATES, ELEMENT_SCALE, strict=True)]
 
 
-def element_input(ca, q, psi, kind: str):
-    """The element's raw input x_bar (``auvtrack.control.adaptive.INPUT_LAYOUTS``) from one
-    channel's (x, x', e, e', v_bar) ``q`` and the heading ``psi``."""
-    if kind == "paper":
-        return q
-    return ca.vertcat(ca.cos(psi), ca.sin(psi), q[1], q[2], q[3], q[4])
+def element_features(ops, z, basis: str, centres=None, mean=None, scale=None, inv2s2=None):
+    """phi(z), the element's features, written once for numpy (``ops = NUMPY_OPS``) and CasADi
+    (``ops`` the ``casadi`` module): ``"physical"``, the 8 ``PHYSICAL_TERMS``;
+    ``"rbf"``, a fixed-size LSSVM's primal features [1, exp(-||c_i - (z - mean) / scale||^2
+    inv2s2)] over the N columns c_i of ``centres`` (d, N), inv2s2 = 1 / (2 sigma^2).
+
+    Examples
+    --------
+    >>> z = element_inputs(np.array([0, 0, 0, 1.5, 0.1, -0.2, 120.0, 0.05]))  # STATE order
+    >>> np.round(element_features(NUMPY_OPS, z, "physical"), 4).tolist()
+    [2.25, 0.01, -0.04, 0.15, -0.3, -0.02, 0.1125, 1.44]
+    """
+    if basis == "physical":
+        u, v, r, d, n = z
+        f = ops.fabs
+        return ops.vertcat(u * f(u), v * f(v), r * f(r), u * v, u * r, v * r, u * u * d, n * f(n))
+    if basis != "rbf":
+        raise ValueError(f"controller.mpc_element.basis must be one of {', '.join(BASES)}, got "
+                         f"{basis!r}")
+    terms = [1.0]
+    zs = [(z[j] - mean[j]) / scale[j] for j in range(len(z))]
+    for i in range(centres.shape[1]):
+        d2 = sum((centres[j, i] - zs[j]) ** 2 for j in range(len(z)))
+        terms.append(ops.exp(-inv2s2 * d2))
+    return ops.vertcat(*terms)
 
 
-def element_expr(ca, xbar, centres, mean, scale, inv2s2, w):
-    """v_ad = W^T beta(x_bar), beta = [1, exp(-||c_i - (x_bar - mean) / scale||^2 / (2 sigma^2))]
-    (paper eq. 19-20; ``centres`` (d, N))."""
-    n = centres.shape[1]
-    xs = (xbar - mean) / scale
-    if n == 0:
-        return w[0]
-    diff = centres - ca.repmat(xs, 1, n)
-    k = ca.exp(-inv2s2 * ca.sum1(diff * diff))
-    return w[0] + ca.mtimes(k, w[1:])
+class _NumpyOps:
+    """The few operations :func:`element_features` needs, on floats."""
+
+    fabs = staticmethod(abs)
+    exp = staticmethod(math.exp)
+
+    @staticmethod
+    def vertcat(*terms):
+        return np.array([float(t) for t in terms])
 
 
-def _comp_parameters(ca, d: int, n: int, tag: str):
-    """One element's NLP parameters: centres (d, N), mean, scale, 1 / (2 sigma^2), W."""
-    cen = ca.SX.sym(f"centres_{tag}", d, n)
-    mean, scale = ca.SX.sym(f"mean_{tag}", d), ca.SX.sym(f"scale_{tag}", d)
-    inv, w = ca.SX.sym(f"inv2s2_{tag}"), ca.SX.sym(f"w_{tag}", n + 1)
-    return (cen, mean, scale, inv, w), ca.vertcat(ca.vec(cen), mean, scale, inv, w)
+NUMPY_OPS = _NumpyOps()
 
 
-def comp_vector(el, w) -> np.ndarray:
-    """An element's values in the order of :func:`_comp_parameters` (W the current weights)."""
-    c = np.asarray(el.centres, dtype=float).T  # (d, N)
-    return np.concatenate([c.reshape(-1, order="F"), el.feature_mean, el.feature_scale,
-                           [1.0 / (2.0 * el.sigma**2)], np.asarray(w, dtype=float)])
+@dataclass(frozen=True)
+class ModelErrorElement:
+    """The learning element inside the NMPC (``lssvm-mpc``): an acceleration W^T phi(z) added
+    to the prediction model's (u', v', r') at every shooting interval, z the NMPC's own state
+    (``ELEMENT_IN``), phi :func:`element_features`.
+
+    ``weights0`` (n_features, 3) the offline weights; ``centres`` (d, N), ``mean``, ``scale``
+    and ``sigma`` the ``"rbf"`` basis's (unused by ``"physical"``).
+
+    Examples
+    --------
+    >>> el = ModelErrorElement.zero()
+    >>> el.n_features, el.accel(np.array([0, 0, 0, 1.5, 0, 0, 0, 100.0])).tolist()
+    (8, [0.0, 0.0, 0.0])
+    """
+
+    basis: str = "physical"
+    weights0: np.ndarray = None  # type: ignore[assignment]
+    centres: np.ndarray = None  # type: ignore[assignment]
+    mean: np.ndarray = None  # type: ignore[assignment]
+    scale: np.ndarray = None  # type: ignore[assignment]
+    sigma: float = 1.0
+
+    def __post_init__(self) -> None:
+        d = len(ELEMENT_IN)
+        if self.basis not in BASES:
+            raise ValueError(f"controller.mpc_element.basis must be one of {', '.join(BASES)}, "
+                             f"got {self.basis!r}")
+        if self.centres is None:
+            object.__setattr__(self, "centres", np.zeros((d, 0)))
+        for k, default in (("mean", np.zeros(d)), ("scale", np.ones(d))):
+            if getattr(self, k) is None:
+                object.__setattr__(self, k, default)
+        if self.weights0 is None:
+            object.__setattr__(self, "weights0", np.zeros((self.n_features, 3)))
+        w = np.asarray(self.weights0, dtype=float)
+        if w.shape != (self.n_features, 3):
+            raise ValueError(f"weights0 must have shape ({self.n_features}, 3), got {w.shape}")
+        object.__setattr__(self, "weights0", w)
+
+    @classmethod
+    def zero(cls, basis: str = "physical") -> ModelErrorElement:
+        """The physical-basis element with zero weights (the NMPC's model unchanged)."""
+        return cls(basis)
+
+    @property
+    def n_centres(self) -> int:
+        return 0 if self.basis == "physical" else int(self.centres.shape[1])
+
+    @property
+    def n_features(self) -> int:
+        return len(PHYSICAL_TERMS) if self.basis == "physical" else 1 + self.n_centres
+
+    @property
+    def structure(self) -> tuple[str, int]:
+        """What fixes the NLP: the basis and its number of centres."""
+        return (self.basis, self.n_centres)
+
+    @property
+    def inv2s2(self) -> float:
+        return 1.0 / (2.0 * self.sigma**2)
+
+    def features(self, x: np.ndarray) -> np.ndarray:
+        """phi at a plant state (8,)."""
+        return element_features(NUMPY_OPS, element_inputs(np.asarray(x, dtype=float)),
+                                self.basis, self.centres, self.mean, self.scale, self.inv2s2)
+
+    def features_of_inputs(self, z) -> np.ndarray:
+        """phi at an element input z (``ELEMENT_IN``)."""
+        return element_features(NUMPY_OPS, list(z), self.basis, self.centres, self.mean,
+                                self.scale, self.inv2s2)
+
+    def accel(self, x: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+        """(u', v', r') the element adds at a plant state (``weights`` or ``weights0``)."""
+        w = self.weights0 if weights is None else weights
+        return self.features(x) @ w
+
+    def basis_vector(self) -> np.ndarray:
+        """The basis's NLP parameters: vec(centres), mean, scale, 1 / (2 sigma^2) (rbf only)."""
+        if self.basis == "physical":
+            return np.zeros(0)
+        return np.concatenate([self.centres.reshape(-1, order="F"), self.mean, self.scale,
+                               [self.inv2s2]])
+
+    @classmethod
+    def fit(cls, Z: np.ndarray, A: np.ndarray, basis: str = "physical", centres: int = 10,
+            sigma: float = 2.0, ridge: float = 1e-2) -> ModelErrorElement:
+        """Ridge least squares of the accelerations ``A`` (n, 3) on phi of the inputs ``Z`` (n,
+        d; ``ELEMENT_IN``); ``"rbf"``: ``centres`` centres by farthest-point sampling of the
+        standardised inputs (deterministic), the bias not regularised.
+
+        Examples
+        --------
+        >>> rng = np.random.default_rng(0)
+        >>> Z = rng.uniform(-1, 1, (200, 5))
+        >>> A = np.column_stack([0.3 * Z[:, 0] * abs(Z[:, 0]), -0.1 * Z[:, 3] * Z[:, 0] ** 2,
+        ...                      0.2 * Z[:, 1] * Z[:, 2]])
+        >>> (np.round(ModelErrorElement.fit(Z, A, ridge=0.0).weights0[[0, 6, 5]], 6) + 0.0).tolist()
+        [[0.3, 0.0, 0.0], [0.0, -0.1, 0.0], [0.0, 0.0, 0.2]]
+        """
+        Z, A = np.asarray(Z, dtype=float), np.asarray(A, dtype=float)
+        if Z.ndim != 2 or Z.shape[1] != len(ELEMENT_IN) or A.shape != (Z.shape[0], 3):
+            raise ValueError(f"fit needs Z (n, {len(ELEMENT_IN)}) and A (n, 3), got {Z.shape} "
+                             f"and {A.shape}")
+        if basis == "physical":
+            el = cls("physical")
+        else:
+            mean, scale = Z.mean(0), Z.std(0) + 1e-9
+            zs = (Z - mean) / scale
+            idx = [0]
+            d2 = np.sum((zs - zs[0]) ** 2, 1)
+            for _ in range(min(centres, len(zs)) - 1):
+                i = int(np.argmax(d2))
+                idx.append(i)
+                d2 = np.minimum(d2, np.sum((zs - zs[i]) ** 2, 1))
+            el = cls("rbf", np.zeros((1 + len(idx), 3)), zs[idx].T.copy(), mean, scale, sigma)
+        P = np.array([el.features_of_inputs(z) for z in Z])
+        reg = ridge * np.eye(el.n_features)
+        if basis == "rbf":
+            reg[0, 0] = 0.0
+        return replace(el, weights0=np.linalg.solve(P.T @ P + reg, P.T @ A))
 
 
-#: the DI's nominal channel models' coefficients (``auvtrack.control.nominal.NominalModel``)
-DI_FIELDS = ("m11", "x_uu", "thrust_coefficient", "i_zz", "n_rr", "n_ur", "n_uv",
-             "rudder_gain")
+def _element_parameters(ca, structure: tuple[str, int]):
+    """The element's NLP parameters (basis, then W (n_features, 3) column-major) and the
+    pieces :func:`element_features` takes."""
+    basis, n_c = structure
+    d = len(ELEMENT_IN)
+    nf = len(PHYSICAL_TERMS) if basis == "physical" else 1 + n_c
+    w = ca.SX.sym("element_w", nf, 3)
+    if basis == "physical":
+        return (None, None, None, None), w, ca.vec(w)
+    cen, mean = ca.SX.sym("element_centres", d, n_c), ca.SX.sym("element_mean", d)
+    scale, inv = ca.SX.sym("element_scale", d), ca.SX.sym("element_inv2s2")
+    return (cen, mean, scale, inv), w, ca.vertcat(ca.vec(cen), mean, scale, inv, ca.vec(w))
 
 
-def di_accel(ca, x, dn):
-    """The DI's nominal channel models at state x: (u', r') = ((X_u|u| u|u| + k_T n|n|) / m11,
-    (N_r|r| r|r| + N_ur u r + N_uv u v + b u^2 delta) / I_zz), ``dn`` in ``DI_FIELDS`` order
-    (``auvtrack.control.nominal.speed_accel`` and ``yaw_accel``)."""
-    c = {name: dn[i] for i, name in enumerate(DI_FIELDS)}
-    u, v, r = x[STATE.u], x[STATE.v], x[STATE.r]
-    n, delta = x[STATE.shaft_speed], x[STATE.rudder_angle]
-    fabs = ca.fabs
-    au = (c["x_uu"] * u * fabs(u) + c["thrust_coefficient"] * n * fabs(n)) / c["m11"]
-    ar = (c["n_rr"] * r * fabs(r) + c["n_ur"] * u * r + c["n_uv"] * u * v
-          + c["rudder_gain"] * u * u * delta) / c["i_zz"]
-    return au, ar
-
-
-def _comp_accel(ca, x, ref, cur, vp, dn, kind, pars, sweeps: int = 2):
-    """The compensator's acceleration (u', v', r') at one node, added to the NMPC's model, and
-    the element inputs (10,) it was evaluated on.
-
-    The element was trained against the DI's nominal channel models (its target -Delta, Delta
-    what the DI's model gets wrong), so the model it corrects is the DI's: u' and r' become
-    the DI's models minus v_ad (the NMPC's three-degree-of-freedom u' and r' replaced), v' and
-    the kinematics stay the NMPC's. Its input v_bar is, as in the DI's loop, the pseudo-control
-    before v_ad: the DI's model's acceleration at the node's actuator states minus v_ad
-    (v_bar = f_bar(x, u) - v_ad, solved by ``sweeps`` fixed-point sweeps from v_ad = 0)."""
-    q = channel_inputs(ca, x, ref, cur)
-    psi = x[STATE.psi]
-    au, ar = di_accel(ca, x, dn)
-    vs = vh = 0.0
-    for _ in range(sweeps + 1):
-        qs, qh = ca.vertcat(q[0:4], au - vs), ca.vertcat(q[5:9], ar - vh)
-        vs = element_expr(ca, element_input(ca, qs, psi, kind), *pars[0])
-        vh = element_expr(ca, element_input(ca, qh, psi, kind), *pars[1])
-    f3 = _rhs_function(len(VEHICLE_FIELDS), "rate")(x, ca.DM.zeros(2), vp, cur, ca.DM.zeros(3))
-    return ca.vertcat(au - f3[STATE.u] - vs, 0.0, ar - f3[STATE.r] - vh), ca.vertcat(qs, qh)
-
-
-def di_vector(nominal) -> np.ndarray:
-    """A :class:`~auvtrack.control.nominal.NominalModel`'s values in ``DI_FIELDS`` order."""
-    return np.array([float(getattr(nominal, f)) for f in DI_FIELDS])
+def element_function(structure: tuple[str, int]):
+    """CasADi ``(x[8], element parameters) -> (u', v', r')`` of the element (its NLP
+    expression; tests check it against :meth:`ModelErrorElement.accel`)."""
+    return _element_function(*structure)
 
 
 @lru_cache(maxsize=8)
-def comp_function(kind: str, d: int, n_speed: int, n_heading: int):
-    """CasADi ``(x, ref node, current, vp, dn, p_speed, p_heading) -> (accel (3,), inputs
-    (10,))`` (:func:`_comp_accel`; the inputs those of :func:`channel_inputs` with the
-    DI's v_bar)."""
+def _element_function(basis: str, n_c: int):
     ca = _casadi()
-    x, ref, cur = ca.SX.sym("x", 8), ca.SX.sym("ref", N_REF), ca.SX.sym("c", 2)
-    vp, dn = ca.SX.sym("vp", len(VEHICLE_FIELDS)), ca.SX.sym("dn", len(DI_FIELDS))
-    ps, vs = _comp_parameters(ca, d, n_speed, "s")
-    ph, vh = _comp_parameters(ca, d, n_heading, "psi")
-    return ca.Function("compensator", [x, ref, cur, vp, dn, vs, vh],
-                       list(_comp_accel(ca, x, ref, cur, vp, dn, kind, (ps, ph))))
+    x = ca.SX.sym("x", 8)
+    pieces, w, vec = _element_parameters(ca, (basis, n_c))
+    phi = element_features(ca, element_inputs(x), basis, *pieces)
+    return ca.Function("element", [x, vec], [ca.mtimes(w.T, phi)])
 
 
-def _nlp(n: int, h: float, comp: tuple | None = None):
+def element_vector(el: ModelErrorElement, weights: np.ndarray) -> np.ndarray:
+    """An element's NLP parameter values (:func:`_element_parameters`' order)."""
+    return np.concatenate([el.basis_vector(), np.asarray(weights, dtype=float)
+                           .reshape(-1, order="F")])
+
+
+def _nlp(n: int, h: float, element: tuple | None = None):
     """The NLP {x, p, f, g} of N = ``n`` intervals of ``h`` [s] (the module docstring's), and
     its residual vector r (f = r^T r) for the Gauss-Newton Hessian.
 
@@ -531,20 +754,17 @@ def _nlp(n: int, h: float, comp: tuple | None = None):
     steps = max(1, math.ceil(h / MAX_RK4_STEP_S - 1e-9))
     t_shaft = vp[VEHICLE_FIELDS.index("t_shaft")]
 
-    extra = []
-    if comp is not None:  # the LSSVM compensator (input kind, d, N speed, N heading)
-        kind, d, n_s, n_h = comp
-        dn = ca.SX.sym("di_nominal", len(DI_FIELDS))
-        ps, vs = _comp_parameters(ca, d, n_s, "s")
-        ph, vh = _comp_parameters(ca, d, n_h, "psi")
-        extra = [dn, vs, vh]
+    extra, w_el, pieces = [], None, None
+    if element is not None:  # the model-error element (``lssvm-mpc``): basis, N centres
+        pieces, w_el, vec = _element_parameters(ca, element)
+        extra = [vec]
 
     z, g, res = [], [], []
     for k in range(n):
         z += [X[k], U[k]]
-        # the compensator at the interval's start, held over it (as the estimates are)
-        a_k = acc if comp is None else acc + _comp_accel(
-            ca, X[k] * xs, ref[:, k], cur, vp, dn, kind, (ps, ph))[0]
+        # the element at the interval's start, held over it (as the estimates are)
+        a_k = acc if element is None else acc + ca.mtimes(w_el.T, element_features(
+            ca, element_inputs(X[k] * xs), element[0], *pieces))
 
         def fx(x, u, a_k=a_k):
             return f(x, u, vp, cur, a_k)
@@ -579,12 +799,13 @@ def _gauss_newton(ca, nlp, r, triu: bool):
 
 @lru_cache(maxsize=8)
 def _problem(n: int, h: float, period: float, solver_name: str, max_iter: int,
-             tol: float, comp: tuple | None = None) -> _Problem:
+             tol: float, element: tuple | None = None) -> _Problem:
     """The solver of one problem structure (built once per process: the vehicle, the
-    weights, the estimates and the references are its parameters; ``comp``: the LSSVM
-    compensator's structure, its centres and weights parameters too)."""
+    weights, the estimates and the references are its parameters; ``element``: the
+    model-error element's structure (basis, N centres), its basis and weights parameters
+    too)."""
     ca = _casadi()
-    nlp, r = _nlp(n, h, comp)
+    nlp, r = _nlp(n, h, element)
     if solver_name == "sqp":
         qp = {"N": n, "nx": [8] * (n + 1), "nu": [2] * n + [0], "ng": [0] * (n + 1),
               "hpipm": {"iter_max": 100, "warm_start": 0}, "error_on_fail": False}
@@ -630,8 +851,8 @@ class MPCState:
     last_x: np.ndarray | None  # the previous sample's measured state
     last_cmd: np.ndarray  # the plant command applied since the previous sample
     pending: np.ndarray  # with computation_delay: the plant command to apply next
-    weights: tuple | None = None  # the compensator's (W speed, W heading)
-    comp: np.ndarray | None = None  # its acceleration at the last measured state (3,)
+    weights: np.ndarray | None = None  # the element's weights W (n_features, 3)
+    covariance: np.ndarray | None = None  # the identifier's P (n_features, n_features)
 
 
 #: the plant state's body velocities (u, v, r), the disturbance estimate's slots
@@ -687,8 +908,8 @@ class NMPCController:
     def __init__(self, trajectory: Trajectory, vehicle: Remus100Params,
                  params: MPCParams | None = None, period_s: float = 0.05,
                  fade_start_m_s: float = 0.3, fade_speed_m_s: float = 1.0, name: str = "nmpc",
-                 elements: tuple | None = None, laws: tuple | None = None,
-                 di_nominal=None):
+                 element: ModelErrorElement | None = None,
+                 learning: MPCElementParams | None = None):
         require_casadi()
         if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and period_s > 0):
             raise ValueError(f"period_s must be a finite number > 0, got {period_s!r}")
@@ -699,29 +920,15 @@ class NMPCController:
         self.fade = (float(fade_start_m_s), float(fade_speed_m_s))
         self.name = name
         p = self.params
-        # the LSSVM compensator (``lssvm-mpc``): the two channels' elements, adapted by
-        # ``laws`` (None: frozen)
-        self.elements = elements
-        self.laws = laws if elements is not None else None
-        comp = None
-        if elements is not None:
-            kinds = {el.inputs for el in elements}
-            if len(kinds) != 1 or len(elements) != 2:
-                raise ValueError("the compensator needs one element per channel (speed, "
-                                 f"heading) of one input kind, got {sorted(kinds)}")
-            kind = kinds.pop()
-            comp = (kind, elements[0].centres.shape[1], elements[0].centres.shape[0],
-                    elements[1].centres.shape[0])
-            self.comp_fn = comp_function(*comp)
-            if di_nominal is None:
-                raise ValueError("the compensator needs the DI's nominal model it was trained "
-                                 "against (di_nominal)")
-            self.dn = di_vector(di_nominal)
+        # the model-error element (``lssvm-mpc``), adapted with ``learning`` (None: frozen)
+        self.element = element
+        self.learning = learning if element is not None else None
+        structure = None if element is None else element.structure
+        if element is not None:
             self.output_labels = MPC_OUTPUT_LABELS + COMP_OUT._fields
             self.output_units = MPC_OUTPUT_UNITS + COMP_UNITS
-        self.comp_key = comp
         self.problem = _problem(p.intervals, p.horizon_s / p.intervals, self.period, p.solver,
-                                p.iterations, p.tolerance, comp)
+                                p.iterations, p.tolerance, structure)
         rec = self.rec = vehicle.record
         self.vp = vehicle_vector(rec)
         n = self.problem.n
@@ -784,16 +991,11 @@ class NMPCController:
         ui = np.clip(np.floor(tau[:-1] + 1e-9).astype(int), 0, pr.n - 1)
         return X, st.plan_u[ui].copy()
 
-    def _comp_parameters(self, weights) -> list:
-        if self.elements is None:
-            return []
-        return [comp_vector(el, w) for el, w in zip(self.elements, weights, strict=True)]
-
-    def _comp_at(self, x, ref_col, current, weights):
-        """The compensator's acceleration (3,) and the channels' inputs (10,) at state x."""
-        acc, q = self.comp_fn(x, ref_col, current, self.vp, self.dn,
-                              *self._comp_parameters(weights))
-        return np.asarray(acc).reshape(-1), np.asarray(q).reshape(-1)
+    def _element_accel(self, x: np.ndarray, weights) -> np.ndarray:
+        """The element's (u', v', r') at plant state x (zero without an element)."""
+        if self.element is None or weights is None:
+            return np.zeros(3)
+        return self.element.accel(x, weights)
 
     def _solve(self, x0, ref, current, dist, X, U, lam_g, lam_x, weights=None):
         pr = self.problem
@@ -803,7 +1005,7 @@ class NMPCController:
         lbx, ubx = self.lbx.copy(), self.ubx.copy()
         lbx[:8] = ubx[:8] = x0 / X_SCALE
         z0 = np.clip(z0, lbx, ubx)
-        extra = [] if self.elements is None else [self.dn, *self._comp_parameters(weights)]
+        extra = [] if self.element is None else [element_vector(self.element, weights)]
         p = np.concatenate([self.vp, current, dist, self.weights, ref.T.reshape(-1), *extra])
         args = {"x0": z0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": 0.0, "ubg": 0.0}
         if lam_g is not None:
@@ -848,11 +1050,14 @@ class NMPCController:
         ref = self.references(t0)
         X, U = self._guess(x0, ref)
         cmd0 = np.array([x0[STATE.shaft_speed], x0[STATE.rudder_angle]])
-        weights = None if self.elements is None else tuple(
-            np.array(el.weights0, dtype=float) for el in self.elements)
+        weights = cov = None
+        if self.element is not None:
+            weights = self.element.weights0.copy()
+            if self.learning is not None:
+                cov = self.learning.initial_covariance * np.eye(self.element.n_features)
         st = MPCState(plan_x=X, plan_u=U, plan_t=t0, lam_g=None, lam_x=None, current=current,
                       dist=dist, last_x=None, last_cmd=cmd0, pending=cmd0.copy(),
-                      weights=weights, comp=np.zeros(3))
+                      weights=weights, covariance=cov)
         if ok:
             # iterations to convergence from a cold start (a real-time iteration is one)
             for _ in range(30 if self.problem.rti else 3):
@@ -870,22 +1075,31 @@ class NMPCController:
         x = _x_of(y)
         ok_meas = bool(np.all(np.isfinite(y)))
         current, dist = state.current.copy(), state.dist.copy()
-        weights, comp = state.weights, state.comp
-        comp_out = None
-        if self.elements is not None and ok_meas:
-            weights, comp, comp_out = self._adapt(t, x, current, state)
+        weights, cov = state.weights, state.covariance
+        model_err = np.zeros(3)
+        if ok_meas and state.last_x is not None:
+            # the model's acceleration error over the last period (the element's target)
+            pred = self._predict(state.last_x, state.last_cmd, state.current, np.zeros(3))
+            model_err = (x[_NU] - pred[_NU]) / self.period
+            if self.learning is not None and np.all(np.isfinite(model_err)):
+                phi = self.element.features(state.last_x)
+                if np.all(np.isfinite(phi)):
+                    weights, cov = rls_step(weights, cov, phi, model_err,
+                                            self.learning.forgetting, self.learning.trace_max)
         if ok_meas:
             current += self.a_current * (_current_of(y) - current)
             if p.disturbance_estimate and state.last_x is not None:
-                prior = np.zeros(3) if state.comp is None else state.comp
+                # the residual the element leaves (its prediction as the estimate's prior)
+                prior = self._element_accel(state.last_x, weights)
                 pred = self._predict(state.last_x, state.last_cmd, current, prior)
                 err = (x[_NU] - pred[_NU]) / self.period
                 if np.all(np.isfinite(err)):
                     dist += self.a_dist * (err - dist)
+        comp = self._element_accel(x, weights) if ok_meas else np.zeros(3)
         t0, x0 = t, x
         if p.computation_delay:
             t0 = t + self.period
-            x0 = self._predict(x, state.pending, current, dist + (0 if comp is None else comp))
+            x0 = self._predict(x, state.pending, current, dist + comp)
         X, U = self._shift(state, t0)
         ref = self.references(t0)
         status, ms, cpu, iters, cost = FAILED, 0.0, 0.0, 0, math.nan
@@ -907,48 +1121,21 @@ class NMPCController:
             applied, pending = cmd, cmd
         new = MPCState(plan_x=X, plan_u=U, plan_t=t0, lam_g=lam_g, lam_x=lam_x,
                        current=current, dist=dist, last_x=x if ok_meas else None,
-                       last_cmd=applied, pending=pending, weights=weights, comp=comp)
+                       last_cmd=applied, pending=pending, weights=weights, covariance=cov)
         vals = {"mpc_solve_ms": ms, "mpc_solve_cpu_ms": cpu, "mpc_status": float(status),
                 "mpc_iterations": float(iters), "mpc_cost": cost, "dist_u": dist[0],
                 "dist_v": dist[1], "dist_r": dist[2], "current_north_est": current[0],
                 "current_east_est": current[1], "north_ref": ref[NODE.north, 0],
                 "east_ref": ref[NODE.east, 0]}
         out = np.array([vals[f] for f in OUT._fields])
-        if self.elements is not None:
-            if comp_out is None:
-                comp_out = np.full(len(COMP_OUT), np.nan)
-            out = np.concatenate([out, comp_out])
+        if self.element is not None:
+            vals = {"element_u": comp[0], "element_v": comp[1], "element_r": comp[2],
+                    "w_change": float(np.linalg.norm(weights - self.element.weights0)),
+                    "p_trace": 0.0 if cov is None else float(np.trace(cov)),
+                    "model_error_u": model_err[0], "model_error_v": model_err[1],
+                    "model_error_r": model_err[2]}
+            out = np.concatenate([out, [vals[f] for f in COMP_OUT._fields]])
         return applied, new, out
-
-    def _adapt(self, t: float, x: np.ndarray, current: np.ndarray, state: MPCState):
-        """The compensator at the measured state: each channel's element input from the
-        plan at t, one period of the scenario's law on the channel's error (e, e') (frozen
-        without laws); returns (weights, the compensator's acceleration, its logged outputs)."""
-        from auvtrack.control.adaptive import AdaptationContext
-
-        ref_col = self.references(t)[:, 0]
-        _, q = self._comp_at(x, ref_col, current, state.weights)
-        ramp = abs(float(ref_col[NODE.accel])) > 1e-9
-        new_w, vals = [], {}
-        for k, (el, w, tag) in enumerate(zip(self.elements, state.weights, ("s", "psi"),
-                                             strict=True)):
-            qc = q[5 * k:5 * k + 5]  # x, x', e, e', v_bar
-            xbar = qc if el.inputs == "paper" else np.array(
-                [math.cos(x[STATE.psi]), math.sin(x[STATE.psi]), *qc[1:]])
-            beta = el.beta(xbar)
-            mu = 0.0
-            if self.laws is not None and np.all(np.isfinite(beta)):
-                w, mu = self.laws[k].step(w, beta, float(qc[2]), float(qc[3]), el.weights0,
-                                          AdaptationContext(dt=self.period, ramp=ramp))
-            new_w.append(w)
-            vals.update({f"v_ad_{tag}": float(w @ beta),
-                         f"w_change_{tag}": float(np.linalg.norm(w - el.weights0)),
-                         f"vad_learned_{tag}": float((w - el.weights0) @ beta),
-                         f"adapt_{tag}": float(mu), f"w_norm_{tag}": float(np.linalg.norm(w)),
-                         f"e_{tag}": float(qc[2]), f"ed_{tag}": float(qc[3])})
-        weights = tuple(new_w)
-        comp, _ = self._comp_at(x, ref_col, current, weights)
-        return weights, comp, np.array([vals[f] for f in COMP_OUT._fields])
 
 
 def build_nmpc(trajectory: Trajectory, vehicle: Remus100Params, errors: ModelErrors,
@@ -975,20 +1162,90 @@ def build_nmpc(trajectory: Trajectory, vehicle: Remus100Params, errors: ModelErr
 
 def build_lssvm_nmpc(trajectory: Trajectory, vehicle: Remus100Params, errors: ModelErrors,
                      params: MPCParams, period_s: float, guidance: GuidanceParams,
-                     elements: dict, laws: dict | None, di_nominal, name: str = "lssvm-mpc"
-                     ) -> NMPCController:
-    """``lssvm-mpc`` (``laws``: each channel's adaptation law) or ``lssvm-mpc-frozen``
-    (``laws`` None): the NMPC of :func:`build_nmpc` whose prediction model adds, at every node
-    of the horizon, each channel's LSSVM compensator (``elements["speed"]``,
-    ``elements["heading"]``, trained offline against the DI's inversion error Delta as
-    v_ad ~ -Delta) as the acceleration -v_ad on u' and r'. The compensator is the DI's, so
-    the model it corrects is the DI's: the sway-yaw coupling is as ``errors`` declares it
-    (``params.sway_yaw_coupling`` does not add it back)."""
-    els = (elements["speed"], elements["heading"])
-    lw = None if laws is None else (laws["speed"], laws["heading"])
-    return NMPCController(trajectory, nominal_vehicle(vehicle, errors, errors.sway_yaw_coupling),
-                          params, period_s, guidance.fade_start_m_s, guidance.fade_speed_m_s,
-                          name, els, lw, di_nominal)
+                     element: ModelErrorElement, learning: MPCElementParams | None,
+                     name: str = "lssvm-mpc") -> NMPCController:
+    """``lssvm-mpc`` (``learning``: the identifier's settings) or ``lssvm-mpc-frozen``
+    (``learning`` None): the NMPC of :func:`build_nmpc` whose prediction model adds, at every
+    interval of the horizon, the model-error element's (u', v', r') (:class:`ModelErrorElement`,
+    fitted offline by :func:`fit_element`), the element's weights NLP parameters.
+
+    Examples
+    --------
+    >>> from auvtrack.guidance.trajectory import Trajectory
+    >>> traj = Trajectory.circle(4.8, (0.0, 4.8), 1.4, 0.2)
+    >>> ctrl = build_lssvm_nmpc(traj, Remus100Params.paper_fins(), ModelErrors(),
+    ...                         MPCParams(horizon_s=1.0), 0.05, GuidanceParams(),
+    ...                         ModelErrorElement.zero(), MPCElementParams())
+    >>> ctrl.name, ctrl.output_labels[-3:]
+    ('lssvm-mpc', ('model_error_u', 'model_error_v', 'model_error_r'))
+    """
+    coupling = params.sway_yaw_coupling or errors.sway_yaw_coupling
+    return NMPCController(trajectory, nominal_vehicle(vehicle, errors, coupling), params,
+                          period_s, guidance.fade_start_m_s, guidance.fade_speed_m_s, name,
+                          element, learning)
+
+
+class DitheredNMPC:
+    """The data-collection flight of the element's offline fit: an :class:`NMPCController` whose
+    commands get a dither (a level uniform within +/- (``dither_shaft_rad_s``,
+    ``dither_rudder_deg``), a new one every ``dither_hold_s``, drawn from ``rng``), recording
+    per sample the measured state, the applied command and the current estimate (``rows``)."""
+
+    def __init__(self, base: NMPCController, params: MPCElementParams, rng: np.random.Generator):
+        self.base, self.params, self.rng = base, params, rng
+        self.name = base.name
+        self.output_labels, self.output_units = base.output_labels, base.output_units
+        self.amplitude = np.array([params.dither_shaft_rad_s,
+                                   math.radians(params.dither_rudder_deg)])
+        self.level, self.t_next = np.zeros(2), -math.inf
+        self.rows: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def initial_state(self, t0: float, y0: np.ndarray) -> MPCState:
+        return self.base.initial_state(t0, y0)
+
+    def update(self, t: float, y: np.ndarray, state: MPCState):
+        cmd, new, out = self.base.update(t, y, state)
+        if t >= self.t_next:
+            self.level = self.amplitude * self.rng.uniform(-1.0, 1.0, 2)
+            self.t_next = t + self.params.dither_hold_s
+        rec = self.base.rec
+        cmd = np.array([min(max(cmd[0] + self.level[0], -rec.n_max), rec.n_max),
+                        min(max(cmd[1] + self.level[1], -rec.rudder_limit), rec.rudder_limit)])
+        new = replace(new, last_cmd=cmd.copy(), pending=cmd.copy())
+        self.rows.append((float(t), _x_of(np.asarray(y, dtype=float)), cmd.copy(),
+                          new.current.copy()))
+        return cmd, new, out
+
+
+def element_dataset(ctrl: NMPCController, rows, params: MPCElementParams
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The offline fit's inputs Z (n, d) and targets A (n, 3) from a :class:`DitheredNMPC`'s
+    rows: the NMPC model's one-period acceleration error (nu_{k+1} - nu_pred(x_k, cmd_k)) / T,
+    smoothed by a centred moving average of ``smoothing_samples`` (the ends dropped), the
+    first ``skip_s`` left out."""
+    Z, A = [], []
+    for (t, x, cmd, cur), (_, x1, _, _) in zip(rows[:-1], rows[1:], strict=False):
+        if t < params.skip_s or not (np.all(np.isfinite(x)) and np.all(np.isfinite(x1))):
+            continue
+        pred = ctrl._predict(x, cmd, cur, np.zeros(3))
+        Z.append(element_inputs(x))
+        A.append((x1[_NU] - pred[_NU]) / ctrl.period)
+    Z, A = np.array(Z, dtype=float).reshape(-1, len(ELEMENT_IN)), np.array(A).reshape(-1, 3)
+    m = params.smoothing_samples
+    if m > 1 and len(A) > 2 * m:
+        k = np.ones(m) / m
+        A = np.column_stack([np.convolve(A[:, j], k, mode="same") for j in range(3)])
+        Z, A = Z[m:-m], A[m:-m]
+    return Z, A
+
+
+def fit_element(Z: np.ndarray, A: np.ndarray, params: MPCElementParams) -> ModelErrorElement:
+    """The offline element of :class:`MPCElementParams`' basis, fitted to (Z, A)."""
+    if len(Z) < 2 * len(PHYSICAL_TERMS):
+        raise ValueError(f"the element's data-collection run gave {len(Z)} usable samples; "
+                         "expected at least 16 (a longer training.laps or a shorter "
+                         "controller.mpc_element.skip_s)")
+    return ModelErrorElement.fit(Z, A, params.basis, params.centres, params.sigma, params.ridge)
 
 
 def solve_statistics(solve_ms: np.ndarray, status: np.ndarray, period_s: float) -> dict:

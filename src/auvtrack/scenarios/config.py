@@ -535,9 +535,11 @@ CONTROLLER_NAMES = ("di-pd", "di-pd-i", "di-pd-lssvm-frozen", "adaptive-lssvm",
 #: valid names everywhere, flown only where named (not in the default comparison, whose rows
 #: should not depend on what is installed)
 OPTIONAL_CONTROLLERS = ("nmpc", "lssvm-mpc", "lssvm-mpc-frozen")
-#: controllers that need the offline-trained elements
-LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen",
-                     "lssvm-mpc", "lssvm-mpc-frozen")
+#: controllers that need the offline-trained elements (the DI's data-collection run)
+LSSVM_CONTROLLERS = ("di-pd-lssvm-frozen", "adaptive-lssvm", "lssvm-learned-frozen")
+#: controllers with the NMPC's model-error element (its own data-collection run, flown by
+#: the NMPC: ``auvtrack.simulation.scenario.collect_and_fit_element``)
+ELEMENT_MPC_CONTROLLERS = ("lssvm-mpc", "lssvm-mpc-frozen")
 #: rows of a comparison that are references, not controllers one could build (the ideal
 #: compensator: the inversion error one period late; not a lower bound: a controller may beat it)
 REFERENCES = ("ideal-compensator",)
@@ -632,6 +634,47 @@ class MPCConfig(_Section):
         return MPCParams(**self.model_dump())
 
 
+def _element_default(name: str):
+    from auvtrack.control.mpc import MPCElementParams
+
+    return _default_of(MPCElementParams, name)
+
+
+class MPCElementConfig(_Section):
+    """The learning element inside the NMPC (``lssvm-mpc``, ``lssvm-mpc-frozen``;
+    :class:`auvtrack.control.mpc.MPCElementParams` says what each key does; the defaults are
+    its)."""
+
+    basis: Literal["physical", "rbf"] = _element_default("basis")
+    centres: int = Field(_element_default("centres"), ge=1, le=200)
+    sigma: float = Field(_element_default("sigma"), gt=0, le=100, allow_inf_nan=False)
+    ridge: float = Field(_element_default("ridge"), ge=0, le=1e6, allow_inf_nan=False)
+    initial_weights: Literal["offline", "zero"] = _element_default("initial_weights")
+    forgetting: float = Field(_element_default("forgetting"), gt=0, le=1, allow_inf_nan=False)
+    initial_covariance: float = Field(_element_default("initial_covariance"), gt=0, le=1e9,
+                                      allow_inf_nan=False)
+    trace_max: float = Field(_element_default("trace_max"), gt=0, le=1e9, allow_inf_nan=False)
+    dither_rudder_deg: float = Field(_element_default("dither_rudder_deg"), ge=0, le=90,
+                                     allow_inf_nan=False)
+    dither_shaft_rad_s: float = Field(_element_default("dither_shaft_rad_s"), ge=0, le=1e4,
+                                      allow_inf_nan=False)
+    dither_hold_s: float = Field(_element_default("dither_hold_s"), ge=0, le=1e4,
+                                 allow_inf_nan=False)
+    smoothing_samples: int = Field(_element_default("smoothing_samples"), ge=1, le=10000)
+    skip_s: float = Field(_element_default("skip_s"), ge=0, le=1e6, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        self.params()  # the cross-checks are MPCElementParams'
+        return self
+
+    def params(self):
+        """The :class:`auvtrack.control.mpc.MPCElementParams` of this section."""
+        from auvtrack.control.mpc import MPCElementParams
+
+        return MPCElementParams(**self.model_dump())
+
+
 class DepthAutopilotConfig(_Section):
     """``[controller.depth_autopilot]``: the stern plane's cascaded depth -> pitch autopilot
     of a 6-DOF vehicle (:class:`auvtrack.control.depth.DepthAutopilot`). ``schedule``:
@@ -675,6 +718,7 @@ class ControllerConfig(_Section):
     pid: PIDConfig = PIDConfig()
     loop: LoopConfig = LoopConfig()
     mpc: MPCConfig = MPCConfig()
+    mpc_element: MPCElementConfig = MPCElementConfig()
 
 
     depth_autopilot: DepthAutopilotConfig | None = None  # of a 6-DOF vehicle

@@ -30,6 +30,7 @@ from auvtrack.environment import WaveParams, realise_waves
 from auvtrack.guidance.trajectory import Trajectory
 from auvtrack.scenarios.config import (
     CONTROLLER_NAMES,
+    ELEMENT_MPC_CONTROLLERS,
     LSSVM_CONTROLLERS,
     OPTIONAL_CONTROLLERS,
     REFERENCES,
@@ -49,7 +50,7 @@ if TYPE_CHECKING:  # the learning stack (scikit-learn, pandas: ~70 MB) loads onl
     from auvtrack.control.training import TrainingReport
 
 STREAMS = ("current", "waves", "sensors", "collect_current", "collect_waves", "collect_sensors",
-           "split", "faults")  # "faults" appended last: the earlier children are unchanged
+           "split", "faults", "mpc_dither")  # appended last: the earlier children are unchanged
 
 
 def rngs(seed: int) -> dict[str, np.random.Generator]:
@@ -368,20 +369,23 @@ def make_controller(sc: Scenario, name: str, elements: dict | None = None):
                           ModelErrors(e.damping, e.added_mass, e.rudder, e.sway_yaw_coupling),
                           sc.controller.mpc.params(), sc.simulation.controller_period_s,
                           _base_parts(sc)[1], name)
-    if name in ("lssvm-mpc", "lssvm-mpc-frozen"):  # the NMPC with the LSSVM compensator
-        from auvtrack.control.mpc import build_lssvm_nmpc
+    if name in ELEMENT_MPC_CONTROLLERS:  # the NMPC with its model-error element
+        from auvtrack.control.mpc import ModelErrorElement, build_lssvm_nmpc
 
-        if not elements:
-            raise ValueError(f"controller {name!r} needs the offline-trained LSSVM elements")
+        learning = sc.controller.mpc_element.params()
+        element = (elements or {}).get("mpc")
+        if element is None:
+            if name == "lssvm-mpc-frozen" or learning.needs_collection:
+                raise ValueError(f"controller {name!r} needs the element's offline fit "
+                                 "(collect_and_fit_element)")
+            element = ModelErrorElement.zero(learning.basis)
         e = sc.controller.model_errors
-        nominal, guidance, gs, gp = _base_parts(sc)
-        laws = None if name == "lssvm-mpc-frozen" else {
-            "speed": make_law(sc, "speed", gs), "heading": make_law(sc, "heading", gp)}
         return build_lssvm_nmpc(trajectory_of(sc), vehicle_of(sc),
                                 ModelErrors(e.damping, e.added_mass, e.rudder,
                                             e.sway_yaw_coupling),
                                 sc.controller.mpc.params(), sc.simulation.controller_period_s,
-                                guidance, elements, laws, nominal, name)
+                                _base_parts(sc)[1], element,
+                                None if name == "lssvm-mpc-frozen" else learning, name)
     if name == "ideal-compensator":
         return ideal_compensator(sc)
     nominal, guidance, gs, gp = _base_parts(sc)
@@ -544,6 +548,43 @@ def collect_and_train(sc: Scenario, streams: dict, progress=None):
     return res, elements, reports, models
 
 
+def collect_and_fit_element(sc: Scenario, streams: dict, progress=None):
+    """The data-collection run of the NMPC's model-error element (``lssvm-mpc``) and its
+    offline fit: ``nmpc`` flies ``training.laps`` laps of the path (the unchanged vehicle, the
+    collection streams' current, waves and sensor draws, no faults, as
+    :func:`collect_and_train`) with the dither of ``controller.mpc_element`` on its commands
+    (drawn from the ``mpc_dither`` stream); the element is fitted by ridge least squares to the
+    model's one-period acceleration error along that flight
+    (:func:`auvtrack.control.mpc.element_dataset`). Returns (the run, the element, a report
+    dict: samples, the fit's RMS residual and the targets' RMS per acceleration)."""
+    from auvtrack.control.mpc import DitheredNMPC, element_dataset, fit_element
+
+    params = sc.controller.mpc_element.params()
+    csc = collection_scenario(sc)
+    duration = duration_of(csc)
+    plant = make_plant(csc, streams["collect_current"], streams["collect_waves"], duration)
+    seed_seq = streams["collect_sensors"].bit_generator.seed_seq  # type: ignore[attr-defined]
+    ctrl = DitheredNMPC(make_controller(csc, "nmpc"), params, streams["mpc_dither"])
+    res = simulate(plant, ctrl, initial_state(csc), duration, sc.simulation.controller_period_s,
+                   sc.simulation.substeps, sensors_of(sc), np.random.default_rng(seed_seq),
+                   config={"purpose": "element data collection"},
+                   computation_delay=sc.controller.loop.computation_delay)
+    Z, A = element_dataset(ctrl.base, ctrl.rows, params)
+    element = fit_element(Z, A, params)
+    fitted = np.array([element.features_of_inputs(z) for z in Z]) @ element.weights0
+    report = {"samples": int(len(Z)),
+              "residual_rms": np.sqrt(np.mean((A - fitted) ** 2, axis=0)).tolist(),
+              "target_rms": np.sqrt(np.mean(A**2, axis=0)).tolist(),
+              "run_status": res.status}
+    if progress:
+        progress(f"NMPC element ({params.basis}): {len(Z)} samples of the dithered "
+                 f"collection run ({res.status}); RMS u' v' r' "
+                 + ", ".join(f"{a:.3g} -> {b:.3g}" for a, b in zip(report["target_rms"],
+                                                                 report["residual_rms"],
+                                                                 strict=True)))
+    return res, element, report
+
+
 def evaluate_controller(sc: Scenario, ctrl, seed: int, streams: dict, plant: Plant | Plant6,
                         metrics=None) -> tuple[SimulationResult, dict[str, Any]]:
     """One evaluation run of ``ctrl`` on ``plant`` (the scenario's sensors, fault hooks and
@@ -633,6 +674,10 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
     collection, elements, reports, models = None, None, {}, {}
     if any(n in LSSVM_CONTROLLERS for n in controllers):
         collection, elements, reports, models = collect_and_train(sc, streams, progress)
+    mpc_element, element_report = None, None
+    if "lssvm-mpc-frozen" in controllers or (
+            "lssvm-mpc" in controllers and sc.controller.mpc_element.params().needs_collection):
+        _, mpc_element, element_report = collect_and_fit_element(sc, streams, progress)
     order = list(controllers)
     if "lssvm-learned-frozen" in order:  # the adaptive run's weights are needed first
         if "adaptive-lssvm" in order:
@@ -640,7 +685,7 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
         order.insert(order.index("lssvm-learned-frozen"), "adaptive-lssvm")
     runs: dict[str, tuple[SimulationResult, dict[str, Any]]] = {}
     for name in order:
-        els = elements
+        els = {"mpc": mpc_element} if name in ELEMENT_MPC_CONTROLLERS else elements
         if name == "lssvm-learned-frozen":
             els = learned_elements(elements, runs["adaptive-lssvm"][0])
         ctrl = make_controller(sc, "di-pd-lssvm-frozen" if name == "lssvm-learned-frozen"
@@ -663,6 +708,8 @@ def run_scenario(sc: Scenario, seed: int | None = None, controllers: tuple[str, 
             m[f"lssvm_target_std_{ch}"] = rep.target_std
             m[f"lssvm_C_{ch}"] = rep.C
             m[f"lssvm_sigma_{ch}"] = rep.sigma
+        if element_report is not None and name in ELEMENT_MPC_CONTROLLERS:
+            m["mpc_element_fit"] = element_report
         run_metrics[name] = m
     return ScenarioOutcome(sc, seed, results, run_metrics, reports, collection, env, models,
                            elements or {})
