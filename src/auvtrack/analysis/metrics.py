@@ -478,6 +478,10 @@ def _registry() -> tuple[MetricSpec, ...]:
             lambda s, k=key: _solve_statistics(s)[k], requires=("mpc_solve_ms", "mpc_status"),
             column=True, machine_dependent=timed)
           for key, label, unit, desc, timed in _MPC_STATISTICS),
+        M("mpc_element_w_change", "final ||W - W0|| (NMPC element)", "-",
+          "How far the online identifier moved the NMPC's model-error element from its offline "
+          "weights by the end (lssvm-mpc; 0 when frozen).", "learning",
+          lambda s: float(s.res["element_w_change"][-1]), requires=("element_w_change",)),
         # the path metrics: the true position projected onto the path
         M("max_cross_track_error_m", "max |cross-track error|", "m",
           "Largest |signed distance| of the true position's projection onto the path "

@@ -255,14 +255,19 @@ class MPCElementParams:
     sigma : float
         Kernel width of ``"rbf"`` (in standard deviations of the inputs).
     ridge : float
-        Ridge of the offline least squares.
+        Ridge of the offline least squares, per sample: the fit minimises the mean squared
+        error plus ``ridge`` |W|^2 (on a circle the regressors are nearly collinear even with
+        the dither; 1e-4 per sample let the optimiser find diverging plans on ``paper``).
     initial_weights : str
         ``"offline"``: ``lssvm-mpc`` starts from the offline fit; ``"zero"``: from zero weights
         (no data-collection run; ``"physical"`` only).
     forgetting : float
         The identifier's forgetting factor lambda (0 < lambda <= 1).
     initial_covariance : float
-        P_0 = this x identity.
+        P_0 = this x identity when the identifier starts from zero weights; from the offline
+        weights it starts from the offline fit's own covariance (Phi^T Phi + ridge n I)^-1, so
+        that the online law continues the offline least squares (weighting each new sample as
+        one of the collection run's).
     trace_max : float
         The covariance is scaled down whenever its trace exceeds this (no wind-up, and so no
         drift, in directions the flight does not excite).
@@ -287,7 +292,7 @@ class MPCElementParams:
     basis: str = "physical"
     centres: int = 10
     sigma: float = 2.0
-    ridge: float = 1e-2
+    ridge: float = 0.02
     initial_weights: str = "offline"
     forgetting: float = 0.999
     initial_covariance: float = 10.0
@@ -519,7 +524,7 @@ BASES = ("physical", "rbf")
 #: the element's logged outputs: its accelerations at the measured state, the change of its
 #: weights from the offline ones, the trace of the identifier's covariance (0: frozen), and the
 #: model's one-period acceleration error the identifier learns from (0 before it is measured)
-COMP_OUT = layout("MPCElementOutput", "element_u element_v element_r w_change p_trace "
+COMP_OUT = layout("MPCElementOutput", "element_u element_v element_r element_w_change p_trace "
                   "model_error_u model_error_v model_error_r",
                   units="m/s^2 m/s^2 rad/s^2 - - m/s^2 m/s^2 rad/s^2")
 COMP_UNITS = units(COMP_OUT)
@@ -577,8 +582,10 @@ class ModelErrorElement:
     to the prediction model's (u', v', r') at every shooting interval, z the NMPC's own state
     (``ELEMENT_IN``), phi :func:`element_features`.
 
-    ``weights0`` (n_features, 3) the offline weights; ``centres`` (d, N), ``mean``, ``scale``
-    and ``sigma`` the ``"rbf"`` basis's (unused by ``"physical"``).
+    ``weights0`` (n_features, 3) the offline weights; ``covariance0`` (n_features, n_features)
+    the offline fit's (Phi^T Phi + ridge n I)^-1, from which the online identifier continues
+    (None: no fit); ``centres`` (d, N), ``mean``, ``scale`` and ``sigma`` the ``"rbf"``
+    basis's (unused by ``"physical"``).
 
     Examples
     --------
@@ -593,6 +600,7 @@ class ModelErrorElement:
     mean: np.ndarray = None  # type: ignore[assignment]
     scale: np.ndarray = None  # type: ignore[assignment]
     sigma: float = 1.0
+    covariance0: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         d = len(ELEMENT_IN)
@@ -657,9 +665,9 @@ class ModelErrorElement:
 
     @classmethod
     def fit(cls, Z: np.ndarray, A: np.ndarray, basis: str = "physical", centres: int = 10,
-            sigma: float = 2.0, ridge: float = 1e-2) -> ModelErrorElement:
+            sigma: float = 2.0, ridge: float = 0.02) -> ModelErrorElement:
         """Ridge least squares of the accelerations ``A`` (n, 3) on phi of the inputs ``Z`` (n,
-        d; ``ELEMENT_IN``); ``"rbf"``: ``centres`` centres by farthest-point sampling of the
+        d; ``ELEMENT_IN``): min (1/n) sum |A - W^T phi|^2 + ridge |W|^2; ``"rbf"``: ``centres`` centres by farthest-point sampling of the
         standardised inputs (deterministic), the bias not regularised.
 
         Examples
@@ -688,10 +696,12 @@ class ModelErrorElement:
                 d2 = np.minimum(d2, np.sum((zs - zs[i]) ** 2, 1))
             el = cls("rbf", np.zeros((1 + len(idx), 3)), zs[idx].T.copy(), mean, scale, sigma)
         P = np.array([el.features_of_inputs(z) for z in Z])
-        reg = ridge * np.eye(el.n_features)
+        reg = ridge * len(Z) * np.eye(el.n_features)
         if basis == "rbf":
             reg[0, 0] = 0.0
-        return replace(el, weights0=np.linalg.solve(P.T @ P + reg, P.T @ A))
+        cov = np.linalg.inv(P.T @ P + reg)
+        cov = 0.5 * (cov + cov.T)
+        return replace(el, weights0=cov @ (P.T @ A), covariance0=cov)
 
 
 def _element_parameters(ca, structure: tuple[str, int]):
@@ -1054,7 +1064,9 @@ class NMPCController:
         if self.element is not None:
             weights = self.element.weights0.copy()
             if self.learning is not None:
-                cov = self.learning.initial_covariance * np.eye(self.element.n_features)
+                cov = self.element.covariance0
+                cov = self.learning.initial_covariance * np.eye(self.element.n_features) \
+                    if cov is None else cov.copy()
         st = MPCState(plan_x=X, plan_u=U, plan_t=t0, lam_g=None, lam_x=None, current=current,
                       dist=dist, last_x=None, last_cmd=cmd0, pending=cmd0.copy(),
                       weights=weights, covariance=cov)
@@ -1130,7 +1142,7 @@ class NMPCController:
         out = np.array([vals[f] for f in OUT._fields])
         if self.element is not None:
             vals = {"element_u": comp[0], "element_v": comp[1], "element_r": comp[2],
-                    "w_change": float(np.linalg.norm(weights - self.element.weights0)),
+                    "element_w_change": float(np.linalg.norm(weights - self.element.weights0)),
                     "p_trace": 0.0 if cov is None else float(np.trace(cov)),
                     "model_error_u": model_err[0], "model_error_v": model_err[1],
                     "model_error_r": model_err[2]}
