@@ -667,8 +667,9 @@ class ModelErrorElement:
     def fit(cls, Z: np.ndarray, A: np.ndarray, basis: str = "physical", centres: int = 10,
             sigma: float = 2.0, ridge: float = 0.02) -> ModelErrorElement:
         """Ridge least squares of the accelerations ``A`` (n, 3) on phi of the inputs ``Z`` (n,
-        d; ``ELEMENT_IN``): min (1/n) sum |A - W^T phi|^2 + ridge |W|^2; ``"rbf"``: ``centres`` centres by farthest-point sampling of the
-        standardised inputs (deterministic), the bias not regularised.
+        d; ``ELEMENT_IN``): min (1/n) sum |A - W^T phi|^2 + ridge |W|^2; ``"rbf"``:
+        ``centres`` centres by farthest-point sampling of the standardised inputs
+        (deterministic), the bias not regularised.
 
         Examples
         --------
