@@ -480,8 +480,9 @@ def _registry() -> tuple[MetricSpec, ...]:
           for key, label, unit, desc, timed in _MPC_STATISTICS),
         M("mpc_element_w_change", "final ||W - W0|| (NMPC element)", "-",
           "How far the online identifier moved the NMPC's model-error element from its offline "
-          "weights by the end (lssvm-mpc; 0 when frozen).", "learning",
-          lambda s: float(s.res["element_w_change"][-1]), requires=("element_w_change",)),
+          "weights by the end (lssvm-mpc; 0 when frozen or without the element).", "learning",
+          lambda s: float(s.res["element_w_change"][-1]) if "element_w_change" in s.res
+          else 0.0),
         # the path metrics: the true position projected onto the path
         M("max_cross_track_error_m", "max |cross-track error|", "m",
           "Largest |signed distance| of the true position's projection onto the path "
