@@ -126,11 +126,14 @@ def test_fault_config_errors_name_the_key(fault, needle):
 
 
 def test_streams_appended_without_changing_earlier_ones():
-    assert STREAMS[-1] == "faults"
-    old = np.random.SeedSequence(7).spawn(7)
+    # "faults" was appended to the seven original streams, then "mpc_dither"
+    assert STREAMS[7:] == ("faults", "mpc_dither")
     new = rngs(7)
-    for name, child in zip(STREAMS[:7], old, strict=True):
-        assert new[name].random() == np.random.default_rng(child).random()
+    for n_before in (7, 8):
+        old = np.random.SeedSequence(7).spawn(n_before)
+        for name, child in zip(STREAMS[:n_before], old, strict=True):
+            assert new[name].random() == np.random.default_rng(child).random()
+            new = rngs(7)
 
 
 def test_faulted_scenario_reports_errors_during_and_after_and_shares_noise():
