@@ -247,14 +247,6 @@ def test_path_following_episode_ends_where_auvtrack_run_ends(current, status, fl
         assert _same(mine[label], res[label]), label
 
 
-def test_a_six_dof_scenario_is_refused_in_one_line():
-    for make in (lambda: TrackingEnv("paper-6dof"), lambda: _native(2, scenario="paper-6dof")):
-        with pytest.raises(ValueError, match=r"^scenario 'paper-6dof': the environment flies a "
-                                             r"horizontal-plane \(3-DOF\) vehicle; this one has "
-                                             r"six degrees of freedom$"):
-            make()
-
-
 def test_the_loops_computation_delay_is_refused_in_one_line():
     with pytest.raises(ValueError, match=r"^scenario 'paper': controller.loop.computation_delay "
                                          r"is not available in the environment"):

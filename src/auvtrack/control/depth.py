@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from auvtrack._jit import jit
+from auvtrack._jit import inline, jit
 from auvtrack._layout import layout, units
 from auvtrack.vehicles.measurements import MEAS6
 from auvtrack.vehicles.sixdof import INPUT as INPUT6
@@ -162,6 +162,32 @@ def depth_update(t, y, d, s, cmd, out):
     """One sample of the depth autopilot: measurement ``y`` (``MEAS6``), record ``d``, state
     ``s`` (``DEPTH_STATE``, in place); writes the stern-plane command of ``cmd``
     (``sixdof.INPUT``) and ``out`` (``DEPTH_OUT``). Does nothing if ``d.on`` is false."""
+    _depth_step(t, y, d, s, cmd, out, 0.0)
+
+
+@jit
+def depth_update_residual(t, y, d, s, cmd, out, plane_residual):
+    """:func:`depth_update` with ``plane_residual`` [rad] added to the stern-plane command
+    before its limit (the stern-plane saturation, and so the anti-windup, see the sum): the
+    slot of a learning element acting on the depth channel (the Gymnasium environment's
+    residual mode). A zero residual is :func:`depth_update` bit for bit.
+
+    Examples
+    --------
+    >>> a = DepthAutopilot(schedule=((0.0, 5.0),))
+    >>> y = np.zeros(len(MEAS6))
+    >>> y[MEAS6.z_d] = 5.0
+    >>> cmd, out = np.zeros(3), np.zeros(len(DEPTH_OUT))
+    >>> depth_update_residual(0.0, y, a.record, a.initial_state(5.0), cmd, out, 0.05)
+    >>> round(float(cmd[INPUT6.stern_plane_cmd]), 12)  # level at the ordered depth: the residual
+    0.05
+    """
+    _depth_step(t, y, d, s, cmd, out, plane_residual)
+
+
+@inline
+def _depth_step(t, y, d, s, cmd, out, plane_residual):
+    """The body of :func:`depth_update` and :func:`depth_update_residual` (written once)."""
     if not d.on:
         return
     schedule = d.schedule
@@ -187,6 +213,8 @@ def depth_update(t, y, d, s, cmd, out):
     e_theta = math.atan2(math.sin(e_theta), math.cos(e_theta))
     ds = (d.plane_trim + d.kp_pitch * e_theta + d.ki_pitch * s[DEPTH_STATE.pitch_int]
           + d.kd_pitch * y[MEAS6.q] + d.k_heave * y[MEAS6.w])
+    if plane_residual != 0.0:  # exactly the autopilot without one
+        ds += plane_residual
     plane_sat = False
     if ds > d.plane_limit:
         ds = d.plane_limit

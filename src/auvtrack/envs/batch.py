@@ -29,7 +29,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from auvtrack._jit import inline, jit, prange
-from auvtrack._layout import layout
+from auvtrack._layout import extend, layout
 from auvtrack.control.controllers import (
     DI_OUT,
     ControllerRecord,
@@ -40,22 +40,49 @@ from auvtrack.control.controllers import (
     make_controller_state,
     wrap_pi,
 )
+from auvtrack.control.depth import (
+    DEPTH_OUT,
+    DEPTH_STATE,
+    DepthRecord,
+    depth_record,
+    depth_update,
+    depth_update_residual,
+)
 from auvtrack.environment.current import CURRENT
 from auvtrack.guidance.trajectory import TRAJ
 from auvtrack.simulation.faults import command_faults
 from auvtrack.simulation.loop import (
     LOG,
-    N_LOG,
+    LOG6,
     NO_PATH_END,
     PROGRESS,
     PathEnd,
+    broached,
     path_progress,
     run_draws,
-    sense,
+    sense_plant,
+    steps_plant,
 )
-from auvtrack.simulation.plant import PlantRecord, PlantScratch, make_plant_scratch, plant_steps
-from auvtrack.vehicles.measurements import MEAS, N_MEAS
-from auvtrack.vehicles.remus100 import INPUT, N_INPUT, N_STATE, STATE
+from auvtrack.simulation.plant import (
+    Plant6Record,
+    Plant6Scratch,
+    PlantRecord,
+    PlantScratch,
+    make_plant6_scratch,
+    make_plant_scratch,
+)
+from auvtrack.vehicles.measurements import (
+    MEAS,
+    MEAS6,
+    MEASUREMENT6_LABELS,
+    MEASUREMENT_LABELS,
+    N_MEAS,
+    N_MEAS6,
+)
+from auvtrack.vehicles.remus100 import INPUT, N_INPUT, STATE
+from auvtrack.vehicles.sixdof import INPUT as INPUT6
+from auvtrack.vehicles.sixdof import N_INPUT as N_INPUT6
+from auvtrack.vehicles.sixdof import STATE as STATE6
 
 try:  # the typed list of sub-environments (without Numba the kernels take a Python list)
     from numba import get_num_threads as _num_threads
@@ -66,15 +93,17 @@ except ImportError:  # pragma: no cover
     def _num_threads() -> int:
         return 1
 
-__all__ = ["ACTION", "DIRECT", "DONE", "MODES", "OBS_DIRECT", "OBS_RESIDUAL", "PARALLEL_FROM",
-           "RESIDUAL", "SHARED", "STATUS", "WEIGHT", "Batch", "EnvRecord", "SubEnv"]
+__all__ = ["ACTION", "ACTION6", "DIRECT", "DONE", "MODES", "OBS_DIRECT", "OBS_DIRECT6",
+           "OBS_RESIDUAL", "OBS_RESIDUAL6", "PARALLEL_FROM", "PLANE_RESIDUAL_RAD", "RESIDUAL",
+           "SHARED", "STATUS", "WEIGHT", "Batch", "EnvRecord", "SubEnv"]
 
 MODES = ("direct", "residual")
 DIRECT, RESIDUAL = 0, 1
 #: a step's status code -> name (``info["status"]``); "incomplete": path following that had not
-#: reached the path's end by the time limit (``auvtrack run``'s status of that run)
-STATUS = ("ok", "nonfinite", "diverged", "incomplete")
-ST_OK, ST_NONFINITE, ST_DIVERGED, ST_INCOMPLETE = 0, 1, 2, 3
+#: reached the path's end by the time limit, "broached": a 6-DOF vehicle above its broach depth
+#: (``auvtrack run``'s statuses of those runs)
+STATUS = ("ok", "nonfinite", "diverged", "incomplete", "broached")
+ST_OK, ST_NONFINITE, ST_DIVERGED, ST_INCOMPLETE, ST_BROACHED = 0, 1, 2, 3, 4
 #: a step's end code: running, terminated (divergence, a non-finite state, or the path's end
 #: reached in path following), truncated (the horizon: the run's duration or time limit)
 DONE = ("running", "terminated", "truncated")
@@ -94,6 +123,11 @@ AUTO_WEIGHT, AUTO_WORSE = 0.05, 2.0
 # the action: two fractions in [-1, 1]; direct: of the maximum shaft speed and of the rudder
 # limit; residual: of the two channels' compensation scales (speed [m/s^2], heading [rad/s^2])
 ACTION = layout("TrackingAction", "a_speed a_heading")
+# a 6-DOF vehicle's: a third, of the stern-plane limit (direct) or of the depth channel's
+# compensation scale (residual: a stern-plane angle [rad] added to the depth autopilot's)
+ACTION6 = extend("TrackingAction6", ACTION, "a_depth")
+#: the residual mode's default depth compensation at a_depth = 1: a stern-plane angle [rad]
+PLANE_RESIDUAL_RAD = 0.1
 
 # the observations: name, scale (observation = value / scale, then clipped to the bound)
 OBS_DIRECT_SPEC = (
@@ -111,10 +145,26 @@ OBS_RESIDUAL_SPEC = (
     ("v", "m/s", 1.0), ("shaft_fraction", "-", 1.0), ("rudder_fraction", "-", 1.0),
     ("time_fraction", "-", 1.0),
 )
+# a 6-DOF vehicle's observations: the 3-DOF ones (the same slots), then its depth channel
+OBS_DIRECT6_SPEC = OBS_DIRECT_SPEC + (
+    ("depth_error", "m", 0.25), ("theta", "rad", 0.1), ("q", "rad/s", 0.1), ("w", "m/s", 0.1),
+    ("phi", "rad", 0.25), ("p", "rad/s", 0.5), ("stern_plane_fraction", "-", 1.0),
+)
+OBS_RESIDUAL6_SPEC = OBS_RESIDUAL_SPEC + (
+    ("depth_error", "m", 0.25), ("depth_ref_error", "m", 0.25), ("pitch_ref", "rad", 0.1),
+    ("theta", "rad", 0.1), ("q", "rad/s", 0.1), ("w", "m/s", 0.1), ("phi", "rad", 0.25),
+    ("p", "rad/s", 0.5), ("plane_cmd_fraction", "-", 1.0), ("stern_plane_fraction", "-", 1.0),
+)
 OBS_DIRECT = layout("DirectObservation", [n for n, _, _ in OBS_DIRECT_SPEC],
                     units=[u for _, u, _ in OBS_DIRECT_SPEC])
 OBS_RESIDUAL = layout("ResidualObservation", [n for n, _, _ in OBS_RESIDUAL_SPEC],
                       units=[u for _, u, _ in OBS_RESIDUAL_SPEC])
+OBS_DIRECT6 = extend("DirectObservation6", OBS_DIRECT,
+                     [n for n, _, _ in OBS_DIRECT6_SPEC[len(OBS_DIRECT):]],
+                     [u for _, u, _ in OBS_DIRECT6_SPEC[len(OBS_DIRECT):]])
+OBS_RESIDUAL6 = extend("ResidualObservation6", OBS_RESIDUAL,
+                       [n for n, _, _ in OBS_RESIDUAL6_SPEC[len(OBS_RESIDUAL):]],
+                       [u for _, u, _ in OBS_RESIDUAL6_SPEC[len(OBS_RESIDUAL):]])
 #: every scaled observation is clipped to [-OBS_BOUND, OBS_BOUND] (the time to [0, 1])
 OBS_BOUND = 10.0
 
@@ -135,9 +185,14 @@ class EnvRecord(NamedTuple):
     bounds, the reward's parameters, the divergence bound [m] (inf: none), the actuator
     limits, the residual mode's controller record, whether the sub-environments log their
     samples, and whether the scenario follows its path (guidance ``los``/``ilos``) with its
-    :class:`~auvtrack.simulation.loop.PathEnd` (``NO_PATH_END`` when tracking). The kernels
-    take it apart from the sub-environments, in a one-item typed list (typing a record this
-    deep at every call costs more than a sub-environment's step)."""
+    :class:`~auvtrack.simulation.loop.PathEnd` (``NO_PATH_END`` when tracking). A 6-DOF
+    vehicle (``six``): the depth autopilot's record ``depth`` (residual mode; off in direct
+    mode), the commanded depth at every sample ``depth_cmd`` [m] (n + 1), the reward's depth
+    scale [m] and the stern-plane limit [rad]. The log row's layout: the command from column
+    ``o_cmd``, the measurement from ``o_meas``, the controller's ``n_out`` outputs from
+    ``o_out``, then the depth autopilot's ``n_dout``. The kernels take it apart from the
+    sub-environments, in a one-item typed list (typing a record this deep at every call costs
+    more than a sub-environment's step)."""
 
     mode: int
     n: int
@@ -165,6 +220,16 @@ class EnvRecord(NamedTuple):
     record: bool
     follow: bool
     pe: PathEnd
+    six: bool
+    depth: DepthRecord
+    depth_cmd: np.ndarray
+    depth_scale: float
+    plane_limit: float
+    o_cmd: int
+    o_meas: int
+    o_out: int
+    n_out: int
+    n_dout: int
 
 
 class SubEnv(NamedTuple):
@@ -174,11 +239,15 @@ class SubEnv(NamedTuple):
     true state ``x``, the last measurement ``y``, the command, the current scratch, the
     controller's outputs (``out``; the probe's ``pout``, ``pcmd``), the counters (``IV``), the
     path progress (``PROGRESS``: the last projection's arc length and cross-track error, path
-    following) and the log (``LOG`` rows, then the controller's outputs; one row when not
-    logging)."""
+    following), the log (``LOG`` or ``LOG6`` rows, then the controller's and the depth
+    autopilot's outputs; one row when not logging) and, of a 6-DOF vehicle in residual mode,
+    the depth autopilot's state ``ds`` (``DEPTH_STATE``; ``pds`` the probe's copy) and outputs
+    ``dout`` (``DEPTH_OUT``; ``pdout`` the probe's). The plant is a
+    :class:`~auvtrack.simulation.plant.PlantRecord` (3-DOF) or a
+    :class:`~auvtrack.simulation.plant.Plant6Record`; the kernels are compiled for each."""
 
-    plant: PlantRecord
-    ps: PlantScratch
+    plant: PlantRecord | Plant6Record
+    ps: PlantScratch | Plant6Scratch
     st: ControllerState
     pst: ControllerState
     csc: ControllerScratch
@@ -195,6 +264,10 @@ class SubEnv(NamedTuple):
     iv: np.ndarray
     prog: np.ndarray
     log: np.ndarray
+    ds: np.ndarray
+    pds: np.ndarray
+    dout: np.ndarray
+    pdout: np.ndarray
 
 
 @inline
@@ -216,12 +289,17 @@ def _probe(sh, sub, t):
     pst.w_s[WEIGHT.bias] = 0.0
     pst.w_p[WEIGHT.bias] = 0.0
     di_update(t, sub.y, sh.ctrl, pst, sub.csc, sub.pcmd, sub.pout)
+    if sh.six:  # the depth autopilot without compensation, on a copy of its state
+        for q in range(sub.ds.shape[0]):
+            sub.pds[q] = sub.ds[q]
+        depth_update(t, sub.y, sh.depth, sub.pds, sub.pcmd, sub.pdout)
 
 
 @inline
 def observe(sh, sub, k, obs):
     """The observation of sample ``k`` (from the last measurement ``sub.y``) into ``obs``
-    (float32, ``OBS_DIRECT`` or ``OBS_RESIDUAL``): each value over its scale, clipped."""
+    (float32, ``OBS_DIRECT`` or ``OBS_RESIDUAL``; of a 6-DOF vehicle ``OBS_DIRECT6`` or
+    ``OBS_RESIDUAL6``): each value over its scale, clipped."""
     y = sub.y
     t = k * sh.period
     d = sh.ref[k]
@@ -265,6 +343,29 @@ def observe(sh, sub, k, obs):
         vals[OBS_RESIDUAL.shaft_fraction] = y[MEAS.shaft_speed] / sh.max_shaft
         vals[OBS_RESIDUAL.rudder_fraction] = y[MEAS.rudder_angle] / sh.rudder_limit
         vals[OBS_RESIDUAL.time_fraction] = t / sh.duration
+    if sh.six:
+        dz = y[MEAS6.z_d] - sh.depth_cmd[k]
+        if sh.mode == DIRECT:
+            vals[OBS_DIRECT6.depth_error] = dz
+            vals[OBS_DIRECT6.theta] = y[MEAS6.theta]
+            vals[OBS_DIRECT6.q] = y[MEAS6.q]
+            vals[OBS_DIRECT6.w] = y[MEAS6.w]
+            vals[OBS_DIRECT6.phi] = y[MEAS6.phi]
+            vals[OBS_DIRECT6.p] = y[MEAS6.p]
+            vals[OBS_DIRECT6.stern_plane_fraction] = y[MEAS6.stern_plane_angle] / sh.plane_limit
+        else:
+            vals[OBS_RESIDUAL6.depth_error] = dz
+            vals[OBS_RESIDUAL6.depth_ref_error] = y[MEAS6.z_d] - sub.pdout[DEPTH_OUT.depth_ref]
+            vals[OBS_RESIDUAL6.pitch_ref] = sub.pdout[DEPTH_OUT.pitch_ref]
+            vals[OBS_RESIDUAL6.theta] = y[MEAS6.theta]
+            vals[OBS_RESIDUAL6.q] = y[MEAS6.q]
+            vals[OBS_RESIDUAL6.w] = y[MEAS6.w]
+            vals[OBS_RESIDUAL6.phi] = y[MEAS6.phi]
+            vals[OBS_RESIDUAL6.p] = y[MEAS6.p]
+            vals[OBS_RESIDUAL6.plane_cmd_fraction] = (sub.pcmd[INPUT6.stern_plane_cmd]
+                                                      / sh.plane_limit)
+            vals[OBS_RESIDUAL6.stern_plane_fraction] = (y[MEAS6.stern_plane_angle]
+                                                        / sh.plane_limit)
     for q in range(n_obs):
         v = vals[q] / sh.obs_scale[q]
         obs[q] = min(max(v, sh.obs_low[q]), sh.obs_high[q])
@@ -276,14 +377,16 @@ def _log_row(sh, sub, k):
     if not sh.record or k >= log.shape[0]:
         return
     row = log[k]
-    for q in range(N_STATE):
+    for q in range(sub.x.shape[0]):
         row[LOG.x_n + q] = sub.x[q]
-    for q in range(N_INPUT):
-        row[LOG.shaft_speed_cmd + q] = sub.cmd[q]
-    for q in range(N_MEAS):
-        row[LOG.meas_x_n + q] = sub.y[q]
-    for q in range(log.shape[1] - N_LOG):
-        row[N_LOG + q] = sub.out[q]
+    for q in range(sub.cmd.shape[0]):
+        row[sh.o_cmd + q] = sub.cmd[q]
+    for q in range(sub.y.shape[0]):
+        row[sh.o_meas + q] = sub.y[q]
+    for q in range(sh.n_out):
+        row[sh.o_out + q] = sub.out[q]
+    for q in range(sh.n_dout):
+        row[sh.o_out + sh.n_out + q] = sub.dout[q]
 
 
 @inline
@@ -293,11 +396,17 @@ def _error(sh, sub, k):
 
 
 @inline
+def _depth_error(sh, sub, k):
+    """The true depth less the commanded depth at sample ``k`` [m] (6-DOF; else 0)."""
+    return sub.x[STATE6.z_d] - sh.depth_cmd[k] if sh.six else 0.0
+
+
+@inline
 def _sense(sh, sub, k):
     row = sub.noise[k if sh.noisy else 0]
-    sub.iv[IV.ptr] = sense(k * sh.period, sub.x, sub.plant.current, sh.bias, sh.std, sh.noisy,
-                           row, sh.faults, sub.fstate, sub.fnoise, sub.iv[IV.ptr], sub.cur,
-                           sub.y)
+    sub.iv[IV.ptr] = sense_plant(k * sh.period, sub.x, sub.plant, sh.bias, sh.std, sh.noisy,
+                                 row, sh.faults, sub.fstate, sub.fnoise, sub.iv[IV.ptr],
+                                 sub.cur, sub.y)
 
 
 @inline
@@ -314,11 +423,12 @@ def _progress(sh, sub, k):
 
 
 @inline
-def _sub_step_inline(sh, sub, a0, a1, fresh, obs):
+def _sub_step_inline(sh, sub, a0, a1, a2, fresh, obs):
     """One sub-environment: a reset's first observation (``fresh``) or one step with the
-    action (a0, a1). Writes ``obs``; returns (reward, true error [m] (to the reference point,
-    or from the path in path following), status code, sample index after the step, end code
-    ``DONE``); ``sh`` the batch's :class:`EnvRecord`."""
+    action (a0, a1; a2 of a 6-DOF vehicle, else unused). Writes ``obs``; returns (reward, true
+    error [m] (to the reference point, or from the path in path following), true depth error
+    [m] (6-DOF: the depth less the commanded depth; else 0), status code, sample index after
+    the step, end code ``DONE``); ``sh`` the batch's :class:`EnvRecord`."""
     if fresh:
         sub.iv[IV.k] = 0
         sub.iv[IV.ptr] = 0
@@ -327,35 +437,43 @@ def _sub_step_inline(sh, sub, a0, a1, fresh, obs):
         _sense(sh, sub, 0)
         observe(sh, sub, 0, obs)
         e0 = _progress(sh, sub, 0) if sh.follow else _error(sh, sub, 0)
-        return 0.0, e0, ST_OK, 0, RUNNING
+        return 0.0, e0, _depth_error(sh, sub, 0), ST_OK, 0, RUNNING
     k = sub.iv[IV.k]
     t = k * sh.period
     a0 = _clip1(a0)
     a1 = _clip1(a1)
+    a2 = _clip1(a2)
     cmd = sub.cmd
     if sh.mode == RESIDUAL:  # the compensation v_ad of the two channels, then DI + PD
         sub.st.w_s[WEIGHT.bias] = a0 * sh.act_scale[ACTION.a_speed]
         sub.st.w_p[WEIGHT.bias] = a1 * sh.act_scale[ACTION.a_heading]
         di_update(t, sub.y, sh.ctrl, sub.st, sub.csc, cmd, sub.out)
+        if sh.six:  # the depth autopilot, the depth channel's compensation on its stern plane
+            depth_update_residual(t, sub.y, sh.depth, sub.ds, cmd, sub.dout,
+                                  a2 * sh.act_scale[ACTION6.a_depth])
     else:
         cmd[INPUT.shaft_speed_cmd] = a0 * sh.act_scale[ACTION.a_speed]
         cmd[INPUT.rudder_angle_cmd] = a1 * sh.act_scale[ACTION.a_heading]
+        if sh.six:
+            cmd[INPUT6.stern_plane_cmd] = a2 * sh.act_scale[ACTION6.a_depth]
     if sh.faults.shape[0] > 0:
         command_faults(t, cmd, sh.faults)
     _log_row(sh, sub, k)
-    plant_steps(t, sub.x, cmd, sh.h, sh.substeps, sub.plant, sub.ps)
+    steps_plant(t, sub.x, cmd, sh.h, sh.substeps, sub.plant, sub.ps)
     k += 1
     sub.iv[IV.k] = k
     finite = True
-    for q in range(N_STATE):
+    for q in range(sub.x.shape[0]):
         if not math.isfinite(sub.x[q]):
             finite = False
     status = ST_OK
     err = math.inf
+    dz = math.inf
     if finite:
         err = _progress(sh, sub, k) if sh.follow else _error(sh, sub, k)
+        dz = _depth_error(sh, sub, k)
         _sense(sh, sub, k)
-        for q in range(N_MEAS):
+        for q in range(sub.y.shape[0]):
             if not math.isfinite(sub.y[q]):
                 finite = False
     if not finite:
@@ -366,9 +484,11 @@ def _sub_step_inline(sh, sub, a0, a1, fresh, obs):
         observe(sh, sub, k, obs)
         if err > sh.div_bound:
             status = ST_DIVERGED
-    # the end as the closed loop has it: divergence or a non-finite state, then (path
-    # following) the path's end reached and its settle time passed, then the run's last sample
-    # (path following: the time limit, "incomplete" if the path's end was not reached)
+        elif broached(sub.x, sub.plant):  # in the closed loop's order: after the divergence
+            status = ST_BROACHED
+    # the end as the closed loop has it: divergence, a non-finite state or a broach, then
+    # (path following) the path's end reached and its settle time passed, then the run's last
+    # sample (path following: the time limit, "incomplete" if the path's end was not reached)
     done = RUNNING
     if status != ST_OK:
         done = TERMINATED
@@ -380,13 +500,21 @@ def _sub_step_inline(sh, sub, a0, a1, fresh, obs):
             status = ST_INCOMPLETE
     if done != RUNNING:
         _log_row(sh, sub, k)
-    # -(e / e_ref)^2 clipped, minus the action penalty; an episode that ends early is charged
-    # the clip for every step it leaves out (so ending it never pays)
+    # -(e / e_ref)^2 clipped, minus the action penalty (6-DOF: and -(dz / dz_ref)^2 clipped);
+    # an episode that ends early is charged the largest error cost of a step (the clip, twice
+    # with the depth term) for every step it leaves out (so ending it never pays)
     q_err = (err / sh.err_scale) ** 2 if finite else math.inf
-    reward = -min(q_err, sh.reward_clip) - sh.act_penalty * (a0 * a0 + a1 * a1)
-    if status == ST_NONFINITE or status == ST_DIVERGED:
-        reward -= sh.reward_clip * (sh.horizon - k)
-    return reward, err, status, k, done
+    if sh.six:
+        q_dz = (dz / sh.depth_scale) ** 2 if finite else math.inf
+        reward = (-min(q_err, sh.reward_clip) - min(q_dz, sh.reward_clip)
+                  - sh.act_penalty * (a0 * a0 + a1 * a1 + a2 * a2))
+        if status == ST_NONFINITE or status == ST_DIVERGED or status == ST_BROACHED:
+            reward -= 2.0 * sh.reward_clip * (sh.horizon - k)
+    else:
+        reward = -min(q_err, sh.reward_clip) - sh.act_penalty * (a0 * a0 + a1 * a1)
+        if status == ST_NONFINITE or status == ST_DIVERGED:
+            reward -= sh.reward_clip * (sh.horizon - k)
+    return reward, err, dz, status, k, done
 
 
 # the step of one sub-environment twice: inlined into the serial loop (no call, so none of the
@@ -397,47 +525,59 @@ sub_step = jit(getattr(_sub_step_inline, "py_func", _sub_step_inline))
 
 
 @inline
-def _step_one(sh, sub, actions, what, obs, reward, err, status, k_out, done, i):
+def _third(actions, i):
+    """Row i's third action (a 6-DOF vehicle's depth channel), 0 if the rows have two."""
+    return actions[i, ACTION6.a_depth] if actions.shape[1] > ACTION6.a_depth else 0.0
+
+
+@inline
+def _step_one(sh, sub, actions, what, obs, reward, err, derr, status, k_out, done, i):
     if what[i] == 2:  # left as it is
         return
-    r, e, c, k, d = _sub_step_inline(sh, sub, actions[i, ACTION.a_speed],
-                                     actions[i, ACTION.a_heading], what[i] == 1, obs[i])
+    r, e, z, c, k, d = _sub_step_inline(sh, sub, actions[i, ACTION.a_speed],
+                                        actions[i, ACTION.a_heading], _third(actions, i),
+                                        what[i] == 1, obs[i])
     reward[i] = r
     err[i] = e
+    derr[i] = z
     status[i] = c
     k_out[i] = k
     done[i] = d
 
 
 @jit
-def _step_one_call(sh, sub, actions, what, obs, reward, err, status, k_out, done, i):
+def _step_one_call(sh, sub, actions, what, obs, reward, err, derr, status, k_out, done, i):
     """:func:`_step_one` calling :func:`sub_step` (the parallel loop's)."""
     if what[i] == 2:
         return
-    r, e, c, k, d = sub_step(sh, sub, actions[i, ACTION.a_speed], actions[i, ACTION.a_heading],
-                             what[i] == 1, obs[i])
+    r, e, z, c, k, d = sub_step(sh, sub, actions[i, ACTION.a_speed],
+                                actions[i, ACTION.a_heading], _third(actions, i),
+                                what[i] == 1, obs[i])
     reward[i] = r
     err[i] = e
+    derr[i] = z
     status[i] = c
     k_out[i] = k
     done[i] = d
 
 
 @jit
-def _steps_serial(shl, subs, actions, what, obs, reward, err, status, k_out, done):
+def _steps_serial(shl, subs, actions, what, obs, reward, err, derr, status, k_out, done):
     """Every sub-environment of ``subs`` (:class:`SubEnv`) once, in turn
     (``shl[SHARED.record]`` the batch's :class:`EnvRecord`): ``what[i]`` 0 a step with row
-    i of ``actions`` (float64 (N, 2)), 1 a reset's first observation, 2 nothing; writes
-    row i of ``obs`` (float32), ``reward``, ``err`` (the true error [m]), ``status``
-    (``STATUS`` codes), ``k_out`` (the sample index) and ``done`` (``DONE`` codes)."""
+    i of ``actions`` (float64 (N, 2), of a 6-DOF vehicle (N, 3)), 1 a reset's first
+    observation, 2 nothing; writes row i of ``obs`` (float32), ``reward``, ``err`` (the true
+    error [m]), ``derr`` (the true depth error [m], 6-DOF), ``status`` (``STATUS`` codes),
+    ``k_out`` (the sample index) and ``done`` (``DONE`` codes)."""
     sh = shl[SHARED.record]
     n = np.int64(len(subs))
     for i in range(n):
-        _step_one(sh, subs[i], actions, what, obs, reward, err, status, k_out, done, i)
+        _step_one(sh, subs[i], actions, what, obs, reward, err, derr, status, k_out, done, i)
 
 
 @jit(parallel=True)
-def _steps_parallel(shl, subs, actions, what, obs, reward, err, status, k_out, done, chunks):
+def _steps_parallel(shl, subs, actions, what, obs, reward, err, derr, status, k_out, done,
+                    chunks):
     """:func:`_steps_serial` with the sub-environments spread over the cores: ``chunks``
     contiguous chunks (one per thread; each takes the record out of ``shl`` once)."""
     n = np.int64(len(subs))
@@ -445,7 +585,8 @@ def _steps_parallel(shl, subs, actions, what, obs, reward, err, status, k_out, d
     for c in prange(m):
         sh = shl[SHARED.record]
         for i in range(c * n // m, (c + 1) * n // m):
-            _step_one_call(sh, subs[i], actions, what, obs, reward, err, status, k_out, done, i)
+            _step_one_call(sh, subs[i], actions, what, obs, reward, err, derr, status, k_out,
+                           done, i)
 
 
 # ----- the typed list of sub-environments, handled by compiled (cached) helpers -------------
@@ -480,7 +621,8 @@ class Batch:
         timed on :data:`AUTO_TRIALS` calls every :data:`AUTO_EVERY`, and again at once when
         the kept loop's calls slow to :data:`AUTO_WORSE` times the other's (on a machine whose
         cores are busy with other work, waiting for a second core costs more than it gains).
-    error_scale_m, reward_clip, actuator_penalty, residual_scale, max_episode_steps
+    error_scale_m, reward_clip, actuator_penalty, residual_scale, depth_error_scale_m,
+    max_episode_steps
         As :class:`~auvtrack.envs.tracking.TrackingEnv`.
 
     Examples
@@ -498,8 +640,8 @@ class Batch:
     def __init__(self, scenario, num_envs: int, mode: str = "direct", record: bool = False,
                  parallel: bool | None = None, error_scale_m: float = 1.0,
                  reward_clip: float = 25.0, actuator_penalty: float = 0.01,
-                 residual_scale: tuple[float, float] = (1.0, 2.0),
-                 max_episode_steps: int | None = None):
+                 residual_scale: tuple[float, ...] = (1.0, 2.0),
+                 max_episode_steps: int | None = None, depth_error_scale_m: float = 0.25):
         from auvtrack.simulation import scenario as S
         from auvtrack.simulation.loop import check_timing, path_end
 
@@ -512,9 +654,20 @@ class Batch:
         self.scenario = sc = scenario
         from auvtrack.scenarios.config import vehicle_dof_of
 
-        if vehicle_dof_of(sc) != 3:  # both environments, single and vector, come here
-            raise ValueError(f"scenario {sc.name!r}: the environment flies a horizontal-plane "
-                             "(3-DOF) vehicle; this one has six degrees of freedom")
+        # both environments, single and vector, come here
+        self.six = six = vehicle_dof_of(sc) == 6
+        self.depth_autopilot = S.depth_autopilot_of(sc) if six else None
+        scale = tuple(float(v) for v in residual_scale)
+        if len(scale) == 3 and not six:
+            raise ValueError(f"residual_scale: three numbers (the third the depth channel's) "
+                             f"need a 6-DOF vehicle; scenario {sc.name!r}'s is a horizontal-"
+                             f"plane one, got {residual_scale!r}")
+        if six and len(scale) == 2:
+            scale += (PLANE_RESIDUAL_RAD,)
+        if six and mode == "residual" and self.depth_autopilot is None:
+            raise ValueError(f"scenario {sc.name!r}: the residual mode adds its third action "
+                             "to the depth autopilot's stern-plane command, and the scenario "
+                             "has no controller.depth_autopilot")
         if sc.controller.loop.computation_delay:
             raise ValueError(f"scenario {sc.name!r}: controller.loop.computation_delay is not "
                              "available in the environment (the action is applied in the "
@@ -554,19 +707,39 @@ class Batch:
         self.controller = S.ideal_compensator(sc).inner
         max_shaft = float(self.vehicle.max_shaft_speed)
         rudder = float(self.vehicle.rudder_limit)
+        plane = float(self.vehicle.stern_plane_limit) if six else 0.0
         if mode == "direct":
-            act_scale = np.array([max_shaft, rudder])
-            spec = OBS_DIRECT_SPEC
+            act_scale = np.array([max_shaft, rudder] + ([plane] if six else []))
+            spec = OBS_DIRECT6_SPEC if six else OBS_DIRECT_SPEC
+            time_slot = OBS_DIRECT.time_fraction
         else:
-            act_scale = np.array([float(v) for v in residual_scale])
-            spec = OBS_RESIDUAL_SPEC
+            act_scale = np.array(scale)
+            spec = OBS_RESIDUAL6_SPEC if six else OBS_RESIDUAL_SPEC
+            time_slot = OBS_RESIDUAL.time_fraction
+        self.n_act = len(ACTION6) if six else len(ACTION)
         self.obs_names = tuple(n for n, _, _ in spec)
         self.obs_scale = np.array([s for _, _, s in spec])
         low = np.full(len(spec), -OBS_BOUND)
         high = np.full(len(spec), OBS_BOUND)
-        low[-1], high[-1] = 0.0, 1.0  # the time fraction
+        low[time_slot], high[time_slot] = 0.0, 1.0  # the time fraction
         self.obs_low, self.obs_high = low.astype(np.float32), high.astype(np.float32)
         self.act_scale = act_scale
+        # 6-DOF: the depth ordered at every sample (the depth autopilot's schedule, else the
+        # scenario's depth), the autopilot's record (residual mode) and the log's layout
+        self.depth_cmd = np.zeros(1)
+        if six:
+            sched = self.depth_autopilot
+            self.depth_cmd = np.array([sched.depth_at(float(t)) if sched is not None else
+                                       float(sc.environment.depth_m) for t in self.times])
+        flying = six and mode == "residual"  # the depth autopilot flies the stern plane
+        drec = depth_record(self.depth_autopilot if flying else None)
+        self._log_layout = LOG6 if six else LOG
+        self._meas_labels = MEASUREMENT6_LABELS if six else MEASUREMENT_LABELS
+        if six:
+            self._std, self._bias = S.sensors_of(sc).vectors(self._meas_labels)
+        self.n_out = len(DI_OUT) if mode == "residual" else 0
+        self.n_dout = len(DEPTH_OUT) if flying else 0
+        lay = self._log_layout
         bound = simc.divergence_bound_m
         first = self._realise(0)  # the fault rows and the draws' shapes: the same every seed
         self.shared = EnvRecord(
@@ -578,11 +751,15 @@ class Batch:
             act_penalty=float(actuator_penalty),
             div_bound=math.inf if bound is None else float(bound), duration=self.duration,
             max_shaft=max_shaft, rudder_limit=rudder, ctrl=self.controller.record,
-            record=self.record, follow=self.following, pe=self.path_end)
+            record=self.record, follow=self.following, pe=self.path_end, six=six, depth=drec,
+            depth_cmd=self.depth_cmd, depth_scale=float(depth_error_scale_m),
+            plane_limit=plane, o_cmd=lay.shaft_speed_cmd, o_meas=lay.meas_x_n,
+            o_out=len(lay), n_out=self.n_out, n_dout=self.n_dout)
         self.n_obs = len(spec)
         self.obs = np.zeros((num_envs, self.n_obs), dtype=np.float32)
         self.reward = np.zeros(num_envs)
         self.err = np.zeros(num_envs)
+        self.depth_err = np.zeros(num_envs)
         self.status = np.zeros(num_envs, dtype=np.int64)
         self.k = np.zeros(num_envs, dtype=np.int64)
         self.done = np.zeros(num_envs, dtype=np.int64)
@@ -608,7 +785,8 @@ class Batch:
                              self._faults, changed=True)
         hooks = S.fault_hooks(sc, streams)
         rng = np.random.default_rng(streams["sensors"].bit_generator.seed_seq)
-        noisy, noise, faults, fnoise = run_draws(self.n, self.period, self._std, rng, hooks)
+        noisy, noise, faults, fnoise = run_draws(self.n, self.period, self._std, rng, hooks,
+                                                 N_MEAS6 if self.six else N_MEAS)
         return {"plant": plant.record, "noisy": noisy, "noise": noise, "faults": faults,
                 "fnoise": fnoise}
 
@@ -616,24 +794,29 @@ class Batch:
         prec = r["plant"]
         fstate = np.zeros((5, max(10, r["faults"].shape[0])))
         x = np.array(self._x0, dtype=np.float64)
-        y = np.zeros(N_MEAS)
+        y = np.zeros(len(self._meas_labels))
         cur = np.zeros(len(CURRENT))
         # the controller's initial state from sample 0's measurement, measured here on a copy
         # of the fault state (the kernel measures sample 0 again, identically, as the loop does)
-        sense(0.0, x, prec.current, self._bias, self._std, r["noisy"], r["noise"][0],
-              r["faults"], fstate.copy(), r["fnoise"], 0, cur, y)
+        sense_plant(0.0, x, prec, self._bias, self._std, r["noisy"], r["noise"][0],
+                    r["faults"], fstate.copy(), r["fnoise"], 0, cur, y)
         cst = self.controller.initial_state(0.0, y.copy())
         st = make_controller_state(cst)
         pst = make_controller_state(cst)
         n_out = len(DI_OUT)
-        width = N_LOG + (n_out if self.mode == "residual" else 0)
+        width = len(self._log_layout) + self.n_out + self.n_dout
         log = np.full((self.n + 1 if self.record else 1, width), np.nan)
-        return SubEnv(plant=prec, ps=make_plant_scratch(prec),
+        n_cmd = N_INPUT6 if self.six else N_INPUT
+        ds = (self.depth_autopilot.initial_state(float(x[STATE6.z_d])) if self.n_dout
+              else np.zeros(len(DEPTH_STATE)))
+        return SubEnv(plant=prec, ps=make_plant6_scratch(prec) if self.six
+                      else make_plant_scratch(prec),
                       st=st, pst=pst, csc=make_controller_scratch(st), noise=r["noise"],
-                      fnoise=r["fnoise"], fstate=fstate, x=x, y=y, cmd=np.zeros(N_INPUT),
+                      fnoise=r["fnoise"], fstate=fstate, x=x, y=y, cmd=np.zeros(n_cmd),
                       cur=cur, out=np.zeros(n_out), pout=np.zeros(n_out),
-                      pcmd=np.zeros(N_INPUT), iv=np.zeros(len(IV), dtype=np.int64),
-                      prog=np.zeros(len(PROGRESS)), log=log)
+                      pcmd=np.zeros(n_cmd), iv=np.zeros(len(IV), dtype=np.int64),
+                      prog=np.zeros(len(PROGRESS)), log=log, ds=ds, pds=ds.copy(),
+                      dout=np.zeros(len(DEPTH_OUT)), pdout=np.zeros(len(DEPTH_OUT)))
 
     def _place(self, i: int, run_seed: int) -> None:
         sub = self._sub(self._realise(run_seed))
@@ -657,15 +840,16 @@ class Batch:
         for i in np.flatnonzero(mask):
             self._place(int(i), int(seeds[i]))
         self._what[:] = np.where(mask, 1, 2)
-        self._run(np.zeros((self.num_envs, len(ACTION))))
+        self._run(np.zeros((self.num_envs, self.n_act)))
         return self.obs
 
     def step(self, actions, reset_seeds: dict[int, int] | None = None):
-        """One period of every sub-environment with ``actions`` (N, 2); a sub-environment in
+        """One period of every sub-environment with ``actions`` (N, 2; (N, 3) with a 6-DOF
+        vehicle); a sub-environment in
         ``reset_seeds`` (index -> run seed) starts a new episode instead (its action is not
         used, its reward is 0). Returns (obs, reward, terminated, truncated), the batch's own
         arrays but the two flags."""
-        a = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.num_envs, len(ACTION))
+        a = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.num_envs, self.n_act)
         self._what[:] = 0
         for i, seed in (reset_seeds or {}).items():
             self._place(int(i), int(seed))
@@ -679,7 +863,7 @@ class Batch:
 
     def _run(self, actions: np.ndarray) -> None:
         args = (self._shl, self._subs, actions, self._what, self.obs, self.reward, self.err,
-                self.status, self.k, self.done)
+                self.depth_err, self.status, self.k, self.done)
         if not _compiled():
             _steps_serial(*args)
             return
@@ -725,9 +909,11 @@ class Batch:
     def result(self, i: int = 0):
         """Sub-environment ``i``'s episode so far as a
         :class:`~auvtrack.simulation.result.SimulationResult` (``record`` only): the plant
-        state, the command and the measurement of every sample (``LOG``; the last sample
-        repeats the last command), then in residual mode the DI + PD controller's outputs
-        (``DI_OUT``), with the episode's status."""
+        state, the command and the measurement of every sample (``LOG``, of a 6-DOF vehicle
+        ``LOG6``; the last sample repeats the last command), then in residual mode the DI + PD
+        controller's outputs (``DI_OUT``) and, 6-DOF, the depth autopilot's (``DEPTH_OUT``,
+        labelled ``depth_autopilot_...`` as in ``auvtrack run``), with the episode's
+        status."""
         from auvtrack.simulation.loop import make_result
 
         log = self.log(i)
@@ -741,6 +927,18 @@ class Batch:
 
         status = STATUS[int(self.status[i])]
         message = "" if status == "ok" else f"episode ended: {status}"
+        if status == "diverged":  # auvtrack run's message
+            from auvtrack.simulation.loop import divergence_message
+
+            message = divergence_message(float(self.err[i]),
+                                         self.scenario.simulation.divergence_bound_m,
+                                         self.times[last], "cross-track error"
+                                         if self.following else "position error")
+        if status == "broached":  # auvtrack run's message
+            x = self.items[i].log[last]
+            message = (f"the vehicle broached: depth {x[LOG6.z_d]:.3f} m, above "
+                       f"{self.items[i].plant.broach_depth:.3f} m, at t = "
+                       f"{self.times[last]:.3f} s")
         if status == "incomplete":  # auvtrack run's message
             from auvtrack.guidance.paths import COMPLETION_TOLERANCE_M
 
@@ -750,7 +948,8 @@ class Batch:
                        f"{self.path_end.end_s + COMPLETION_TOLERANCE_M:.1f} m)")
         return make_result(self.times, self.items[i].log, last, _Outputs, {"mode": self.mode},
                            self.period, self.substeps, self.duration, int(self.run_seed[i]),
-                           status, message, "compiled" if _compiled() else "python")
+                           status, message, "compiled" if _compiled() else "python",
+                           six=self.six, depth_outputs=self.n_dout > 0)
 
 
 def _compiled() -> bool:

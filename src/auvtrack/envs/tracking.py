@@ -106,9 +106,20 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from auvtrack.envs.batch import ACTION, MODES, OBS_DIRECT, OBS_RESIDUAL, STATUS, Batch
+from auvtrack.envs.batch import (
+    ACTION,
+    ACTION6,
+    MODES,
+    OBS_DIRECT,
+    OBS_DIRECT6,
+    OBS_RESIDUAL,
+    OBS_RESIDUAL6,
+    STATUS,
+    Batch,
+)
 
-__all__ = ["ACTION", "OBS", "OBS_RESIDUAL", "RENDER_MODES", "TrackingEnv", "check_options"]
+__all__ = ["ACTION", "ACTION6", "OBS", "OBS_DIRECT6", "OBS_RESIDUAL", "OBS_RESIDUAL6",
+           "RENDER_MODES", "TrackingEnv", "check_options"]
 
 OBS = OBS_DIRECT  # the direct mode's observation layout (the older name)
 RENDER_MODES = ("rgb_array",)
@@ -126,9 +137,11 @@ def _nonneg(name: str, value: float, positive: bool = False) -> float:
 
 
 def check_options(action_mode: str, error_scale_m: float, reward_clip: float,
-                  actuator_penalty: float, residual_scale, render_mode: str | None) -> dict:
+                  actuator_penalty: float, residual_scale, render_mode: str | None,
+                  depth_error_scale_m: float = 0.25) -> dict:
     """The environments' options checked (one-line errors naming the parameter): a dict of
-    the keyword arguments of :class:`~auvtrack.envs.batch.Batch`.
+    the keyword arguments of :class:`~auvtrack.envs.batch.Batch` (``residual_scale`` two
+    numbers, or three for a 6-DOF vehicle, which the batch checks against the scenario).
 
     Examples
     --------
@@ -146,10 +159,13 @@ def check_options(action_mode: str, error_scale_m: float, reward_clip: float,
                          f"..., render_mode='human') shows the rgb_array frames through "
                          f"Gymnasium's HumanRendering wrapper), got {render_mode!r}")
     scale = tuple(residual_scale) if isinstance(residual_scale, (tuple, list)) else ()
-    if len(scale) != 2:
+    if len(scale) not in (2, 3):
         raise ValueError(f"residual_scale must be two numbers (speed [m/s^2], heading "
-                         f"[rad/s^2]), got {residual_scale!r}")
+                         f"[rad/s^2]), or three with a 6-DOF vehicle (and the depth channel's "
+                         f"stern plane [rad]), got {residual_scale!r}")
     return {"mode": action_mode,
+            "depth_error_scale_m": _nonneg("depth_error_scale_m", depth_error_scale_m,
+                                           positive=True),
             "error_scale_m": _nonneg("error_scale_m", error_scale_m, positive=True),
             "reward_clip": _nonneg("reward_clip", reward_clip, positive=True),
             "actuator_penalty": _nonneg("actuator_penalty", actuator_penalty),
@@ -175,9 +191,12 @@ class TrackingEnv(gymnasium.Env):
         The largest position cost of a step (default 25).
     actuator_penalty : float
         Weight of the squared (scaled) action in the reward (default 0.01).
-    residual_scale : (float, float)
+    residual_scale : (float, float) or (float, float, float)
         The residual mode's compensation at ``a = 1``: speed channel [m/s²], heading channel
-        [rad/s²] (default (1, 2)).
+        [rad/s²] (default (1, 2)) and, with a 6-DOF vehicle, the depth channel's stern-plane
+        angle [rad] (default :data:`~auvtrack.envs.batch.PLANE_RESIDUAL_RAD`, 0.1).
+    depth_error_scale_m : float
+        With a 6-DOF vehicle: the depth error [m] that costs 1 per step (default 0.25).
     render_mode : {None, "rgb_array"}
 
     Examples
@@ -193,6 +212,16 @@ class TrackingEnv(gymnasium.Env):
     >>> residual = TrackingEnv("paper", action_mode="residual")
     >>> residual.reset(seed=1)[0].shape
     (17,)
+
+    A 6-DOF vehicle (the depth autopilot flies the stern plane; the third action adds to it):
+
+    >>> six = TrackingEnv("paper-6dof", action_mode="residual")
+    >>> obs, info = six.reset(seed=1)
+    >>> obs.shape, six.action_space.shape, info["depth_error_m"]
+    ((27,), (3,), 0.0)
+    >>> obs, reward, terminated, truncated, info = six.step(np.zeros(3, np.float32))
+    >>> info["status"], bool(abs(info["depth_error_m"]) < 0.01)
+    ('ok', True)
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 20}
@@ -200,12 +229,12 @@ class TrackingEnv(gymnasium.Env):
     def __init__(self, scenario: str = "paper", overrides: list[str] | None = None,
                  action_mode: str = "direct", error_scale_m: float = 1.0,
                  reward_clip: float = 25.0, actuator_penalty: float = 0.01,
-                 residual_scale: tuple[float, float] = (1.0, 2.0),
-                 render_mode: str | None = None):
+                 residual_scale: tuple[float, ...] = (1.0, 2.0),
+                 render_mode: str | None = None, depth_error_scale_m: float = 0.25):
         from auvtrack.scenarios.config import load_scenario
 
         options = check_options(action_mode, error_scale_m, reward_clip, actuator_penalty,
-                                residual_scale, render_mode)
+                                residual_scale, render_mode, depth_error_scale_m)
         self.render_mode = render_mode
         self.action_mode = action_mode
         self.scenario = load_scenario(scenario, list(overrides or []))
@@ -219,13 +248,15 @@ class TrackingEnv(gymnasium.Env):
         self.rudder_limit = float(b.vehicle.rudder_limit)
         self.obs_scale = b.obs_scale.copy()
         self.obs_names = b.obs_names
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(len(ACTION),), dtype=np.float32)
+        self.six = b.six
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(b.n_act,), dtype=np.float32)
         self.observation_space = spaces.Box(b.obs_low, b.obs_high, dtype=np.float32)
         self.run_seed: int | None = None
 
     @property
     def state(self) -> np.ndarray:
-        """The plant's true state (a copy): x_n, y_e, psi, u, v, r, shaft speed, rudder angle."""
+        """The plant's true state (a copy): x_n, y_e, psi, u, v, r, shaft speed, rudder angle
+        (``auvtrack.vehicles.remus100.STATE``; of a 6-DOF vehicle ``sixdof.STATE``)."""
         if self.run_seed is None:
             raise RuntimeError("call reset() first")
         return self._batch.items[0].x.copy()
@@ -239,8 +270,11 @@ class TrackingEnv(gymnasium.Env):
 
     def _info(self) -> dict[str, Any]:
         b = self._batch
-        return {"time_s": float(b.k[0] * b.period), "position_error_m": float(b.err[0]),
+        info = {"time_s": float(b.k[0] * b.period), "position_error_m": float(b.err[0]),
                 "run_seed": int(b.run_seed[0]), "status": STATUS[int(b.status[0])]}
+        if b.six:
+            info["depth_error_m"] = float(b.depth_err[0])
+        return info
 
     # ----- Gymnasium API -----------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -255,7 +289,7 @@ class TrackingEnv(gymnasium.Env):
     def step(self, action):
         if self.run_seed is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(1, len(ACTION))
+        a = np.asarray(action, dtype=np.float64).reshape(1, self._batch.n_act)
         obs, reward, terminated, truncated = self._batch.step(a)
         return (obs[0].copy(), float(reward[0]), bool(terminated[0]), bool(truncated[0]),
                 self._info())
@@ -270,4 +304,5 @@ class TrackingEnv(gymnasium.Env):
 
         b = self._batch
         return plan_view(b.ref, b.log(0) if self.run_seed is not None else None,
-                         int(b.k[0]), self.scenario.name)
+                         int(b.k[0]), self.scenario.name, six=b.six, depth_cmd=b.depth_cmd,
+                         period=b.period)

@@ -16,8 +16,8 @@ Semantics, the same as N :class:`~auvtrack.envs.tracking.TrackingEnv` in Gymnasi
   own; None draws them), and a sub-environment's later episodes take their run seeds from its
   own generator, as a single environment's ``reset()`` does;
 * ``reset(options={"reset_mask": mask})`` resets only the sub-environments of ``mask``;
-* infos: ``time_s``, ``position_error_m``, ``run_seed`` and ``status`` per sub-environment,
-  each with its ``_key`` mask (all true).
+* infos: ``time_s``, ``position_error_m``, ``run_seed`` and ``status`` (and with a 6-DOF
+  vehicle ``depth_error_m``) per sub-environment, each with its ``_key`` mask (all true).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from auvtrack.envs.batch import ACTION, STATUS, Batch
+from auvtrack.envs.batch import STATUS, Batch
 from auvtrack.envs.tracking import RENDER_MODES, check_options
 
 __all__ = ["TrackingVectorEnv"]
@@ -78,13 +78,14 @@ class TrackingVectorEnv(VectorEnv):
                  overrides: list[str] | None = None, action_mode: str = "direct",
                  error_scale_m: float = 1.0, reward_clip: float = 25.0,
                  actuator_penalty: float = 0.01,
-                 residual_scale: tuple[float, float] = (1.0, 2.0),
+                 residual_scale: tuple[float, ...] = (1.0, 2.0),
                  render_mode: str | None = None, max_episode_steps: int | None = None,
-                 parallel: bool | None = None, record: bool = False):
+                 parallel: bool | None = None, record: bool = False,
+                 depth_error_scale_m: float = 0.25):
         from auvtrack.scenarios.config import load_scenario
 
         options = check_options(action_mode, error_scale_m, reward_clip, actuator_penalty,
-                                residual_scale, render_mode)
+                                residual_scale, render_mode, depth_error_scale_m)
         self.render_mode = render_mode
         self.action_mode = action_mode
         self.scenario = load_scenario(scenario, list(overrides or []))
@@ -97,7 +98,8 @@ class TrackingVectorEnv(VectorEnv):
         self.trajectory = b.trajectory
         self.obs_scale = b.obs_scale.copy()
         self.obs_names = b.obs_names
-        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(len(ACTION),), dtype=np.float32)
+        self.six = b.six
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(b.n_act,), dtype=np.float32)
         self.single_observation_space = spaces.Box(b.obs_low, b.obs_high, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -123,10 +125,14 @@ class TrackingVectorEnv(VectorEnv):
 
     def _infos(self) -> dict[str, Any]:
         b = self._batch
-        return {"time_s": b.k * b.period, "_time_s": self._all.copy(),
-                "position_error_m": b.err.copy(), "_position_error_m": self._all.copy(),
-                "run_seed": b.run_seed.copy(), "_run_seed": self._all.copy(),
-                "status": _STATUS[b.status], "_status": self._all.copy()}
+        infos = {"time_s": b.k * b.period, "_time_s": self._all.copy(),
+                 "position_error_m": b.err.copy(), "_position_error_m": self._all.copy(),
+                 "run_seed": b.run_seed.copy(), "_run_seed": self._all.copy(),
+                 "status": _STATUS[b.status], "_status": self._all.copy()}
+        if b.six:
+            infos["depth_error_m"] = b.depth_err.copy()
+            infos["_depth_error_m"] = self._all.copy()
+        return infos
 
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None):
@@ -175,4 +181,5 @@ class TrackingVectorEnv(VectorEnv):
 
         b = self._batch
         return tuple(plan_view(b.ref, b.log(i) if b.started[i] else None, int(b.k[i]),
-                               f"{self.scenario.name} #{i}") for i in range(self.num_envs))
+                               f"{self.scenario.name} #{i}", six=b.six, depth_cmd=b.depth_cmd,
+                               period=b.period) for i in range(self.num_envs))
