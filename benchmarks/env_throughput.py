@@ -5,6 +5,7 @@ the native vector environment, at several N, in calm water and in the scenario's
     python benchmarks/env_throughput.py --sizes 1,64 --seconds 2 --json out.json
     python benchmarks/env_throughput.py --mode residual --scenario learning
     python benchmarks/env_throughput.py --repeat 3            # the spread over 3 passes
+    python benchmarks/env_throughput.py --sizes 1,64 --six-dof paper-6dof  # and the 6-DOF env
 
 Every configuration steps uniform random actions (drawn beforehand) for about ``--seconds``
 of wall time after a warm-up, autoresets included (an episode of ``paper`` is 591 steps), and
@@ -18,6 +19,12 @@ machine the ratios matter more than the absolute rates. With ``--repeat R`` the 
 measurement runs R times (the passes interleaved, so that each meets the machine's load of its
 time) and the summary gives each rate's median and its range over the passes; the ratios are
 those of the medians, and their range the worst and best pass's own ratio.
+
+``--six-dof SCENARIO`` measures, in the same run and after the 3-DOF rows, the environment of
+a 6-DOF scenario (``paper-6dof``: three actions, the 6-DOF plant and, in residual mode, the
+depth autopilot): one environment and the native vector environment at ``--six-sizes``
+(default 64), calm and in the sea; the summary gives its ratios over its own single
+environment and its rates over the 3-DOF ones of the same configuration.
 """
 
 from __future__ import annotations
@@ -34,7 +41,8 @@ import numpy as np
 def _rate(env, n_envs: int, seconds: float, vector: bool, seed: int = 0) -> tuple[float, float]:
     """(sub-environment steps per wall second, per CPU second of this process)."""
     rng = np.random.default_rng(seed)
-    shape = (n_envs, 2) if vector else (2,)
+    dim = (env.single_action_space if vector else env.action_space).shape[0]
+    shape = (n_envs, dim) if vector else (dim,)
     actions = rng.uniform(-1.0, 1.0, (4096, *shape)).astype(np.float32)
     env.reset(seed=seed)
     for j in range(20):  # warm-up (compiled code loaded, caches warm)
@@ -106,15 +114,29 @@ def _print(rows):
 
 
 def summary(rows: list[dict]) -> dict:
-    """Each vector row's rate over the single environment's (wall and CPU)."""
+    """Each vector row's rate over the single environment's (wall and CPU), per vehicle; a
+    6-DOF row's rate also over the 3-DOF row of the same configuration."""
     out = {}
-    for sea in ("calm", "waves"):
-        one = next(r for r in rows if r["sea"] == sea and r["kind"] == "single")
-        for r in rows:
-            if r["sea"] == sea and r["kind"] in ("native", "sync"):
-                out[f"{sea} {r['kind']} N={r['n']} / single"] = (
-                    r["steps_per_s"] / one["steps_per_s"],
-                    r["steps_per_cpu_s"] / one["steps_per_cpu_s"])
+    for dof in (3, 6):
+        tag = "" if dof == 3 else "6-DOF "
+        mine = [r for r in rows if r.get("dof", 3) == dof]
+        for sea in ("calm", "waves"):
+            one = next((r for r in mine if r["sea"] == sea and r["kind"] == "single"), None)
+            if one is None:
+                continue
+            for r in mine:
+                if r["sea"] == sea and r["kind"] in ("native", "sync"):
+                    out[f"{tag}{sea} {r['kind']} N={r['n']} / single"] = (
+                        r["steps_per_s"] / one["steps_per_s"],
+                        r["steps_per_cpu_s"] / one["steps_per_cpu_s"])
+        if dof == 6:
+            for r in mine:
+                twin = next((q for q in rows if q.get("dof", 3) == 3 and q["sea"] == r["sea"]
+                             and q["kind"] == r["kind"] and q["n"] == r["n"]), None)
+                if twin is not None:
+                    out[f"6-DOF / 3-DOF {r['sea']} {r['kind']} N={r['n']}"] = (
+                        r["steps_per_s"] / twin["steps_per_s"],
+                        r["steps_per_cpu_s"] / twin["steps_per_cpu_s"])
     return out
 
 
@@ -145,6 +167,10 @@ def main(argv=None) -> int:
     ap.add_argument("--parallel", default="auto", choices=("auto", "true", "false"),
                     help="the native loop: chosen by timing (auto), on every core, or in turn")
     ap.add_argument("--json", default=None, help="write the rows and the ratios here")
+    ap.add_argument("--six-dof", default=None, metavar="SCENARIO",
+                    help="also measure this 6-DOF scenario's environment (e.g. paper-6dof)")
+    ap.add_argument("--six-sizes", default="64",
+                    help="comma-separated N of the 6-DOF native vector environment")
     args = ap.parse_args(argv)
     sizes = [int(v) for v in args.sizes.split(",")]
     load0 = os.getloadavg()
@@ -155,9 +181,16 @@ def main(argv=None) -> int:
     for p in range(max(1, args.repeat)):
         if args.repeat > 1:
             print(f"pass {p + 1} of {args.repeat}", flush=True)
-        passes.append(measure(args.scenario, args.mode, sizes, args.seconds,
-                              tuple(args.kinds.split(",")),
-                              {"auto": None, "true": True, "false": False}[args.parallel]))
+        par = {"auto": None, "true": True, "false": False}[args.parallel]
+        rows = measure(args.scenario, args.mode, sizes, args.seconds,
+                       tuple(args.kinds.split(",")), par)
+        if args.six_dof:
+            print(f"6-DOF: scenario {args.six_dof}", flush=True)
+            six = measure(args.six_dof, args.mode, [int(v) for v in args.six_sizes.split(",")],
+                          args.seconds, tuple(k for k in args.kinds.split(",") if k != "sync"),
+                          par)
+            rows += [{**r, "dof": 6} for r in six]
+        passes.append(rows)
     rows = spread(passes)
     load1 = os.getloadavg()
     ratios = summary(rows) if "single" in args.kinds else {}
@@ -165,14 +198,15 @@ def main(argv=None) -> int:
     if args.repeat > 1:
         print(f"median over {len(passes)} passes [min, max]:")
         for r in rows:
-            print(f"{r['sea']:>5}  {r['kind']:>16}  N={r['n']:<4d} {r['steps_per_s']:>11,.0f} "
+            dof = "6-DOF " if r.get("dof", 3) == 6 else ""
+            print(f"{dof}{r['sea']:>5}  {r['kind']:>16}  N={r['n']:<4d} {r['steps_per_s']:>11,.0f} "
                   f"steps/s  [{r['steps_per_s_min']:,.0f}, {r['steps_per_s_max']:,.0f}]")
     for k, (wall, cpu) in ratios.items():
         rng = ""
         if len(each) > 1:
             lo, hi = min(e[k][0] for e in each), max(e[k][0] for e in each)
             rng = f"  (passes {lo:.1f}x-{hi:.1f}x)"
-        print(f"{k:>32}: {wall:7.1f}x wall  {cpu:7.1f}x CPU{rng}")
+        print(f"{k:>40}: {wall:7.2f}x wall  {cpu:7.2f}x CPU{rng}")
     print(f"load average {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} after "
           f"{time.time() - t0:.0f} s", flush=True)
     if args.json:
@@ -180,7 +214,8 @@ def main(argv=None) -> int:
             json.dump({"rows": rows, "passes": passes, "ratios": ratios,
                        "ratios_per_pass": each, "load_before": load0,
                        "load_after": load1, "cores": os.cpu_count(),
-                       "scenario": args.scenario, "mode": args.mode,
+                       "scenario": args.scenario, "six_dof_scenario": args.six_dof,
+                       "mode": args.mode,
                        "parallel": args.parallel}, f, indent=1)
     return 0
 

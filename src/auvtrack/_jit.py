@@ -296,11 +296,14 @@ def inline(fn):
     return _numba.njit(inline="always")(fn)
 
 
-def overload_by_type(py_func):
+def overload_by_type(py_func, inline: bool = False):
     """Register the decorated typer as Numba's implementation of ``py_func`` inside compiled
     code (``numba.extending.overload``): the typer gets the arguments' Numba types and returns
     the implementation for them, so one call site serves records of different types (a 3-DOF
-    and a 6-DOF plant). Without Numba the plain ``py_func`` runs.
+    and a 6-DOF plant). ``inline``: the implementation is inlined into its callers (Numba's
+    ``inline="always"``), so that a dispatch on a record costs no call of its own (passing a
+    record of many arrays through a call counts each of them in and out). Without Numba the
+    plain ``py_func`` runs.
 
     Examples
     --------
@@ -316,7 +319,7 @@ def overload_by_type(py_func):
         if _numba is not None and JIT_MODE != "python":
             from numba.extending import overload
 
-            overload(py_func)(typer)
+            overload(py_func, inline="always" if inline else "never")(typer)
         return typer
 
     return register

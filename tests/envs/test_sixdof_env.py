@@ -234,6 +234,33 @@ def test_native_equals_n_single_environments_bit_for_bit(mode):
     assert ends >= 2 * n
 
 
+def test_vector_env_contract():
+    """Gymnasium's vector API with a 6-DOF scenario: batched spaces of three actions that
+    contain what is returned, the depth error among the infos with its mask, the vector
+    wrappers working on it."""
+    envs = _native(4, scenario=SIX, action_mode="residual")
+    assert envs.observation_space.shape == (4, 27) and envs.action_space.shape == (4, 3)
+    assert envs.single_observation_space == TrackingEnv(SIX, action_mode="residual") \
+        .observation_space
+    obs, infos = envs.reset(seed=0)
+    assert envs.observation_space.contains(obs)
+    envs.action_space.seed(0)
+    o1, r1, *_ = envs.step(envs.action_space.sample())
+    o2, r2, *_, infos = envs.step(envs.action_space.sample())
+    assert envs.observation_space.contains(o2) and not np.shares_memory(o1, o2)
+    assert set(infos) == {"time_s", "_time_s", "position_error_m", "_position_error_m",
+                          "run_seed", "_run_seed", "status", "_status", "depth_error_m",
+                          "_depth_error_m"}
+    assert infos["depth_error_m"].shape == (4,) and infos["_depth_error_m"].all()
+    wrapped = gymnasium.wrappers.vector.RecordEpisodeStatistics(
+        gymnasium.wrappers.vector.NormalizeObservation(_native(2, scenario=SIX,
+                                                               max_episode_steps=5)))
+    wrapped.reset(seed=1)
+    for _ in range(5):
+        *_, info = wrapped.step(np.zeros((2, 3), np.float32))
+    assert info["_episode"].all() and np.all(info["episode"]["l"] == 5)
+
+
 def test_parallel_and_serial_loops_give_the_same_numbers():
     from auvtrack.scenarios.config import load_scenario
 

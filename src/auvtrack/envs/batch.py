@@ -18,6 +18,13 @@ A run's random draws (current, waves, sensor noise, the faults' noise bursts) ar
 Python when the sub-environment is reset, exactly as ``auvtrack run`` makes them for the same
 seed (:func:`auvtrack.simulation.scenario.rngs`, ``make_plant``,
 :func:`~auvtrack.simulation.loop.run_draws`), so an episode is the evaluation run of that seed.
+
+A 6-DOF scenario's batch holds 6-DOF sub-environments (a
+:class:`~auvtrack.simulation.plant.Plant6Record`, its measurement ``MEAS6`` and command
+``sixdof.INPUT``), and the same kernels are compiled for them: the plant's steps, the sensors
+and the broach check are chosen by the record's type (``loop.steps_plant``,
+``loop.sense_plant``, ``loop.broached``), and in residual mode the depth autopilot's kernel
+(:func:`~auvtrack.control.depth.depth_update_residual`) takes the third action.
 """
 
 from __future__ import annotations

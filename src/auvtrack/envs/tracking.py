@@ -95,6 +95,44 @@ Rendering
     the reference point, the vehicle and its track so far (``(480, 480, 3)`` uint8, Matplotlib
     Agg). ``gymnasium.make(..., render_mode="human")`` shows those frames through Gymnasium's
     ``HumanRendering`` wrapper (needs pygame); the class itself refuses ``"human"``.
+
+A 6-DOF vehicle (a scenario whose vehicle file has ``dof = 6``, e.g. ``paper-6dof``)
+    The plant is the 6-DOF one (:func:`auvtrack.simulation.plant.plant6_steps`, the kernel of
+    ``auvtrack run``), and the action has a third value (``Box(-1, 1, (3,))``, ``ACTION6``).
+    Direct: ``a[2]`` the stern-plane command as a fraction of the stern-plane limit (positive
+    dives). Residual: the scenario's depth autopilot (:mod:`auvtrack.control.depth`, the
+    cascade depth -> pitch -> stern plane of ``auvtrack run``) flies the depth, and ``a[2] *
+    residual_scale[2]`` [rad] (default 0.1 rad) is added to its stern-plane command before the
+    stern-plane limit (:func:`~auvtrack.control.depth.depth_update_residual`), the depth
+    channel's compensation; the zero action is ``auvtrack run``'s DI + PD with the depth
+    autopilot, bit for bit. Residual mode needs a ``[controller.depth_autopilot]``.
+
+    The observation appends, after the 3-DOF values (same slots; the time fraction stays at
+    11 or 16), the depth channel's (``OBS_DIRECT6``, 19 values; ``OBS_RESIDUAL6``, 27):
+
+    ======  ========  ==================================================  =======  =====
+    direct  residual  value                                               unit     scale
+    ======  ========  ==================================================  =======  =====
+    12      17        depth error: measured depth - commanded depth       m        0.25
+    -       18        measured depth - the autopilot's filtered reference m        0.25
+    -       19        the autopilot's pitch command (zero compensation)   rad      0.1
+    13-15   20-22     pitch theta, pitch rate q, heave speed w            rad,     0.1
+                                                                          rad/s,
+                                                                          m/s
+    16-17   23-24     roll phi, roll rate p                               rad,     0.25,
+                                                                          rad/s    0.5
+    -       25        the autopilot's stern-plane command / limit         -        1
+    18      26        stern-plane angle / limit                           -        1
+    ======  ========  ==================================================  =======  =====
+
+    The commanded depth is the autopilot's schedule (else ``environment.depth_m``). The reward
+    adds ``-min((dz / depth_error_scale_m)**2, reward_clip)`` (default 0.25 m), ``dz`` the true
+    depth less the commanded depth at the end of the step (``info["depth_error_m"]``, signed),
+    and the action penalty takes all three values; an episode that ends early is charged
+    ``2 * reward_clip`` for every step it leaves out. The episode also ends (``terminated``,
+    status ``"broached"``) when the vehicle comes above its broach depth, as ``auvtrack run``
+    ends the run (after the divergence check, as the closed loop orders them). The frame adds
+    an inset of the depth over time.
 """
 
 from __future__ import annotations

@@ -272,7 +272,7 @@ def sense_plant(t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, pt
                  y)
 
 
-@overload_by_type(sense_plant)
+@overload_by_type(sense_plant, inline=True)
 def _sense_plant(t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y):
     if record_class(p) is Plant6Record:
         return (lambda t, x, p, bias, std, noisy, noise_row, faults, fstate, fnoise, ptr, cur, y:
@@ -291,7 +291,7 @@ def steps_plant(t, x, cmd, h, substeps, p, ps):
         plant_steps(t, x, cmd, h, substeps, p, ps)
 
 
-@overload_by_type(steps_plant)
+@overload_by_type(steps_plant, inline=True)
 def _steps_plant(t, x, cmd, h, substeps, p, ps):
     if record_class(p) is Plant6Record:
         return lambda t, x, cmd, h, substeps, p, ps: plant6_steps(t, x, cmd, h, substeps, p, ps)
@@ -306,7 +306,7 @@ def broached(x, p):
     return False
 
 
-@overload_by_type(broached)
+@overload_by_type(broached, inline=True)
 def _broached(x, p):
     if record_class(p) is Plant6Record:
         return lambda x, p: x[STATE6.z_d] < p.broach_depth
