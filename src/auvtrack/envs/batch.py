@@ -35,7 +35,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from auvtrack._jit import inline, jit, prange
+from auvtrack._jit import inline, jit, overload_by_type, prange, record_class
 from auvtrack._layout import extend, layout
 from auvtrack.control.controllers import (
     DI_OUT,
@@ -277,6 +277,28 @@ class SubEnv(NamedTuple):
     pdout: np.ndarray
 
 
+def six_dof(p) -> bool:
+    """Whether plant record ``p`` is a 6-DOF plant's (a
+    :class:`~auvtrack.simulation.plant.Plant6Record`). In compiled code a constant of the
+    record's type, so that the 3-DOF kernels carry none of the 6-DOF branches.
+
+    Examples
+    --------
+    >>> from auvtrack.simulation.plant import Plant
+    >>> from auvtrack.vehicles import Remus100Params
+    >>> six_dof(Plant(Remus100Params()).record)
+    False
+    """
+    return isinstance(p, Plant6Record)
+
+
+@overload_by_type(six_dof, inline=True)
+def _six_dof(p):
+    if record_class(p) is Plant6Record:
+        return lambda p: True
+    return lambda p: False
+
+
 @inline
 def _clip1(a):
     return min(max(a, -1.0), 1.0)
@@ -296,7 +318,7 @@ def _probe(sh, sub, t):
     pst.w_s[WEIGHT.bias] = 0.0
     pst.w_p[WEIGHT.bias] = 0.0
     di_update(t, sub.y, sh.ctrl, pst, sub.csc, sub.pcmd, sub.pout)
-    if sh.six:  # the depth autopilot without compensation, on a copy of its state
+    if six_dof(sub.plant):  # the depth autopilot without compensation, on a copy of its state
         for q in range(sub.ds.shape[0]):
             sub.pds[q] = sub.ds[q]
         depth_update(t, sub.y, sh.depth, sub.pds, sub.pcmd, sub.pdout)
@@ -350,7 +372,7 @@ def observe(sh, sub, k, obs):
         vals[OBS_RESIDUAL.shaft_fraction] = y[MEAS.shaft_speed] / sh.max_shaft
         vals[OBS_RESIDUAL.rudder_fraction] = y[MEAS.rudder_angle] / sh.rudder_limit
         vals[OBS_RESIDUAL.time_fraction] = t / sh.duration
-    if sh.six:
+    if six_dof(sub.plant):
         dz = y[MEAS6.z_d] - sh.depth_cmd[k]
         if sh.mode == DIRECT:
             vals[OBS_DIRECT6.depth_error] = dz
@@ -405,7 +427,7 @@ def _error(sh, sub, k):
 @inline
 def _depth_error(sh, sub, k):
     """The true depth less the commanded depth at sample ``k`` [m] (6-DOF; else 0)."""
-    return sub.x[STATE6.z_d] - sh.depth_cmd[k] if sh.six else 0.0
+    return sub.x[STATE6.z_d] - sh.depth_cmd[k] if six_dof(sub.plant) else 0.0
 
 
 @inline
@@ -455,13 +477,13 @@ def _sub_step_inline(sh, sub, a0, a1, a2, fresh, obs):
         sub.st.w_s[WEIGHT.bias] = a0 * sh.act_scale[ACTION.a_speed]
         sub.st.w_p[WEIGHT.bias] = a1 * sh.act_scale[ACTION.a_heading]
         di_update(t, sub.y, sh.ctrl, sub.st, sub.csc, cmd, sub.out)
-        if sh.six:  # the depth autopilot, the depth channel's compensation on its stern plane
+        if six_dof(sub.plant):  # the depth autopilot, the depth channel's compensation
             depth_update_residual(t, sub.y, sh.depth, sub.ds, cmd, sub.dout,
                                   a2 * sh.act_scale[ACTION6.a_depth])
     else:
         cmd[INPUT.shaft_speed_cmd] = a0 * sh.act_scale[ACTION.a_speed]
         cmd[INPUT.rudder_angle_cmd] = a1 * sh.act_scale[ACTION.a_heading]
-        if sh.six:
+        if six_dof(sub.plant):
             cmd[INPUT6.stern_plane_cmd] = a2 * sh.act_scale[ACTION6.a_depth]
     if sh.faults.shape[0] > 0:
         command_faults(t, cmd, sh.faults)
@@ -511,7 +533,7 @@ def _sub_step_inline(sh, sub, a0, a1, a2, fresh, obs):
     # an episode that ends early is charged the largest error cost of a step (the clip, twice
     # with the depth term) for every step it leaves out (so ending it never pays)
     q_err = (err / sh.err_scale) ** 2 if finite else math.inf
-    if sh.six:
+    if six_dof(sub.plant):
         q_dz = (dz / sh.depth_scale) ** 2 if finite else math.inf
         reward = (-min(q_err, sh.reward_clip) - min(q_dz, sh.reward_clip)
                   - sh.act_penalty * (a0 * a0 + a1 * a1 + a2 * a2))
