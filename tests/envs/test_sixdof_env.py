@@ -10,6 +10,8 @@ import pytest
 
 gymnasium = pytest.importorskip("gymnasium")
 
+from test_vector_env import _native, _same, _sync  # noqa: E402 - the vector tests' helpers
+
 import auvtrack.envs  # noqa: E402,F401 - registers the environment
 from auvtrack.envs import ENV_ID, TrackingEnv  # noqa: E402
 from auvtrack.envs.batch import (  # noqa: E402
@@ -23,20 +25,6 @@ from auvtrack.envs.batch import (  # noqa: E402
 SIX = "paper-6dof"
 
 
-def _native(n, **kw):
-    return gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **kw)
-
-
-def _sync(n, **kw):
-    return gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync", **kw)
-
-
-def _same(a, b):
-    """Equal bit for bit (float arrays by their bytes, so -0.0 != 0.0 and NaN == NaN)."""
-    a, b = np.asarray(a), np.asarray(b)
-    if a.dtype.kind == "f":
-        return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
-    return a.shape == b.shape and bool(np.all(a == b))
 
 
 def _auvtrack_run(name, seed, overrides=()):
