@@ -15,6 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from auvtrack.analysis.metrics import (  # noqa: E402
     desired_positions,
@@ -602,6 +603,7 @@ def compare_figures(results: dict[str, SimulationResult], traj: Trajectory, out:
             ax.text(vi if math.isfinite(vi) else 0.0, yi,
                     " " + fmt(vi) if math.isfinite(vi) else missing, va="center", fontsize=8)
         ax.set_xlim(0, 1.3 * max([x for x in v if math.isfinite(x)], default=1.0))
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=5))  # small values: long tick labels
         ax.set_xlabel(spec.axis_label, fontsize=9)
         ax.grid(True, axis="x", alpha=0.4)
     head = headline(mode)
