@@ -69,3 +69,15 @@ def test_guidance_mode_is_validated():
         GuidanceParams(mode="pure-pursuit")
     with pytest.raises(ValueError, match="ilos_kappa"):
         GuidanceParams(ilos_kappa=0.0)
+
+
+def test_a_triangular_profile_peaks_where_the_ramps_meet_even_for_a_tiny_acceleration():
+    # too short to reach the cruise speed: the ramps meet at v with v^2/(2a) + v^2/(2d) = L
+    p = TrapezoidalSpeedProfile(length=3.0, cruise_speed=1.4, accel=0.2, decel=0.5)
+    v = p.peak_speed
+    assert v < 1.4
+    assert v**2 / 0.4 + v**2 / 1.0 == pytest.approx(3.0, rel=1e-14)
+    # an acceleration so small that a d / (a + d) would underflow: still a positive peak and
+    # a finite (enormous) duration, which the scenario check then refuses in one line
+    tiny = TrapezoidalSpeedProfile(length=12.0, cruise_speed=0.8, accel=1e-300)
+    assert tiny.peak_speed > 0 and math.isfinite(tiny.duration) and tiny.duration > 1e100

@@ -182,7 +182,8 @@ class TrapezoidalSpeedProfile:
     @property
     def peak_speed(self) -> float:
         a, d = self.accel, self._dec
-        v_tri = math.sqrt(2 * self.length * a * d / (a + d))
+        # 2 L a d / (a + d), written so that a tiny accel cannot underflow it to zero
+        v_tri = math.sqrt(2 * self.length / (1.0 / a + 1.0 / d))
         return min(self.cruise_speed, v_tri)
 
     @property
