@@ -415,8 +415,8 @@ def vehicle_rhs(ca, x, cmd, vp, current, accel, rudder: str = "servo"):
     else:
         raise ValueError(f"rudder must be 'servo' or 'rate', got {rudder!r}")
     return ca.vertcat(
-        cpsi * u - spsi * v + current[0],
-        spsi * u + cpsi * v + current[1],
+        cpsi * u - spsi * v + current[CURRENT.north],
+        spsi * u + cpsi * v + current[CURRENT.east],
         r,
         fx / c["m11"] + accel[0],
         (c["m33"] * fy - c["m23"] * fn) / c["det"] + accel[1],
@@ -867,7 +867,9 @@ class MPCState:
 
 
 #: the plant state's body velocities (u, v, r), the disturbance estimate's slots
-_NU = np.array([STATE.u, STATE.v, STATE.r])
+_NU = np.array([STATE.u, STATE.v, STATE.r])  # ACC order
+#: an acceleration on (u', v', r'): the disturbance estimate, the element's, the model error
+ACC = layout("MPCBodyAcceleration", "u v r", units="m/s^2 m/s^2 rad/s^2")
 #: the measurement's slots that make the plant state (``STATE`` order)
 _STATE_FROM_MEAS = np.array([getattr(MEAS, f) for f in STATE._fields])
 
@@ -1136,17 +1138,19 @@ class NMPCController:
                        current=current, dist=dist, last_x=x if ok_meas else None,
                        last_cmd=applied, pending=pending, weights=weights, covariance=cov)
         vals = {"mpc_solve_ms": ms, "mpc_solve_cpu_ms": cpu, "mpc_status": float(status),
-                "mpc_iterations": float(iters), "mpc_cost": cost, "dist_u": dist[0],
-                "dist_v": dist[1], "dist_r": dist[2], "current_north_est": current[0],
-                "current_east_est": current[1], "north_ref": ref[NODE.north, 0],
+                "mpc_iterations": float(iters), "mpc_cost": cost, "dist_u": dist[ACC.u],
+                "dist_v": dist[ACC.v], "dist_r": dist[ACC.r],
+                "current_north_est": current[CURRENT.north],
+                "current_east_est": current[CURRENT.east], "north_ref": ref[NODE.north, 0],
                 "east_ref": ref[NODE.east, 0]}
         out = np.array([vals[f] for f in OUT._fields])
         if self.element is not None:
-            vals = {"element_u": comp[0], "element_v": comp[1], "element_r": comp[2],
+            vals = {"element_u": comp[ACC.u], "element_v": comp[ACC.v],
+                    "element_r": comp[ACC.r],
                     "element_w_change": float(np.linalg.norm(weights - self.element.weights0)),
                     "p_trace": 0.0 if cov is None else float(np.trace(cov)),
-                    "model_error_u": model_err[0], "model_error_v": model_err[1],
-                    "model_error_r": model_err[2]}
+                    "model_error_u": model_err[ACC.u], "model_error_v": model_err[ACC.v],
+                    "model_error_r": model_err[ACC.r]}
             out = np.concatenate([out, [vals[f] for f in COMP_OUT._fields]])
         return applied, new, out
 
